@@ -1,0 +1,546 @@
+//! Every parameter of METHOD.md with its default, TOML (de)serialisation, `--set key=value`
+//! overrides and validation.
+//!
+//! The defaults are METHOD.md's numbers, pinned choices included; nothing in the stages
+//! hard-codes them. [`Config::validate`] rejects impossible values with a message naming the
+//! field, and [`Config::documented_toml`] prints the defaults with a comment on each field
+//! (`nettear params`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::frame::PLANE_NAMES;
+
+/// Largest disc radius accepted anywhere (keeps distances in a byte on the GPU).
+pub const MAX_RADIUS: u32 = 127;
+/// Largest smoothing window accepted.
+pub const MAX_SMOOTHING_WINDOW: u32 = 255;
+/// Largest binary median window accepted.
+pub const MAX_MEDIAN_SIZE: u32 = 15;
+
+/// Double direct thresholding magnitudes (METHOD.md step 5): set if `f <= -lower` or
+/// `f >= upper`; a 0 switches that side off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ddt {
+    pub lower: u32,
+    pub upper: u32,
+}
+
+impl Ddt {
+    pub const fn new(lower: u32, upper: u32) -> Self {
+        Self { lower, upper }
+    }
+}
+
+/// One DDT per plane, in channel order R, G, B, S, V.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneThresholds {
+    pub r: Ddt,
+    pub g: Ddt,
+    pub b: Ddt,
+    pub s: Ddt,
+    pub v: Ddt,
+}
+
+impl PlaneThresholds {
+    /// `(lower, upper)` per plane, channel order.
+    pub fn as_array(&self) -> [Ddt; 5] {
+        [self.r, self.g, self.b, self.s, self.v]
+    }
+
+    const fn uniform(lower: u32, upper: u32) -> Self {
+        let d = Ddt::new(lower, upper);
+        Self {
+            r: d,
+            g: d,
+            b: d,
+            s: d,
+            v: d,
+        }
+    }
+}
+
+/// Step 2: the pinned 3×3 integer Gaussian (σ = 3). Weights sum to 1024; out = (Σ w·I + 512) >> 10.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaussConfig {
+    pub corner: u32,
+    pub edge: u32,
+    pub centre: u32,
+}
+
+/// Step 3: local sharpness point detector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LspdConfig {
+    pub thresholds: PlaneThresholds,
+    pub median_size: u32,
+}
+
+/// Step 4: single differencing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SingleDifferenceConfig {
+    pub thresholds: PlaneThresholds,
+}
+
+/// Step 6: TMCSU temporal background.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TmcsuConfig {
+    pub buffer_size: u32,
+    pub sampling: u32,
+    pub preservation: u32,
+    pub close_previous_fg: u32,
+    pub close_sd: u32,
+    pub close_lspd: u32,
+    pub close_blocking: u32,
+    pub smoothing_window: u32,
+    pub thresholds: PlaneThresholds,
+    pub overshoot_limit_percent: u32,
+}
+
+/// Step 8: damage detection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DamageConfig {
+    pub median_size: u32,
+    pub radius: u32,
+}
+
+/// Step 10: frame quality indicators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IndicatorConfig {
+    pub running_mean_frames: u32,
+}
+
+/// Step 11: frame error correction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrameErrorConfig {
+    pub duplicate_motion_percent: u32,
+}
+
+/// The whole method's configuration. `Config::default()` is METHOD.md.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub gauss: GaussConfig,
+    pub lspd: LspdConfig,
+    pub single_difference: SingleDifferenceConfig,
+    pub tmcsu: TmcsuConfig,
+    pub damage: DamageConfig,
+    pub indicators: IndicatorConfig,
+    pub frame_error: FrameErrorConfig,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            gauss: GaussConfig {
+                corner: 110,
+                edge: 116,
+                centre: 120,
+            },
+            lspd: LspdConfig {
+                thresholds: PlaneThresholds::uniform(6, 6),
+                median_size: 3,
+            },
+            single_difference: SingleDifferenceConfig {
+                thresholds: PlaneThresholds {
+                    r: Ddt::new(50, 10),
+                    g: Ddt::new(45, 10),
+                    b: Ddt::new(50, 10),
+                    s: Ddt::new(12, 50),
+                    v: Ddt::new(55, 12),
+                },
+            },
+            tmcsu: TmcsuConfig {
+                buffer_size: 10,
+                sampling: 5,
+                preservation: 2,
+                close_previous_fg: 0,
+                close_sd: 3,
+                close_lspd: 1,
+                close_blocking: 3,
+                smoothing_window: 31,
+                thresholds: PlaneThresholds {
+                    r: Ddt::new(30, 7),
+                    g: Ddt::new(30, 10),
+                    b: Ddt::new(30, 18),
+                    s: Ddt::new(5, 35),
+                    v: Ddt::new(30, 10),
+                },
+                overshoot_limit_percent: 70,
+            },
+            damage: DamageConfig {
+                median_size: 3,
+                radius: 14,
+            },
+            indicators: IndicatorConfig {
+                running_mean_frames: 50,
+            },
+            frame_error: FrameErrorConfig {
+                duplicate_motion_percent: 1,
+            },
+        }
+    }
+}
+
+// Sub-tables default to METHOD.md too, so a config file may name only what it changes.
+macro_rules! default_from_config {
+    ($($ty:ty => $field:ident),*) => {$(
+        impl Default for $ty {
+            fn default() -> Self {
+                Config::default().$field
+            }
+        }
+    )*};
+}
+default_from_config!(GaussConfig => gauss, LspdConfig => lspd,
+    SingleDifferenceConfig => single_difference, TmcsuConfig => tmcsu, DamageConfig => damage,
+    IndicatorConfig => indicators, FrameErrorConfig => frame_error);
+
+/// A configuration problem, naming the field.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("invalid config: {field} = {value}: {reason}")]
+    Invalid {
+        field: String,
+        value: String,
+        reason: String,
+    },
+    #[error("cannot parse config {origin}: {message}")]
+    Parse { origin: String, message: String },
+    #[error("cannot read config file {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+fn invalid(field: &str, value: impl std::fmt::Display, reason: &str) -> ConfigError {
+    ConfigError::Invalid {
+        field: field.to_string(),
+        value: value.to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+impl Config {
+    /// Parses TOML (unknown keys are errors, missing keys take defaults) and validates.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Reads and validates a TOML config file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Applies `key=value` overrides (dotted keys as in the TOML file, value as a TOML literal,
+    /// e.g. `damage.radius=10`, `tmcsu.thresholds.r.lower=25`), then validates.
+    pub fn with_overrides<S: AsRef<str>>(&self, sets: &[S]) -> Result<Self, ConfigError> {
+        let mut tree = toml::Value::try_from(self).expect("config serialises");
+        for set in sets {
+            let set = set.as_ref();
+            let (key, value) = set.split_once('=').ok_or_else(|| ConfigError::Parse {
+                origin: format!("--set {set}"),
+                message: "expected key=value".into(),
+            })?;
+            let key = key.trim();
+            let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {}", value.trim()))
+                .map_err(|e| ConfigError::Parse {
+                    origin: format!("--set {set}"),
+                    message: format!("value is not a TOML literal: {e}"),
+                })?
+                .remove("v")
+                .expect("parsed key");
+            let mut node = &mut tree;
+            let parts: Vec<&str> = key.split('.').collect();
+            for (i, part) in parts.iter().enumerate() {
+                let table = node.as_table_mut().ok_or_else(|| ConfigError::Parse {
+                    origin: format!("--set {set}"),
+                    message: format!("{} is not a table", parts[..i].join(".")),
+                })?;
+                let Some(child) = table.get_mut(*part) else {
+                    return Err(ConfigError::Parse {
+                        origin: format!("--set {set}"),
+                        message: format!("unknown key {key} (see `nettear params`)"),
+                    });
+                };
+                node = child;
+            }
+            if node.is_table() {
+                return Err(ConfigError::Parse {
+                    origin: format!("--set {set}"),
+                    message: format!("{key} is a table; set one of its fields"),
+                });
+            }
+            *node = value;
+        }
+        let text = toml::to_string(&tree).expect("config tree serialises");
+        Self::from_toml_str(&text, "--set overrides")
+    }
+
+    /// Checks every field; the error names the first offending one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let g = &self.gauss;
+        if 4 * g.corner + 4 * g.edge + g.centre != 1024 {
+            return Err(invalid(
+                "gauss",
+                format!("corner {}, edge {}, centre {}", g.corner, g.edge, g.centre),
+                "4·corner + 4·edge + centre must be 1024 (the filter divides by 1024)",
+            ));
+        }
+        let planes = [
+            ("lspd.thresholds", &self.lspd.thresholds),
+            ("single_difference.thresholds", &self.single_difference.thresholds),
+            ("tmcsu.thresholds", &self.tmcsu.thresholds),
+        ];
+        for (name, t) in planes {
+            for (plane, d) in PLANE_NAMES.iter().zip(t.as_array()) {
+                for (side, v) in [("lower", d.lower), ("upper", d.upper)] {
+                    if v > 255 {
+                        return Err(invalid(
+                            &format!("{name}.{plane}.{side}"),
+                            v,
+                            "a threshold is a magnitude from 0 (side off) to 255",
+                        ));
+                    }
+                }
+            }
+        }
+        for (name, v) in [
+            ("lspd.median_size", self.lspd.median_size),
+            ("damage.median_size", self.damage.median_size),
+        ] {
+            if v % 2 == 0 || v > MAX_MEDIAN_SIZE {
+                return Err(invalid(
+                    name,
+                    v,
+                    &format!("a median window must be odd, 1 to {MAX_MEDIAN_SIZE}"),
+                ));
+            }
+        }
+        let t = &self.tmcsu;
+        if t.buffer_size == 0 || t.buffer_size > 64 {
+            return Err(invalid(
+                "tmcsu.buffer_size",
+                t.buffer_size,
+                "the buffer holds 1 to 64 samples",
+            ));
+        }
+        if t.sampling == 0 {
+            return Err(invalid(
+                "tmcsu.sampling",
+                t.sampling,
+                "the sampling interval m must be at least 1 frame",
+            ));
+        }
+        if t.preservation > 64 {
+            return Err(invalid(
+                "tmcsu.preservation",
+                t.preservation,
+                "at most 64 copies of the old background",
+            ));
+        }
+        if t.smoothing_window % 2 == 0 || t.smoothing_window > MAX_SMOOTHING_WINDOW {
+            return Err(invalid(
+                "tmcsu.smoothing_window",
+                t.smoothing_window,
+                &format!("the smoothing window must be odd, 1 to {MAX_SMOOTHING_WINDOW}"),
+            ));
+        }
+        if t.overshoot_limit_percent > 100 {
+            return Err(invalid(
+                "tmcsu.overshoot_limit_percent",
+                t.overshoot_limit_percent,
+                "a percentage from 0 to 100",
+            ));
+        }
+        for (name, r) in [
+            ("tmcsu.close_previous_fg", t.close_previous_fg),
+            ("tmcsu.close_sd", t.close_sd),
+            ("tmcsu.close_lspd", t.close_lspd),
+            ("tmcsu.close_blocking", t.close_blocking),
+            ("damage.radius", self.damage.radius),
+        ] {
+            if r > MAX_RADIUS {
+                return Err(invalid(
+                    name,
+                    r,
+                    &format!("a disc radius is 0 to {MAX_RADIUS} pixels"),
+                ));
+            }
+        }
+        if self.indicators.running_mean_frames == 0 {
+            return Err(invalid(
+                "indicators.running_mean_frames",
+                0,
+                "the running mean needs at least 1 frame",
+            ));
+        }
+        if self.frame_error.duplicate_motion_percent > 100 {
+            return Err(invalid(
+                "frame_error.duplicate_motion_percent",
+                self.frame_error.duplicate_motion_percent,
+                "a percentage from 0 (never skip) to 100",
+            ));
+        }
+        Ok(())
+    }
+
+    /// This config as TOML, with a comment on each field saying what it is and where in
+    /// METHOD.md it comes from.
+    pub fn documented_toml(&self) -> String {
+        let body = toml::to_string(self).expect("config serialises");
+        let mut out = String::from(
+            "# nettear configuration. Every value is METHOD.md's default unless changed.\n\
+             # Missing keys take their defaults; unknown keys are errors.\n\
+             # DDT thresholds are magnitudes: set where f <= -lower or f >= upper; 0 turns a side off.\n",
+        );
+        let mut section = String::new();
+        for line in body.lines() {
+            if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+                section = name.to_string();
+                if let Some(doc) = section_doc(&section) {
+                    out.push('\n');
+                    out.push_str(&format!("# {doc}\n"));
+                }
+            } else if let Some((key, _)) = line.split_once(" = ") {
+                if let Some(doc) = field_doc(&section, key.trim()) {
+                    out.push_str(&format!("# {doc}\n"));
+                }
+            }
+            out.push_str(line);
+            out.push('\n');
+        }
+        out
+    }
+}
+
+fn section_doc(section: &str) -> Option<&'static str> {
+    Some(match section {
+        "gauss" => "Step 2, noise reduction: pinned 3x3 integer Gaussian (sigma 3), weights sum to 1024.",
+        "lspd" => "Step 3, local sharpness point detector: S = I - G*I, DDT, binary median, OR of planes.",
+        "lspd.thresholds" => "LSPD DDT per plane (pinned default 6/6 everywhere).",
+        "single_difference" => "Step 4, single differencing: D = I_k - I_(k-1), DDT, OR of planes.",
+        "single_difference.thresholds" => "Single differencing DDT per plane (Table 4.4).",
+        "tmcsu" => "Step 6, TMCSU temporal background model (Eq. 3.6, Tables 4.10-4.13).",
+        "tmcsu.thresholds" => "Background subtraction DDT per plane (Table 4.10).",
+        "damage" => "Step 8, damage detection: binary median, close then open with a disc; damage = NOT open.",
+        "indicators" => "Step 10, frame quality indicators (Eq. 3.7-3.8).",
+        "frame_error" => "Step 11, frame error correction (duplicate frames).",
+        _ => return None,
+    })
+}
+
+fn field_doc(section: &str, key: &str) -> Option<&'static str> {
+    Some(match (section, key) {
+        ("gauss", "corner") => "weight of the four corners (default 110)",
+        ("gauss", "edge") => "weight of the four edge neighbours (default 116)",
+        ("gauss", "centre") => "weight of the centre (default 120)",
+        ("lspd", "median_size") => {
+            "binary median window (odd); set if at least half rounded up is set (default 3: 5 of 9)"
+        }
+        ("tmcsu", "buffer_size") => "n: most samples in the expanding FIFO buffer (default 10)",
+        ("tmcsu", "sampling") => "m: update the background when k mod m = 0 (default 5)",
+        ("tmcsu", "preservation") => "w_b: copies of the old background added to the median (default 2)",
+        ("tmcsu", "close_previous_fg") => "blocking filter: closing radius of FG^T_(k-1) (default 0 = none)",
+        ("tmcsu", "close_sd") => "blocking filter: closing radius of SD_k (default 3)",
+        ("tmcsu", "close_lspd") => "blocking filter: closing radius of LSPD_k (default 1)",
+        ("tmcsu", "close_blocking") => "blocking filter: closing radius of the union (default 3)",
+        ("tmcsu", "smoothing_window") => {
+            "median smoothing window of the background, odd (default 31: the thesis's 30 rounded up)"
+        }
+        ("tmcsu", "overshoot_limit_percent") => {
+            "overshoot exclusion: drop a plane's T_c when more than this % is set (default 70)"
+        }
+        ("damage", "median_size") => "binary median window on FG_k before morphology (default 3)",
+        ("damage", "radius") => "R: disc radius in pixels a hole must hold (default 14, Table 5.1)",
+        ("indicators", "running_mean_frames") => "Q: frames in the running mean of Eq. 3.7 (default 50)",
+        ("frame_error", "duplicate_motion_percent") => {
+            "skip a frame whose motion against the last accepted one is below this % (default 1; 0 = never)"
+        }
+        _ => return None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_round_trip() {
+        let c = Config::default();
+        c.validate().unwrap();
+        let text = c.documented_toml();
+        assert_eq!(Config::from_toml_str(&text, "test").unwrap(), c);
+        assert!(text.contains("# R: disc radius"));
+    }
+
+    #[test]
+    fn partial_file_takes_defaults() {
+        let c = Config::from_toml_str("[damage]\nradius = 9\n", "t").unwrap();
+        assert_eq!(c.damage.radius, 9);
+        assert_eq!(c.damage.median_size, 3);
+        assert_eq!(c.tmcsu, Config::default().tmcsu);
+    }
+
+    #[test]
+    fn overrides_apply_and_validate() {
+        let c = Config::default()
+            .with_overrides(&["damage.radius=10", "tmcsu.thresholds.r.lower = 25"])
+            .unwrap();
+        assert_eq!(c.damage.radius, 10);
+        assert_eq!(c.tmcsu.thresholds.r.lower, 25);
+        let err = Config::default()
+            .with_overrides(&["tmcsu.sampling=0"])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("tmcsu.sampling"), "{err}");
+        let err = Config::default()
+            .with_overrides(&["damage.radiu=3"])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown key damage.radiu"), "{err}");
+    }
+
+    #[test]
+    fn impossible_values_name_the_field() {
+        let cases = [
+            ("tmcsu.buffer_size=0", "tmcsu.buffer_size"),
+            ("tmcsu.sampling=0", "tmcsu.sampling"),
+            ("lspd.thresholds.g.upper=256", "lspd.thresholds.g.upper"),
+            ("damage.median_size=4", "damage.median_size"),
+            ("tmcsu.smoothing_window=30", "tmcsu.smoothing_window"),
+            ("damage.radius=-1", "damage.radius"),
+            ("gauss.centre=121", "gauss"),
+            ("tmcsu.overshoot_limit_percent=101", "tmcsu.overshoot_limit_percent"),
+        ];
+        for (set, field) in cases {
+            let err = Config::default().with_overrides(&[set]).unwrap_err().to_string();
+            assert!(err.contains(field), "{set}: {err}");
+        }
+    }
+
+    #[test]
+    fn unknown_file_keys_are_errors() {
+        let err = Config::from_toml_str("[damage]\nradios = 3\n", "f.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("radios"), "{err}");
+    }
+}

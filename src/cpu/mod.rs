@@ -1,0 +1,1 @@
+//! The CPU reference implementation: one module per METHOD.md step, integer-only.

@@ -1,0 +1,95 @@
+//! Damage regions (METHOD.md step 9; thesis 3.10.1): 8-connected components of damage_k with
+//! area, centroid and bounding box. Shared by both engines: the GPU engine labels the damage
+//! mask it reads back.
+//!
+//! Regions are numbered in raster order of their first pixel (top row first, then left), so
+//! two implementations list them identically.
+
+use serde::Serialize;
+
+use crate::frame::BitMask;
+
+/// One connected damage region. Coordinates are pixels; the bounding box is inclusive.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Region {
+    pub id: usize,
+    pub area: u64,
+    /// Mean x and y of the region's pixels.
+    pub centroid: [f64; 2],
+    /// `[x_min, y_min, x_max, y_max]`, inclusive.
+    pub bbox: [usize; 4],
+}
+
+/// 8-connected components of `mask`, in raster order of their first pixel.
+pub fn regions(mask: &BitMask) -> Vec<Region> {
+    let (w, h) = (mask.width, mask.height);
+    let mut label = vec![u32::MAX; w * h];
+    let mut out = Vec::new();
+    let mut stack = Vec::new();
+    for y0 in 0..h {
+        for x0 in 0..w {
+            if !mask.get(x0, y0) || label[y0 * w + x0] != u32::MAX {
+                continue;
+            }
+            let id = out.len();
+            let (mut area, mut sx, mut sy) = (0u64, 0u64, 0u64);
+            let mut bbox = [x0, y0, x0, y0];
+            label[y0 * w + x0] = id as u32;
+            stack.push((x0, y0));
+            while let Some((x, y)) = stack.pop() {
+                area += 1;
+                sx += x as u64;
+                sy += y as u64;
+                bbox = [bbox[0].min(x), bbox[1].min(y), bbox[2].max(x), bbox[3].max(y)];
+                for ny in y.saturating_sub(1)..=(y + 1).min(h - 1) {
+                    for nx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
+                        if mask.get(nx, ny) && label[ny * w + nx] == u32::MAX {
+                            label[ny * w + nx] = id as u32;
+                            stack.push((nx, ny));
+                        }
+                    }
+                }
+            }
+            out.push(Region {
+                id,
+                area,
+                centroid: [sx as f64 / area as f64, sy as f64 / area as f64],
+                bbox,
+            });
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn diagonal_pixels_join_and_order_is_raster() {
+        // Two regions: a diagonal pair (8-connected) at the top left, a 2x2 block lower right.
+        let m = BitMask::from_fn(6, 5, |x, y| {
+            (x, y) == (0, 0) || (x, y) == (1, 1) || ((3..5).contains(&x) && (3..5).contains(&y))
+        });
+        let r = regions(&m);
+        assert_eq!(r.len(), 2);
+        assert_eq!((r[0].area, r[0].bbox), (2, [0, 0, 1, 1]));
+        assert_eq!(r[0].centroid, [0.5, 0.5]);
+        assert_eq!((r[1].area, r[1].bbox), (4, [3, 3, 4, 4]));
+        assert_eq!(r[1].centroid, [3.5, 3.5]);
+    }
+
+    #[test]
+    fn u_shape_is_one_region() {
+        // The scan meets the two arms first; the flood joins them through the bottom.
+        let m = BitMask::from_fn(5, 3, |x, y| x == 0 || x == 4 || y == 2);
+        let r = regions(&m);
+        assert_eq!(r.len(), 1);
+        assert_eq!(r[0].area, 9);
+    }
+
+    #[test]
+    fn empty_mask_has_no_regions() {
+        assert!(regions(&BitMask::new(7, 3)).is_empty());
+    }
+}
