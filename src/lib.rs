@@ -17,14 +17,19 @@
 //!
 //! [`pipeline::Pipeline`] runs either engine over a frame stream: [`cpu::CpuBackend`], the
 //! integer reference, or the GPU engine in [`gpu`], which must equal it bit for bit.
+//!
+//! [`synth`] renders synthetic clips with known tears and [`eval`] scores damage masks against
+//! their ground truth.
 
 pub mod config;
 pub mod cpu;
 pub mod error;
+pub mod eval;
 pub mod frame;
 pub mod indicators;
 pub mod pipeline;
 pub mod regions;
+pub mod synth;
 
 pub use config::Config;
 pub use error::{Error, Result};

@@ -20,15 +20,25 @@ pub struct Region {
     pub bbox: [usize; 4],
 }
 
+/// Label of pixels outside every region in [`labelled_regions`].
+pub const UNLABELLED: u32 = u32::MAX;
+
 /// 8-connected components of `mask`, in raster order of their first pixel.
 pub fn regions(mask: &BitMask) -> Vec<Region> {
+    labelled_regions(mask).1
+}
+
+/// [`regions`] plus a row-major label image: `labels[y * width + x]` is the region id of a set
+/// pixel, [`UNLABELLED`] elsewhere. Scoring ([`crate::eval`]) needs to know which pixel belongs
+/// to which region.
+pub fn labelled_regions(mask: &BitMask) -> (Vec<u32>, Vec<Region>) {
     let (w, h) = (mask.width, mask.height);
-    let mut label = vec![u32::MAX; w * h];
+    let mut label = vec![UNLABELLED; w * h];
     let mut out = Vec::new();
     let mut stack = Vec::new();
     for y0 in 0..h {
         for x0 in 0..w {
-            if !mask.get(x0, y0) || label[y0 * w + x0] != u32::MAX {
+            if !mask.get(x0, y0) || label[y0 * w + x0] != UNLABELLED {
                 continue;
             }
             let id = out.len();
@@ -43,7 +53,7 @@ pub fn regions(mask: &BitMask) -> Vec<Region> {
                 bbox = [bbox[0].min(x), bbox[1].min(y), bbox[2].max(x), bbox[3].max(y)];
                 for ny in y.saturating_sub(1)..=(y + 1).min(h - 1) {
                     for nx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
-                        if mask.get(nx, ny) && label[ny * w + nx] == u32::MAX {
+                        if mask.get(nx, ny) && label[ny * w + nx] == UNLABELLED {
                             label[ny * w + nx] = id as u32;
                             stack.push((nx, ny));
                         }
@@ -58,7 +68,7 @@ pub fn regions(mask: &BitMask) -> Vec<Region> {
             });
         }
     }
-    out
+    (label, out)
 }
 
 #[cfg(test)]

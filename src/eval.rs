@@ -1,0 +1,304 @@
+//! Scoring damage masks against ground truth (e.g. from [`crate::synth`]).
+//!
+//! Three views of one result, because they answer different questions:
+//!
+//! * **pixel IoU**, Σ|GT ∩ P| / Σ|GT ∪ P| over all evaluated frames: how well the outline fits;
+//! * **tear recall**: of the ground-truth 8-connected components (one per tear and frame), the
+//!   share covered at least [`MIN_COVERAGE_PERCENT`] % by predicted pixels: would an operator
+//!   have been shown the tear? (Detected damage is the part of a hole that holds the disc, so
+//!   it is usually smaller than the hole; a low bar is the fair one.)
+//! * **region precision**: of the predicted 8-connected regions (what [`crate::regions`]
+//!   reports), the share touching any ground-truth pixel; the others are **false regions**,
+//!   also given per 100 frames (fish, segmentation gaps).
+//!
+//! A ratio whose denominator is 0 (no union, no tear, no predicted region) is undefined and
+//! reported as `None` (`null` in JSON, `n/a` in text); the raw counts are always there.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::frame::BitMask;
+use crate::regions::{labelled_regions, UNLABELLED};
+
+/// A ground-truth component counts as found when at least this share of it is predicted.
+pub const MIN_COVERAGE_PERCENT: u64 = 20;
+
+/// Accumulates per-frame comparisons; [`Evaluator::report`] summarises them.
+#[derive(Clone, Debug, Default)]
+pub struct Evaluator {
+    frames: u64,
+    missing: u64,
+    intersection: u64,
+    union: u64,
+    gt_pixels: u64,
+    pred_pixels: u64,
+    gt_components: u64,
+    recalled: u64,
+    pred_regions: u64,
+    true_regions: u64,
+}
+
+/// The scores and the counts behind them.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EvalReport {
+    /// Frames compared.
+    pub frames: u64,
+    /// Ground-truth frames without a prediction (not compared; e.g. skipped duplicates).
+    pub missing_frames: u64,
+    /// Frames ignored at the start (background warm-up); set by [`evaluate_dirs`].
+    pub warmup_frames: u64,
+    /// Prediction files without a ground-truth file (ignored); set by [`evaluate_dirs`].
+    pub unmatched_predictions: u64,
+    pub pixel_iou: Option<f64>,
+    pub tear_recall: Option<f64>,
+    pub region_precision: Option<f64>,
+    pub false_regions_per_100_frames: Option<f64>,
+    pub intersection_pixels: u64,
+    pub union_pixels: u64,
+    pub gt_pixels: u64,
+    pub predicted_pixels: u64,
+    pub gt_components: u64,
+    pub recalled_components: u64,
+    pub predicted_regions: u64,
+    pub true_regions: u64,
+    pub false_regions: u64,
+}
+
+fn ratio(num: u64, den: u64) -> Option<f64> {
+    (den > 0).then(|| num as f64 / den as f64)
+}
+
+impl Evaluator {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Compares one frame's prediction with its ground truth; the sizes must agree.
+    pub fn add(&mut self, gt: &BitMask, pred: &BitMask) -> Result<()> {
+        if (gt.width, gt.height) != (pred.width, pred.height) {
+            return Err(Error::Input(format!(
+                "ground truth is {}x{} but the prediction is {}x{}",
+                gt.width, gt.height, pred.width, pred.height
+            )));
+        }
+        let (gt_labels, gt_regions) = labelled_regions(gt);
+        let (pred_labels, pred_regions) = labelled_regions(pred);
+        let mut covered = vec![0u64; gt_regions.len()];
+        let mut touched = vec![false; pred_regions.len()];
+        for y in 0..gt.height {
+            for wx in 0..gt.stride {
+                let i = y * gt.stride + wx;
+                let (g, p) = (gt.words[i], pred.words[i]);
+                self.intersection += (g & p).count_ones() as u64;
+                self.union += (g | p).count_ones() as u64;
+                let mut both = g & p;
+                while both != 0 {
+                    let px = y * gt.width + wx * 32 + both.trailing_zeros() as usize;
+                    both &= both - 1;
+                    debug_assert!(gt_labels[px] != UNLABELLED && pred_labels[px] != UNLABELLED);
+                    covered[gt_labels[px] as usize] += 1;
+                    touched[pred_labels[px] as usize] = true;
+                }
+            }
+        }
+        self.frames += 1;
+        self.gt_pixels += gt.count();
+        self.pred_pixels += pred.count();
+        self.gt_components += gt_regions.len() as u64;
+        self.recalled += gt_regions
+            .iter()
+            .zip(&covered)
+            .filter(|(r, &c)| 100 * c >= MIN_COVERAGE_PERCENT * r.area)
+            .count() as u64;
+        self.pred_regions += pred_regions.len() as u64;
+        self.true_regions += touched.iter().filter(|&&t| t).count() as u64;
+        Ok(())
+    }
+
+    /// Records a ground-truth frame that has no prediction.
+    pub fn add_missing(&mut self) {
+        self.missing += 1;
+    }
+
+    pub fn report(&self) -> EvalReport {
+        let false_regions = self.pred_regions - self.true_regions;
+        EvalReport {
+            frames: self.frames,
+            missing_frames: self.missing,
+            warmup_frames: 0,
+            unmatched_predictions: 0,
+            pixel_iou: ratio(self.intersection, self.union),
+            tear_recall: ratio(self.recalled, self.gt_components),
+            region_precision: ratio(self.true_regions, self.pred_regions),
+            false_regions_per_100_frames: ratio(100 * false_regions, self.frames),
+            intersection_pixels: self.intersection,
+            union_pixels: self.union,
+            gt_pixels: self.gt_pixels,
+            predicted_pixels: self.pred_pixels,
+            gt_components: self.gt_components,
+            recalled_components: self.recalled,
+            predicted_regions: self.pred_regions,
+            true_regions: self.true_regions,
+            false_regions,
+        }
+    }
+}
+
+impl EvalReport {
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("report serialises")
+    }
+}
+
+impl fmt::Display for EvalReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let r = |v: Option<f64>| v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.3}"));
+        writeln!(
+            f,
+            "frames evaluated   {} (warm-up skipped {}, without prediction {}, predictions without ground truth {})",
+            self.frames, self.warmup_frames, self.missing_frames, self.unmatched_predictions
+        )?;
+        writeln!(
+            f,
+            "pixel IoU          {} ({} / {} px; ground truth {} px, predicted {} px)",
+            r(self.pixel_iou),
+            self.intersection_pixels,
+            self.union_pixels,
+            self.gt_pixels,
+            self.predicted_pixels
+        )?;
+        writeln!(
+            f,
+            "tear recall        {} ({} of {} ground-truth components ≥ {MIN_COVERAGE_PERCENT} % covered)",
+            r(self.tear_recall),
+            self.recalled_components,
+            self.gt_components
+        )?;
+        writeln!(
+            f,
+            "region precision   {} ({} of {} predicted regions touch ground truth)",
+            r(self.region_precision),
+            self.true_regions,
+            self.predicted_regions
+        )?;
+        write!(
+            f,
+            "false regions      {} ({} per 100 frames)",
+            self.false_regions,
+            self.false_regions_per_100_frames
+                .map_or_else(|| "n/a".to_string(), |v| format!("{v:.2}"))
+        )
+    }
+}
+
+/// The frame number of a file named `<digits>.png` (e.g. `000042.png` → 42).
+pub(crate) fn frame_number(path: &Path) -> Option<u64> {
+    let name = path.file_name()?.to_str()?;
+    let digits = name.strip_suffix(".png")?;
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse().ok()
+}
+
+/// The numbered PNGs of a folder, by frame number.
+fn numbered_pngs(dir: &Path, what: &str) -> Result<BTreeMap<u64, PathBuf>> {
+    if !dir.is_dir() {
+        return Err(Error::Input(format!(
+            "{what} folder {} does not exist",
+            dir.display()
+        )));
+    }
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| Error::io(format!("reading {}", dir.display()), e))?;
+    let mut out = BTreeMap::new();
+    for entry in entries {
+        let path = entry
+            .map_err(|e| Error::io(format!("reading {}", dir.display()), e))?
+            .path();
+        if let Some(n) = frame_number(&path) {
+            out.insert(n, path);
+        }
+    }
+    Ok(out)
+}
+
+/// Reads an 8-bit mask PNG: any non-zero sample is set.
+fn read_mask(path: &Path) -> Result<BitMask> {
+    let img = image::open(path).map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let data: Vec<u8> = match img {
+        image::DynamicImage::ImageLuma8(b) => b.into_raw(),
+        other => other
+            .to_rgb8()
+            .chunks_exact(3)
+            .map(|p| p[0] | p[1] | p[2])
+            .collect(),
+    };
+    Ok(BitMask::from_luma(w, h, &data))
+}
+
+/// Scores the masks in `pred` against those in `gt`, both folders of `NNNNNN.png` (8-bit,
+/// non-zero = set) matched by frame number; other files are ignored.
+///
+/// * Frames numbered below `skip` are ignored (background warm-up).
+/// * A ground-truth frame without a prediction is not compared but counted in
+///   [`EvalReport::missing_frames`]: the pipeline writes no mask for a frame it skips as a
+///   duplicate, and a duplicate's ground truth repeats the frame before it, so leaving it out
+///   loses nothing; a large count points at a broken or mismatched run instead.
+/// * Predictions without ground truth are counted in [`EvalReport::unmatched_predictions`].
+///
+/// Errors: a missing folder, no ground-truth frame at or after `skip`, no prediction for any of
+/// them, an unreadable file, or a prediction whose size differs from its ground truth.
+pub fn evaluate_dirs(gt: &Path, pred: &Path, skip: usize) -> Result<EvalReport> {
+    let gt_files = numbered_pngs(gt, "ground-truth")?;
+    let pred_files = numbered_pngs(pred, "prediction")?;
+    if gt_files.is_empty() {
+        return Err(Error::Input(format!(
+            "no NNNNNN.png masks in {}",
+            gt.display()
+        )));
+    }
+    let skip = skip as u64;
+    let mut eval = Evaluator::new();
+    let mut warmup = 0;
+    for (&n, gt_path) in &gt_files {
+        if n < skip {
+            warmup += 1;
+            continue;
+        }
+        let Some(pred_path) = pred_files.get(&n) else {
+            eval.add_missing();
+            continue;
+        };
+        let (g, p) = (read_mask(gt_path)?, read_mask(pred_path)?);
+        eval.add(&g, &p)
+            .map_err(|e| Error::Input(format!("frame {}: {e}", pred_path.display())))?;
+    }
+    let mut report = eval.report();
+    report.warmup_frames = warmup;
+    report.unmatched_predictions = pred_files
+        .keys()
+        .filter(|n| !gt_files.contains_key(n))
+        .count() as u64;
+    if report.frames == 0 {
+        return Err(Error::Input(if report.missing_frames == 0 {
+            format!(
+                "all {} ground-truth frames in {} are below skip = {skip}",
+                gt_files.len(),
+                gt.display()
+            )
+        } else {
+            format!(
+                "none of the {} ground-truth frames from {skip} on has a prediction in {}",
+                report.missing_frames,
+                pred.display()
+            )
+        }));
+    }
+    Ok(report)
+}
