@@ -302,3 +302,169 @@ pub fn evaluate_dirs(gt: &Path, pred: &Path, skip: usize) -> Result<EvalReport> 
     }
     Ok(report)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A w×h mask with the given inclusive rectangles set.
+    fn rects(w: usize, h: usize, rs: &[[usize; 4]]) -> BitMask {
+        BitMask::from_fn(w, h, |x, y| {
+            rs.iter()
+                .any(|r| (r[0]..=r[2]).contains(&x) && (r[1]..=r[3]).contains(&y))
+        })
+    }
+
+    fn score(pairs: &[(BitMask, BitMask)]) -> EvalReport {
+        let mut e = Evaluator::new();
+        for (g, p) in pairs {
+            e.add(g, p).unwrap();
+        }
+        e.report()
+    }
+
+    #[test]
+    fn perfect_prediction_scores_one() {
+        let gt = rects(70, 40, &[[2, 3, 20, 30], [40, 5, 65, 12]]);
+        let r = score(&[(gt.clone(), gt.clone()), (gt.clone(), gt)]);
+        assert_eq!(
+            (r.pixel_iou, r.tear_recall, r.region_precision),
+            (Some(1.0), Some(1.0), Some(1.0))
+        );
+        assert_eq!(
+            (r.gt_components, r.recalled_components, r.false_regions),
+            (4, 4, 0)
+        );
+        assert_eq!(r.false_regions_per_100_frames, Some(0.0));
+    }
+
+    #[test]
+    fn empty_prediction_recalls_nothing() {
+        let gt = rects(40, 30, &[[5, 5, 20, 20]]);
+        let r = score(&[(gt, BitMask::new(40, 30))]);
+        assert_eq!(
+            (r.pixel_iou, r.tear_recall, r.region_precision),
+            (Some(0.0), Some(0.0), None)
+        );
+        assert_eq!((r.gt_components, r.predicted_regions), (1, 0));
+    }
+
+    #[test]
+    fn a_blob_away_from_the_truth_is_one_false_region() {
+        let gt = rects(64, 40, &[[2, 2, 11, 11]]);
+        let pred = rects(64, 40, &[[2, 2, 11, 11], [40, 20, 45, 30]]);
+        let r = score(&[(gt.clone(), pred), (gt.clone(), gt)]);
+        assert_eq!(
+            (r.predicted_regions, r.true_regions, r.false_regions),
+            (3, 2, 1)
+        );
+        assert_eq!(r.region_precision, Some(2.0 / 3.0));
+        assert_eq!(r.false_regions_per_100_frames, Some(50.0));
+        assert_eq!(r.tear_recall, Some(1.0));
+        assert_eq!(r.pixel_iou, Some(200.0 / 266.0));
+    }
+
+    #[test]
+    fn recall_needs_twenty_percent_coverage() {
+        // A 10×10 component; the prediction covers 19 or 20 of its pixels (and 5 outside,
+        // in the same predicted region, so precision stays 1).
+        let gt = rects(40, 20, &[[5, 5, 14, 14]]);
+        let cover = |n: usize| {
+            BitMask::from_fn(40, 20, |x, y| {
+                let inside = (5..15).contains(&x) && (5..15).contains(&y);
+                inside && (y - 5) * 10 + (x - 5) < n || x == 15 && (5..10).contains(&y)
+            })
+        };
+        let low = score(&[(gt.clone(), cover(19))]);
+        assert_eq!(
+            (low.recalled_components, low.region_precision),
+            (0, Some(1.0))
+        );
+        let enough = score(&[(gt, cover(20))]);
+        assert_eq!(
+            (enough.recalled_components, enough.tear_recall),
+            (1, Some(1.0))
+        );
+    }
+
+    #[test]
+    fn nothing_to_find_and_nothing_found_is_undefined_not_perfect() {
+        let r = score(&[(BitMask::new(8, 8), BitMask::new(8, 8))]);
+        assert_eq!(
+            (r.pixel_iou, r.tear_recall, r.region_precision),
+            (None, None, None)
+        );
+        assert_eq!(r.false_regions_per_100_frames, Some(0.0));
+        assert!(r.to_string().contains("n/a"));
+        let json: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
+        assert!(json["pixel_iou"].is_null() && json["frames"] == 1);
+    }
+
+    #[test]
+    fn size_mismatch_is_an_error() {
+        assert!(Evaluator::new()
+            .add(&BitMask::new(8, 8), &BitMask::new(9, 8))
+            .is_err());
+    }
+
+    fn write_masks(dir: &Path, masks: &[(u64, BitMask)]) {
+        std::fs::create_dir_all(dir).unwrap();
+        for (n, m) in masks {
+            image::save_buffer(
+                dir.join(format!("{n:06}.png")),
+                &m.to_luma(),
+                m.width as u32,
+                m.height as u32,
+                image::ExtendedColorType::L8,
+            )
+            .unwrap();
+        }
+    }
+
+    #[test]
+    fn folders_are_matched_by_frame_number() {
+        let root = std::env::temp_dir().join(format!("nettear-eval-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let (gt, pred) = (root.join("gt"), root.join("pred"));
+        let blob = rects(32, 16, &[[4, 4, 12, 12]]);
+        let empty = BitMask::new(32, 16);
+        // Frame 0 is warm-up; frame 2 has no prediction; frame 7 has no ground truth.
+        write_masks(
+            &gt,
+            &[
+                (0, blob.clone()),
+                (1, blob.clone()),
+                (2, blob.clone()),
+                (3, blob.clone()),
+            ],
+        );
+        write_masks(
+            &pred,
+            &[(0, empty.clone()), (1, blob.clone()), (3, empty), (7, blob)],
+        );
+        std::fs::write(gt.join("notes.txt"), "ignored").unwrap();
+        let r = evaluate_dirs(&gt, &pred, 1).unwrap();
+        assert_eq!(
+            (
+                r.frames,
+                r.warmup_frames,
+                r.missing_frames,
+                r.unmatched_predictions
+            ),
+            (2, 1, 1, 1)
+        );
+        assert_eq!((r.gt_components, r.recalled_components), (2, 1));
+
+        let err = |g: &Path, p: &Path, skip| evaluate_dirs(g, p, skip).unwrap_err().to_string();
+        assert!(err(&root.join("nope"), &pred, 0).contains("does not exist"));
+        assert!(err(&gt, &root.join("nope"), 0).contains("does not exist"));
+        assert!(err(&gt, &pred, 10).contains("below skip"));
+        let blank = root.join("blank");
+        std::fs::create_dir_all(&blank).unwrap();
+        assert!(err(&blank, &pred, 0).contains("no NNNNNN.png"));
+        assert!(err(&gt, &blank, 0).contains("has a prediction"));
+        write_masks(&root.join("small"), &[(1, BitMask::new(16, 16))]);
+        assert!(err(&gt, &root.join("small"), 0).contains("32x16"));
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+}

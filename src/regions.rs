@@ -99,6 +99,18 @@ mod tests {
     }
 
     #[test]
+    fn labels_name_each_pixels_region() {
+        let m = BitMask::from_fn(6, 5, |x, y| (x, y) == (5, 0) || (x < 2 && y > 2));
+        let (labels, r) = labelled_regions(&m);
+        assert_eq!(r.len(), 2);
+        assert_eq!(labels[5], 0);
+        assert_eq!(labels[3 * 6], 1);
+        assert_eq!(labels[4 * 6 + 1], 1);
+        assert_eq!(labels[0], UNLABELLED);
+        assert_eq!(labels.iter().filter(|&&l| l != UNLABELLED).count() as u64, m.count());
+    }
+
+    #[test]
     fn empty_mask_has_no_regions() {
         assert!(regions(&BitMask::new(7, 3)).is_empty());
     }
