@@ -125,7 +125,7 @@ pub struct FrameErrorConfig {
 
 /// The whole method's configuration. `Config::default()` is METHOD.md.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields)]
 pub struct Config {
     pub gauss: GaussConfig,
     pub lspd: LspdConfig,
@@ -189,20 +189,6 @@ impl Default for Config {
     }
 }
 
-// Sub-tables default to METHOD.md too, so a config file may name only what it changes.
-macro_rules! default_from_config {
-    ($($ty:ty => $field:ident),*) => {$(
-        impl Default for $ty {
-            fn default() -> Self {
-                Config::default().$field
-            }
-        }
-    )*};
-}
-default_from_config!(GaussConfig => gauss, LspdConfig => lspd,
-    SingleDifferenceConfig => single_difference, TmcsuConfig => tmcsu, DamageConfig => damage,
-    IndicatorConfig => indicators, FrameErrorConfig => frame_error);
-
 /// A configuration problem, naming the field.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -230,14 +216,14 @@ fn invalid(field: &str, value: impl std::fmt::Display, reason: &str) -> ConfigEr
 }
 
 impl Config {
-    /// Parses TOML (unknown keys are errors, missing keys take defaults) and validates.
+    /// Parses TOML over the defaults (missing keys keep their defaults, unknown keys and
+    /// values that are not non-negative integers are errors naming the key) and validates.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
-        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        let table: toml::Table = toml::from_str(text).map_err(|e| ConfigError::Parse {
             origin: origin.to_string(),
             message: e.to_string(),
         })?;
-        cfg.validate()?;
-        Ok(cfg)
+        Config::default().merged(table)
     }
 
     /// Reads and validates a TOML config file.
@@ -249,49 +235,48 @@ impl Config {
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
-    /// Applies `key=value` overrides (dotted keys as in the TOML file, value as a TOML literal,
-    /// e.g. `damage.radius=10`, `tmcsu.thresholds.r.lower=25`), then validates.
+    /// Applies `key=value` overrides (dotted keys as in the TOML file, e.g. `damage.radius=10`,
+    /// `tmcsu.thresholds.r.lower=25`), then validates.
     pub fn with_overrides<S: AsRef<str>>(&self, sets: &[S]) -> Result<Self, ConfigError> {
-        let mut tree = toml::Value::try_from(self).expect("config serialises");
+        let mut table = toml::Table::new();
         for set in sets {
             let set = set.as_ref();
             let (key, value) = set.split_once('=').ok_or_else(|| ConfigError::Parse {
                 origin: format!("--set {set}"),
                 message: "expected key=value".into(),
             })?;
-            let key = key.trim();
-            let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {}", value.trim()))
-                .map_err(|e| ConfigError::Parse {
-                    origin: format!("--set {set}"),
-                    message: format!("value is not a TOML literal: {e}"),
-                })?
-                .remove("v")
-                .expect("parsed key");
-            let mut node = &mut tree;
-            let parts: Vec<&str> = key.split('.').collect();
-            for (i, part) in parts.iter().enumerate() {
-                let table = node.as_table_mut().ok_or_else(|| ConfigError::Parse {
-                    origin: format!("--set {set}"),
-                    message: format!("{} is not a table", parts[..i].join(".")),
-                })?;
-                let Some(child) = table.get_mut(*part) else {
-                    return Err(ConfigError::Parse {
-                        origin: format!("--set {set}"),
-                        message: format!("unknown key {key} (see `nettear params`)"),
-                    });
-                };
-                node = child;
+            let value = value.trim().parse::<i64>().map_err(|_| {
+                invalid(key.trim(), value.trim(), "expected a non-negative integer")
+            })?;
+            let mut node = &mut table;
+            let parts: Vec<&str> = key.trim().split('.').collect();
+            for part in &parts[..parts.len() - 1] {
+                node = node
+                    .entry(part.to_string())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                    .as_table_mut()
+                    .ok_or_else(|| invalid(key.trim(), value, "conflicting --set keys"))?;
             }
-            if node.is_table() {
-                return Err(ConfigError::Parse {
-                    origin: format!("--set {set}"),
-                    message: format!("{key} is a table; set one of its fields"),
-                });
-            }
-            *node = value;
+            node.insert(
+                parts[parts.len() - 1].to_string(),
+                toml::Value::Integer(value),
+            );
         }
-        let text = toml::to_string(&tree).expect("config tree serialises");
-        Self::from_toml_str(&text, "--set overrides")
+        self.merged(table)
+    }
+
+    /// `self` with the values of `table` laid over it, validated.
+    fn merged(&self, table: toml::Table) -> Result<Self, ConfigError> {
+        let mut tree = toml::Value::try_from(self).expect("config serialises");
+        merge(&mut tree, table, "")?;
+        let cfg: Config = tree
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError::Parse {
+                origin: "config".into(),
+                message: e.to_string(),
+            })?;
+        cfg.validate()?;
+        Ok(cfg)
     }
 
     /// Checks every field; the error names the first offending one.
@@ -306,7 +291,10 @@ impl Config {
         }
         let planes = [
             ("lspd.thresholds", &self.lspd.thresholds),
-            ("single_difference.thresholds", &self.single_difference.thresholds),
+            (
+                "single_difference.thresholds",
+                &self.single_difference.thresholds,
+            ),
             ("tmcsu.thresholds", &self.tmcsu.thresholds),
         ];
         for (name, t) in planes {
@@ -431,6 +419,29 @@ impl Config {
     }
 }
 
+/// Lays `over` onto `base`, key by key; every leaf of the config is a non-negative integer.
+fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), ConfigError> {
+    for (key, value) in over {
+        let path = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        let Some(slot) = base.as_table_mut().and_then(|t| t.get_mut(&key)) else {
+            return Err(invalid(&path, value, "unknown key (see `nettear params`)"));
+        };
+        match (slot.is_table(), value) {
+            (true, toml::Value::Table(t)) => merge(slot, t, &path)?,
+            (true, v) => return Err(invalid(&path, v, "is a table; set one of its fields")),
+            (false, toml::Value::Integer(i)) if (0..=u32::MAX as i64).contains(&i) => {
+                *slot = toml::Value::Integer(i)
+            }
+            (false, v) => return Err(invalid(&path, v, "expected a non-negative integer")),
+        }
+    }
+    Ok(())
+}
+
 fn section_doc(section: &str) -> Option<&'static str> {
     Some(match section {
         "gauss" => "Step 2, noise reduction: pinned 3x3 integer Gaussian (sigma 3), weights sum to 1024.",
@@ -515,7 +526,7 @@ mod tests {
             .with_overrides(&["damage.radiu=3"])
             .unwrap_err()
             .to_string();
-        assert!(err.contains("unknown key damage.radiu"), "{err}");
+        assert!(err.contains("damage.radiu = 3: unknown key"), "{err}");
     }
 
     #[test]
@@ -528,10 +539,16 @@ mod tests {
             ("tmcsu.smoothing_window=30", "tmcsu.smoothing_window"),
             ("damage.radius=-1", "damage.radius"),
             ("gauss.centre=121", "gauss"),
-            ("tmcsu.overshoot_limit_percent=101", "tmcsu.overshoot_limit_percent"),
+            (
+                "tmcsu.overshoot_limit_percent=101",
+                "tmcsu.overshoot_limit_percent",
+            ),
         ];
         for (set, field) in cases {
-            let err = Config::default().with_overrides(&[set]).unwrap_err().to_string();
+            let err = Config::default()
+                .with_overrides(&[set])
+                .unwrap_err()
+                .to_string();
             assert!(err.contains(field), "{set}: {err}");
         }
     }
@@ -541,6 +558,14 @@ mod tests {
         let err = Config::from_toml_str("[damage]\nradios = 3\n", "f.toml")
             .unwrap_err()
             .to_string();
-        assert!(err.contains("radios"), "{err}");
+        assert!(err.contains("damage.radios"), "{err}");
+        let err = Config::from_toml_str("[damage]\nradius = -2\n", "f.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("damage.radius = -2"), "{err}");
+        let err = Config::from_toml_str("damage = 3\n", "f.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("damage = 3: is a table"), "{err}");
     }
 }

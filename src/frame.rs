@@ -24,7 +24,11 @@ impl RgbFrame {
     /// Wraps interleaved RGB bytes; panics if the length does not match (a programming error).
     pub fn new(width: usize, height: usize, data: Vec<u8>) -> Self {
         assert_eq!(data.len(), 3 * width * height, "RGB frame length");
-        Self { width, height, data }
+        Self {
+            width,
+            height,
+            data,
+        }
     }
 
     pub fn pixel(&self, x: usize, y: usize) -> [u8; 3] {

@@ -91,7 +91,7 @@ impl IndicatorState {
     /// Folds one accepted frame's counts into the running means.
     pub fn push(&mut self, counts: &Counts, pixels: u64) -> Indicators {
         let q = self.q;
-        let mut one = |m: &mut RunningMean, count: u64| {
+        let one = |m: &mut RunningMean, count: u64| {
             let p = percent(count, pixels);
             Indicator {
                 percent: p,

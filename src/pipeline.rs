@@ -79,7 +79,9 @@ pub struct Accepted {
 pub enum BackendFrame {
     /// A duplicate (step 11): no state changed. `motion` = set pixels of SD against the last
     /// accepted frame.
-    Skipped { motion: u64 },
+    Skipped {
+        motion: u64,
+    },
     Accepted(Box<Accepted>),
 }
 

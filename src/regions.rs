@@ -40,7 +40,12 @@ pub fn regions(mask: &BitMask) -> Vec<Region> {
                 area += 1;
                 sx += x as u64;
                 sy += y as u64;
-                bbox = [bbox[0].min(x), bbox[1].min(y), bbox[2].max(x), bbox[3].max(y)];
+                bbox = [
+                    bbox[0].min(x),
+                    bbox[1].min(y),
+                    bbox[2].max(x),
+                    bbox[3].max(y),
+                ];
                 for ny in y.saturating_sub(1)..=(y + 1).min(h - 1) {
                     for nx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
                         if mask.get(nx, ny) && label[ny * w + nx] == u32::MAX {

@@ -1,0 +1,75 @@
+//! Overshoot exclusion and the foreground (METHOD.md steps 6–7; thesis 3.9, 3.9.3, 4.9,
+//! Fig. 3.15, 3.17): drop T_c from the OR when more than L % of its pixels are set
+//! (count·100 > L·W·H); FG^T_k = OR of the remaining T_c; FG_k = LSPD_k ∪ SD_k ∪ FG^T_k.
+
+use crate::frame::{BitMask, PLANES};
+
+/// Whether overshoot exclusion drops a plane with `count` set pixels out of `pixels`.
+#[inline]
+pub fn overshoots(count: u64, pixels: u64, limit_percent: u32) -> bool {
+    count * 100 > limit_percent as u64 * pixels
+}
+
+/// FG_k, FG^T_k and which planes were dropped.
+pub fn foreground(
+    lspd: &BitMask,
+    single_difference: &BitMask,
+    temporal: &[BitMask],
+    limit_percent: u32,
+) -> (BitMask, BitMask, [bool; PLANES]) {
+    let pixels = (lspd.width * lspd.height) as u64;
+    let mut dropped = [false; PLANES];
+    let mut temporal_fg = BitMask::new(lspd.width, lspd.height);
+    for (c, t) in temporal.iter().enumerate() {
+        dropped[c] = overshoots(t.count(), pixels, limit_percent);
+        if !dropped[c] {
+            temporal_fg.or_assign(t);
+        }
+    }
+    let mut fg = temporal_fg.clone();
+    fg.or_assign(lspd);
+    fg.or_assign(single_difference);
+    (fg, temporal_fg, dropped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn drops_exactly_the_planes_over_the_limit() {
+        // 10×10 = 100 pixels, L = 70: 70 set stays, 71 set is dropped.
+        let n = |count: usize| BitMask::from_fn(10, 10, |x, y| y * 10 + x < count);
+        let temporal = vec![n(70), n(71), n(0), n(100), n(5)];
+        let empty = BitMask::new(10, 10);
+        let (fg, fgt, dropped) = foreground(&empty, &empty, &temporal, 70);
+        assert_eq!(dropped, [false, true, false, true, false]);
+        assert_eq!(fgt, n(70));
+        assert_eq!(fg, n(70));
+    }
+
+    #[test]
+    fn foreground_is_the_union() {
+        let a = BitMask::from_fn(8, 2, |x, _| x == 0);
+        let b = BitMask::from_fn(8, 2, |x, _| x == 7);
+        let t = BitMask::from_fn(8, 2, |x, y| x == 3 && y == 1);
+        let empty = BitMask::new(8, 2);
+        let temporal = vec![
+            t.clone(),
+            empty.clone(),
+            empty.clone(),
+            empty.clone(),
+            empty,
+        ];
+        let (fg, _, dropped) = foreground(&a, &b, &temporal, 70);
+        assert_eq!(dropped, [false; 5]);
+        assert_eq!(fg.count(), 5);
+        assert!(fg.get(0, 1) && fg.get(7, 0) && fg.get(3, 1));
+    }
+
+    #[test]
+    fn limit_zero_drops_any_set_plane_and_hundred_none() {
+        assert!(overshoots(1, 100, 0) && !overshoots(0, 100, 0));
+        assert!(!overshoots(100, 100, 100));
+    }
+}
