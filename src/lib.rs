@@ -22,6 +22,7 @@ pub mod config;
 pub mod cpu;
 pub mod error;
 pub mod frame;
+pub mod gpu;
 pub mod indicators;
 pub mod pipeline;
 pub mod regions;

@@ -1,0 +1,37 @@
+// Shared by every stage (prepended by the stage registry, src/gpu/stages.rs).
+//
+// Layouts (METHOD.md "Data"; src/frame.rs): a u8 plane is row-major with rows of
+// s4 = ceil(W/4) words, pixel x in byte x % 4 of word x / 4; a binary mask has rows of
+// s32 = ceil(W/32) words, pixel x in bit x % 32 of word x / 32, padding bits 0.
+
+// Slots of the per-frame counts buffer (src/gpu/engine.rs mirrors these).
+const COUNT_SD: u32 = 0u;
+const COUNT_LSPD: u32 = 1u;
+const COUNT_FG: u32 = 2u;
+const COUNT_DAMAGE: u32 = 3u;
+const COUNT_FGT: u32 = 4u;
+const COUNT_ACCEPT: u32 = 5u;
+const COUNT_TEMPORAL: u32 = 8u;
+const COUNT_DROPPED: u32 = 13u;
+const COUNT_BZERO: u32 = 24u;
+
+// METHOD.md step 5: set if (T_L > 0 and f <= -T_L) or (T_U > 0 and f >= T_U).
+fn ddt(f: i32, lower: u32, upper: u32) -> bool {
+    return (lower > 0u && f <= -i32(lower)) || (upper > 0u && f >= i32(upper));
+}
+
+fn byte_of(word: u32, i: u32) -> u32 {
+    return (word >> (8u * i)) & 0xffu;
+}
+
+// Valid-bit mask of mask word wx in a row of `width` pixels.
+fn valid_bits(wx: u32, width: u32) -> u32 {
+    let first = wx * 32u;
+    if (first + 32u <= width) {
+        return 0xffffffffu;
+    }
+    if (first >= width) {
+        return 0u;
+    }
+    return (1u << (width - first)) - 1u;
+}

@@ -1,0 +1,52 @@
+// Overshoot exclusion and the foreground (METHOD.md steps 6–7; mirrors
+// src/cpu/foreground.rs): T_c is dropped when count·100 > L·W·H; FG^T_k = OR of the rest,
+// FG_k = LSPD_k ∪ SD_k ∪ FG^T_k. One invocation per mask word; the first also records which
+// planes were dropped.
+
+struct Params {
+    width: u32,
+    height: u32,
+    s4: u32,
+    s32: u32,
+    pixels: u32,
+    limit: u32,
+    mask_words: u32,
+    lspd_offset: u32,
+    sd_offset: u32,
+    temporal_offset: u32,
+    fg_offset: u32,
+    fgt_offset: u32,
+}
+
+@group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(1) var<storage, read_write> masks: array<u32>;
+@group(0) @binding(2) var<storage, read_write> counts: array<atomic<u32>>;
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let wx = id.x;
+    let y = id.y;
+    if (wx >= p.s32 || y >= p.height) {
+        return;
+    }
+    let at = y * p.s32 + wx;
+    var fgt = 0u;
+    for (var c = 0u; c < 5u; c++) {
+        let dropped = atomicLoad(&counts[COUNT_TEMPORAL + c]) * 100u > p.limit * p.pixels;
+        if (!dropped) {
+            fgt |= masks[p.temporal_offset + c * p.mask_words + at];
+        }
+        if (wx == 0u && y == 0u) {
+            atomicStore(&counts[COUNT_DROPPED + c], select(0u, 1u, dropped));
+        }
+    }
+    let fg = fgt | masks[p.lspd_offset + at] | masks[p.sd_offset + at];
+    masks[p.fgt_offset + at] = fgt;
+    masks[p.fg_offset + at] = fg;
+    if (fgt != 0u) {
+        atomicAdd(&counts[COUNT_FGT], countOneBits(fgt));
+    }
+    if (fg != 0u) {
+        atomicAdd(&counts[COUNT_FG], countOneBits(fg));
+    }
+}

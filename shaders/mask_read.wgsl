@@ -1,0 +1,69 @@
+// Reading binary masks from the `masks` arena with replicated borders, and the binary
+// median (METHOD.md steps 3 and 8). Prepended to stages that declare `masks`.
+
+fn mask_fetch(base: u32, s32: u32, y: u32, q: i32) -> u32 {
+    if (q < 0 || u32(q) >= s32) {
+        return 0u;
+    }
+    return masks[base + y * s32 + u32(q)];
+}
+
+fn mask_bit(base: u32, s32: u32, x: u32, y: u32) -> u32 {
+    return (masks[base + y * s32 + (x >> 5u)] >> (x & 31u)) & 1u;
+}
+
+// Bit i = mask at (clamp(32·wx + i + dx), clamp(y)): a horizontally shifted, replicated row.
+fn mask_shifted(base: u32, w: u32, h: u32, s32: u32, wx: u32, y: i32, dx: i32) -> u32 {
+    let yc = u32(clamp(y, 0, i32(h) - 1));
+    let x0 = i32(wx * 32u) + dx;
+    let q = x0 >> 5u;
+    let r = u32(x0 & 31);
+    var word = mask_fetch(base, s32, yc, q) >> r;
+    if (r != 0u) {
+        word |= mask_fetch(base, s32, yc, q + 1) << (32u - r);
+    }
+    if (x0 < 0) {
+        let low = (1u << u32(-x0)) - 1u;
+        word = (word & ~low) | select(0u, low, mask_bit(base, s32, 0u, yc) == 1u);
+    }
+    let last = i32(w) - 1;
+    if (x0 + 31 > last) {
+        let first = last - x0 + 1;
+        var high = 0xffffffffu;
+        if (first > 0) {
+            high = ~((1u << u32(first)) - 1u);
+        }
+        word = (word & ~high) | select(0u, high, mask_bit(base, s32, u32(last), yc) == 1u);
+    }
+    return word;
+}
+
+// Binary median of an odd size×size window (set when at least (size²+1)/2 are set), 32
+// pixels at once: a bit-sliced counter adds the shifted rows, then a bit-sliced compare.
+fn binary_median_word(base: u32, w: u32, h: u32, s32: u32, wx: u32, y: u32, size: u32) -> u32 {
+    var cnt = array<u32, 8>(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
+    let half = i32(size / 2u);
+    for (var dy = -half; dy <= half; dy++) {
+        for (var dx = -half; dx <= half; dx++) {
+            var carry = mask_shifted(base, w, h, s32, wx, i32(y) + dy, dx);
+            for (var j = 0u; j < 8u && carry != 0u; j++) {
+                let t = cnt[j] & carry;
+                cnt[j] ^= carry;
+                carry = t;
+            }
+        }
+    }
+    let need = (size * size + 1u) / 2u;
+    var ge = 0u;
+    var eq = 0xffffffffu;
+    for (var j = 7; j >= 0; j--) {
+        let c = cnt[j];
+        if (((need >> u32(j)) & 1u) == 0u) {
+            ge |= eq & c;
+            eq &= ~c;
+        } else {
+            eq &= c;
+        }
+    }
+    return (ge | eq) & valid_bits(wx, w);
+}

@@ -1,0 +1,904 @@
+//! The GPU engine: every METHOD.md stage as a compute pass, all model state on the device.
+//!
+//! Per frame only the RGB frame goes up (one `write_buffer`), one command buffer records
+//! every pass, and only the counts, the damage mask and what the caller asked for come back.
+//! The duplicate-frame decision (step 11) is made on the device: `frame_error` writes the
+//! indirect dispatch sizes of every later pass (zero for a skipped frame), so no state
+//! changes on a skipped frame and no CPU round trip sits between stages.
+//!
+//! Device buffers (u8 planes four pixels to a word, masks 32 pixels to a word):
+//! the RGB frame; the five raw planes; two sets of five filtered planes (I_k and I_{k−1},
+//! swapped on accepted frames); B and B̃ (five planes each); one ring buffer of n samples per
+//! plane; a mask arena (SD, LSPD, sharp masks, F_k, T_c, FG, FG^T, damage, temporaries); one
+//! u8 distance plane for the morphology passes; the counts; the indirect arguments.
+
+use std::sync::{Arc, Mutex};
+
+use wgpu::util::DeviceExt;
+
+use super::stages::{self, Stage};
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
+use crate::pipeline::{Accepted, Backend, BackendFrame, BackendInfo, Counts, StageImages, Want};
+
+// Slots of the counts buffer (shaders/common.wgsl mirrors these).
+const COUNT_SD: usize = 0;
+const COUNT_LSPD: usize = 1;
+const COUNT_FG: usize = 2;
+const COUNT_DAMAGE: usize = 3;
+const COUNT_FGT: usize = 4;
+const COUNT_ACCEPT: usize = 5;
+const COUNT_TEMPORAL: usize = 8;
+const COUNT_DROPPED: usize = 13;
+const COUNT_BZERO: usize = 24;
+const COUNT_WORDS: usize = 32;
+/// The per-frame part of the counts, cleared before each frame (B's zero counts persist).
+const COUNT_CLEARED_BYTES: u64 = (COUNT_BZERO * 4) as u64;
+const NO_COUNT: u32 = u32::MAX;
+/// Most indirect passes one frame records (frame_error's table size).
+const MAX_INDIRECT: usize = 64;
+
+/// Masks in the arena, in words from its start.
+#[derive(Clone, Copy, Debug)]
+struct MaskOffsets {
+    sd: u32,
+    lspd: u32,
+    sharp: u32,
+    blocking: u32,
+    temporal: u32,
+    fg: u32,
+    fgt: u32,
+    damage: u32,
+    tmp_a: u32,
+    tmp_b: u32,
+    tmp_m: u32,
+    tmp_sd: u32,
+    tmp_lspd: u32,
+    total: u32,
+}
+
+impl MaskOffsets {
+    fn new(mask_words: u32) -> Self {
+        let mut next = 0;
+        let mut take = |n: u32| {
+            let at = next;
+            next += n * mask_words;
+            at
+        };
+        let mut o = MaskOffsets {
+            sd: take(1),
+            lspd: take(1),
+            sharp: take(PLANES as u32),
+            blocking: take(1),
+            temporal: take(PLANES as u32),
+            fg: take(1),
+            fgt: take(1),
+            damage: take(1),
+            tmp_a: take(1),
+            tmp_b: take(1),
+            tmp_m: take(1),
+            tmp_sd: take(1),
+            tmp_lspd: take(1),
+            total: 0,
+        };
+        o.total = next;
+        o
+    }
+}
+
+/// One recorded dispatch: a pipeline, its bind group and its size in workgroups.
+struct Pass {
+    label: &'static str,
+    pipeline: wgpu::ComputePipeline,
+    bind: wgpu::BindGroup,
+    groups: [u32; 3],
+}
+
+/// All compiled stages.
+struct Stages {
+    colour: Stage,
+    gauss: Stage,
+    single_difference: Stage,
+    frame_error: Stage,
+    lspd: Stage,
+    morphology: Stage,
+    tmcsu_update: Stage,
+    median_smooth: Stage,
+    subtract_ddt: Stage,
+    foreground: Stage,
+}
+
+/// Frame-sized device resources and the passes recorded over them.
+struct Resources {
+    width: usize,
+    height: usize,
+    s4: u32,
+    s32: u32,
+    plane_words: u32,
+    masks_at: MaskOffsets,
+    rgb: wgpu::Buffer,
+    filtered: [wgpu::Buffer; 2],
+    background: wgpu::Buffer,
+    smoothed: wgpu::Buffer,
+    masks: wgpu::Buffer,
+    counts: wgpu::Buffer,
+    args: wgpu::Buffer,
+    staging: wgpu::Buffer,
+    sd_params: wgpu::Buffer,
+    frame_error_params: wgpu::Buffer,
+    tmcsu_params: Vec<wgpu::Buffer>,
+    device_bytes: u64,
+    colour: Pass,
+    /// Per parity of the filtered buffers (index = which one holds I_k).
+    gauss: [Pass; 2],
+    single_difference: [Pass; 2],
+    frame_error: Pass,
+    lspd: [Vec<Pass>; 2],
+    blocking: Vec<Pass>,
+    tmcsu_update: [Vec<Pass>; 2],
+    median_smooth: Pass,
+    subtract_ddt: [Pass; 2],
+    foreground: Pass,
+    damage: Vec<Pass>,
+}
+
+/// The GPU engine, bit-exact with [`crate::cpu::CpuBackend`].
+pub struct GpuBackend {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    adapter: Option<String>,
+    config: Config,
+    stages: Stages,
+    res: Option<Resources>,
+    /// Uncaptured device errors (validation, out of memory), reported on the next frame.
+    errors: Arc<Mutex<Vec<String>>>,
+    lost: Arc<Mutex<Option<String>>>,
+    /// k of the next accepted frame.
+    k: u64,
+    /// Which filtered buffer receives the next frame's I_k.
+    cur: usize,
+    /// Samples pushed into the ring buffers so far.
+    pushes: u64,
+}
+
+fn words(bytes: &[u32]) -> &[u8] {
+    bytemuck::cast_slice(bytes)
+}
+
+fn groups(n: u32, per: u32) -> u32 {
+    n.div_ceil(per).max(1)
+}
+
+/// DDT thresholds as the shaders' `array<vec4<u32>, 5>`.
+fn thresholds(t: &crate::config::PlaneThresholds) -> Vec<u32> {
+    t.as_array()
+        .iter()
+        .flat_map(|d| [d.lower, d.upper, 0, 0])
+        .collect()
+}
+
+impl GpuBackend {
+    /// Compiles every stage on `device`. `adapter` names it in summaries.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        config: &Config,
+        adapter: Option<String>,
+    ) -> Result<Self> {
+        let errors = Arc::new(Mutex::new(Vec::new()));
+        let sink = errors.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            sink.lock().expect("error sink").push(e.to_string());
+        }));
+        let lost = Arc::new(Mutex::new(None));
+        let lost_sink = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            *lost_sink.lock().expect("lost sink") = Some(format!("{reason:?}: {message}"));
+        });
+        let build = |def| Stage::build(device, def).map_err(Error::Gpu);
+        let stages = Stages {
+            colour: build(stages::COLOUR)?,
+            gauss: build(stages::GAUSS)?,
+            single_difference: build(stages::SINGLE_DIFFERENCE)?,
+            frame_error: build(stages::FRAME_ERROR)?,
+            lspd: build(stages::LSPD)?,
+            morphology: build(stages::MORPHOLOGY)?,
+            tmcsu_update: build(stages::TMCSU_UPDATE)?,
+            median_smooth: build(stages::MEDIAN_SMOOTH)?,
+            subtract_ddt: build(stages::SUBTRACT_DDT)?,
+            foreground: build(stages::FOREGROUND)?,
+        };
+        Ok(Self {
+            device: device.clone(),
+            queue: queue.clone(),
+            adapter,
+            config: *config,
+            stages,
+            res: None,
+            errors,
+            lost,
+            k: 0,
+            cur: 0,
+            pushes: 0,
+        })
+    }
+
+    /// Bytes of device memory held by the frame-sized buffers (0 before the first frame).
+    pub fn device_bytes(&self) -> u64 {
+        self.res.as_ref().map_or(0, |r| r.device_bytes)
+    }
+
+    fn check_errors(&self) -> Result<()> {
+        if let Some(reason) = self.lost.lock().expect("lost sink").clone() {
+            return Err(Error::Gpu(format!("device lost ({reason})")));
+        }
+        let mut errors = self.errors.lock().expect("error sink");
+        if !errors.is_empty() {
+            let all = errors.drain(..).collect::<Vec<_>>().join("; ");
+            return Err(Error::Gpu(all));
+        }
+        Ok(())
+    }
+
+    fn allocate(&self, width: usize, height: usize) -> Result<Resources> {
+        let d = &self.device;
+        let cfg = &self.config;
+        let (w, h) = (width as u32, height as u32);
+        let s4 = w.div_ceil(4);
+        let s32 = w.div_ceil(32);
+        let plane_words = s4 * h;
+        let mask_words = s32 * h;
+        let at = MaskOffsets::new(mask_words);
+        let planes_bytes = PLANES as u64 * plane_words as u64 * 4;
+        let ring_bytes = cfg.tmcsu.buffer_size as u64 * plane_words as u64 * 4;
+        let limits = d.limits();
+        for (what, bytes) in [
+            ("the five planes of a frame", planes_bytes),
+            ("one plane's sample ring buffer", ring_bytes),
+            ("the mask arena", at.total as u64 * 4),
+        ] {
+            let allowed =
+                (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+            if bytes > allowed {
+                return Err(Error::Gpu(format!(
+                    "a {width}x{height} frame needs {} MiB for {what}, but this adapter allows \
+                     {} MiB per storage buffer (max_storage_buffer_binding_size); use smaller \
+                     frames, a smaller tmcsu.buffer_size or --backend cpu",
+                    bytes >> 20,
+                    allowed >> 20
+                )));
+            }
+        }
+        let max_groups = limits.max_compute_workgroups_per_dimension;
+        if groups(h, 8) > max_groups || groups(s4, 8) > max_groups {
+            return Err(Error::Gpu(format!(
+                "a {width}x{height} frame needs more workgroups than this adapter allows \
+                 (max_compute_workgroups_per_dimension = {max_groups})"
+            )));
+        }
+        let mut device_bytes = 0u64;
+        let mut storage = |label: &str, bytes: u64, extra: wgpu::BufferUsages| {
+            device_bytes += bytes;
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes.max(4),
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST
+                    | extra,
+                mapped_at_creation: false,
+            })
+        };
+        let none = wgpu::BufferUsages::empty();
+        let rgb = storage("rgb", (3 * width * height).div_ceil(4) as u64 * 4, none);
+        let raw = storage("raw planes", planes_bytes, none);
+        let filtered = [
+            storage("filtered planes 0", planes_bytes, none),
+            storage("filtered planes 1", planes_bytes, none),
+        ];
+        let background = storage("background", planes_bytes, none);
+        let smoothed = storage("smoothed background", planes_bytes, none);
+        let rings: Vec<wgpu::Buffer> = (0..PLANES)
+            .map(|_| storage("sample ring", ring_bytes, none))
+            .collect();
+        let masks = storage("mask arena", at.total as u64 * 4, none);
+        let dist = storage("distance plane", plane_words as u64 * 4, none);
+        let counts = storage("counts", (COUNT_WORDS * 4) as u64, none);
+        let args = storage(
+            "indirect args",
+            (MAX_INDIRECT * 12) as u64,
+            wgpu::BufferUsages::INDIRECT,
+        );
+        let staging_bytes = (COUNT_WORDS * 4) as u64 + at.total as u64 * 4 + 3 * planes_bytes;
+        let staging = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("staging"),
+            size: staging_bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+
+        let geo = [w, h, s4, s32];
+        let uniform = |label: &str, data: &[u32]| {
+            d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: words(data),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            })
+        };
+        let st = &self.stages;
+        let pass = |label,
+                    stage: &Stage,
+                    entry: &str,
+                    params: &wgpu::Buffer,
+                    bufs: &[&wgpu::Buffer],
+                    g: [u32; 3]| Pass {
+            label,
+            pipeline: stage.pipeline(entry).clone(),
+            bind: stage.bind(d, &[&[params], bufs].concat()),
+            groups: g,
+        };
+        let plane_groups = |z| [groups(s4, 8), groups(h, 8), z];
+        let mask_groups = |z| [groups(s32, 8), groups(h, 8), z];
+
+        let p = uniform("colour params", &geo);
+        let colour = pass(
+            "colour",
+            &st.colour,
+            "main",
+            &p,
+            &[&rgb, &raw],
+            plane_groups(1),
+        );
+
+        let g = &cfg.gauss;
+        let p = uniform(
+            "gauss params",
+            &[&geo[..], &[g.corner, g.edge, g.centre, 0]].concat(),
+        );
+        let gauss = [0, 1].map(|c| {
+            pass(
+                "gauss",
+                &st.gauss,
+                "main",
+                &p,
+                &[&raw, &filtered[c]],
+                plane_groups(PLANES as u32),
+            )
+        });
+
+        let sd_params = uniform(
+            "single_difference params",
+            &[
+                &geo[..],
+                &[0, at.sd, 0, 0],
+                &thresholds(&cfg.single_difference.thresholds),
+            ]
+            .concat(),
+        );
+        let single_difference = [0, 1].map(|c| {
+            pass(
+                "single_difference",
+                &st.single_difference,
+                "main",
+                &sd_params,
+                &[&filtered[c], &filtered[1 - c], &masks, &counts],
+                mask_groups(1),
+            )
+        });
+
+        let frame_error_params = uniform("frame_error params", &vec![0u32; 8 + 4 * MAX_INDIRECT]);
+        let frame_error = pass(
+            "frame_error",
+            &st.frame_error,
+            "main",
+            &frame_error_params,
+            &[&counts, &args],
+            [1, 1, 1],
+        );
+
+        let l = &cfg.lspd;
+        let p = uniform(
+            "lspd params",
+            &[
+                &geo[..],
+                &[
+                    g.corner,
+                    g.edge,
+                    g.centre,
+                    l.median_size,
+                    at.sharp,
+                    at.lspd,
+                    mask_words,
+                    0,
+                ],
+                &thresholds(&l.thresholds),
+            ]
+            .concat(),
+        );
+        let lspd = [0, 1].map(|c| {
+            vec![
+                pass(
+                    "lspd sharp",
+                    &st.lspd,
+                    "sharp",
+                    &p,
+                    &[&filtered[c], &masks, &counts],
+                    mask_groups(PLANES as u32),
+                ),
+                pass(
+                    "lspd median_or",
+                    &st.lspd,
+                    "median_or",
+                    &p,
+                    &[&filtered[c], &masks, &counts],
+                    mask_groups(1),
+                ),
+            ]
+        });
+
+        // Disc morphology: a dilation is a column pass and a row pass.
+        let dilation = |label: &'static str,
+                        inputs: &[u32],
+                        invert_in: bool,
+                        r: u32,
+                        out: u32,
+                        invert_out: bool,
+                        count: u32| {
+            let half = crate::cpu::morphology::disc_half_widths(r);
+            let mut table = vec![0u32; 128];
+            table[..half.len()].copy_from_slice(&half);
+            let mut ins = [inputs[0]; 3];
+            ins[..inputs.len()].copy_from_slice(inputs);
+            let p = uniform(
+                label,
+                &[
+                    &geo[..],
+                    &[
+                        r,
+                        r + 1,
+                        inputs.len() as u32,
+                        invert_in as u32,
+                        ins[0],
+                        ins[1],
+                        ins[2],
+                        out,
+                        invert_out as u32,
+                        count,
+                        0,
+                        0,
+                    ],
+                    &table[..],
+                ]
+                .concat(),
+            );
+            vec![
+                pass(
+                    label,
+                    &st.morphology,
+                    "column_distance",
+                    &p,
+                    &[&masks, &dist, &counts],
+                    [groups(s4, 64), 1, 1],
+                ),
+                pass(
+                    label,
+                    &st.morphology,
+                    "row_cover",
+                    &p,
+                    &[&masks, &dist, &counts],
+                    [groups(h, 64), 1, 1],
+                ),
+            ]
+        };
+        // close(X) = NOT dil(NOT dil(X)), into `out` via tmp_a.
+        let closing = |label, inputs: &[u32], r: u32, out: u32| {
+            let mut v = dilation(label, inputs, false, r, at.tmp_a, false, NO_COUNT);
+            v.extend(dilation(label, &[at.tmp_a], true, r, out, true, NO_COUNT));
+            v
+        };
+        let t = &cfg.tmcsu;
+        let mut blocking = Vec::new();
+        let mut union = Vec::new();
+        for (input, r, tmp) in [
+            (at.fgt, t.close_previous_fg, at.tmp_m),
+            (at.sd, t.close_sd, at.tmp_sd),
+            (at.lspd, t.close_lspd, at.tmp_lspd),
+        ] {
+            if r == 0 {
+                union.push(input); // close₀ is the identity
+            } else {
+                blocking.extend(closing("blocking filter", &[input], r, tmp));
+                union.push(tmp);
+            }
+        }
+        blocking.extend(closing(
+            "blocking filter",
+            &union,
+            t.close_blocking,
+            at.blocking,
+        ));
+
+        let tmcsu_params: Vec<wgpu::Buffer> = (0..PLANES as u32)
+            .map(|c| {
+                uniform(
+                    "tmcsu_update params",
+                    &[&geo[..], &[c, 0, 0, t.preservation, at.blocking, 0, 0, 0]].concat(),
+                )
+            })
+            .collect();
+        let tmcsu_update = [0, 1].map(|f| {
+            (0..PLANES)
+                .map(|c| {
+                    pass(
+                        "tmcsu_update",
+                        &st.tmcsu_update,
+                        "main",
+                        &tmcsu_params[c],
+                        &[&filtered[f], &masks, &rings[c], &background, &counts],
+                        plane_groups(1),
+                    )
+                })
+                .collect::<Vec<_>>()
+        });
+
+        let segments = w.div_ceil(64);
+        let p = uniform(
+            "median_smooth params",
+            &[&geo[..], &[t.smoothing_window, segments, 0, 0]].concat(),
+        );
+        let median_smooth = pass(
+            "median_smooth",
+            &st.median_smooth,
+            "main",
+            &p,
+            &[&background, &smoothed],
+            [groups(segments, 8), groups(h, 8), PLANES as u32],
+        );
+
+        let p = uniform(
+            "subtract_ddt params",
+            &[
+                &geo[..],
+                &[at.temporal, mask_words, 0, 0],
+                &thresholds(&t.thresholds),
+            ]
+            .concat(),
+        );
+        let subtract_ddt = [0, 1].map(|c| {
+            pass(
+                "subtract_ddt",
+                &st.subtract_ddt,
+                "main",
+                &p,
+                &[&filtered[c], &smoothed, &masks, &counts],
+                mask_groups(PLANES as u32),
+            )
+        });
+
+        let p = uniform(
+            "foreground params",
+            &[
+                &geo[..],
+                &[
+                    w * h,
+                    t.overshoot_limit_percent,
+                    mask_words,
+                    at.lspd,
+                    at.sd,
+                    at.temporal,
+                    at.fg,
+                    at.fgt,
+                ],
+            ]
+            .concat(),
+        );
+        let foreground = pass(
+            "foreground",
+            &st.foreground,
+            "main",
+            &p,
+            &[&masks, &counts],
+            mask_groups(1),
+        );
+
+        // damage = NOT open(close(median(FG))).
+        let dm = &cfg.damage;
+        let p = uniform(
+            "damage median params",
+            &[
+                &geo[..],
+                &[
+                    0,
+                    1,
+                    1,
+                    0,
+                    at.fg,
+                    at.fg,
+                    at.fg,
+                    at.tmp_m,
+                    0,
+                    NO_COUNT,
+                    dm.median_size,
+                    0,
+                ],
+                &[0u32; 128][..],
+            ]
+            .concat(),
+        );
+        let mut damage = vec![pass(
+            "damage median",
+            &st.morphology,
+            "median",
+            &p,
+            &[&masks, &dist, &counts],
+            mask_groups(1),
+        )];
+        damage.extend(closing("damage", &[at.tmp_m], dm.radius, at.tmp_b));
+        damage.extend(dilation(
+            "damage",
+            &[at.tmp_b],
+            true,
+            dm.radius,
+            at.tmp_a,
+            true,
+            NO_COUNT,
+        ));
+        damage.extend(dilation(
+            "damage",
+            &[at.tmp_a],
+            false,
+            dm.radius,
+            at.damage,
+            true,
+            COUNT_DAMAGE as u32,
+        ));
+
+        Ok(Resources {
+            width,
+            height,
+            s4,
+            s32,
+            plane_words,
+            masks_at: at,
+            rgb,
+            filtered,
+            background,
+            smoothed,
+            masks,
+            counts,
+            args,
+            staging,
+            sd_params,
+            frame_error_params,
+            tmcsu_params,
+            device_bytes,
+            colour,
+            gauss,
+            single_difference,
+            frame_error,
+            lspd,
+            blocking,
+            tmcsu_update,
+            median_smooth,
+            subtract_ddt,
+            foreground,
+            damage,
+        })
+    }
+}
+
+/// The planes of a packed plane buffer's bytes.
+fn unpack_planes(bytes: &[u8], width: usize, height: usize, s4: u32) -> Vec<Plane> {
+    let row_bytes = s4 as usize * 4;
+    (0..PLANES)
+        .map(|c| {
+            let base = c * row_bytes * height;
+            let mut data = Vec::with_capacity(width * height);
+            for y in 0..height {
+                let row = base + y * row_bytes;
+                data.extend_from_slice(&bytes[row..row + width]);
+            }
+            Plane::from_vec(width, height, data)
+        })
+        .collect()
+}
+
+impl Backend for GpuBackend {
+    fn info(&self) -> BackendInfo {
+        BackendInfo {
+            backend: "gpu".into(),
+            adapter: self.adapter.clone(),
+        }
+    }
+
+    fn process(&mut self, frame: &RgbFrame, want: Want) -> Result<BackendFrame> {
+        if self.res.is_none() {
+            self.res = Some(self.allocate(frame.width, frame.height)?);
+        }
+        let res = self.res.as_ref().expect("allocated");
+        let cfg = &self.config;
+        let t = &cfg.tmcsu;
+        let cur = self.cur;
+        let has_previous = self.k > 0;
+        let update = self.k % t.sampling as u64 == 0;
+
+        // Uploads: the frame, then the few per-frame parameters.
+        let mut rgb = frame.data.clone();
+        rgb.resize(rgb.len().div_ceil(4) * 4, 0);
+        self.queue.write_buffer(&res.rgb, 0, &rgb);
+        self.queue
+            .write_buffer(&res.sd_params, 16, words(&[has_previous as u32]));
+        if update {
+            let n = t.buffer_size as u64;
+            let slot = (self.pushes % n) as u32;
+            let len = (self.pushes + 1).min(n) as u32;
+            for p in &res.tmcsu_params {
+                self.queue.write_buffer(p, 20, words(&[slot, len]));
+            }
+        }
+        let mut indirect: Vec<&Pass> = Vec::new();
+        indirect.extend(&res.lspd[cur]);
+        if update || want.stages {
+            indirect.extend(&res.blocking);
+        }
+        if update {
+            indirect.extend(&res.tmcsu_update[cur]);
+            indirect.push(&res.median_smooth);
+        }
+        indirect.push(&res.subtract_ddt[cur]);
+        indirect.push(&res.foreground);
+        indirect.extend(&res.damage);
+        let mut fe = vec![
+            (frame.width * frame.height) as u32,
+            cfg.frame_error.duplicate_motion_percent,
+            has_previous as u32,
+            update as u32,
+            indirect.len() as u32,
+            0,
+            0,
+            0,
+        ];
+        for p in &indirect {
+            fe.extend([p.groups[0], p.groups[1], p.groups[2], 0]);
+        }
+        self.queue
+            .write_buffer(&res.frame_error_params, 0, words(&fe));
+
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.clear_buffer(&res.counts, 0, Some(COUNT_CLEARED_BYTES));
+        {
+            let mut cpass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("frame"),
+                timestamp_writes: None,
+            });
+            for p in [
+                &res.colour,
+                &res.gauss[cur],
+                &res.single_difference[cur],
+                &res.frame_error,
+            ] {
+                cpass.set_pipeline(&p.pipeline);
+                cpass.set_bind_group(0, &p.bind, &[]);
+                cpass.dispatch_workgroups(p.groups[0], p.groups[1], p.groups[2]);
+            }
+            for (i, p) in indirect.iter().enumerate() {
+                cpass.set_pipeline(&p.pipeline);
+                cpass.set_bind_group(0, &p.bind, &[]);
+                cpass.dispatch_workgroups_indirect(&res.args, (i * 12) as u64);
+            }
+        }
+        // Read back only what was asked for: counts, damage, FG; everything for stages.
+        let count_bytes = (COUNT_WORDS * 4) as u64;
+        let mask_bytes = (res.s32 * res.height as u32 * 4) as u64;
+        let at = res.masks_at;
+        let planes_bytes = PLANES as u64 * res.plane_words as u64 * 4;
+        let arena_bytes = at.total as u64 * 4;
+        enc.copy_buffer_to_buffer(&res.counts, 0, &res.staging, 0, count_bytes);
+        if want.stages {
+            enc.copy_buffer_to_buffer(&res.masks, 0, &res.staging, count_bytes, arena_bytes);
+            let planes_at = count_bytes + arena_bytes;
+            for (i, b) in [&res.filtered[cur], &res.background, &res.smoothed]
+                .iter()
+                .enumerate()
+            {
+                enc.copy_buffer_to_buffer(
+                    b,
+                    0,
+                    &res.staging,
+                    planes_at + i as u64 * planes_bytes,
+                    planes_bytes,
+                );
+            }
+        } else {
+            let mut copy = |word: u32| {
+                let off = word as u64 * 4;
+                enc.copy_buffer_to_buffer(
+                    &res.masks,
+                    off,
+                    &res.staging,
+                    count_bytes + off,
+                    mask_bytes,
+                );
+            };
+            copy(at.damage);
+            if want.foreground {
+                copy(at.fg);
+            }
+        }
+        self.queue.submit([enc.finish()]);
+        let slice = res.staging.slice(..);
+        slice.map_async(wgpu::MapMode::Read, |_| {});
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(format!("waiting for the frame: {e}")))?;
+        self.check_errors()?;
+        let view = slice
+            .get_mapped_range()
+            .map_err(|e| Error::Gpu(format!("reading results back: {e}")))?;
+        let counts: Vec<u32> = bytemuck::cast_slice(&view[..count_bytes as usize]).to_vec();
+        let mask_at = |word: u32| {
+            let start = (count_bytes + word as u64 * 4) as usize;
+            let data: &[u32] = bytemuck::cast_slice(&view[start..start + mask_bytes as usize]);
+            BitMask::from_words(res.width, res.height, data.to_vec())
+        };
+        let accepted = counts[COUNT_ACCEPT] == 1;
+        let result = if !accepted {
+            BackendFrame::Skipped {
+                motion: counts[COUNT_SD] as u64,
+            }
+        } else {
+            let stages = want.stages.then(|| {
+                let planes_at = (count_bytes + arena_bytes) as usize;
+                let plane_set = |i: usize| {
+                    let s = planes_at + i * planes_bytes as usize;
+                    unpack_planes(
+                        &view[s..s + planes_bytes as usize],
+                        res.width,
+                        res.height,
+                        res.s4,
+                    )
+                };
+                StageImages {
+                    filtered: plane_set(0),
+                    lspd: mask_at(at.lspd),
+                    single_difference: mask_at(at.sd),
+                    blocking: mask_at(at.blocking),
+                    background: plane_set(1),
+                    smoothed: plane_set(2),
+                    temporal: (0..PLANES as u32)
+                        .map(|c| mask_at(at.temporal + c * res.s32 * res.height as u32))
+                        .collect(),
+                    temporal_foreground: mask_at(at.fgt),
+                }
+            });
+            BackendFrame::Accepted(Box::new(Accepted {
+                k: self.k,
+                update,
+                counts: Counts {
+                    lspd: counts[COUNT_LSPD] as u64,
+                    single_difference: counts[COUNT_SD] as u64,
+                    foreground: counts[COUNT_FG] as u64,
+                    damage: counts[COUNT_DAMAGE] as u64,
+                    background_zero: std::array::from_fn(|c| counts[COUNT_BZERO + c] as u64),
+                    temporal: std::array::from_fn(|c| counts[COUNT_TEMPORAL + c] as u64),
+                    dropped: std::array::from_fn(|c| counts[COUNT_DROPPED + c] == 1),
+                    temporal_foreground: counts[COUNT_FGT] as u64,
+                },
+                damage: mask_at(at.damage),
+                foreground: want.foreground.then(|| mask_at(at.fg)),
+                stages,
+            }))
+        };
+        drop(view);
+        res.staging.unmap();
+        if accepted {
+            self.k += 1;
+            self.cur = 1 - cur;
+            if update {
+                self.pushes += 1;
+            }
+        }
+        Ok(result)
+    }
+}

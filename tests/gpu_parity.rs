@@ -1,0 +1,110 @@
+//! The GPU engine equals the CPU reference bit for bit: every stage image, mask, count and
+//! skip decision of every frame, at sizes that catch packing and border bugs.
+
+mod common;
+
+use common::{gpu, net_frame, noise_frame, Rng};
+use nettear::cpu::CpuBackend;
+use nettear::gpu::GpuBackend;
+use nettear::pipeline::{Backend, BackendFrame, Want};
+use nettear::{Config, RgbFrame};
+
+const ALL: Want = Want {
+    foreground: true,
+    stages: true,
+};
+
+/// Runs both engines over `frames` and asserts every frame's output is identical.
+fn assert_parity(
+    ctx: &nettear::gpu::GpuContext,
+    config: &Config,
+    frames: &[RgbFrame],
+    want: Want,
+) -> (usize, usize) {
+    let mut cpu = CpuBackend::new(config);
+    let mut gpu = GpuBackend::new(&ctx.device, &ctx.queue, config, None).expect("GPU engine");
+    let (mut skipped, mut damaged) = (0, 0);
+    for (i, f) in frames.iter().enumerate() {
+        let a = cpu.process(f, want).unwrap();
+        let b = gpu.process(f, want).unwrap();
+        if a != b {
+            match (&a, &b) {
+                (BackendFrame::Accepted(x), BackendFrame::Accepted(y)) => {
+                    assert_eq!(
+                        x.counts, y.counts,
+                        "frame {i} counts ({}x{})",
+                        f.width, f.height
+                    );
+                    if let (Some(s), Some(t)) = (&x.stages, &y.stages) {
+                        assert_eq!(s.filtered, t.filtered, "frame {i} filtered");
+                        assert_eq!(s.single_difference, t.single_difference, "frame {i} SD");
+                        assert_eq!(s.lspd, t.lspd, "frame {i} LSPD");
+                        assert_eq!(s.blocking, t.blocking, "frame {i} blocking");
+                        assert_eq!(s.background, t.background, "frame {i} background");
+                        assert_eq!(s.smoothed, t.smoothed, "frame {i} smoothed");
+                        assert_eq!(s.temporal, t.temporal, "frame {i} temporal");
+                        assert_eq!(
+                            s.temporal_foreground, t.temporal_foreground,
+                            "frame {i} FG^T"
+                        );
+                    }
+                    assert_eq!(x.foreground, y.foreground, "frame {i} FG");
+                    assert_eq!(x.damage, y.damage, "frame {i} damage");
+                }
+                _ => {}
+            }
+            panic!(
+                "frame {i} differs ({}x{}): cpu {:?} gpu {:?}",
+                f.width,
+                f.height,
+                kind(&a),
+                kind(&b)
+            );
+        }
+        match a {
+            BackendFrame::Skipped { .. } => skipped += 1,
+            BackendFrame::Accepted(x) => damaged += (x.counts.damage > 0) as usize,
+        }
+    }
+    (skipped, damaged)
+}
+
+fn kind(f: &BackendFrame) -> &'static str {
+    match f {
+        BackendFrame::Skipped { .. } => "skipped",
+        BackendFrame::Accepted(_) => "accepted",
+    }
+}
+
+#[test]
+fn noise_at_awkward_sizes() {
+    let Some(ctx) = gpu() else { return };
+    let config = Config::default();
+    for (w, h) in [(1, 1), (3, 2), (31, 17), (33, 33), (65, 7), (100, 3)] {
+        let mut rng = Rng(w as u32 * 977 + h as u32);
+        let frames: Vec<RgbFrame> = (0..12).map(|_| noise_frame(w, h, &mut rng)).collect();
+        assert_parity(&ctx, &config, &frames, ALL);
+    }
+}
+
+#[test]
+fn net_clip_with_duplicates_and_small_radius() {
+    let Some(ctx) = gpu() else { return };
+    // A radius that fits the small frame's hole; duplicates exercise the on-device skip.
+    let config = Config::default()
+        .with_overrides(&["damage.radius=6", "tmcsu.sampling=2", "tmcsu.buffer_size=4"])
+        .unwrap();
+    let (w, h) = (97, 61);
+    let mut rng = Rng(7);
+    let mut frames = Vec::new();
+    for i in 0..24 {
+        let f = net_frame(w, h, i, &mut rng);
+        if i % 5 == 3 {
+            frames.push(f.clone());
+        }
+        frames.push(f);
+    }
+    let (skipped, damaged) = assert_parity(&ctx, &config, &frames, ALL);
+    assert!(skipped >= 4, "duplicates skipped: {skipped}");
+    assert!(damaged > 0, "some frame has damage");
+}
