@@ -26,6 +26,7 @@ pub mod cpu;
 pub mod error;
 pub mod eval;
 pub mod frame;
+pub mod gpu;
 pub mod indicators;
 pub mod pipeline;
 pub mod regions;
