@@ -68,6 +68,9 @@ pub enum TearKind {
     Vertical,
 }
 
+/// Net units that algae add to a thread's thickness at most.
+const ALGAE: f64 = 2.0;
+
 const TEAR_KINDS: [TearKind; 3] = [TearKind::Hole, TearKind::LTear, TearKind::Vertical];
 
 /// What to render.
@@ -289,14 +292,19 @@ fn lerp3(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
 fn band_coverage(half: f64, dist: f64) -> f64 {
     (half + 0.5 - dist).clamp(0.0, 1.0)
 }
-
 // ---------------------------------------------------------------------------------------------
 // Scene parts.
 
 /// Slow pan, slight zoom and roll, a little wobble.
 struct Camera {
     start: [f64; 2],
+    /// Cruise velocity, net units per frame.
     velocity: [f64; 2],
+    /// The settling phase: `settle` frames at `creep` × the cruise speed, then a linear ramp
+    /// to cruise over `ramp` frames.
+    settle: f64,
+    ramp: f64,
+    creep: f64,
     scale: f64,
     zoom_amp: f64,
     zoom_period: f64,
@@ -349,8 +357,11 @@ impl Camera {
         Self {
             start: [rng.range(-5000.0, 5000.0), rng.range(-5000.0, 5000.0)],
             velocity: [speed * angle.cos(), speed * angle.sin()],
+            settle: rng.range(14.0, 18.0).round(),
+            ramp: rng.range(16.0, 24.0),
+            creep: rng.range(0.06, 0.1),
             scale,
-            zoom_amp: rng.range(0.06, 0.12),
+            zoom_amp: rng.range(0.04, 0.08),
             zoom_period: rng.range(150.0, 260.0),
             roll: rng.range(-0.08, 0.08),
             roll_amp: rng.range(0.01, 0.03),
@@ -360,15 +371,37 @@ impl Camera {
         }
     }
 
+    /// Cruise-speed frames travelled by time `t`: ∫ speed / cruise speed.
+    fn distance(&self, t: f64) -> f64 {
+        let (f0, t1, t2) = (self.creep, self.settle, self.settle + self.ramp);
+        if t <= t1 {
+            f0 * t
+        } else if t <= t2 {
+            f0 * t + (1.0 - f0) * (t - t1).powi(2) / (2.0 * self.ramp)
+        } else {
+            f0 * t1 + (1.0 + f0) / 2.0 * self.ramp + (t - t2)
+        }
+    }
+
+    /// Frames at the start whose view the rope and the fish stay out of (the settling phase
+    /// and a little more), so that the background model starts from open water and net.
+    fn clean_frames(&self) -> usize {
+        self.settle as usize + 5
+    }
+
     fn view(&self, t: f64, width: usize, height: usize) -> View {
         let zoom = 1.0 + self.zoom_amp * 0.5 * (1.0 - (TAU * t / self.zoom_period).cos());
         let roll =
             self.roll + self.roll_amp * (TAU * t / (1.7 * self.zoom_period) + self.phase).sin();
-        let wobble = self.wobble_amp * (TAU * t / self.wobble_period + self.phase).sin();
+        // The ROV hovers still while settling: the wobble grows with the speed.
+        let calm =
+            self.creep + (1.0 - self.creep) * smoothstep(self.settle, self.settle + self.ramp, t);
+        let wobble = calm * self.wobble_amp * (TAU * t / self.wobble_period + self.phase).sin();
+        let d = self.distance(t);
         View {
             centre: [
-                self.start[0] + self.velocity[0] * t - self.velocity[1] * wobble / 2.0,
-                self.start[1] + self.velocity[1] * t + wobble,
+                self.start[0] + self.velocity[0] * d - self.velocity[1] * wobble / 2.0,
+                self.start[1] + self.velocity[1] * d + wobble,
             ],
             half: [width as f64 / 2.0, height as f64 / 2.0],
             ppu: self.scale * zoom,
@@ -378,13 +411,20 @@ impl Camera {
     }
 }
 
+/// How threads look: light ones are the water colour plus a grey offset (white nylon seen
+/// through green water), dark ones a fixed dark grey.
+#[derive(Clone, Copy)]
+enum Tone {
+    Light(f64),
+    Dark([f64; 3]),
+}
+
 struct Net {
     kind: MeshKind,
     pitch: f64,
     inv_pitch: f64,
     thread: f64,
-    colour: [f64; 3],
-    bright: bool,
+    tone: Tone,
     wave_amp: f64,
     wave_freq: f64,
     wave_phase: [f64; 2],
@@ -401,22 +441,19 @@ impl Net {
         } else {
             MeshKind::Diamond
         });
-        let pitch = rng.range(15.0, 21.0);
-        let bright = rng.chance(0.7);
-        let colour = if bright {
-            let g = rng.range(145.0, 195.0);
-            [g * 0.95, g, g * rng.range(0.9, 1.0)]
+        let pitch = rng.range(20.0, 24.0);
+        let tone = if rng.chance(0.5) {
+            Tone::Light(rng.range(55.0, 85.0))
         } else {
             let g = rng.range(18.0, 32.0);
-            [g * 0.7, g, g * 1.05]
+            Tone::Dark([g * 0.7, g, g * 1.05])
         };
         Self {
             kind,
             pitch,
             inv_pitch: 1.0 / pitch,
-            thread: rng.range(2.2, 3.6),
-            colour,
-            bright,
+            thread: rng.range(1.6, 2.4),
+            tone,
             wave_amp: rng.range(0.3, 0.8),
             wave_freq: TAU / (pitch * rng.range(4.0, 7.0)),
             wave_phase: [rng.range(0.0, TAU), rng.range(0.0, TAU)],
@@ -433,7 +470,7 @@ impl Net {
 
     /// Thread coverage of the pixel whose centre is net point `p`, and the thread colour there.
     #[inline]
-    fn sample(&self, p: [f64; 2], ppu: f64) -> (f64, [f64; 3]) {
+    fn sample(&self, p: [f64; 2], ppu: f64, water: [f64; 3]) -> (f64, [f64; 3]) {
         let (a, b) = match self.kind {
             MeshKind::Square => (p[0], p[1]),
             MeshKind::Diamond => ((p[0] + p[1]) * FRAC_1_SQRT_2, (p[0] - p[1]) * FRAC_1_SQRT_2),
@@ -445,9 +482,9 @@ impl Net {
         };
         let da = line(a - self.wave_amp * sin_fast(b * self.wave_freq + self.wave_phase[0]));
         let db = line(b - self.wave_amp * sin_fast(a * self.wave_freq + self.wave_phase[1]));
-        // Knots: discs 1.5 threads across where the threads cross; algae add up to 3 units.
+        // Knots: discs 1.5 threads across where the threads cross.
         let knot = 0.75 * self.thread * ppu;
-        let widest = knot.max((self.thread + 3.0) * 0.5 * ppu);
+        let widest = knot.max((self.thread + ALGAE) * 0.5 * ppu);
         if da.min(db) * ppu >= widest + 0.5 {
             return (0.0, [0.0; 3]);
         }
@@ -456,18 +493,21 @@ impl Net {
         let n = 0.65 * value_noise(self.algae_seed, a * coarse, b * coarse)
             + 0.35 * value_noise(self.algae_seed ^ 1, a * fine, b * fine);
         let algae = smoothstep(self.algae_threshold, self.algae_threshold + 0.12, n);
-        let half = (self.thread + 3.0 * algae) * 0.5 * ppu;
+        let half = (self.thread + ALGAE * algae) * 0.5 * ppu;
         let cov = band_coverage(half, da.min(db) * ppu)
             .max(band_coverage(knot, (da * da + db * db).sqrt() * ppu));
         if cov == 0.0 {
             return (0.0, [0.0; 3]);
         }
         let shade = 0.9 + 0.2 * value_noise(self.shade_seed, a / 37.0, b / 37.0);
-        let base = [
-            self.colour[0] * shade,
-            self.colour[1] * shade,
-            self.colour[2] * shade,
-        ];
+        let base = match self.tone {
+            Tone::Light(o) => [
+                water[0] + 0.9 * o * shade,
+                water[1] + o * shade,
+                water[2] + o * shade,
+            ],
+            Tone::Dark(c) => [c[0] * shade, c[1] * shade, c[2] * shade],
+        };
         (cov, lerp3(base, self.algae_colour, algae))
     }
 }
@@ -485,17 +525,15 @@ struct Water {
 impl Water {
     fn new(rng: &mut Rng) -> Self {
         let k = rng.range(0.85, 1.15);
+        let top = [
+            34.0 * k,
+            rng.range(95.0, 115.0) * k,
+            rng.range(115.0, 135.0) * k,
+        ];
+        let dim = rng.range(0.75, 0.85);
         Self {
-            top: [
-                34.0 * k,
-                rng.range(95.0, 115.0) * k,
-                rng.range(115.0, 135.0) * k,
-            ],
-            bottom: [
-                20.0 * k,
-                rng.range(60.0, 75.0) * k,
-                rng.range(80.0, 95.0) * k,
-            ],
+            top,
+            bottom: [top[0] * dim * 0.9, top[1] * dim, top[2] * dim],
             tilt: rng.range(-0.12, 0.12),
             drift_amp: rng.range(0.02, 0.04),
             drift_period: rng.range(200.0, 400.0),
@@ -723,13 +761,21 @@ struct FishPose {
 }
 
 impl Fish {
-    fn new(rng: &mut Rng, frames: usize, width: usize, height: usize, scale: f64) -> Self {
+    /// A fish entering the frame between frames `clean` and `frames`.
+    fn new(
+        rng: &mut Rng,
+        clean: usize,
+        frames: usize,
+        width: usize,
+        height: usize,
+        scale: f64,
+    ) -> Self {
         let dir = rng.sign();
         let speed = rng.range(5.0, 11.0) * scale;
         let a = rng.range(28.0, 48.0) * scale;
         let g = rng.range(100.0, 170.0);
         Self {
-            enter: rng.range(-0.1, 0.9) * frames as f64,
+            enter: rng.range(clean as f64, frames.max(clean + 1) as f64),
             start: [
                 if dir > 0.0 { -a } else { width as f64 + a },
                 rng.range(0.15, 0.85) * height as f64,
@@ -856,11 +902,17 @@ impl SynthClip {
             tears.extend(tear);
         }
 
-        // The rope: through a point the camera sees at some time, clear of every tear.
+        // The rope: through a point the camera sees later in the clip, clear of every tear and
+        // out of view while the camera settles.
         let mut rng = Rng::new(params.seed, 5);
+        let clean = camera.clean_frames();
+        let early: Vec<View> = (0..=clean)
+            .step_by(5)
+            .map(|t| camera.view(t as f64, w, h))
+            .collect();
         let mut rope = None;
-        for _ in 0..100 {
-            let t = rng.range(0.0, frames.max(1) as f64);
+        for _ in 0..200 {
+            let t = rng.range(0.4, 0.9) * frames as f64;
             let point = camera.view(t, w, h).to_net(
                 rng.range(0.1, 0.9) * w as f64,
                 rng.range(0.1, 0.9) * h as f64,
@@ -878,18 +930,19 @@ impl SynthClip {
                 twist: rng.range(9.0, 14.0),
             };
             let margin = candidate.half + net.pitch;
-            let clear = tears.iter().all(|tear| {
+            let misses = |corners: [[f64; 2]; 4]| {
+                let d = corners.map(|c| candidate.offset(c));
+                d.iter().all(|&x| x > margin) || d.iter().all(|&x| x < -margin)
+            };
+            let clear_of_tears = tears.iter().all(|tear| {
                 let b = &tear.info.bbox;
-                let d = [[b[0], b[1]], [b[2], b[1]], [b[0], b[3]], [b[2], b[3]]]
-                    .map(|c| candidate.offset(c));
-                let (lo, hi) = d
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-                        (lo.min(x), hi.max(x))
-                    });
-                lo > margin || hi < -margin
+                misses([[b[0], b[1]], [b[2], b[1]], [b[0], b[3]], [b[2], b[3]]])
             });
-            if clear {
+            let (wf, hf) = (w as f64, h as f64);
+            let unseen_early = early.iter().all(|v| {
+                misses([[0.0, 0.0], [wf, 0.0], [0.0, hf], [wf, hf]].map(|[x, y]| v.to_net(x, y)))
+            });
+            if clear_of_tears && unseen_early {
                 rope = Some(candidate);
                 break;
             }
@@ -902,7 +955,7 @@ impl SynthClip {
             0
         };
         let fish = (0..fish_count)
-            .map(|_| Fish::new(&mut rng, frames, w, h, params.scale))
+            .map(|_| Fish::new(&mut rng, clean, frames, w, h, params.scale))
             .collect();
 
         let mut rng = Rng::new(params.seed, 7);
@@ -969,7 +1022,7 @@ impl SynthClip {
             mesh: self.net.kind,
             pitch: self.net.pitch,
             thread: self.net.thread,
-            bright_threads: self.net.bright,
+            bright_threads: matches!(self.net.tone, Tone::Light(_)),
             tear_count: self.tears.len(),
             tear_kinds: self.tears.iter().map(|t| t.info.kind).collect(),
             tears: self.tears(),
@@ -1042,7 +1095,7 @@ impl SynthClip {
                 let torn = torn_mask.get(x, y);
                 let mut cover = 0.0f64;
                 if !torn {
-                    let (cov, col) = self.net.sample(p, view.ppu);
+                    let (cov, col) = self.net.sample(p, view.ppu, c);
                     c = lerp3(c, col, cov);
                     cover = cov;
                 }
@@ -1348,7 +1401,7 @@ mod tests {
                     !disc_fits(&fg.not(), 14),
                     "seed {seed} {mesh:?} frame {i}: an opening holds the disc"
                 );
-                // The margin is real: even openings grown by a pixel all round stay too small.
+                // With a margin: a disc of radius 13 (27 px across) does not fit either.
                 assert!(
                     !disc_fits(&fg.not(), 12),
                     "seed {seed} {mesh:?} frame {i}: no margin"
