@@ -6,22 +6,35 @@
 //! radius R = 14 px, so
 //!
 //! * the **net** covers the whole frame, square or diamond mesh, with openings clearly smaller
-//!   than that disc (pitch 15–21, threads 2.2–3.6 net units: at most ≈ 23 px across at the
-//!   strongest zoom, against the disc's 29), anti-aliased, slightly wavy, with knots, brighter
-//!   or darker than the water, and smooth greenish **algae** thickening some threads;
+//!   than that disc (pitch 20–24, threads 1.6–2.4 net units: at most ≈ 25 px across at the
+//!   strongest zoom, against the disc's 29), anti-aliased, slightly wavy, with knots, and
+//!   smooth greenish **algae** thickening some threads. Threads are dark grey, or light and
+//!   tinted by the water (white nylon seen through green water: water colour + 55–85);
 //! * **tears** remove every thread inside a polygon in net coordinates, clearly larger than
 //!   the disc: a round or irregular hole (56–84 across), an L-shaped tear (arms 70–120 long,
 //!   38–48 wide) and a vertical tear (a lens 110–150 tall, 44–56 wide), with ragged edges;
-//! * the **camera** pans slowly (1.5–2.5 net units per frame) and zooms slightly (up to
-//!   +6–12 %) with a little roll, so a tear stays in view long enough for the background model
-//!   (n = 10 samples every m = 5 frames) to warm up; tears are placed where the camera looks in
-//!   the middle part of the clip;
+//!   they are placed where the camera looks in the middle part of the clip;
+//! * the **camera** first hovers almost still for 14–18 frames, then speeds up over 16–24
+//!   frames to a slow pan of 1.5–2.5 net units per frame, with a slight zoom (up to +4–8 %),
+//!   a little roll and a wobble that grows with the speed;
 //! * the **water** is a smooth gradient fixed in image coordinates (ambient light) with a slow
 //!   brightness drift, a thick twisted **rope** is fixed to the net away from the tears, fast
 //!   smooth **fish** of changing brightness swim in front of everything (when
 //!   [`SynthParams::fish`]), and mild sensor **noise** is added per frame;
 //! * with probability [`SynthParams::dup_rate`] an output frame repeats the previous output
 //!   frame exactly (a capture error, METHOD.md step 11); its ground truth repeats too.
+//!
+//! **Why the quiet start.** The TMCSU background (METHOD.md step 6) starts undefined (0), and
+//! a blocked pixel pushes 0 into its buffer until it is defined, so a pixel becomes defined
+//! only if it is unblocked in its first three sampled frames (k = 0, 5, 10), or in 7 of its
+//! last 10. Once enough is defined that T_c stays below the 70 % overshoot limit, FG^T is
+//! used, and wherever the smoothed background is still undefined T_c is set, FG^T blocks it
+//! and it never learns: such patches stay foreground for good. So the model only comes up
+//! whole if the blocking filter is sparse and still during those first samples: a sparse net
+//! (LSPD and SD mark bands of about 4 px around each thread), a camera that hardly moves, and
+//! no rope or fish in view ([`SynthClip::settle_frames`]; rope and fish keep out of the first
+//! view). With sharp, high-contrast threads at a dense pitch the model never comes up (T_c
+//! overshoots in every frame) and damage rests on LSPD and SD alone.
 //!
 //! Lengths are in net units: one net unit is [`SynthParams::scale`] image pixels at zoom 1.
 //! They are not scaled with the frame size on purpose: the method's radius is in pixels, so a
@@ -175,6 +188,9 @@ pub struct ClipMeta {
     /// Output frame indices that repeat the previous frame.
     pub duplicates: Vec<usize>,
     pub fish_count: usize,
+    /// Frames at the start until the camera cruises: it hovers almost still, then speeds up.
+    /// The method may skip some of them as duplicates (METHOD.md step 11: they barely differ).
+    pub settle_frames: usize,
     /// Camera pose per output frame (net coordinates of what is seen).
     pub camera: Vec<CameraPose>,
     pub ground_truth: &'static str,
@@ -329,7 +345,7 @@ struct View {
 impl View {
     /// Net coordinates of the centre of pixel (x, y).
     #[inline]
-    fn to_net(&self, x: f64, y: f64) -> [f64; 2] {
+    fn to_net(self, x: f64, y: f64) -> [f64; 2] {
         let (dx, dy) = (
             (x + 0.5 - self.half[0]) / self.ppu,
             (y + 0.5 - self.half[1]) / self.ppu,
@@ -341,7 +357,7 @@ impl View {
     }
 
     /// The inverse of [`View::to_net`]: the pixel whose centre is net point `p`, fractional.
-    fn to_image(&self, p: [f64; 2]) -> [f64; 2] {
+    fn to_image(self, p: [f64; 2]) -> [f64; 2] {
         let (du, dv) = (p[0] - self.centre[0], p[1] - self.centre[1]);
         [
             (self.cos * du + self.sin * dv) * self.ppu + self.half[0] - 0.5,
@@ -998,6 +1014,12 @@ impl SynthClip {
             .collect()
     }
 
+    /// Frames at the start until the camera cruises: it hovers almost still, giving the
+    /// background model (METHOD.md step 6) its first samples of the same water, then speeds up.
+    pub fn settle_frames(&self) -> usize {
+        (self.camera.settle + self.camera.ramp).ceil() as usize
+    }
+
     /// The tears as placed on the net.
     pub fn tears(&self) -> Vec<TearInfo> {
         self.tears.iter().map(|t| t.info.clone()).collect()
@@ -1028,6 +1050,7 @@ impl SynthClip {
             tears: self.tears(),
             duplicates: self.duplicates(),
             fish_count: self.fish.len(),
+            settle_frames: self.settle_frames(),
             camera: (0..self.len()).map(|i| self.camera(i)).collect(),
             ground_truth: GROUND_TRUTH,
         }
@@ -1401,7 +1424,7 @@ mod tests {
                     !disc_fits(&fg.not(), 14),
                     "seed {seed} {mesh:?} frame {i}: an opening holds the disc"
                 );
-                // With a margin: a disc of radius 13 (27 px across) does not fit either.
+                // With a margin: a disc of radius 12 (25 px across) does not fit either.
                 assert!(
                     !disc_fits(&fg.not(), 12),
                     "seed {seed} {mesh:?} frame {i}: no margin"
