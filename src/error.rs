@@ -23,6 +23,22 @@ pub enum Error {
     Gpu(String),
     #[error("input: {0}")]
     Input(String),
+    #[error("input {path} does not exist")]
+    InputMissing { path: String },
+    #[error("no images (png, jpg, jpeg, bmp, tif, tiff) in folder {path}")]
+    EmptyFolder { path: String },
+    /// A problem with one input frame; `label` says where it came from (file, stream).
+    #[error("frame {index} ({label}): {message}")]
+    FrameInput {
+        index: u64,
+        label: String,
+        message: String,
+    },
+    #[error(
+        "{tool} not found: reading video needs FFmpeg; install it with \
+         `apt-get install ffmpeg` (Debian/Ubuntu) or see https://ffmpeg.org/download.html"
+    )]
+    FfmpegMissing { tool: String },
     #[error("output: {0}")]
     Output(String),
     #[error("{context}: {source}")]

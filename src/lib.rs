@@ -20,9 +20,11 @@
 
 pub mod config;
 pub mod cpu;
+pub mod detect;
 pub mod error;
 pub mod frame;
 pub mod indicators;
+pub mod io;
 pub mod pipeline;
 pub mod regions;
 

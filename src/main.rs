@@ -1,1 +1,290 @@
-fn main() {}
+//! `nettear`, the command line: parses arguments, builds the config and calls the library
+//! ([`nettear::detect`], [`nettear::synth`], [`nettear::eval`]). No method logic lives here.
+//!
+//! Errors print `error: …` and exit with 1; usage errors exit with 2 (clap's default).
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{bail, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use nettear::detect::{demo, detect, DetectOptions, Progress, DEMO_SKIP};
+use nettear::io::input::parse_size;
+use nettear::io::{Input, Save, Source};
+use nettear::pipeline::BackendChoice;
+use nettear::Config;
+
+#[derive(Parser)]
+#[command(
+    name = "nettear",
+    version,
+    about = "Finds tears in fish-farm net pens in ROV video"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Detects net damage in a video, an image folder or raw rgb24 frames on stdin (`-`).
+    Detect {
+        /// Image folder (natural order), image, video file (via ffmpeg), or `-` for stdin.
+        input: PathBuf,
+        /// Output folder: regions.jsonl, indicators.csv, summary.json and images.
+        #[arg(short, long)]
+        out: PathBuf,
+        /// TOML config file (see `nettear params`); missing keys take the defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Override one parameter, e.g. `--set damage.radius=10` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Images to save per frame: any of damage, fg, overlay, stages, or none.
+        #[arg(long, default_value = "damage,overlay", value_name = "LIST")]
+        save: Save,
+        /// Engine: auto (GPU if usable, else CPU), gpu or cpu.
+        #[arg(long, default_value = "auto", value_name = "auto|gpu|cpu")]
+        backend: BackendChoice,
+        /// GPU adapter to use (part of its name).
+        #[arg(long, value_name = "NAME")]
+        adapter: Option<String>,
+        /// Frame size of raw rgb24 input on stdin, e.g. 640x360.
+        #[arg(long, value_name = "WxH", value_parser = parse_size)]
+        size: Option<(usize, usize)>,
+    },
+    /// Prints every parameter with its default as a commented TOML config file.
+    Params,
+    /// Writes a synthetic clip with ground truth into OUT.
+    Synth {
+        out: PathBuf,
+        /// Number of frames.
+        #[arg(long)]
+        frames: Option<usize>,
+        /// Frame size, e.g. 640x360.
+        #[arg(long, value_name = "WxH", value_parser = parse_size)]
+        size: Option<(usize, usize)>,
+        /// Random seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Number of tears in the net.
+        #[arg(long)]
+        tears: Option<usize>,
+        /// No fish swimming past.
+        #[arg(long)]
+        no_fish: bool,
+        /// Probability that a frame is a duplicate of the one before.
+        #[arg(long, value_name = "P")]
+        dup_rate: Option<f64>,
+    },
+    /// Generates a synthetic clip in memory, detects on it into OUT and scores the result.
+    Demo {
+        /// Output folder.
+        #[arg(short, long, default_value = "nettear-demo")]
+        out: PathBuf,
+        /// Engine: auto, gpu or cpu.
+        #[arg(long, default_value = "auto", value_name = "auto|gpu|cpu")]
+        backend: BackendChoice,
+        /// GPU adapter to use (part of its name).
+        #[arg(long, value_name = "NAME")]
+        adapter: Option<String>,
+    },
+    /// Scores predicted damage masks against ground truth masks.
+    Eval {
+        /// Folder of ground-truth masks.
+        #[arg(long)]
+        gt: PathBuf,
+        /// Folder of predicted damage masks (a detect run's OUT/damage).
+        #[arg(long)]
+        pred: PathBuf,
+        /// Leave out the first N frames (background warm-up).
+        #[arg(long, default_value_t = 0)]
+        skip: usize,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Detect {
+            input,
+            out,
+            config,
+            sets,
+            save,
+            backend,
+            adapter,
+            size,
+        } => {
+            let config = load_config(config.as_deref(), &sets)?;
+            let input = match (input.as_os_str() == "-", size) {
+                (true, Some((width, height))) => Input::Stdin { width, height },
+                (true, None) => bail!("reading raw rgb24 frames from stdin (-) needs --size WxH"),
+                (false, Some(_)) => bail!("--size is only for raw rgb24 frames on stdin (-)"),
+                (false, None) => Input::Path(input),
+            };
+            let source = Source::open(&input)?;
+            let opts = DetectOptions {
+                out,
+                config,
+                save,
+                backend,
+                adapter,
+            };
+            let mut bar = Bar::new(backend);
+            let summary = detect(source, &opts, &mut |p| bar.update(p));
+            bar.finish();
+            let s = summary?;
+            println!(
+                "{} frames ({} skipped), {} with damage, {:.1} frames/s on {}; results in {}",
+                s.frames_read,
+                s.skipped,
+                s.frames_with_damage,
+                s.timing.fps,
+                s.backend.backend,
+                opts.out.display()
+            );
+        }
+        Command::Params => print!("{}", Config::default().documented_toml()),
+        Command::Synth {
+            out,
+            frames,
+            size,
+            seed,
+            tears,
+            no_fish,
+            dup_rate,
+        } => {
+            let mut p = nettear::synth::SynthParams::default();
+            p.frames = frames.unwrap_or(p.frames);
+            (p.width, p.height) = size.unwrap_or((p.width, p.height));
+            p.seed = seed.unwrap_or(p.seed);
+            p.tears = tears.unwrap_or(p.tears);
+            p.fish = !no_fish;
+            p.dup_rate = dup_rate.unwrap_or(p.dup_rate);
+            if !(0.0..=1.0).contains(&p.dup_rate) {
+                bail!(
+                    "--dup-rate is a probability from 0 to 1, got {}",
+                    p.dup_rate
+                );
+            }
+            nettear::synth::write_clip(&p, &out)?;
+            println!(
+                "wrote {} frames of {}x{} with ground truth to {}",
+                p.frames,
+                p.width,
+                p.height,
+                out.display()
+            );
+        }
+        Command::Demo {
+            out,
+            backend,
+            adapter,
+        } => {
+            let mut bar = Bar::new(backend);
+            let report = demo(&out, backend, adapter.as_deref(), &mut |p| bar.update(p));
+            bar.finish();
+            let r = report?;
+            let s = &r.summary;
+            println!(
+                "demo: {} synthetic frames, {} with damage, {:.1} frames/s on {}",
+                s.frames_read, s.frames_with_damage, s.timing.fps, s.backend.backend
+            );
+            println!("overlays:     {}", out.join("overlay").display());
+            println!("damage masks: {}", out.join("damage").display());
+            println!("ground truth: {}", r.gt.display());
+            println!("regions:      {}", out.join("regions.jsonl").display());
+            println!("eval (first {DEMO_SKIP} frames left out): {}", r.eval);
+        }
+        Command::Eval {
+            gt,
+            pred,
+            skip,
+            json,
+        } => {
+            let report = nettear::eval::evaluate_dirs(&gt, &pred, skip)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                println!("{report}");
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The default config, or a file, then `--set` overrides; validated.
+fn load_config(file: Option<&Path>, sets: &[String]) -> Result<Config> {
+    let base = match file {
+        Some(path) => Config::from_file(path)?,
+        None => Config::default(),
+    };
+    Ok(base.with_overrides(sets)?)
+}
+
+/// A progress bar with frames/s on stderr, only when stderr is a terminal.
+struct Bar {
+    bar: Option<ProgressBar>,
+    choice: BackendChoice,
+}
+
+impl Bar {
+    fn new(choice: BackendChoice) -> Self {
+        Self { bar: None, choice }
+    }
+
+    fn update(&mut self, p: Progress<'_>) {
+        match p {
+            Progress::Started { backend, total } => {
+                if self.choice == BackendChoice::Auto && backend.backend == "cpu" {
+                    eprintln!("notice: no usable GPU backend; running on the CPU reference");
+                }
+                if !std::io::stderr().is_terminal() {
+                    return;
+                }
+                let (bar, template) = match total {
+                    Some(n) => (
+                        ProgressBar::new(n),
+                        "{bar:40} {pos}/{len} frames, {per_sec} {msg}",
+                    ),
+                    None => (
+                        ProgressBar::new_spinner(),
+                        "{spinner} {pos} frames, {per_sec} {msg}",
+                    ),
+                };
+                bar.set_style(ProgressStyle::with_template(template).expect("valid template"));
+                self.bar = Some(bar);
+            }
+            Progress::Frame(r) => {
+                if let Some(bar) = &self.bar {
+                    bar.inc(1);
+                    if !r.regions.is_empty() {
+                        bar.set_message(format!("damage in frame {}", r.index));
+                    }
+                }
+            }
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+}

@@ -199,3 +199,53 @@ impl Pipeline {
         })
     }
 }
+
+/// Which engine a run asks for (`--backend auto|gpu|cpu`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendChoice {
+    /// The GPU engine where one can be used, else the CPU reference.
+    #[default]
+    Auto,
+    Gpu,
+    Cpu,
+}
+
+impl std::str::FromStr for BackendChoice {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "auto" => Ok(Self::Auto),
+            "gpu" => Ok(Self::Gpu),
+            "cpu" => Ok(Self::Cpu),
+            _ => Err(format!("unknown backend {s:?}; choose auto, gpu or cpu")),
+        }
+    }
+}
+
+/// Builds the engine for a run. `adapter` picks a GPU adapter by name and is an error with
+/// the CPU backend. `Auto` falls back to the CPU reference when no GPU engine can be used;
+/// [`Backend::info`] tells which one it got.
+pub fn make_backend(
+    choice: BackendChoice,
+    adapter: Option<&str>,
+    config: &Config,
+) -> Result<Box<dyn Backend>> {
+    config.validate()?;
+    match choice {
+        BackendChoice::Cpu => {
+            if let Some(name) = adapter {
+                return Err(Error::Gpu(format!(
+                    "--adapter {name:?} selects a GPU adapter; it has no meaning with --backend cpu"
+                )));
+            }
+            Ok(Box::new(crate::cpu::CpuBackend::new(config)))
+        }
+        // No GPU engine in this build yet.
+        BackendChoice::Gpu => Err(Error::Gpu(
+            "this build has no GPU backend yet; use --backend cpu".into(),
+        )),
+        BackendChoice::Auto => Ok(Box::new(crate::cpu::CpuBackend::new(config))),
+    }
+}

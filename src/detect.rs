@@ -1,0 +1,233 @@
+//! The detect job: frames in, results out. Used by `nettear detect`, `nettear demo` and tests.
+//!
+//! [`detect`] builds the engine ([`make_backend`]), runs every frame of a [`Source`] through the
+//! [`Pipeline`], writes each frame's results as soon as it is done ([`OutputDir`]) and reports
+//! progress. If the input fails midway (an unreadable file, a truncated stream), the frames
+//! before it keep their files, `summary.json` records the error, and the error is returned.
+//! [`demo`] does the same on a synthetic clip generated in memory and scores it.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::eval::{evaluate_dirs, EvalReport};
+use crate::io::output::write_mask_png;
+use crate::io::{OutputDir, Save, Source};
+use crate::pipeline::{make_backend, BackendChoice, BackendInfo, FrameResult, Pipeline};
+use crate::synth::{SynthClip, SynthParams};
+
+/// Everything a detect run needs besides its frames.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DetectOptions {
+    /// The output folder OUT.
+    pub out: PathBuf,
+    pub config: Config,
+    pub save: Save,
+    pub backend: BackendChoice,
+    /// GPU adapter name (substring), for `Gpu`/`Auto`.
+    pub adapter: Option<String>,
+}
+
+impl DetectOptions {
+    /// METHOD.md defaults, `damage,overlay` images, automatic backend.
+    pub fn new(out: impl Into<PathBuf>) -> Self {
+        Self {
+            out: out.into(),
+            config: Config::default(),
+            save: Save::default(),
+            backend: BackendChoice::Auto,
+            adapter: None,
+        }
+    }
+}
+
+/// What [`detect`] tells its caller while it runs.
+#[derive(Clone, Copy, Debug)]
+pub enum Progress<'a> {
+    /// The engine is ready; `total` is the number of frames, if known.
+    Started {
+        backend: &'a BackendInfo,
+        total: Option<u64>,
+    },
+    /// One input frame is done and its files are written.
+    Frame(&'a FrameResult),
+}
+
+/// Wall-clock time of a run, reading and writing included.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Timing {
+    pub seconds: f64,
+    /// Input frames per second.
+    pub fps: f64,
+}
+
+/// The outcome of a run, as written to `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// What was read (folder, video, stdin, synthetic clip).
+    pub input: String,
+    /// Frame size, once the first frame is read.
+    pub width: Option<usize>,
+    pub height: Option<usize>,
+    /// Input frames processed (accepted + skipped).
+    pub frames_read: u64,
+    /// Duplicates skipped (METHOD.md step 11).
+    pub skipped: u64,
+    pub accepted: u64,
+    /// Accepted frames with at least one damage region.
+    pub frames_with_damage: u64,
+    /// Damage regions over all frames.
+    pub regions: u64,
+    pub config: Config,
+    pub backend: BackendInfo,
+    pub save: Save,
+    pub timing: Timing,
+    /// False while running, or when the run stopped on an error.
+    pub finished: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl Summary {
+    fn count(&mut self, r: &FrameResult, width: usize, height: usize) {
+        self.width = Some(width);
+        self.height = Some(height);
+        self.frames_read += 1;
+        if r.skipped {
+            self.skipped += 1;
+        } else {
+            self.accepted += 1;
+        }
+        if !r.regions.is_empty() {
+            self.frames_with_damage += 1;
+        }
+        self.regions += r.regions.len() as u64;
+    }
+}
+
+/// Runs the method over `source`, writing results into `opts.out`. The engine and the config
+/// are checked before OUT is touched. See the module docs for what happens on an error.
+pub fn detect(
+    source: Source,
+    opts: &DetectOptions,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<Summary> {
+    let backend = make_backend(opts.backend, opts.adapter.as_deref(), &opts.config)?;
+    let started = Instant::now();
+    let mut pipeline = Pipeline::new(backend, &opts.config);
+    let info = pipeline.info();
+    let mut out = OutputDir::create(&opts.out, opts.save)?;
+    let mut summary = Summary {
+        input: source.description().to_string(),
+        width: None,
+        height: None,
+        frames_read: 0,
+        skipped: 0,
+        accepted: 0,
+        frames_with_damage: 0,
+        regions: 0,
+        config: opts.config,
+        backend: info.clone(),
+        save: opts.save,
+        timing: Timing::default(),
+        finished: false,
+        error: None,
+    };
+    out.write_summary(&summary)?;
+    progress(Progress::Started {
+        backend: &info,
+        total: source.total(),
+    });
+    let want = opts.save.want();
+    let mut failure = None;
+    for item in source {
+        let step = item.and_then(|input| {
+            let r = pipeline.process(&input.frame, want)?;
+            out.write_frame(&input.frame, &r)?;
+            summary.count(&r, input.frame.width, input.frame.height);
+            progress(Progress::Frame(&r));
+            Ok(())
+        });
+        if let Err(e) = step {
+            failure = Some(e);
+            break;
+        }
+    }
+    let seconds = started.elapsed().as_secs_f64();
+    summary.timing = Timing {
+        seconds,
+        fps: if seconds > 0.0 {
+            summary.frames_read as f64 / seconds
+        } else {
+            0.0
+        },
+    };
+    summary.finished = failure.is_none();
+    summary.error = failure.as_ref().map(|e| e.to_string());
+    let written = out.write_summary(&summary);
+    match failure {
+        Some(e) => Err(e),
+        None => written.map(|_| summary),
+    }
+}
+
+/// Frames in the demo clip, and its size.
+pub const DEMO_FRAMES: usize = 120;
+pub const DEMO_SIZE: (usize, usize) = (640, 360);
+/// Demo frames left out of the score: with METHOD.md's defaults the background is undefined
+/// (all 0) until the third update at k = 10, so early frames say nothing about the method.
+pub const DEMO_SKIP: usize = 20;
+
+/// The result of [`demo`].
+#[derive(Debug)]
+pub struct DemoReport {
+    pub summary: Summary,
+    pub eval: EvalReport,
+    /// Where the ground truth went (`dir/gt`).
+    pub gt: PathBuf,
+}
+
+/// Generates a synthetic clip in memory, runs detect on it into `dir` (ground truth into
+/// `dir/gt/NNNNNN.png`) and scores `dir/damage` against it, leaving out [`DEMO_SKIP`] frames.
+pub fn demo(
+    dir: &Path,
+    backend: BackendChoice,
+    adapter: Option<&str>,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<DemoReport> {
+    let params = SynthParams {
+        frames: DEMO_FRAMES,
+        width: DEMO_SIZE.0,
+        height: DEMO_SIZE.1,
+        ..SynthParams::default()
+    };
+    let gt = dir.join("gt");
+    std::fs::create_dir_all(&gt)
+        .map_err(|e| Error::io(format!("cannot create folder {}", gt.display()), e))?;
+    let gt_dir = gt.clone();
+    let frames = SynthClip::new(params)
+        .enumerate()
+        .map(move |(i, (frame, truth))| {
+            write_mask_png(&gt_dir.join(format!("{i:06}.png")), &truth)?;
+            Ok(frame)
+        });
+    let source = Source::from_frames(
+        frames,
+        Some(DEMO_FRAMES as u64),
+        &format!(
+            "synthetic clip ({DEMO_FRAMES} frames, {}x{})",
+            DEMO_SIZE.0, DEMO_SIZE.1
+        ),
+    );
+    let opts = DetectOptions {
+        backend,
+        adapter: adapter.map(str::to_string),
+        ..DetectOptions::new(dir)
+    };
+    let summary = detect(source, &opts, progress)?;
+    let eval = evaluate_dirs(&gt, &dir.join("damage"), DEMO_SKIP)?;
+    Ok(DemoReport { summary, eval, gt })
+}
