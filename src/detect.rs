@@ -145,7 +145,15 @@ pub fn detect(
     let mut failure = None;
     for item in source {
         let step = item.and_then(|input| {
-            let r = pipeline.process(&input.frame, want)?;
+            let r = pipeline.process(&input.frame, want).map_err(|e| match e {
+                Error::FrameSize { .. } | Error::EmptyFrame { .. } => e,
+                // An engine failure (e.g. a lost GPU) still says which frame it hit.
+                other => Error::FrameInput {
+                    index: input.index,
+                    label: input.label.clone(),
+                    message: other.to_string(),
+                },
+            })?;
             out.write_frame(&input.frame, &r)?;
             summary.count(&r, input.frame.width, input.frame.height);
             progress(Progress::Frame(&r));
@@ -155,6 +163,9 @@ pub fn detect(
             failure = Some(e);
             break;
         }
+    }
+    if failure.is_none() && summary.frames_read == 0 {
+        failure = Some(Error::Input(format!("{} has no frames", summary.input)));
     }
     let seconds = started.elapsed().as_secs_f64();
     summary.timing = Timing {
@@ -208,12 +219,12 @@ pub fn demo(
     std::fs::create_dir_all(&gt)
         .map_err(|e| Error::io(format!("cannot create folder {}", gt.display()), e))?;
     let gt_dir = gt.clone();
-    let frames = SynthClip::new(params)
-        .enumerate()
-        .map(move |(i, (frame, truth))| {
-            write_mask_png(&gt_dir.join(format!("{i:06}.png")), &truth)?;
-            Ok(frame)
-        });
+    let clip = SynthClip::new(params);
+    let frames = (0..clip.len()).map(move |i| {
+        let (frame, truth) = clip.frame(i);
+        write_mask_png(&gt_dir.join(format!("{i:06}.png")), &truth)?;
+        Ok(frame)
+    });
     let source = Source::from_frames(
         frames,
         Some(DEMO_FRAMES as u64),

@@ -153,7 +153,7 @@ impl Source {
     }
 
     /// Reads the next frame with the label used in messages; `None` at the end.
-    fn read(&mut self, index: u64) -> Option<(String, Result<RgbFrame>)> {
+    fn read(&mut self) -> Option<(String, Result<RgbFrame>)> {
         match &mut self.kind {
             Kind::Images(files) => {
                 let path = files.next()?;
@@ -162,7 +162,7 @@ impl Source {
             }
             Kind::Video(v) => v.next().map(|r| (self.description.clone(), r)),
             Kind::Raw(r) => r.next().map(|r| (self.description.clone(), r)),
-            Kind::Memory(frames) => frames.next().map(|r| (format!("frame {index}"), r)),
+            Kind::Memory(frames) => frames.next().map(|r| (self.description.clone(), r)),
         }
     }
 }
@@ -175,7 +175,7 @@ impl Iterator for Source {
             return None;
         }
         let index = self.next_index;
-        let (label, frame) = self.read(index)?;
+        let (label, frame) = self.read()?;
         let fail = |message: String| Error::FrameInput {
             index,
             label: label.clone(),

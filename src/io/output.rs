@@ -81,9 +81,10 @@ impl FromStr for Save {
                 "overlay" => save.overlay = true,
                 "stages" => save.stages = true,
                 "none" => {}
-                other => return Err(format!(
-                    "unknown image kind {other:?}; choose from damage, fg, overlay, stages, none"
-                )),
+                other => {
+                    let kinds = "damage, fg, overlay, stages, none";
+                    return Err(format!("unknown image kind {other:?}; choose from {kinds}"));
+                }
             }
         }
         Ok(save)
@@ -134,10 +135,6 @@ impl OutputDir {
         let header = csv_header();
         out.append_csv(&header)?;
         Ok(out)
-    }
-
-    pub fn dir(&self) -> &Path {
-        &self.dir
     }
 
     /// Writes everything for one input frame: a log line each, and the images asked for.

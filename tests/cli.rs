@@ -1,0 +1,514 @@
+//! End-to-end tests of the `nettear` binary: every input kind, the files a run writes, and
+//! what a user sees when the input or the config is wrong. Frames are small (64x48) and few so
+//! the CPU backend keeps these quick.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+use nettear::Config;
+
+const W: usize = 64;
+const H: usize = 48;
+
+/// A fresh, empty folder under Cargo's scratch space for integration tests.
+fn tmp(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn nettear(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_nettear"))
+        .args(args)
+        .output()
+        .expect("run nettear")
+}
+
+fn nettear_stdin(args: &[&str], input: &[u8]) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_nettear"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run nettear");
+    child.stdin.take().unwrap().write_all(input).unwrap();
+    child.wait_with_output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn assert_ok(o: &Output) {
+    assert!(o.status.success(), "nettear failed: {}", stderr(o));
+}
+
+/// Fails with exit code 1 and an `error:` line containing every needle.
+fn assert_error(o: &Output, needles: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("error: "), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr lacks {n:?}: {err}");
+    }
+}
+
+/// Frame `i`: a net-like grid that shifts each frame on the left, flat bright water on the
+/// right (a hole in the net), so frames are never duplicates and damage can be found.
+fn frame(i: usize, w: usize, h: usize) -> Vec<u8> {
+    let mut data = Vec::with_capacity(3 * w * h);
+    for y in 0..h {
+        for x in 0..w {
+            let thread = (x + i) % 5 == 0 || (y + 2 * i) % 5 == 0;
+            let px = if x >= w / 2 {
+                [230, 120, 90]
+            } else if thread {
+                [20, 25, 20]
+            } else {
+                [90, 140, 120]
+            };
+            data.extend_from_slice(&px);
+        }
+    }
+    data
+}
+
+fn save_png(path: &Path, data: &[u8], w: usize, h: usize) {
+    image::RgbImage::from_raw(w as u32, h as u32, data.to_vec())
+        .unwrap()
+        .save(path)
+        .unwrap();
+}
+
+/// `n` frames as `frame_<i>.png` (not zero-padded, so only natural order reads them right).
+fn frame_folder(name: &str, n: usize) -> PathBuf {
+    let dir = tmp(name).join("frames");
+    std::fs::create_dir_all(&dir).unwrap();
+    for i in 0..n {
+        save_png(&dir.join(format!("frame_{i}.png")), &frame(i, W, H), W, H);
+    }
+    dir
+}
+
+fn lines(path: &Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .map(str::to_string)
+        .collect()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Checks that OUT holds complete results for exactly `frames` input frames.
+fn assert_complete(out: &Path, frames: usize) {
+    let regions = lines(&out.join("regions.jsonl"));
+    assert_eq!(regions.len(), frames);
+    for (i, line) in regions.iter().enumerate() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(v["frame"], i as u64);
+        if v["skipped"] == false {
+            for dir in ["damage", "overlay"] {
+                let png = out.join(dir).join(format!("{i:06}.png"));
+                let img = image::open(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+                assert_eq!((img.width(), img.height()), (W as u32, H as u32));
+            }
+        }
+    }
+    assert_eq!(lines(&out.join("indicators.csv")).len(), frames + 1);
+    let leftovers: Vec<_> = std::fs::read_dir(out)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn folder_run_writes_every_output() {
+    let frames = frame_folder("folder", 4);
+    let out = frames.parent().unwrap().join("out");
+    let o = nettear(&[
+        "detect",
+        frames.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--save",
+        "damage,fg,overlay,stages",
+    ]);
+    assert_ok(&o);
+    assert_complete(&out, 4);
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["frames_read"], 4);
+    assert_eq!(s["finished"], true);
+    assert_eq!(s["backend"]["backend"], "cpu");
+    assert!(s.get("error").is_none());
+    assert_eq!(
+        s["accepted"].as_u64().unwrap() + s["skipped"].as_u64().unwrap(),
+        4
+    );
+    assert!(s["timing"]["fps"].as_f64().unwrap() > 0.0);
+    let used: Config = serde_json::from_value(s["config"].clone()).unwrap();
+    assert_eq!(used, Config::default(), "summary holds the config used");
+    let fg = image::open(out.join("fg/000000.png")).unwrap().into_luma8();
+    assert!(fg.pixels().all(|p| p.0[0] == 0 || p.0[0] == 255));
+    // Header and rows agree, and the first frame is accepted.
+    let csv = lines(&out.join("indicators.csv"));
+    let columns = csv[0].split(',').count();
+    assert!(csv.iter().all(|l| l.split(',').count() == columns));
+    assert!(csv[1].starts_with("0,0,0,"), "{}", csv[1]);
+}
+
+#[test]
+fn overlay_changes_pixels_only_in_damage_and_its_marks() {
+    let frames = frame_folder("overlay", 2);
+    let out = frames.parent().unwrap().join("out");
+    assert_ok(&nettear(&[
+        "detect",
+        frames.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]));
+    let input = image::open(frames.join("frame_0.png")).unwrap().into_rgb8();
+    let damage = image::open(out.join("damage/000000.png"))
+        .unwrap()
+        .into_luma8();
+    let overlay = image::open(out.join("overlay/000000.png"))
+        .unwrap()
+        .into_rgb8();
+    let first: serde_json::Value =
+        serde_json::from_str(&lines(&out.join("regions.jsonl"))[0]).unwrap();
+    let crosses: Vec<(i64, i64)> = first["regions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let c = &r["centroid"];
+            let x = c[0].as_f64().unwrap().round() as i64;
+            let y = c[1].as_f64().unwrap().round() as i64;
+            (x, y)
+        })
+        .collect();
+    let on_cross = |x: i64, y: i64| {
+        crosses
+            .iter()
+            .any(|&(cx, cy)| (x == cx && (y - cy).abs() <= 3) || (y == cy && (x - cx).abs() <= 3))
+    };
+    let mut tinted = 0;
+    for (x, y, p) in overlay.enumerate_pixels() {
+        let src = input.get_pixel(x, y);
+        if damage.get_pixel(x, y).0[0] == 255 {
+            tinted += 1;
+            assert_ne!(p, src, "damage pixel ({x},{y}) not marked");
+        } else if !on_cross(x as i64, y as i64) {
+            assert_eq!(p, src, "pixel ({x},{y}) outside damage changed");
+        }
+    }
+    let regions = first["regions"].as_array().unwrap();
+    assert_eq!(tinted > 0, !regions.is_empty());
+}
+
+#[test]
+fn pixel_formats_are_converted() {
+    let dir = tmp("formats").join("frames");
+    std::fs::create_dir_all(&dir).unwrap();
+    let grey =
+        image::GrayImage::from_fn(W as u32, H as u32, |x, y| image::Luma([(x * 3 + y) as u8]));
+    grey.save(dir.join("a1.png")).unwrap();
+    let rgba = image::RgbaImage::from_fn(W as u32, H as u32, |x, _| {
+        image::Rgba([x as u8 * 4, 9, 200, 7])
+    });
+    rgba.save(dir.join("a2.png")).unwrap();
+    let deep = image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(W as u32, H as u32, |x, y| {
+        image::Rgb([x as u16 * 1000, y as u16 * 1300, 65535])
+    });
+    deep.save(dir.join("a3.png")).unwrap();
+    let grey_alpha =
+        image::GrayAlphaImage::from_fn(W as u32, H as u32, |_, y| image::LumaA([y as u8 * 5, 255]));
+    grey_alpha.save(dir.join("a4.png")).unwrap();
+    let out = dir.parent().unwrap().join("out");
+    let o = nettear(&[
+        "detect",
+        dir.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
+    assert_ok(&o);
+    assert_eq!(lines(&out.join("regions.jsonl")).len(), 4);
+}
+
+#[test]
+fn stdin_raw_frames_match_the_folder_and_a_partial_frame_fails() {
+    let frames = frame_folder("stdin", 3);
+    let root = frames.parent().unwrap();
+    let (by_folder, by_stdin) = (root.join("folder"), root.join("stdin"));
+    let run = |input: &str, out: &Path, bytes: &[u8]| {
+        let mut args = vec![
+            "detect",
+            input,
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ];
+        if input == "-" {
+            args.extend(["--size", "64x48"]);
+        }
+        nettear_stdin(&args, bytes)
+    };
+    assert_ok(&run(frames.to_str().unwrap(), &by_folder, &[]));
+    let mut raw: Vec<u8> = (0..3).flat_map(|i| frame(i, W, H)).collect();
+    assert_ok(&run("-", &by_stdin, &raw));
+    for f in ["regions.jsonl", "indicators.csv"] {
+        assert_eq!(lines(&by_folder.join(f)), lines(&by_stdin.join(f)), "{f}");
+    }
+
+    // Half a fourth frame: the three whole ones are kept, the error names frame 3.
+    raw.extend_from_slice(&frame(3, W, H)[..100]);
+    let partial = root.join("partial");
+    let o = run("-", &partial, &raw);
+    assert_error(&o, &["frame 3 (stdin", "got 100 of 9216 bytes"]);
+    assert_complete(&partial, 3);
+    let s = json(&partial.join("summary.json"));
+    assert!(s["error"].as_str().unwrap().contains("frame 3"));
+    assert_eq!(s["finished"], false);
+
+    // No --size, or --size on a path: usage mistakes the CLI explains.
+    assert_error(&run("-", &partial, &[]), &["needs --size"]);
+    let o = nettear(&[
+        "detect",
+        frames.to_str().unwrap(),
+        "-o",
+        "x",
+        "--size",
+        "4x4",
+    ]);
+    assert_error(&o, &["--size is only for raw"]);
+}
+
+#[test]
+fn unreadable_image_midway_keeps_earlier_frames() {
+    let frames = frame_folder("unreadable", 5);
+    std::fs::write(frames.join("frame_2.png"), b"this is not a png").unwrap();
+    let out = frames.parent().unwrap().join("out");
+    let o = nettear(&[
+        "detect",
+        frames.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
+    assert_error(&o, &["frame 2 (", "frame_2.png", "cannot decode image"]);
+    assert_complete(&out, 2);
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["frames_read"], 2);
+    assert_eq!(s["finished"], false);
+    assert!(s["error"].as_str().unwrap().contains("frame_2.png"), "{s}");
+}
+
+#[test]
+fn frames_that_change_size_are_named() {
+    let frames = frame_folder("resize", 2);
+    save_png(&frames.join("frame_2.png"), &frame(2, 32, 24), 32, 24);
+    let out = frames.parent().unwrap().join("out");
+    let o = nettear(&[
+        "detect",
+        frames.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
+    assert_error(
+        &o,
+        &[
+            "frame 2 (",
+            "frame_2.png",
+            "32x24 but the clip started at 64x48",
+        ],
+    );
+    assert_complete(&out, 2);
+}
+
+#[test]
+fn bad_inputs_say_what_is_wrong() {
+    let root = tmp("bad");
+    let out = root.join("out");
+    let out = out.to_str().unwrap();
+
+    let missing = root.join("no-such-folder");
+    let o = nettear(&["detect", missing.to_str().unwrap(), "-o", out]);
+    assert_error(&o, &["no-such-folder", "does not exist"]);
+    assert!(
+        !root.join("out").exists(),
+        "nothing is written for an input that cannot open"
+    );
+
+    let empty = root.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    std::fs::write(empty.join("readme.txt"), "no images here").unwrap();
+    let o = nettear(&["detect", empty.to_str().unwrap(), "-o", out]);
+    assert_error(&o, &["no images", "empty"]);
+
+    let zero = root.join("zero");
+    std::fs::create_dir_all(&zero).unwrap();
+    std::fs::write(zero.join("000000.png"), b"").unwrap();
+    let o = nettear(&[
+        "detect",
+        zero.to_str().unwrap(),
+        "-o",
+        out,
+        "--backend",
+        "cpu",
+    ]);
+    assert_error(&o, &["frame 0 (", "000000.png", "empty (0 bytes)"]);
+
+    let o = nettear(&["detect", "-", "-o", out, "--size", "64x0"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "usage errors exit with 2: {}",
+        stderr(&o)
+    );
+    let o = nettear(&["detect", zero.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "missing -o is a usage error");
+}
+
+#[test]
+fn invalid_config_names_the_field() {
+    let frames = frame_folder("config", 1);
+    let out = frames.parent().unwrap().join("out");
+    let (f, o) = (frames.to_str().unwrap(), out.to_str().unwrap());
+    let r = nettear(&["detect", f, "-o", o, "--set", "tmcsu.sampling=0"]);
+    assert_error(&r, &["tmcsu.sampling"]);
+    assert!(!out.exists(), "a bad config writes nothing");
+    let r = nettear(&["detect", f, "-o", o, "--set", "damage.radios=3"]);
+    assert_error(&r, &["unknown key damage.radios"]);
+    let file = frames.parent().unwrap().join("bad.toml");
+    std::fs::write(&file, "[damage]\nradius = 500\n").unwrap();
+    let r = nettear(&["detect", f, "-o", o, "--config", file.to_str().unwrap()]);
+    assert_error(&r, &["damage.radius"]);
+}
+
+#[test]
+fn params_parse_back_as_the_default_config() {
+    let o = nettear(&["params"]);
+    assert_ok(&o);
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.lines().any(|l| l.starts_with('#')), "documented");
+    assert_eq!(
+        Config::from_toml_str(&text, "params").unwrap(),
+        Config::default()
+    );
+}
+
+#[test]
+fn rerun_replaces_the_previous_results() {
+    let frames = frame_folder("rerun", 3);
+    let out = frames.parent().unwrap().join("out");
+    let args = |f: &Path| {
+        vec![
+            "detect".to_string(),
+            f.display().to_string(),
+            "-o".into(),
+            out.display().to_string(),
+            "--backend".into(),
+            "cpu".into(),
+        ]
+    };
+    let run = |f: &Path| {
+        let a = args(f);
+        nettear(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    assert_ok(&run(&frames));
+    std::fs::write(out.join("damage").join("notes.txt"), "mine").unwrap();
+    std::fs::remove_file(frames.join("frame_2.png")).unwrap();
+    assert_ok(&run(&frames));
+    assert_complete(&out, 2);
+    assert!(
+        !out.join("damage/000002.png").exists(),
+        "stale frame removed"
+    );
+    assert!(
+        out.join("damage/notes.txt").exists(),
+        "other files are left alone"
+    );
+}
+
+fn have_ffmpeg() -> bool {
+    let ok = Command::new("ffmpeg").arg("-version").output().is_ok()
+        && Command::new("ffprobe").arg("-version").output().is_ok();
+    if !ok {
+        assert_ne!(
+            std::env::var("CI").as_deref(),
+            Ok("true"),
+            "ffmpeg/ffprobe must be installed in CI"
+        );
+        eprintln!("SKIPPED: ffmpeg/ffprobe not installed (apt-get install ffmpeg)");
+    }
+    ok
+}
+
+#[test]
+fn video_decodes_like_the_same_frames_as_images() {
+    if !have_ffmpeg() {
+        return;
+    }
+    let frames = frame_folder("video", 4);
+    let root = frames.parent().unwrap();
+    let video = root.join("clip.mkv");
+    // Lossless FFV1, so the decoded frames equal the images bit for bit.
+    let mut enc = Command::new("ffmpeg")
+        .args([
+            "-v", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", "64x48", "-r", "10",
+        ])
+        .args(["-i", "-", "-c:v", "ffv1", "-y"])
+        .arg(&video)
+        .stdin(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let raw: Vec<u8> = (0..4).flat_map(|i| frame(i, W, H)).collect();
+    enc.stdin.take().unwrap().write_all(&raw).unwrap();
+    assert!(enc.wait().unwrap().success(), "ffmpeg encode");
+
+    let (by_video, by_folder) = (root.join("by-video"), root.join("by-folder"));
+    for (input, out) in [(&video, &by_video), (&frames, &by_folder)] {
+        let o = nettear(&[
+            "detect",
+            input.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ]);
+        assert_ok(&o);
+    }
+    assert_complete(&by_video, 4);
+    for f in ["regions.jsonl", "indicators.csv"] {
+        assert_eq!(lines(&by_folder.join(f)), lines(&by_video.join(f)), "{f}");
+    }
+
+    let broken = root.join("broken.mp4");
+    std::fs::write(&broken, b"not a video at all").unwrap();
+    let o = nettear(&[
+        "detect",
+        broken.to_str().unwrap(),
+        "-o",
+        by_video.to_str().unwrap(),
+    ]);
+    assert_error(&o, &["broken.mp4", "FFmpeg can read"]);
+}
