@@ -177,12 +177,6 @@ fn run(cli: Cli) -> Result<()> {
             p.tears = tears.unwrap_or(p.tears);
             p.fish = !no_fish;
             p.dup_rate = dup_rate.unwrap_or(p.dup_rate);
-            if !(0.0..=1.0).contains(&p.dup_rate) {
-                bail!(
-                    "--dup-rate is a probability from 0 to 1, got {}",
-                    p.dup_rate
-                );
-            }
             nettear::synth::write_clip(&p, &out)?;
             println!(
                 "wrote {} frames of {}x{} with ground truth to {}",

@@ -64,7 +64,7 @@ fn frame(i: usize, w: usize, h: usize) -> Vec<u8> {
     let mut data = Vec::with_capacity(3 * w * h);
     for y in 0..h {
         for x in 0..w {
-            let thread = (x + i) % 5 == 0 || (y + 2 * i) % 5 == 0;
+            let thread = (x + i).is_multiple_of(5) || (y + 2 * i).is_multiple_of(5);
             let px = if x >= w / 2 {
                 [230, 120, 90]
             } else if thread {
@@ -287,7 +287,10 @@ fn stdin_raw_frames_match_the_folder_and_a_partial_frame_fails() {
     assert_eq!(s["finished"], false);
 
     // No --size, or --size on a path: usage mistakes the CLI explains.
-    assert_error(&run("-", &partial, &[]), &["needs --size"]);
+    let o = nettear(&["detect", "-", "-o", partial.to_str().unwrap()]);
+    assert_error(&o, &["needs --size"]);
+    let o = run("-", &root.join("nothing"), &[]);
+    assert_error(&o, &["has no frames"]);
     let o = nettear(&[
         "detect",
         frames.to_str().unwrap(),
@@ -397,7 +400,7 @@ fn invalid_config_names_the_field() {
     assert_error(&r, &["tmcsu.sampling"]);
     assert!(!out.exists(), "a bad config writes nothing");
     let r = nettear(&["detect", f, "-o", o, "--set", "damage.radios=3"]);
-    assert_error(&r, &["unknown key damage.radios"]);
+    assert_error(&r, &["damage.radios", "unknown key"]);
     let file = frames.parent().unwrap().join("bad.toml");
     std::fs::write(&file, "[damage]\nradius = 500\n").unwrap();
     let r = nettear(&["detect", f, "-o", o, "--config", file.to_str().unwrap()]);

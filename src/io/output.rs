@@ -222,9 +222,12 @@ struct RegionsLine<'a> {
     regions: &'a [Region],
 }
 
-/// Indicator columns in order: name and accessor; each gives `<name>` and `<name>_mean`.
-fn indicator_columns() -> Vec<(String, Box<dyn Fn(&Indicators) -> Indicator>)> {
-    let mut cols: Vec<(String, Box<dyn Fn(&Indicators) -> Indicator>)> = vec![
+/// An indicator column: its name and how to get it; it gives `<name>` and `<name>_mean`.
+type Column = (String, Box<dyn Fn(&Indicators) -> Indicator>);
+
+/// Indicator columns in order.
+fn indicator_columns() -> Vec<Column> {
+    let mut cols: Vec<Column> = vec![
         ("sharpness".into(), Box::new(|i| i.sharpness)),
         ("motion".into(), Box::new(|i| i.motion)),
         ("foreground".into(), Box::new(|i| i.foreground)),
