@@ -6,7 +6,7 @@
 //! before it keep their files, `summary.json` records the error, and the error is returned.
 //! [`demo`] does the same on a synthetic clip generated in memory and scores it.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use serde::Serialize;
@@ -185,12 +185,38 @@ pub fn detect(
     }
 }
 
-/// Frames in the demo clip, and its size.
-pub const DEMO_FRAMES: usize = 120;
-pub const DEMO_SIZE: (usize, usize) = (640, 360);
-/// Demo frames left out of the score: with METHOD.md's defaults the background is undefined
-/// (all 0) until the third update at k = 10, so early frames say nothing about the method.
-pub const DEMO_SKIP: usize = 20;
+/// Options of [`demo`]; [`DemoOptions::new`] is what `nettear demo` runs.
+#[derive(Clone, Debug)]
+pub struct DemoOptions {
+    /// Output folder; the ground truth goes into `dir/gt`.
+    pub dir: PathBuf,
+    /// The clip to generate.
+    pub synth: SynthParams,
+    /// Frames left out of the score (background warm-up).
+    pub skip: usize,
+    pub backend: BackendChoice,
+    pub adapter: Option<String>,
+}
+
+impl DemoOptions {
+    /// 120 frames of 640x360 with the synthetic defaults. The first 20 frames are not scored:
+    /// with METHOD.md's defaults the background is undefined (all 0) until the third update
+    /// at k = 10, so early frames say nothing about the method.
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Self {
+            dir: dir.into(),
+            synth: SynthParams {
+                frames: 120,
+                width: 640,
+                height: 360,
+                ..SynthParams::default()
+            },
+            skip: 20,
+            backend: BackendChoice::Auto,
+            adapter: None,
+        }
+    }
+}
 
 /// The result of [`demo`].
 #[derive(Debug)]
@@ -201,44 +227,32 @@ pub struct DemoReport {
     pub gt: PathBuf,
 }
 
-/// Generates a synthetic clip in memory, runs detect on it into `dir` (ground truth into
-/// `dir/gt/NNNNNN.png`) and scores `dir/damage` against it, leaving out [`DEMO_SKIP`] frames.
-pub fn demo(
-    dir: &Path,
-    backend: BackendChoice,
-    adapter: Option<&str>,
-    progress: &mut dyn FnMut(Progress<'_>),
-) -> Result<DemoReport> {
-    let params = SynthParams {
-        frames: DEMO_FRAMES,
-        width: DEMO_SIZE.0,
-        height: DEMO_SIZE.1,
-        ..SynthParams::default()
-    };
-    let gt = dir.join("gt");
+/// Generates a synthetic clip in memory, runs detect on it into `opts.dir` (ground truth into
+/// `dir/gt/NNNNNN.png`, as `nettear synth` writes it) and scores `dir/damage` against it.
+pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Result<DemoReport> {
+    let p = &opts.synth;
+    let gt = opts.dir.join("gt");
     std::fs::create_dir_all(&gt)
         .map_err(|e| Error::io(format!("cannot create folder {}", gt.display()), e))?;
+    let description = format!(
+        "synthetic clip ({} frames, {}x{})",
+        p.frames, p.width, p.height
+    );
     let gt_dir = gt.clone();
-    let clip = SynthClip::new(params);
+    let clip = SynthClip::new(p.clone());
+    let total = clip.len() as u64;
     let frames = (0..clip.len()).map(move |i| {
         let (frame, truth) = clip.frame(i);
         write_mask_png(&gt_dir.join(format!("{i:06}.png")), &truth)?;
         Ok(frame)
     });
-    let source = Source::from_frames(
-        frames,
-        Some(DEMO_FRAMES as u64),
-        &format!(
-            "synthetic clip ({DEMO_FRAMES} frames, {}x{})",
-            DEMO_SIZE.0, DEMO_SIZE.1
-        ),
-    );
-    let opts = DetectOptions {
-        backend,
-        adapter: adapter.map(str::to_string),
-        ..DetectOptions::new(dir)
+    let source = Source::from_frames(frames, Some(total), &description);
+    let detect_opts = DetectOptions {
+        backend: opts.backend,
+        adapter: opts.adapter.clone(),
+        ..DetectOptions::new(&opts.dir)
     };
-    let summary = detect(source, &opts, progress)?;
-    let eval = evaluate_dirs(&gt, &dir.join("damage"), DEMO_SKIP)?;
+    let summary = detect(source, &detect_opts, progress)?;
+    let eval = evaluate_dirs(&gt, &opts.dir.join("damage"), opts.skip)?;
     Ok(DemoReport { summary, eval, gt })
 }

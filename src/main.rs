@@ -11,7 +11,7 @@ use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use nettear::detect::{demo, detect, DetectOptions, Progress, DEMO_SKIP};
+use nettear::detect::{demo, detect, DemoOptions, DetectOptions, Progress};
 use nettear::io::input::parse_size;
 use nettear::io::{Input, Save, Source};
 use nettear::pipeline::BackendChoice;
@@ -191,8 +191,13 @@ fn run(cli: Cli) -> Result<()> {
             backend,
             adapter,
         } => {
+            let opts = DemoOptions {
+                backend,
+                adapter,
+                ..DemoOptions::new(&out)
+            };
             let mut bar = Bar::new(backend);
-            let report = demo(&out, backend, adapter.as_deref(), &mut |p| bar.update(p));
+            let report = demo(&opts, &mut |p| bar.update(p));
             bar.finish();
             let r = report?;
             let s = &r.summary;
@@ -204,7 +209,7 @@ fn run(cli: Cli) -> Result<()> {
             println!("damage masks: {}", out.join("damage").display());
             println!("ground truth: {}", r.gt.display());
             println!("regions:      {}", out.join("regions.jsonl").display());
-            println!("eval (first {DEMO_SKIP} frames left out): {}", r.eval);
+            println!("eval (first {} frames left out):\n{}", opts.skip, r.eval);
         }
         Command::Eval {
             gt,

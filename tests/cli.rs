@@ -515,3 +515,86 @@ fn video_decodes_like_the_same_frames_as_images() {
     ]);
     assert_error(&o, &["broken.mp4", "FFmpeg can read"]);
 }
+
+#[test]
+fn synth_then_detect_then_eval() {
+    let root = tmp("synth");
+    let (clip, out) = (root.join("clip"), root.join("out"));
+    let o = nettear(&[
+        "synth",
+        clip.to_str().unwrap(),
+        "--frames",
+        "8",
+        "--size",
+        "64x48",
+        "--seed",
+        "3",
+        "--tears",
+        "1",
+        "--no-fish",
+        "--dup-rate",
+        "0",
+    ]);
+    assert_ok(&o);
+    for dir in ["frames", "gt"] {
+        assert_eq!(
+            std::fs::read_dir(clip.join(dir)).unwrap().count(),
+            8,
+            "{dir}"
+        );
+    }
+    let frames = clip.join("frames");
+    let o = nettear(&[
+        "detect",
+        frames.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
+    assert_ok(&o);
+    assert_complete(&out, 8);
+    let (gt, pred) = (clip.join("gt"), out.join("damage"));
+    let eval = |extra: &[&str]| {
+        let mut args = vec![
+            "eval",
+            "--gt",
+            gt.to_str().unwrap(),
+            "--pred",
+            pred.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        nettear(&args)
+    };
+    let o = eval(&["--skip", "2", "--json"]);
+    assert_ok(&o);
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(report.is_object(), "{report}");
+    let o = eval(&[]);
+    assert_ok(&o);
+    assert!(!o.stdout.is_empty());
+    assert_error(
+        &nettear(&["eval", "--gt", "/no/such/gt", "--pred", "/no/such/pred"]),
+        &["/no/such/gt"],
+    );
+}
+
+#[test]
+fn demo_runs_in_memory_and_scores_its_ground_truth() {
+    use nettear::detect::{demo, DemoOptions};
+    use nettear::pipeline::BackendChoice;
+    let dir = tmp("demo");
+    let mut opts = DemoOptions::new(&dir);
+    (opts.synth.frames, opts.synth.width, opts.synth.height) = (16, 96, 64);
+    (opts.skip, opts.backend) = (4, BackendChoice::Cpu);
+    let mut seen = 0;
+    let r = demo(&opts, &mut |p| {
+        seen += matches!(p, nettear::detect::Progress::Frame(_)) as u64
+    })
+    .unwrap();
+    assert_eq!((r.summary.frames_read, seen), (16, 16));
+    assert_eq!(std::fs::read_dir(&r.gt).unwrap().count(), 16);
+    assert_eq!(lines(&dir.join("regions.jsonl")).len(), 16);
+    assert!(dir.join("overlay/000000.png").exists());
+    assert!(!r.eval.to_string().is_empty());
+}
