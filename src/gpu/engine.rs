@@ -89,11 +89,35 @@ impl MaskOffsets {
 
 /// One recorded dispatch: a pipeline, its bind group and its size in workgroups.
 struct Pass {
+    /// The stage it belongs to, for per-stage timing.
     label: &'static str,
     pipeline: wgpu::ComputePipeline,
     bind: wgpu::BindGroup,
     groups: [u32; 3],
+    /// Bytes the shader reads plus writes, from its access pattern (for `nettear bench`).
+    bytes: u64,
 }
+
+/// Per-frame statistics of the recorded passes, for benchmarks.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameStats {
+    /// Dispatches that ran (skipped frames run only the first four).
+    pub dispatches: u32,
+    /// Bytes read plus written by the shaders that ran.
+    pub bytes: u64,
+    /// Per stage, GPU milliseconds from timestamp queries (empty unless profiling).
+    pub stage_ms: Vec<(&'static str, f64)>,
+}
+
+/// Timestamp queries: a query set for two timestamps per stage group and its readback.
+struct Profiler {
+    queries: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    period_ns: f64,
+}
+
+const MAX_GROUPS: u32 = 32;
 
 /// All compiled stages.
 struct Stages {
@@ -160,6 +184,8 @@ pub struct GpuBackend {
     cur: usize,
     /// Samples pushed into the ring buffers so far.
     pushes: u64,
+    profiler: Option<Profiler>,
+    stats: FrameStats,
 }
 
 fn words(bytes: &[u32]) -> &[u8] {
@@ -221,7 +247,51 @@ impl GpuBackend {
             k: 0,
             cur: 0,
             pushes: 0,
+            profiler: None,
+            stats: FrameStats::default(),
         })
+    }
+
+    /// Times every stage with timestamp queries from now on, where the adapter offers them
+    /// (`TIMESTAMP_QUERY`). Returns whether profiling is on.
+    pub fn set_profiling(&mut self, on: bool) -> bool {
+        let offered = self
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY);
+        self.profiler = (on && offered).then(|| {
+            let bytes = 2 * MAX_GROUPS as u64 * 8;
+            let buffer = |label, usage| {
+                self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: bytes,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            Profiler {
+                queries: self.device.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("stage timestamps"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: 2 * MAX_GROUPS,
+                }),
+                resolve: buffer(
+                    "timestamp resolve",
+                    wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                ),
+                readback: buffer(
+                    "timestamp readback",
+                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                ),
+                period_ns: self.queue.get_timestamp_period() as f64,
+            }
+        });
+        self.profiler.is_some()
+    }
+
+    /// Statistics of the last processed frame.
+    pub fn last_stats(&self) -> &FrameStats {
+        &self.stats
     }
 
     /// Bytes of device memory held by the frame-sized buffers (0 before the first frame).
@@ -327,6 +397,27 @@ impl GpuBackend {
             })
         };
         let st = &self.stages;
+        // Compulsory traffic of each pass: every buffer region it reads or writes, once.
+        let (n, m) = ((w * h) as u64, ((w * h) as u64).div_ceil(8));
+        let ring_n = cfg.tmcsu.buffer_size as u64;
+        let footprint = |stage: &str, entry: &str| match (stage, entry) {
+            ("colour", _) => 3 * n + 5 * n,
+            ("gauss", _) => 5 * n + 5 * n,
+            ("single_difference", _) => 10 * n + m,
+            ("frame_error", _) => 0,
+            ("lspd", "sharp") => 5 * n + 5 * m,
+            ("lspd", _) => 5 * m + m,
+            // One input read in each sweep; the distance plane written, read, rewritten.
+            ("morphology", "column_distance") => 2 * m + 3 * n,
+            ("morphology", "row_cover") => 2 * n + 3 * m,
+            ("morphology", _) => 2 * m,
+            // Image, blocking, old B in; sample out; ring samples in; B out (one plane).
+            ("tmcsu_update", _) => n + m + n + n + ring_n * n + n,
+            ("median_smooth", _) => 5 * n + 5 * n,
+            ("subtract_ddt", _) => 10 * n + 5 * m,
+            ("foreground", _) => 7 * m + 2 * m,
+            _ => 0,
+        };
         let pass = |label,
                     stage: &Stage,
                     entry: &str,
@@ -337,6 +428,7 @@ impl GpuBackend {
             pipeline: stage.pipeline(entry).clone(),
             bind: stage.bind(d, &[&[params], bufs].concat()),
             groups: g,
+            bytes: footprint(stage.def.name, entry),
         };
         let plane_groups = |z| [groups(s4, 8), groups(h, 8), z];
         let mask_groups = |z| [groups(s32, 8), groups(h, 8), z];
@@ -419,7 +511,7 @@ impl GpuBackend {
         let lspd = [0, 1].map(|c| {
             vec![
                 pass(
-                    "lspd sharp",
+                    "lspd",
                     &st.lspd,
                     "sharp",
                     &p,
@@ -427,7 +519,7 @@ impl GpuBackend {
                     mask_groups(PLANES as u32),
                 ),
                 pass(
-                    "lspd median_or",
+                    "lspd",
                     &st.lspd,
                     "median_or",
                     &p,
@@ -627,7 +719,7 @@ impl GpuBackend {
             .concat(),
         );
         let mut damage = vec![pass(
-            "damage median",
+            "damage",
             &st.morphology,
             "median",
             &p,
@@ -767,26 +859,64 @@ impl Backend for GpuBackend {
 
         let mut enc = self.device.create_command_encoder(&Default::default());
         enc.clear_buffer(&res.counts, 0, Some(COUNT_CLEARED_BYTES));
-        {
+        let head = [
+            &res.colour,
+            &res.gauss[cur],
+            &res.single_difference[cur],
+            &res.frame_error,
+        ];
+        // (pass, indirect slot); one compute pass per stage when profiling, else one in all.
+        let all: Vec<(&Pass, Option<u64>)> = head
+            .iter()
+            .map(|p| (*p, None))
+            .chain(
+                indirect
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| (*p, Some(i as u64 * 12))),
+            )
+            .collect();
+        let mut runs: Vec<&[(&Pass, Option<u64>)]> = Vec::new();
+        match &self.profiler {
+            Some(_) => {
+                let mut rest = &all[..];
+                while let Some(first) = rest.first() {
+                    let len = rest
+                        .iter()
+                        .take_while(|(p, _)| p.label == first.0.label)
+                        .count();
+                    runs.push(&rest[..len]);
+                    rest = &rest[len..];
+                }
+            }
+            None => runs.push(&all[..]),
+        }
+        for (g, run) in runs.iter().enumerate() {
+            let timestamp_writes =
+                self.profiler
+                    .as_ref()
+                    .map(|p| wgpu::ComputePassTimestampWrites {
+                        query_set: &p.queries,
+                        beginning_of_pass_write_index: Some(2 * g as u32),
+                        end_of_pass_write_index: Some(2 * g as u32 + 1),
+                    });
             let mut cpass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("frame"),
-                timestamp_writes: None,
+                label: Some(run[0].0.label),
+                timestamp_writes,
             });
-            for p in [
-                &res.colour,
-                &res.gauss[cur],
-                &res.single_difference[cur],
-                &res.frame_error,
-            ] {
+            for (p, slot) in run.iter() {
                 cpass.set_pipeline(&p.pipeline);
                 cpass.set_bind_group(0, &p.bind, &[]);
-                cpass.dispatch_workgroups(p.groups[0], p.groups[1], p.groups[2]);
+                match slot {
+                    None => cpass.dispatch_workgroups(p.groups[0], p.groups[1], p.groups[2]),
+                    Some(at) => cpass.dispatch_workgroups_indirect(&res.args, *at),
+                }
             }
-            for (i, p) in indirect.iter().enumerate() {
-                cpass.set_pipeline(&p.pipeline);
-                cpass.set_bind_group(0, &p.bind, &[]);
-                cpass.dispatch_workgroups_indirect(&res.args, (i * 12) as u64);
-            }
+        }
+        if let Some(p) = &self.profiler {
+            let n = 2 * runs.len() as u32;
+            enc.resolve_query_set(&p.queries, 0..n, &p.resolve, 0);
+            enc.copy_buffer_to_buffer(&p.resolve, 0, &p.readback, 0, n as u64 * 8);
         }
         // Read back only what was asked for: counts, damage, FG; everything for stages.
         let count_bytes = (COUNT_WORDS * 4) as u64;
@@ -892,6 +1022,29 @@ impl Backend for GpuBackend {
         };
         drop(view);
         res.staging.unmap();
+        let ran = if accepted { all.len() } else { head.len() };
+        self.stats = FrameStats {
+            dispatches: ran as u32,
+            bytes: all[..ran].iter().map(|(p, _)| p.bytes).sum(),
+            stage_ms: Vec::new(),
+        };
+        if let Some(p) = &self.profiler {
+            let slice = p.readback.slice(..runs.len() as u64 * 16);
+            slice.map_async(wgpu::MapMode::Read, |_| {});
+            self.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| Error::Gpu(format!("reading timestamps: {e}")))?;
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(format!("reading timestamps: {e}")))?;
+            let ticks: &[u64] = bytemuck::cast_slice(&view);
+            for (g, run) in runs.iter().enumerate() {
+                let ms = ticks[2 * g + 1].saturating_sub(ticks[2 * g]) as f64 * p.period_ns / 1e6;
+                self.stats.stage_ms.push((run[0].0.label, ms));
+            }
+            drop(view);
+            p.readback.unmap();
+        }
         if accepted {
             self.k += 1;
             self.cur = 1 - cur;
