@@ -23,6 +23,7 @@ pub mod cpu;
 pub mod detect;
 pub mod error;
 pub mod frame;
+pub mod gpu;
 pub mod indicators;
 pub mod io;
 pub mod pipeline;
