@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::eval::{evaluate_dirs, EvalReport};
 use crate::io::output::write_mask_png;
 use crate::io::{OutputDir, Save, Source};
-use crate::pipeline::{make_backend, BackendChoice, BackendInfo, FrameResult, Pipeline};
+use crate::pipeline::{choose_backend, BackendChoice, BackendInfo, FrameResult, Pipeline};
 use crate::synth::{SynthClip, SynthParams};
 
 /// Everything a detect run needs besides its frames.
@@ -47,9 +47,11 @@ impl DetectOptions {
 /// What [`detect`] tells its caller while it runs.
 #[derive(Clone, Copy, Debug)]
 pub enum Progress<'a> {
-    /// The engine is ready; `total` is the number of frames, if known.
+    /// The engine is ready; `total` is the number of frames, if known; `fallback` says why
+    /// `Auto` runs on the CPU.
     Started {
         backend: &'a BackendInfo,
+        fallback: Option<&'a str>,
         total: Option<u64>,
     },
     /// One input frame is done and its files are written.
@@ -83,6 +85,9 @@ pub struct Summary {
     pub regions: u64,
     pub config: Config,
     pub backend: BackendInfo,
+    /// Why `--backend auto` runs on the CPU, when it does.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fallback: Option<String>,
     pub save: Save,
     pub timing: Timing,
     /// False while running, or when the run stopped on an error.
@@ -115,9 +120,9 @@ pub fn detect(
     opts: &DetectOptions,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary> {
-    let backend = make_backend(opts.backend, opts.adapter.as_deref(), &opts.config)?;
+    let chosen = choose_backend(opts.backend, opts.adapter.as_deref(), &opts.config)?;
     let started = Instant::now();
-    let mut pipeline = Pipeline::new(backend, &opts.config);
+    let mut pipeline = Pipeline::new(chosen.backend, &opts.config);
     let info = pipeline.info();
     let mut out = OutputDir::create(&opts.out, opts.save)?;
     let mut summary = Summary {
@@ -131,6 +136,7 @@ pub fn detect(
         regions: 0,
         config: opts.config,
         backend: info.clone(),
+        fallback: chosen.fallback,
         save: opts.save,
         timing: Timing::default(),
         finished: false,
@@ -139,6 +145,7 @@ pub fn detect(
     out.write_summary(&summary)?;
     progress(Progress::Started {
         backend: &info,
+        fallback: summary.fallback.as_deref(),
         total: source.total(),
     });
     let want = opts.save.want();

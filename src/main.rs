@@ -146,7 +146,7 @@ fn run(cli: Cli) -> Result<()> {
                 backend,
                 adapter,
             };
-            let mut bar = Bar::new(backend);
+            let mut bar = Bar::default();
             let summary = detect(source, &opts, &mut |p| bar.update(p));
             bar.finish();
             let s = summary?;
@@ -196,7 +196,7 @@ fn run(cli: Cli) -> Result<()> {
                 adapter,
                 ..DemoOptions::new(&out)
             };
-            let mut bar = Bar::new(backend);
+            let mut bar = Bar::default();
             let report = demo(&opts, &mut |p| bar.update(p));
             bar.finish();
             let r = report?;
@@ -238,21 +238,24 @@ fn load_config(file: Option<&Path>, sets: &[String]) -> Result<Config> {
 }
 
 /// A progress bar with frames/s on stderr, only when stderr is a terminal.
+#[derive(Default)]
 struct Bar {
     bar: Option<ProgressBar>,
-    choice: BackendChoice,
 }
 
 impl Bar {
-    fn new(choice: BackendChoice) -> Self {
-        Self { bar: None, choice }
-    }
-
     fn update(&mut self, p: Progress<'_>) {
         match p {
-            Progress::Started { backend, total } => {
-                if self.choice == BackendChoice::Auto && backend.backend == "cpu" {
-                    eprintln!("notice: no usable GPU backend; running on the CPU reference");
+            Progress::Started {
+                backend,
+                fallback,
+                total,
+            } => {
+                if let Some(why) = fallback {
+                    eprintln!("notice: running on the CPU reference: {why}");
+                }
+                if let Some(adapter) = &backend.adapter {
+                    eprintln!("GPU adapter: {adapter}");
                 }
                 if !std::io::stderr().is_terminal() {
                     return;

@@ -226,28 +226,71 @@ impl std::str::FromStr for BackendChoice {
     }
 }
 
-/// Builds the engine for a run. `adapter` picks a GPU adapter by name and is an error with
-/// the CPU backend. `Auto` falls back to the CPU reference when no GPU engine can be used;
-/// [`Backend::info`] tells which one it got.
+/// The engine [`choose_backend`] picked and, when `Auto` fell back to the CPU, why.
+pub struct Chosen {
+    pub backend: Box<dyn Backend>,
+    pub fallback: Option<String>,
+}
+
+/// Builds the engine for a run. `adapter` picks a GPU adapter by name (part of it) and is an
+/// error with the CPU backend. `Auto` takes the best hardware GPU adapter, or the one named,
+/// and otherwise the CPU reference: no adapter, only a software one (lavapipe), or a failure
+/// to set the engine up, which [`Chosen::fallback`] reports.
+pub fn choose_backend(
+    choice: BackendChoice,
+    adapter: Option<&str>,
+    config: &Config,
+) -> Result<Chosen> {
+    config.validate()?;
+    let cpu = |fallback| Chosen {
+        backend: Box::new(crate::cpu::CpuBackend::new(config)),
+        fallback,
+    };
+    match choice {
+        BackendChoice::Cpu => match adapter {
+            Some(name) => Err(Error::Gpu(format!(
+                "--adapter {name:?} selects a GPU adapter; it has no meaning with --backend cpu"
+            ))),
+            None => Ok(cpu(None)),
+        },
+        BackendChoice::Gpu => Ok(Chosen {
+            backend: gpu_backend(adapter, config, false)?,
+            fallback: None,
+        }),
+        BackendChoice::Auto => match gpu_backend(adapter, config, adapter.is_none()) {
+            Ok(backend) => Ok(Chosen {
+                backend,
+                fallback: None,
+            }),
+            Err(Error::Gpu(why)) => Ok(cpu(Some(why))),
+            Err(e) => Ok(cpu(Some(e.to_string()))),
+        },
+    }
+}
+
+/// [`choose_backend`] without the fallback reason.
 pub fn make_backend(
     choice: BackendChoice,
     adapter: Option<&str>,
     config: &Config,
 ) -> Result<Box<dyn Backend>> {
-    config.validate()?;
-    match choice {
-        BackendChoice::Cpu => {
-            if let Some(name) = adapter {
-                return Err(Error::Gpu(format!(
-                    "--adapter {name:?} selects a GPU adapter; it has no meaning with --backend cpu"
-                )));
-            }
-            Ok(Box::new(crate::cpu::CpuBackend::new(config)))
-        }
-        // No GPU engine in this build yet.
-        BackendChoice::Gpu => Err(Error::Gpu(
-            "this build has no GPU backend yet; use --backend cpu".into(),
-        )),
-        BackendChoice::Auto => Ok(Box::new(crate::cpu::CpuBackend::new(config))),
+    choose_backend(choice, adapter, config).map(|c| c.backend)
+}
+
+/// Opens the GPU engine; with `hardware_only`, a software adapter is refused (the CPU
+/// reference does the same work without the emulation).
+fn gpu_backend(
+    adapter: Option<&str>,
+    config: &Config,
+    hardware_only: bool,
+) -> Result<Box<dyn Backend>> {
+    let ctx = crate::gpu::GpuContext::new(adapter)?;
+    let name = crate::gpu::context::describe(&ctx.info);
+    if hardware_only && ctx.info.device_type == wgpu::DeviceType::Cpu {
+        return Err(Error::Gpu(format!(
+            "the only GPU adapter is a software one, {name}; pick it with --backend gpu"
+        )));
     }
+    let engine = crate::gpu::GpuBackend::new(&ctx.device, &ctx.queue, config, Some(name))?;
+    Ok(Box::new(engine))
 }

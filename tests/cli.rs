@@ -8,6 +8,8 @@ use std::process::{Command, Output, Stdio};
 
 use nettear::Config;
 
+mod common;
+
 const W: usize = 64;
 const H: usize = 48;
 
@@ -597,4 +599,58 @@ fn demo_runs_in_memory_and_scores_its_ground_truth() {
     assert_eq!(lines(&dir.join("regions.jsonl")).len(), 16);
     assert!(dir.join("overlay/000000.png").exists());
     assert!(!r.eval.to_string().is_empty());
+}
+
+#[test]
+fn backends_agree_and_auto_says_what_it_chose() {
+    let frames = frame_folder("backends", 3);
+    let root = frames.parent().unwrap();
+    let run = |backend: &str, out: &Path| {
+        let f = frames.to_str().unwrap();
+        nettear(&[
+            "detect",
+            f,
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            backend,
+        ])
+    };
+    let (cpu, auto, gpu) = (root.join("cpu"), root.join("auto"), root.join("gpu"));
+    assert_ok(&run("cpu", &cpu));
+    let o = run("auto", &auto);
+    assert_ok(&o);
+    let s = json(&auto.join("summary.json"));
+    if let Some(why) = s.get("fallback") {
+        assert_eq!(s["backend"]["backend"], "cpu");
+        let notice = format!(
+            "notice: running on the CPU reference: {}",
+            why.as_str().unwrap()
+        );
+        assert!(stderr(&o).contains(&notice), "{}", stderr(&o));
+    }
+    for f in ["regions.jsonl", "indicators.csv"] {
+        assert_eq!(lines(&cpu.join(f)), lines(&auto.join(f)), "auto: {f}");
+    }
+    if common::gpu().is_some() {
+        assert_ok(&run("gpu", &gpu));
+        let s = json(&gpu.join("summary.json"));
+        assert_eq!(s["backend"]["backend"], "gpu");
+        assert!(s["backend"]["adapter"].is_string());
+        for f in ["regions.jsonl", "indicators.csv"] {
+            assert_eq!(lines(&cpu.join(f)), lines(&gpu.join(f)), "gpu: {f}");
+        }
+    }
+    let f = frames.to_str().unwrap();
+    let o = nettear(&[
+        "detect",
+        f,
+        "-o",
+        "x",
+        "--backend",
+        "cpu",
+        "--adapter",
+        "any",
+    ]);
+    assert_error(&o, &["no meaning with --backend cpu"]);
 }
