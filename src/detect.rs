@@ -58,9 +58,12 @@ pub enum Progress<'a> {
     Frame(&'a FrameResult),
 }
 
-/// Wall-clock time of a run, reading and writing included.
+/// Wall-clock times of a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Timing {
+    /// Setting up the engine (GPU device and shaders), before the first frame.
+    pub setup_seconds: f64,
+    /// Processing every frame, reading and writing included.
     pub seconds: f64,
     /// Input frames per second.
     pub fps: f64,
@@ -120,7 +123,9 @@ pub fn detect(
     opts: &DetectOptions,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary> {
+    let setup = Instant::now();
     let chosen = choose_backend(opts.backend, opts.adapter.as_deref(), &opts.config)?;
+    let setup_seconds = setup.elapsed().as_secs_f64();
     let started = Instant::now();
     let mut pipeline = Pipeline::new(chosen.backend, &opts.config);
     let info = pipeline.info();
@@ -176,6 +181,7 @@ pub fn detect(
     }
     let seconds = started.elapsed().as_secs_f64();
     summary.timing = Timing {
+        setup_seconds,
         seconds,
         fps: if seconds > 0.0 {
             summary.frames_read as f64 / seconds

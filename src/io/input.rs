@@ -67,14 +67,11 @@ impl Source {
     /// before anything is processed.
     pub fn open(input: &Input) -> Result<Source> {
         match input {
-            Input::Stdin { width, height } => Ok(Self::new(
-                Kind::Raw(RawReader::new(
-                    Box::new(std::io::stdin().lock()),
-                    *width,
-                    *height,
-                )),
-                format!("stdin (raw rgb24 {width}x{height})"),
-                None,
+            Input::Stdin { width, height } => Ok(Self::from_raw(
+                Box::new(std::io::stdin().lock()),
+                *width,
+                *height,
+                &format!("stdin (raw rgb24 {width}x{height})"),
             )),
             Input::Path(path) => {
                 if !path.exists() {
@@ -185,6 +182,7 @@ impl Iterator for Source {
             .map_err(|e| match e {
                 // Errors without a frame of their own get this frame's index and label.
                 Error::FrameInput { .. } => e,
+                Error::Input(message) => fail(message),
                 other => fail(other.to_string()),
             })
             .and_then(|frame| {
@@ -316,7 +314,7 @@ fn trim_zeros(s: &[u8]) -> &[u8] {
 /// Decodes one image file to 8-bit RGB (grey, alpha and 16-bit are converted; alpha dropped).
 pub fn read_image(path: &Path) -> Result<RgbFrame> {
     let len = std::fs::metadata(path)
-        .map_err(|e| Error::Input(format!("cannot read {}: {e}", path.display())))?
+        .map_err(|e| Error::Input(format!("cannot read the file: {e}")))?
         .len();
     if len == 0 {
         return Err(Error::Input("image file is empty (0 bytes)".into()));
