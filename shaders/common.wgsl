@@ -35,3 +35,24 @@ fn valid_bits(wx: u32, width: u32) -> u32 {
     }
     return (1u << (width - first)) - 1u;
 }
+
+// The four bytes of a word as a vector, and back.
+fn unpack4(word: u32) -> vec4<u32> {
+    return (vec4<u32>(word) >> vec4<u32>(0u, 8u, 16u, 24u)) & vec4<u32>(0xffu);
+}
+
+fn pack4(v: vec4<u32>) -> u32 {
+    return v.x | (v.y << 8u) | (v.z << 16u) | (v.w << 24u);
+}
+
+// DDT of four values at once.
+fn ddt4(f: vec4<i32>, lower: u32, upper: u32) -> vec4<bool> {
+    let lo = (vec4<u32>(lower) > vec4<u32>(0u)) & (f <= vec4<i32>(-i32(lower)));
+    let up = (vec4<u32>(upper) > vec4<u32>(0u)) & (f >= vec4<i32>(i32(upper)));
+    return lo | up;
+}
+
+// Four flags as bits 0..3.
+fn bits4(b: vec4<bool>) -> u32 {
+    return dot(select(vec4<u32>(0u), vec4<u32>(1u, 2u, 4u, 8u), b), vec4<u32>(1u));
+}

@@ -1,5 +1,5 @@
 // Step 3, LSPD (METHOD.md; mirrors src/cpu/lspd.rs). `sharp`: per plane (z) and mask word,
-// S = I − G⊗I and DDT into one sharp mask per plane. `median_or`: the binary median of each
+// S = I − G⊗I (the step-2 Gaussian again) and DDT into one sharp mask per plane. `median_or`: the binary median of each
 // plane's sharp mask, ORed over the planes → LSPD_k, counted.
 
 struct Params {
@@ -19,15 +19,9 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
-@group(0) @binding(1) var<storage, read> filtered: array<u32>;
+@group(0) @binding(1) var<storage, read> planes_in: array<u32>;
 @group(0) @binding(2) var<storage, read_write> masks: array<u32>;
 @group(0) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
-
-fn px(base: u32, x: i32, y: i32) -> u32 {
-    let xc = u32(clamp(x, 0, i32(p.width) - 1));
-    let yc = u32(clamp(y, 0, i32(p.height) - 1));
-    return byte_of(filtered[base + yc * p.s4 + (xc >> 2u)], xc & 3u);
-}
 
 @compute @workgroup_size(8, 8)
 fn sharp(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -39,22 +33,20 @@ fn sharp(@builtin(global_invocation_id) id: vec3<u32>) {
     let c = id.z;
     let base = c * p.s4 * p.height;
     var word = 0u;
-    for (var i = 0u; i < 32u; i++) {
-        let x = wx * 32u + i;
-        if (x >= p.width) {
+    // The mask word's 32 pixels are eight plane words.
+    for (var k = 0u; k < 8u; k++) {
+        let pw = wx * 8u + k;
+        if (pw >= p.s4) {
             break;
         }
-        let xi = i32(x);
-        let corners = px(base, xi - 1, y - 1) + px(base, xi + 1, y - 1)
-            + px(base, xi - 1, y + 1) + px(base, xi + 1, y + 1);
-        let edges = px(base, xi, y - 1) + px(base, xi - 1, y) + px(base, xi + 1, y)
-            + px(base, xi, y + 1);
-        let centre = px(base, xi, y);
-        let blurred = (p.corner * corners + p.edge * edges + p.centre * centre + 512u) >> 10u;
-        if (ddt(i32(centre) - i32(blurred), p.th[c].x, p.th[c].y)) {
-            word |= 1u << i;
-        }
+        let t = row3(base, p.width, p.height, p.s4, pw, y - 1);
+        let m = row3(base, p.width, p.height, p.s4, pw, y);
+        let b = row3(base, p.width, p.height, p.s4, pw, y + 1);
+        let blurred = gauss4(t, m, b, p.corner, p.edge, p.centre);
+        let f = vec4<i32>(m.c) - vec4<i32>(blurred);
+        word |= bits4(ddt4(f, p.th[c].x, p.th[c].y)) << (4u * k);
     }
+    word &= valid_bits(wx, p.width);
     masks[p.sharp_offset + c * p.mask_words + id.y * p.s32 + wx] = word;
 }
 

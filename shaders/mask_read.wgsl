@@ -38,32 +38,73 @@ fn mask_shifted(base: u32, w: u32, h: u32, s32: u32, wx: u32, y: i32, dx: i32) -
     return word;
 }
 
+// A bit-sliced counter: bit plane j of 32 per-pixel counts (named fields, not an array, so
+// llvmpipe keeps it in registers).
+struct Counter {
+    b0: u32,
+    b1: u32,
+    b2: u32,
+    b3: u32,
+    b4: u32,
+    b5: u32,
+    b6: u32,
+    b7: u32,
+}
+
+// Adds one to the count of every pixel whose bit is set in x (counts up to 255).
+fn count_add(c: Counter, x: u32) -> Counter {
+    var r = c;
+    var carry = x;
+    var next = r.b0 & carry;
+    r.b0 ^= carry;
+    carry = next;
+    next = r.b1 & carry;
+    r.b1 ^= carry;
+    carry = next;
+    next = r.b2 & carry;
+    r.b2 ^= carry;
+    carry = next;
+    next = r.b3 & carry;
+    r.b3 ^= carry;
+    carry = next;
+    next = r.b4 & carry;
+    r.b4 ^= carry;
+    carry = next;
+    next = r.b5 & carry;
+    r.b5 ^= carry;
+    carry = next;
+    next = r.b6 & carry;
+    r.b6 ^= carry;
+    r.b7 ^= next;
+    return r;
+}
+
+// Bit-sliced `count >= need` for every pixel, from the most significant bit down.
+fn count_at_least(c: Counter, need: u32) -> u32 {
+    var ge = 0u;
+    var eq = 0xffffffffu;
+    let planes = array<u32, 8>(c.b7, c.b6, c.b5, c.b4, c.b3, c.b2, c.b1, c.b0);
+    for (var j = 0u; j < 8u; j++) {
+        let plane = planes[j];
+        if (((need >> (7u - j)) & 1u) == 1u) {
+            eq &= plane;
+        } else {
+            ge |= eq & plane;
+            eq &= ~plane;
+        }
+    }
+    return ge | eq;
+}
+
 // Binary median of an odd size×size window (set when at least (size²+1)/2 are set), 32
-// pixels at once: a bit-sliced counter adds the shifted rows, then a bit-sliced compare.
+// pixels at once: the bit-sliced counter adds the shifted rows, then a bit-sliced compare.
 fn binary_median_word(base: u32, w: u32, h: u32, s32: u32, wx: u32, y: u32, size: u32) -> u32 {
-    var cnt = array<u32, 8>(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
+    var cnt = Counter(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
     let half = i32(size / 2u);
     for (var dy = -half; dy <= half; dy++) {
         for (var dx = -half; dx <= half; dx++) {
-            var carry = mask_shifted(base, w, h, s32, wx, i32(y) + dy, dx);
-            for (var j = 0u; j < 8u && carry != 0u; j++) {
-                let t = cnt[j] & carry;
-                cnt[j] ^= carry;
-                carry = t;
-            }
+            cnt = count_add(cnt, mask_shifted(base, w, h, s32, wx, i32(y) + dy, dx));
         }
     }
-    let need = (size * size + 1u) / 2u;
-    var ge = 0u;
-    var eq = 0xffffffffu;
-    for (var j = 7; j >= 0; j--) {
-        let c = cnt[j];
-        if (((need >> u32(j)) & 1u) == 0u) {
-            ge |= eq & c;
-            eq &= ~c;
-        } else {
-            eq &= c;
-        }
-    }
-    return (ge | eq) & valid_bits(wx, w);
+    return count_at_least(cnt, (size * size + 1u) / 2u) & valid_bits(wx, w);
 }

@@ -30,20 +30,22 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var word = 0u;
     if (p.has_previous != 0u) {
         let plane_words = p.s4 * p.height;
-        for (var i = 0u; i < 32u; i++) {
-            let x = wx * 32u + i;
-            if (x >= p.width) {
+        // Eight plane words of each plane make the mask word's 32 pixels.
+        for (var k = 0u; k < 8u; k++) {
+            let pw = wx * 8u + k;
+            if (pw >= p.s4) {
                 break;
             }
-            let idx = y * p.s4 + (x >> 2u);
-            var hit = false;
+            let idx = y * p.s4 + pw;
+            var hit = 0u;
             for (var c = 0u; c < 5u; c++) {
-                let a = byte_of(current[c * plane_words + idx], x & 3u);
-                let b = byte_of(previous[c * plane_words + idx], x & 3u);
-                hit = hit || ddt(i32(a) - i32(b), p.th[c].x, p.th[c].y);
+                let a = vec4<i32>(unpack4(current[c * plane_words + idx]));
+                let b = vec4<i32>(unpack4(previous[c * plane_words + idx]));
+                hit |= bits4(ddt4(a - b, p.th[c].x, p.th[c].y));
             }
-            word |= select(0u, 1u << i, hit);
+            word |= hit << (4u * k);
         }
+        word &= valid_bits(wx, p.width);
     }
     masks[p.sd_offset + y * p.s32 + wx] = word;
     if (word != 0u) {

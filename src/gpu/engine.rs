@@ -455,7 +455,7 @@ impl GpuBackend {
                 "main",
                 &p,
                 &[&raw, &filtered[c]],
-                plane_groups(PLANES as u32),
+                [groups(s4, 8), groups(h.div_ceil(4), 8), PLANES as u32],
             )
         });
 

@@ -33,7 +33,7 @@ pub const COLOUR: StageDef = StageDef {
 };
 pub const GAUSS: StageDef = StageDef {
     name: "gauss",
-    includes: &["common"],
+    includes: &["common", "plane_read"],
     entry_points: &["main"],
     bindings: &[Uniform, Read, ReadWrite],
 };
@@ -51,7 +51,7 @@ pub const FRAME_ERROR: StageDef = StageDef {
 };
 pub const LSPD: StageDef = StageDef {
     name: "lspd",
-    includes: &["common", "mask_read"],
+    includes: &["common", "plane_read", "mask_read"],
     entry_points: &["sharp", "median_or"],
     bindings: &[Uniform, Read, ReadWrite, ReadWrite],
 };
@@ -105,6 +105,7 @@ pub fn shader_file(name: &str) -> &'static str {
     match name {
         "common" => include_str!("../../shaders/common.wgsl"),
         "mask_read" => include_str!("../../shaders/mask_read.wgsl"),
+        "plane_read" => include_str!("../../shaders/plane_read.wgsl"),
         "colour" => include_str!("../../shaders/colour.wgsl"),
         "gauss" => include_str!("../../shaders/gauss.wgsl"),
         "single_difference" => include_str!("../../shaders/single_difference.wgsl"),
@@ -244,19 +245,22 @@ impl Stage {
 mod tests {
     use super::*;
 
-    /// Every shader parses and validates with naga, and declares exactly the registry's
+    /// Every shader parses, validates and compiles to SPIR-V with naga, and declares exactly the registry's
     /// bindings (group 0, index = position, same address space and access).
     #[test]
     fn shaders_validate_and_match_the_registry() {
         for def in STAGES {
             let module = naga::front::wgsl::parse_str(&def.source())
                 .unwrap_or_else(|e| panic!("{}: {}", def.name, e.emit_to_string(&def.source())));
-            naga::valid::Validator::new(
+            let info = naga::valid::Validator::new(
                 naga::valid::ValidationFlags::all(),
                 naga::valid::Capabilities::empty(),
             )
             .validate(&module)
             .unwrap_or_else(|e| panic!("{}: {e:?}", def.name));
+            // The SPIR-V backend Vulkan drivers get must accept it too.
+            naga::back::spv::write_vec(&module, &info, &Default::default(), None)
+                .unwrap_or_else(|e| panic!("{}: SPIR-V: {e}", def.name));
             let mut found = Vec::new();
             for (_, var) in module.global_variables.iter() {
                 let Some(rb) = &var.binding else { continue };
