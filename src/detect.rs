@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::eval::{evaluate_dirs, EvalReport};
-use crate::io::output::write_mask_png;
+use crate::io::output::{remove_frame_pngs, write_mask_png};
 use crate::io::{OutputDir, Save, Source};
 use crate::pipeline::{choose_backend, BackendChoice, BackendInfo, FrameResult, Pipeline};
 use crate::synth::{SynthClip, SynthParams};
@@ -244,9 +244,11 @@ pub struct DemoReport {
 /// `dir/gt/NNNNNN.png`, as `nettear synth` writes it) and scores `dir/damage` against it.
 pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Result<DemoReport> {
     let p = &opts.synth;
+    p.validate()?;
     let gt = opts.dir.join("gt");
     std::fs::create_dir_all(&gt)
         .map_err(|e| Error::io(format!("cannot create folder {}", gt.display()), e))?;
+    remove_frame_pngs(&gt)?;
     let description = format!(
         "synthetic clip ({} frames, {}x{})",
         p.frames, p.width, p.height

@@ -195,7 +195,7 @@ fn append(w: &mut BufWriter<File>, line: &str, path: &Path) -> Result<()> {
 }
 
 /// Removes `NNNNNN.png` and `NNNNNN_<stage>.png` files of an earlier run; nothing else.
-fn remove_frame_pngs(dir: &Path) -> Result<()> {
+pub(crate) fn remove_frame_pngs(dir: &Path) -> Result<()> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Ok(());
     };
