@@ -112,7 +112,10 @@ mod tests {
         assert_eq!(labels[3 * 6], 1);
         assert_eq!(labels[4 * 6 + 1], 1);
         assert_eq!(labels[0], UNLABELLED);
-        assert_eq!(labels.iter().filter(|&&l| l != UNLABELLED).count() as u64, m.count());
+        assert_eq!(
+            labels.iter().filter(|&&l| l != UNLABELLED).count() as u64,
+            m.count()
+        );
     }
 
     #[test]

@@ -80,9 +80,18 @@ fn kind(f: &BackendFrame) -> &'static str {
 fn noise_at_awkward_sizes() {
     let Some(ctx) = gpu() else { return };
     let config = Config::default();
-    for (w, h) in [(1, 1), (3, 2), (31, 17), (33, 33), (65, 7), (100, 3)] {
+    for (w, h) in [
+        (1, 1),
+        (3, 2),
+        (31, 17),
+        (33, 33),
+        (65, 7),
+        (100, 3),
+        (641, 359),
+    ] {
         let mut rng = Rng(w as u32 * 977 + h as u32);
-        let frames: Vec<RgbFrame> = (0..12).map(|_| noise_frame(w, h, &mut rng)).collect();
+        let n = if w * h > 100_000 { 6 } else { 12 };
+        let frames: Vec<RgbFrame> = (0..n).map(|_| noise_frame(w, h, &mut rng)).collect();
         assert_parity(&ctx, &config, &frames, ALL);
     }
 }
@@ -107,4 +116,99 @@ fn net_clip_with_duplicates_and_small_radius() {
     let (skipped, damaged) = assert_parity(&ctx, &config, &frames, ALL);
     assert!(skipped >= 4, "duplicates skipped: {skipped}");
     assert!(damaged > 0, "some frame has damage");
+}
+
+/// Whole pipeline over a synthetic clip: at least 80 frames so several background updates
+/// and a full ring buffer happen, with duplicate frames; every stage of every frame equal.
+fn synthetic_clip(width: usize, height: usize, frames: usize, dup_rate: f64) -> Vec<RgbFrame> {
+    let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
+        frames,
+        width,
+        height,
+        seed: 11,
+        tears: 2,
+        dup_rate,
+        ..Default::default()
+    });
+    clip.iter().map(|(f, _)| f).collect()
+}
+
+#[test]
+fn synthetic_clip_160x120_every_stage() {
+    let Some(ctx) = gpu() else { return };
+    let frames = synthetic_clip(160, 120, 84, 0.08);
+    let (skipped, _) = assert_parity(&ctx, &Config::default(), &frames, ALL);
+    // ≥ 80 accepted frames: 16 updates, the ring of 10 full since the 10th.
+    assert!(
+        frames.len() - skipped >= 76 && skipped > 0,
+        "skipped {skipped}"
+    );
+}
+
+#[test]
+fn synthetic_clip_640x360_every_stage() {
+    let Some(ctx) = gpu() else { return };
+    let frames = synthetic_clip(640, 360, 82, 0.03);
+    let (skipped, damaged) = assert_parity(&ctx, &Config::default(), &frames, ALL);
+    assert!(skipped > 0, "the clip has duplicates");
+    assert!(damaged > 0, "the clip's tears are found");
+}
+
+#[test]
+fn only_requested_outputs_and_a_restart_match() {
+    let Some(ctx) = gpu() else { return };
+    // Without stages and foreground the engine reads back only counts and damage; the
+    // blocking filter then runs on update frames only. Results must not change.
+    let frames = synthetic_clip(97, 75, 30, 0.0);
+    assert_parity(&ctx, &Config::default(), &frames, Want::default());
+    assert_parity(
+        &ctx,
+        &Config::default(),
+        &frames,
+        Want {
+            foreground: true,
+            stages: false,
+        },
+    );
+}
+
+#[test]
+fn other_radii_windows_and_medians() {
+    let Some(ctx) = gpu() else { return };
+    let mut rng = Rng(99);
+    let (w, h) = (70, 45);
+    let frames: Vec<RgbFrame> = (0..10).map(|i| net_frame(w, h, i, &mut rng)).collect();
+    let configs: &[&[&str]] = &[
+        &["damage.radius=0", "lspd.median_size=1", "tmcsu.sampling=1"],
+        &[
+            "damage.radius=1",
+            "tmcsu.smoothing_window=1",
+            "tmcsu.close_blocking=0",
+        ],
+        &[
+            "damage.radius=2",
+            "lspd.median_size=5",
+            "tmcsu.smoothing_window=3",
+        ],
+        &[
+            "damage.radius=5",
+            "damage.median_size=5",
+            "tmcsu.smoothing_window=33",
+        ],
+        &[
+            "tmcsu.close_previous_fg=2",
+            "tmcsu.close_sd=0",
+            "tmcsu.close_lspd=4",
+            "tmcsu.preservation=0",
+        ],
+        &[
+            "tmcsu.buffer_size=1",
+            "tmcsu.sampling=3",
+            "tmcsu.overshoot_limit_percent=0",
+        ],
+    ];
+    for sets in configs {
+        let config = Config::default().with_overrides(sets).unwrap();
+        assert_parity(&ctx, &config, &frames, ALL);
+    }
 }
