@@ -21,6 +21,7 @@
 //! [`synth`] renders synthetic clips with known tears and [`eval`] scores damage masks against
 //! their ground truth.
 
+pub mod bench;
 pub mod config;
 pub mod cpu;
 pub mod error;

@@ -41,6 +41,31 @@ struct State {
 pub struct CpuBackend {
     config: Config,
     state: Option<State>,
+    clock: StageClock,
+}
+
+/// Wall-clock time of each stage of the last frame, when profiling (for `nettear bench`).
+#[derive(Debug, Default)]
+struct StageClock {
+    on: bool,
+    last: Option<std::time::Instant>,
+    times: Vec<(&'static str, f64)>,
+}
+
+impl StageClock {
+    fn start(&mut self) {
+        self.times.clear();
+        self.last = self.on.then(std::time::Instant::now);
+    }
+
+    /// Ends the stage running since the last lap.
+    fn lap(&mut self, stage: &'static str) {
+        if let Some(last) = self.last {
+            let now = std::time::Instant::now();
+            self.times.push((stage, (now - last).as_secs_f64() * 1e3));
+            self.last = Some(now);
+        }
+    }
 }
 
 impl CpuBackend {
@@ -48,7 +73,18 @@ impl CpuBackend {
         Self {
             config: *config,
             state: None,
+            clock: StageClock::default(),
         }
+    }
+
+    /// Times every stage from now on (see [`CpuBackend::stage_ms`]).
+    pub fn set_profiling(&mut self, on: bool) {
+        self.clock.on = on;
+    }
+
+    /// Milliseconds per stage of the last frame, when profiling.
+    pub fn stage_ms(&self) -> &[(&'static str, f64)] {
+        &self.clock.times
     }
 }
 
@@ -76,7 +112,12 @@ impl Backend for CpuBackend {
     fn process(&mut self, frame: &RgbFrame, want: Want) -> Result<BackendFrame> {
         let cfg = &self.config;
         let (w, h) = (frame.width, frame.height);
-        let filtered = filtered_planes(frame, cfg);
+        let clock = &mut self.clock;
+        clock.start();
+        let planes = colour::colour(frame);
+        clock.lap("colour");
+        let filtered: Vec<Plane> = planes.iter().map(|p| gauss::gauss(p, &cfg.gauss)).collect();
+        clock.lap("gauss");
         let sd = match &self.state {
             None => BitMask::new(w, h), // SD_0 = 0; the first frame is always accepted.
             Some(s) => {
@@ -86,6 +127,7 @@ impl Backend for CpuBackend {
                     &cfg.single_difference.thresholds,
                 );
                 let motion = sd.count();
+                clock.lap("single_difference");
                 if is_duplicate(motion, w, h, cfg.frame_error.duplicate_motion_percent) {
                     return Ok(BackendFrame::Skipped { motion });
                 }
@@ -103,11 +145,14 @@ impl Backend for CpuBackend {
         });
         let k = s.k;
         let lspd = lspd::lspd(&filtered, &cfg.lspd, &cfg.gauss);
+        clock.lap("lspd");
         let update = k % t.sampling as u64 == 0;
         let blocking = (update || want.stages)
             .then(|| blocking_filter::blocking_filter(&s.temporal_fg, &sd, &lspd, t));
+        clock.lap("blocking filter");
         if update {
             let blocking = blocking.as_ref().expect("computed on update frames");
+            let mut changed = [false; PLANES];
             for c in 0..PLANES {
                 let before = s.background[c].clone();
                 tmcsu_update::tmcsu_update(
@@ -117,20 +162,25 @@ impl Backend for CpuBackend {
                     &mut s.background[c],
                     t.preservation,
                 );
-                // B̃ is recomputed only when B changed.
-                if s.background[c] != before {
-                    s.smoothed[c] =
-                        median_smooth::median_smooth(&s.background[c], t.smoothing_window);
-                }
+                changed[c] = s.background[c] != before;
             }
+            clock.lap("tmcsu_update");
+            // B̃ is recomputed only when B changed.
+            for c in (0..PLANES).filter(|&c| changed[c]) {
+                s.smoothed[c] = median_smooth::median_smooth(&s.background[c], t.smoothing_window);
+            }
+            clock.lap("median_smooth");
         }
         let thresholds = t.thresholds.as_array();
         let temporal: Vec<BitMask> = (0..PLANES)
             .map(|c| subtract_ddt::subtract_ddt(&filtered[c], &s.smoothed[c], thresholds[c]))
             .collect();
+        clock.lap("subtract_ddt");
         let (fg, temporal_fg, dropped) =
             foreground::foreground(&lspd, &sd, &temporal, t.overshoot_limit_percent);
+        clock.lap("foreground");
         let damage = damage::damage(&fg, &cfg.damage);
+        clock.lap("damage");
         let counts = Counts {
             lspd: lspd.count(),
             single_difference: sd.count(),
