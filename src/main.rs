@@ -107,6 +107,33 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Measures frames per second end to end and per stage on synthetic clips in memory.
+    Bench {
+        /// Engines to measure, comma separated: gpu, cpu.
+        #[arg(long, default_value = "gpu,cpu", value_name = "LIST")]
+        backend: String,
+        /// Frame sizes, comma separated.
+        #[arg(long, default_value = "640x360,1280x720,1920x1080", value_name = "WxH,...")]
+        size: String,
+        /// Frames per timed run.
+        #[arg(long, default_value_t = 30)]
+        frames: usize,
+        /// Timed runs per engine and size (median, min and max are reported).
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// GPU adapter to use (part of its name).
+        #[arg(long, value_name = "NAME")]
+        adapter: Option<String>,
+        /// TOML config file; the method's defaults otherwise.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Override one parameter (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Print the results as one JSON document on stdout.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -222,6 +249,31 @@ fn run(cli: Cli) -> Result<()> {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {
                 println!("{report}");
+            }
+        }
+        Command::Bench {
+            backend,
+            size,
+            frames,
+            runs,
+            adapter,
+            config,
+            sets,
+            json,
+        } => {
+            let opts = nettear::bench::BenchOptions {
+                backends: backend.split(',').map(|b| b.trim().to_lowercase()).collect(),
+                sizes: nettear::bench::parse_sizes(&size)?,
+                frames,
+                runs,
+                adapter,
+                config: load_config(config.as_deref(), &sets)?,
+            };
+            let report = nettear::bench::run(&opts, &mut |what| eprintln!("bench: {what}"))?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{report}");
             }
         }
     }

@@ -233,9 +233,9 @@ pub struct Chosen {
 }
 
 /// Builds the engine for a run. `adapter` picks a GPU adapter by name (part of it) and is an
-/// error with the CPU backend. `Auto` takes the best hardware GPU adapter, or the one named,
-/// and otherwise the CPU reference: no adapter, only a software one (lavapipe), or a failure
-/// to set the engine up, which [`Chosen::fallback`] reports.
+/// error with the CPU backend. `Auto` takes the best GPU adapter (hardware first, a software
+/// one such as lavapipe too), or the one named, and otherwise the CPU reference: no adapter
+/// or a failure to set the engine up, which [`Chosen::fallback`] reports.
 pub fn choose_backend(
     choice: BackendChoice,
     adapter: Option<&str>,
@@ -254,10 +254,10 @@ pub fn choose_backend(
             None => Ok(cpu(None)),
         },
         BackendChoice::Gpu => Ok(Chosen {
-            backend: gpu_backend(adapter, config, false)?,
+            backend: gpu_backend(adapter, config)?,
             fallback: None,
         }),
-        BackendChoice::Auto => match gpu_backend(adapter, config, adapter.is_none()) {
+        BackendChoice::Auto => match gpu_backend(adapter, config) {
             Ok(backend) => Ok(Chosen {
                 backend,
                 fallback: None,
@@ -277,20 +277,10 @@ pub fn make_backend(
     choose_backend(choice, adapter, config).map(|c| c.backend)
 }
 
-/// Opens the GPU engine; with `hardware_only`, a software adapter is refused (the CPU
-/// reference does the same work without the emulation).
-fn gpu_backend(
-    adapter: Option<&str>,
-    config: &Config,
-    hardware_only: bool,
-) -> Result<Box<dyn Backend>> {
+/// Opens the GPU engine on the named or best adapter.
+fn gpu_backend(adapter: Option<&str>, config: &Config) -> Result<Box<dyn Backend>> {
     let ctx = crate::gpu::GpuContext::new(adapter)?;
     let name = crate::gpu::context::describe(&ctx.info);
-    if hardware_only && ctx.info.device_type == wgpu::DeviceType::Cpu {
-        return Err(Error::Gpu(format!(
-            "the only GPU adapter is a software one, {name}; pick it with --backend gpu"
-        )));
-    }
     let engine = crate::gpu::GpuBackend::new(&ctx.device, &ctx.queue, config, Some(name))?;
     Ok(Box::new(engine))
 }
