@@ -1,8 +1,8 @@
 // The TMCSU selective background update (METHOD.md step 6; mirrors src/cpu/tmcsu_update.rs),
 // one plane per dispatch (each plane has its own ring buffer binding). Per pixel: the sample
 // X = B where blocked else I goes into ring slot `slot`; unblocked pixels take the lower
-// median of the `len` buffered samples plus w_b copies of the old B, found by ranking (at
-// most n + w_b values, no sort). Zero (undefined) background pixels are counted.
+// median of the `len` buffered samples plus w_b copies of the old B, selected without
+// sorting by an 8-step bitwise search on counts. Zero (undefined) pixels of B are counted.
 
 struct Params {
     width: u32,
@@ -40,46 +40,26 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let old = background[at];
     let x0 = wx * 4u;
     let blocked = masks[p.blocking_offset + y * p.s32 + (x0 >> 5u)] >> (x0 & 31u);
-    var sample = 0u;
-    for (var i = 0u; i < 4u; i++) {
-        let b = ((blocked >> i) & 1u) == 1u;
-        sample |= select(byte_of(image, i), byte_of(old, i), b) << (8u * i);
-    }
-    ring[p.slot * plane_words + idx] = sample;
-    let total = p.len + p.preservation;
-    let wanted = (total - 1u) / 2u;
-    var updated = 0u;
-    var zeros = 0u;
-    for (var i = 0u; i < 4u; i++) {
-        let x = x0 + i;
-        var value = byte_of(old, i);
-        if (((blocked >> i) & 1u) == 0u && x < p.width) {
-            var vals: array<u32, 64>;
-            for (var j = 0u; j < p.len; j++) {
-                vals[j] = byte_of(ring[j * plane_words + idx], i);
-            }
-            // The value whose rank range [less, less_eq) holds the wanted rank.
-            let b = value;
-            var found = b;
-            for (var j = 0u; j <= p.len; j++) {
-                let v = select(b, vals[j], j < p.len);
-                var less = select(0u, p.preservation, b < v);
-                var less_eq = select(0u, p.preservation, b <= v);
-                for (var t = 0u; t < p.len; t++) {
-                    less += select(0u, 1u, vals[t] < v);
-                    less_eq += select(0u, 1u, vals[t] <= v);
-                }
-                if (less <= wanted && wanted < less_eq) {
-                    found = v;
-                    break;
-                }
-            }
-            value = found;
+    let lanes = vec4<u32>(0u, 1u, 2u, 3u);
+    let keep = ((vec4<u32>(blocked) >> lanes) & vec4<u32>(1u)) == vec4<u32>(1u);
+    let b = unpack4(old);
+    ring[p.slot * plane_words + idx] = pack4(select(unpack4(image), b, keep));
+    // The lower median of the len samples and w_b copies of the old B, four pixels at once:
+    // the largest v with count(values < v) ≤ (count − 1)/2, found bit by bit from the top.
+    let wanted = vec4<u32>((p.len + p.preservation - 1u) / 2u);
+    var median = vec4<u32>(0u);
+    for (var bit = 8u; bit > 0u; bit--) {
+        let candidate = median | vec4<u32>(1u << (bit - 1u));
+        var below = select(vec4<u32>(0u), vec4<u32>(p.preservation), b < candidate);
+        for (var j = 0u; j < p.len; j++) {
+            below += select(vec4<u32>(0u), vec4<u32>(1u), unpack4(ring[j * plane_words + idx]) < candidate);
         }
-        updated |= value << (8u * i);
-        zeros += select(0u, 1u, value == 0u && x < p.width);
+        median = select(median, candidate, below <= wanted);
     }
-    background[at] = updated;
+    let inside = vec4<u32>(x0) + lanes < vec4<u32>(p.width);
+    let value = select(b, median, !keep & inside);
+    let zeros = dot(select(vec4<u32>(0u), vec4<u32>(1u), (value == vec4<u32>(0u)) & inside), vec4<u32>(1u));
+    background[at] = pack4(value);
     if (zeros != 0u) {
         atomicAdd(&counts[COUNT_BZERO + p.plane], zeros);
     }

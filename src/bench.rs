@@ -143,6 +143,7 @@ fn cycle_frames(frames: &[RgbFrame], m: usize) -> &[RgbFrame] {
 pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchReport> {
     opts.config.validate()?;
     let m = opts.config.tmcsu.sampling as usize;
+    let warm_up = m * opts.config.tmcsu.buffer_size as usize;
     let gpu = if opts.backends.iter().any(|b| b == "gpu") {
         Some(GpuContext::new(opts.adapter.as_deref())?)
     } else {
@@ -169,13 +170,12 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                     let adapter = Some(context::describe(&ctx.info));
                     let mut engine =
                         GpuBackend::new(&ctx.device, &ctx.queue, &opts.config, adapter.clone())?;
-                    let mut fps = time_runs(&mut engine, &frames, opts.runs, m)?;
-                    let mut prof = GpuBackend::new(&ctx.device, &ctx.queue, &opts.config, None)?;
-                    let timed = prof.set_profiling(true);
+                    let mut fps = time_runs(&mut engine, &frames, opts.runs, warm_up)?;
+                    let timed = engine.set_profiling(true);
                     let (mut dispatches, mut bytes) = (0u64, 0u64);
                     for f in profiled {
-                        prof.process(f, Want::default())?;
-                        let s = prof.last_stats();
+                        engine.process(f, Want::default())?;
+                        let s = engine.last_stats();
                         dispatches += s.dispatches as u64;
                         bytes += s.bytes;
                         for (name, ms) in &s.stage_ms {
@@ -204,12 +204,11 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                 }
                 "cpu" => {
                     let mut engine = CpuBackend::new(&opts.config);
-                    let mut fps = time_runs(&mut engine, &frames, opts.runs, m)?;
-                    let mut prof = CpuBackend::new(&opts.config);
-                    prof.set_profiling(true);
+                    let mut fps = time_runs(&mut engine, &frames, opts.runs, warm_up)?;
+                    engine.set_profiling(true);
                     for f in profiled {
-                        prof.process(f, Want::default())?;
-                        for (name, ms) in prof.stage_ms() {
+                        engine.process(f, Want::default())?;
+                        for (name, ms) in engine.stage_ms() {
                             add_stage(&mut stages, name, ms / n);
                         }
                     }

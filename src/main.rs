@@ -113,7 +113,11 @@ enum Command {
         #[arg(long, default_value = "gpu,cpu", value_name = "LIST")]
         backend: String,
         /// Frame sizes, comma separated.
-        #[arg(long, default_value = "640x360,1280x720,1920x1080", value_name = "WxH,...")]
+        #[arg(
+            long,
+            default_value = "640x360,1280x720,1920x1080",
+            value_name = "WxH,..."
+        )]
         size: String,
         /// Frames per timed run.
         #[arg(long, default_value_t = 30)]
@@ -262,7 +266,10 @@ fn run(cli: Cli) -> Result<()> {
             json,
         } => {
             let opts = nettear::bench::BenchOptions {
-                backends: backend.split(',').map(|b| b.trim().to_lowercase()).collect(),
+                backends: backend
+                    .split(',')
+                    .map(|b| b.trim().to_lowercase())
+                    .collect(),
                 sizes: nettear::bench::parse_sizes(&size)?,
                 frames,
                 runs,
