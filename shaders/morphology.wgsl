@@ -85,10 +85,6 @@ fn half_width(g: u32) -> u32 {
     return p.half[g >> 2u][g & 3u];
 }
 
-fn dist_at(y: u32, x: u32) -> u32 {
-    return byte_of(dist[y * p.s4 + (x >> 2u)], x & 3u);
-}
-
 @compute @workgroup_size(64)
 fn row_cover(@builtin(global_invocation_id) id: vec3<u32>) {
     let y = id.x;
@@ -96,11 +92,17 @@ fn row_cover(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let row = p.out_offset + y * p.s32;
+    let drow = y * p.s4;
     // Left to right: the rightmost pixel reached by an interval starting at or left of x.
+    // One distance word serves four pixels.
     var reach = -1;
     var word = 0u;
+    var d = 0u;
     for (var x = 0u; x < p.width; x++) {
-        let g = dist_at(y, x);
+        if ((x & 3u) == 0u) {
+            d = dist[drow + (x >> 2u)];
+        }
+        let g = byte_of(d, x & 3u);
         if (g <= p.r) {
             reach = max(reach, i32(x + half_width(g)));
         }
@@ -115,9 +117,13 @@ fn row_cover(@builtin(global_invocation_id) id: vec3<u32>) {
     // Right to left: the leftmost pixel reached by an interval starting at or right of x.
     var reach_left = i32(p.width) + 1;
     var total = 0u;
+    d = dist[drow + ((p.width - 1u) >> 2u)];
     for (var xx = i32(p.width) - 1; xx >= 0; xx--) {
         let x = u32(xx);
-        let g = dist_at(y, x);
+        if ((x & 3u) == 3u) {
+            d = dist[drow + (x >> 2u)];
+        }
+        let g = byte_of(d, x & 3u);
         if (g <= p.r) {
             reach_left = min(reach_left, xx - i32(half_width(g)));
         }
