@@ -214,3 +214,93 @@ impl Backend for CpuBackend {
         })))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A frame whose pixels all change with `i` (so no frame is a duplicate of another).
+    fn frame(w: usize, h: usize, i: usize) -> RgbFrame {
+        let data = (0..3 * w * h)
+            .map(|j| ((j * 37 + i * 101) % 256) as u8 ^ ((j / 3 % w) * 9) as u8)
+            .collect();
+        RgbFrame::new(w, h, data)
+    }
+
+    fn accepted(f: BackendFrame) -> Accepted {
+        match f {
+            BackendFrame::Accepted(a) => *a,
+            BackendFrame::Skipped { .. } => panic!("expected an accepted frame"),
+        }
+    }
+
+    const STAGES: Want = Want {
+        foreground: true,
+        stages: true,
+    };
+
+    #[test]
+    fn background_changes_only_when_k_mod_m_is_zero() {
+        // Flat grey frames brightening by 5 a frame: nothing sharp, no motion above the SD
+        // thresholds, so nothing is blocked. With m = 3, w_b = 0 the background is, by hand:
+        // k=0 median{50} = 50; k=3 lower median{50, 65} = 50; k=6 median{50, 65, 80} = 65;
+        // k=9 lower median{50, 65, 80, 95} = 65; unchanged between updates.
+        let cfg = Config::default()
+            .with_overrides(&[
+                "tmcsu.sampling=3",
+                "tmcsu.preservation=0",
+                "frame_error.duplicate_motion_percent=0",
+            ])
+            .unwrap();
+        let mut b = CpuBackend::new(&cfg);
+        let expect = [50, 50, 50, 50, 50, 50, 65, 65, 65, 65];
+        for (i, &want) in expect.iter().enumerate() {
+            let f = RgbFrame::new(6, 4, vec![50 + 5 * i as u8; 72]);
+            let a = accepted(b.process(&f, STAGES).unwrap());
+            assert_eq!((a.k, a.update), (i as u64, i % 3 == 0), "frame {i}");
+            let s = a.stages.unwrap();
+            assert_eq!(s.blocking.count(), 0);
+            assert!(s.background[0].data.iter().all(|&v| v == want), "frame {i}");
+        }
+    }
+
+    #[test]
+    fn duplicates_are_skipped_without_any_state_change() {
+        let cfg = Config::default();
+        let (w, h) = (40, 30);
+        let frames: Vec<RgbFrame> = (0..8).map(|i| frame(w, h, i)).collect();
+        // Reference run: every frame once. Test run: frames 2 and 5 repeated.
+        let mut reference = CpuBackend::new(&cfg);
+        let expect: Vec<Accepted> = frames
+            .iter()
+            .map(|f| accepted(reference.process(f, STAGES).unwrap()))
+            .collect();
+        let mut b = CpuBackend::new(&cfg);
+        let mut got = Vec::new();
+        for (i, f) in frames.iter().enumerate() {
+            got.push(accepted(b.process(f, STAGES).unwrap()));
+            if i == 2 || i == 5 {
+                match b.process(f, STAGES).unwrap() {
+                    BackendFrame::Skipped { motion } => assert_eq!(motion, 0),
+                    BackendFrame::Accepted(_) => panic!("duplicate of frame {i} accepted"),
+                }
+            }
+        }
+        assert_eq!(got, expect, "skipping changed the model state");
+    }
+
+    #[test]
+    fn first_frame_is_always_accepted_and_zero_percent_never_skips() {
+        let cfg = Config::default()
+            .with_overrides(&["frame_error.duplicate_motion_percent=0"])
+            .unwrap();
+        let mut b = CpuBackend::new(&cfg);
+        let f = frame(10, 10, 0);
+        for _ in 0..3 {
+            let a = accepted(b.process(&f, Want::default()).unwrap());
+            assert_eq!(a.counts.single_difference, 0);
+        }
+        assert!(is_duplicate(0, 10, 10, 1) && !is_duplicate(1, 10, 10, 1));
+        assert!(!is_duplicate(0, 10, 10, 0));
+    }
+}
