@@ -344,7 +344,7 @@ impl Config {
                 "at most 64 copies of the old background",
             ));
         }
-        if t.smoothing_window % 2 == 0 || t.smoothing_window > MAX_SMOOTHING_WINDOW {
+        if t.smoothing_window.is_multiple_of(2) || t.smoothing_window > MAX_SMOOTHING_WINDOW {
             return Err(invalid(
                 "tmcsu.smoothing_window",
                 t.smoothing_window,

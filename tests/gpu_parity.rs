@@ -28,30 +28,27 @@ fn assert_parity(
         let a = cpu.process(f, want).unwrap();
         let b = gpu.process(f, want).unwrap();
         if a != b {
-            match (&a, &b) {
-                (BackendFrame::Accepted(x), BackendFrame::Accepted(y)) => {
+            if let (BackendFrame::Accepted(x), BackendFrame::Accepted(y)) = (&a, &b) {
+                assert_eq!(
+                    x.counts, y.counts,
+                    "frame {i} counts ({}x{})",
+                    f.width, f.height
+                );
+                if let (Some(s), Some(t)) = (&x.stages, &y.stages) {
+                    assert_eq!(s.filtered, t.filtered, "frame {i} filtered");
+                    assert_eq!(s.single_difference, t.single_difference, "frame {i} SD");
+                    assert_eq!(s.lspd, t.lspd, "frame {i} LSPD");
+                    assert_eq!(s.blocking, t.blocking, "frame {i} blocking");
+                    assert_eq!(s.background, t.background, "frame {i} background");
+                    assert_eq!(s.smoothed, t.smoothed, "frame {i} smoothed");
+                    assert_eq!(s.temporal, t.temporal, "frame {i} temporal");
                     assert_eq!(
-                        x.counts, y.counts,
-                        "frame {i} counts ({}x{})",
-                        f.width, f.height
+                        s.temporal_foreground, t.temporal_foreground,
+                        "frame {i} FG^T"
                     );
-                    if let (Some(s), Some(t)) = (&x.stages, &y.stages) {
-                        assert_eq!(s.filtered, t.filtered, "frame {i} filtered");
-                        assert_eq!(s.single_difference, t.single_difference, "frame {i} SD");
-                        assert_eq!(s.lspd, t.lspd, "frame {i} LSPD");
-                        assert_eq!(s.blocking, t.blocking, "frame {i} blocking");
-                        assert_eq!(s.background, t.background, "frame {i} background");
-                        assert_eq!(s.smoothed, t.smoothed, "frame {i} smoothed");
-                        assert_eq!(s.temporal, t.temporal, "frame {i} temporal");
-                        assert_eq!(
-                            s.temporal_foreground, t.temporal_foreground,
-                            "frame {i} FG^T"
-                        );
-                    }
-                    assert_eq!(x.foreground, y.foreground, "frame {i} FG");
-                    assert_eq!(x.damage, y.damage, "frame {i} damage");
                 }
-                _ => {}
+                assert_eq!(x.foreground, y.foreground, "frame {i} FG");
+                assert_eq!(x.damage, y.damage, "frame {i} damage");
             }
             panic!(
                 "frame {i} differs ({}x{}): cpu {:?} gpu {:?}",

@@ -8,11 +8,8 @@ use crate::frame::{Plane, RgbFrame, PLANES};
 pub fn saturation_value(r: u8, g: u8, b: u8) -> (u8, u8) {
     let v = r.max(g).max(b) as u32;
     let min = r.min(g).min(b) as u32;
-    let s = if v == 0 {
-        0
-    } else {
-        (255 * (v - min) + v / 2) / v
-    };
+    // S = 0 where V = 0.
+    let s = (255 * (v - min) + v / 2).checked_div(v).unwrap_or(0);
     (s as u8, v as u8)
 }
 

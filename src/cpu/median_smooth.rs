@@ -12,7 +12,7 @@ use crate::frame::Plane;
 pub fn median_smooth(background: &Plane, window: u32) -> Plane {
     let (w, h) = (background.width as isize, background.height as isize);
     let half = (window / 2) as isize;
-    let rank = (window * window / 2) as u32; // 0-based rank of the middle value
+    let rank = window * window / 2; // 0-based rank of the middle value
     let mut out = Plane::new(background.width, background.height);
     for y in 0..h {
         let mut hist = [0u32; 256];

@@ -146,7 +146,7 @@ impl Backend for CpuBackend {
         let k = s.k;
         let lspd = lspd::lspd(&filtered, &cfg.lspd, &cfg.gauss);
         clock.lap("lspd");
-        let update = k % t.sampling as u64 == 0;
+        let update = k.is_multiple_of(t.sampling as u64);
         let blocking = (update || want.stages)
             .then(|| blocking_filter::blocking_filter(&s.temporal_fg, &sd, &lspd, t));
         clock.lap("blocking filter");

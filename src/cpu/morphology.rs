@@ -217,7 +217,7 @@ mod tests {
                     seed ^= seed << 13;
                     seed ^= seed >> 17;
                     seed ^= seed << 5;
-                    seed % 3 == 0
+                    seed.is_multiple_of(3)
                 });
                 for r in 0..=4 {
                     assert_eq!(dilate(&m, r), brute::dilate(&m, r), "dilate {w}x{h} r{r}");

@@ -76,9 +76,11 @@ impl GpuContext {
         let offered = adapter.limits();
         // WebGPU's defaults, which embedded Vulkan GPUs meet; larger storage bindings only
         // where the adapter offers them (they let bigger frames fit).
-        let mut limits = wgpu::Limits::default();
-        limits.max_storage_buffer_binding_size = offered.max_storage_buffer_binding_size;
-        limits.max_buffer_size = offered.max_buffer_size;
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: offered.max_storage_buffer_binding_size,
+            max_buffer_size: offered.max_buffer_size,
+            ..Default::default()
+        };
         let optional =
             wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_PASSES;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {

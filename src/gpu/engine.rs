@@ -328,8 +328,9 @@ impl GpuBackend {
             ("one plane's sample ring buffer", ring_bytes),
             ("the mask arena", at.total as u64 * 4),
         ] {
-            let allowed =
-                (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+            let allowed = limits
+                .max_storage_buffer_binding_size
+                .min(limits.max_buffer_size);
             if bytes > allowed {
                 return Err(Error::Gpu(format!(
                     "a {width}x{height} frame needs {} MiB for {what}, but this adapter allows \
@@ -813,7 +814,7 @@ impl Backend for GpuBackend {
         let t = &cfg.tmcsu;
         let cur = self.cur;
         let has_previous = self.k > 0;
-        let update = self.k % t.sampling as u64 == 0;
+        let update = self.k.is_multiple_of(t.sampling as u64);
 
         // Uploads: the frame, then the few per-frame parameters.
         let mut rgb = frame.data.clone();
