@@ -76,6 +76,35 @@ pub struct BenchResult {
     pub stages: Vec<StageTime>,
 }
 
+impl BenchResult {
+    /// A result from the fps of each run; the GPU-only fields are left empty.
+    fn from_runs(
+        backend: &str,
+        adapter: Option<String>,
+        (width, height): (usize, usize),
+        frames: usize,
+        fps: &mut [f64],
+        stages: Vec<StageTime>,
+    ) -> Self {
+        let fps_median = median(fps);
+        Self {
+            backend: backend.into(),
+            adapter,
+            width,
+            height,
+            frames,
+            fps_median,
+            fps_min: fps[0],
+            fps_max: fps[fps.len() - 1],
+            ms_per_frame_median: 1e3 / fps_median,
+            device_bytes: None,
+            dispatches_per_frame: None,
+            bytes_per_pixel_per_frame: None,
+            stages,
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchReport {
     pub results: Vec<BenchResult>,
@@ -185,21 +214,18 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                     if !timed {
                         progress("adapter offers no timestamp queries: no per-stage GPU times");
                     }
-                    let fps_median = median(&mut fps);
                     BenchResult {
-                        backend: "gpu".into(),
-                        adapter,
-                        width,
-                        height,
-                        frames: frames.len(),
-                        fps_median,
-                        fps_min: fps[0],
-                        fps_max: fps[fps.len() - 1],
-                        ms_per_frame_median: 1e3 / fps_median,
                         device_bytes: Some(engine.device_bytes()),
                         dispatches_per_frame: Some(dispatches as f64 / n),
                         bytes_per_pixel_per_frame: Some(bytes as f64 / n / pixels),
-                        stages,
+                        ..BenchResult::from_runs(
+                            "gpu",
+                            adapter,
+                            (width, height),
+                            frames.len(),
+                            &mut fps,
+                            stages,
+                        )
                     }
                 }
                 "cpu" => {
@@ -212,22 +238,14 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                             add_stage(&mut stages, name, ms / n);
                         }
                     }
-                    let fps_median = median(&mut fps);
-                    BenchResult {
-                        backend: "cpu".into(),
-                        adapter: None,
-                        width,
-                        height,
-                        frames: frames.len(),
-                        fps_median,
-                        fps_min: fps[0],
-                        fps_max: fps[fps.len() - 1],
-                        ms_per_frame_median: 1e3 / fps_median,
-                        device_bytes: None,
-                        dispatches_per_frame: None,
-                        bytes_per_pixel_per_frame: None,
+                    BenchResult::from_runs(
+                        "cpu",
+                        None,
+                        (width, height),
+                        frames.len(),
+                        &mut fps,
                         stages,
-                    }
+                    )
                 }
                 other => {
                     return Err(Error::Input(format!(
