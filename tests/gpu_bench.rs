@@ -1,0 +1,62 @@
+//! `nettear bench` on the GPU: timestamps give every stage a time, the recorded passes give
+//! dispatch and traffic counts, and the JSON has the documented fields.
+
+mod common;
+
+use nettear::bench::{run, BenchOptions};
+
+#[test]
+fn gpu_bench_reports_stages_dispatches_and_memory() {
+    let Some(_ctx) = common::gpu() else { return };
+    let opts = BenchOptions {
+        backends: vec!["gpu".into(), "cpu".into()],
+        sizes: vec![(96, 64)],
+        frames: 10,
+        runs: 2,
+        ..Default::default()
+    };
+    let report = run(&opts, &mut |_| {}).unwrap();
+    let gpu = &report.results[0];
+    assert_eq!(gpu.backend, "gpu");
+    assert!(gpu.adapter.is_some());
+    // 17 dispatches every frame, 18 more on each update frame (1 in m = 5): 20.6 on average.
+    let d = gpu.dispatches_per_frame.unwrap();
+    assert!((17.0..=35.0).contains(&d), "{d}");
+    assert!(gpu.bytes_per_pixel_per_frame.unwrap() > 10.0);
+    assert!(gpu.device_bytes.unwrap() > 10 * 96 * 64);
+    let names: Vec<&str> = gpu.stages.iter().map(|s| s.name.as_str()).collect();
+    for stage in [
+        "colour",
+        "gauss",
+        "single_difference",
+        "frame_error",
+        "lspd",
+        "blocking filter",
+        "tmcsu_update",
+        "median_smooth",
+        "subtract_ddt",
+        "foreground",
+        "damage",
+    ] {
+        assert!(names.contains(&stage), "{stage} in {names:?}");
+    }
+    let json = serde_json::to_value(&report).unwrap();
+    for field in [
+        "backend",
+        "adapter",
+        "width",
+        "height",
+        "frames",
+        "fps_median",
+        "fps_min",
+        "fps_max",
+        "ms_per_frame_median",
+        "device_bytes",
+        "dispatches_per_frame",
+        "bytes_per_pixel_per_frame",
+        "stages",
+    ] {
+        assert!(json["results"][0].get(field).is_some(), "{field}");
+    }
+    assert!(format!("{report}").contains("gpu/cpu at 96x64"));
+}
