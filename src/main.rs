@@ -58,6 +58,8 @@ enum Command {
     },
     /// Prints every parameter with its default as a commented TOML config file.
     Params,
+    /// Lists the GPU adapters wgpu can see (names for `--adapter`).
+    Adapters,
     /// Writes a synthetic clip with ground truth into OUT.
     Synth {
         out: PathBuf,
@@ -192,6 +194,17 @@ fn run(cli: Cli) -> Result<()> {
             );
         }
         Command::Params => print!("{}", Config::default().documented_toml()),
+        Command::Adapters => {
+            let found = nettear::gpu::context::adapters();
+            if found.is_empty() {
+                println!(
+                    "no GPU adapter (for a software one: apt-get install mesa-vulkan-drivers)"
+                );
+            }
+            for info in found {
+                println!("{}", nettear::gpu::context::describe(&info));
+            }
+        }
         Command::Synth {
             out,
             frames,

@@ -61,3 +61,15 @@ fn too_small_binding_limit_is_a_clear_error() {
     assert!(err.contains("max_storage_buffer_binding_size"), "{err}");
     assert!(err.contains("1280x720"), "{err}");
 }
+
+#[test]
+fn adapters_command_lists_the_adapter() {
+    let Some(ctx) = gpu() else { return };
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nettear"))
+        .arg("adapters")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains(&ctx.info.name), "{text}");
+}

@@ -38,7 +38,8 @@ pub fn adapters() -> Vec<wgpu::AdapterInfo> {
 
 impl GpuContext {
     /// Opens the adapter whose name contains `name` (case-insensitive), or the best one:
-    /// discrete, then integrated, then virtual, then software (lavapipe).
+    /// discrete, then integrated, then virtual, then software (lavapipe); Vulkan, Metal or
+    /// DX12 before OpenGL.
     pub fn new(name: Option<&str>) -> Result<Self> {
         let mut found = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
         if found.is_empty() {
@@ -70,7 +71,11 @@ impl GpuContext {
             wgpu::DeviceType::Cpu => 3,
             wgpu::DeviceType::Other => 4,
         };
-        found.sort_by_key(|a| rank(a.get_info().device_type));
+        // Among equals, a native API before OpenGL (which exposes the same driver again).
+        found.sort_by_key(|a| {
+            let info = a.get_info();
+            (rank(info.device_type), info.backend == wgpu::Backend::Gl)
+        });
         let adapter = found.remove(0);
         let info = adapter.get_info();
         let offered = adapter.limits();
