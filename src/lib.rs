@@ -21,13 +21,16 @@
 //! [`synth`] renders synthetic clips with known tears and [`eval`] scores damage masks against
 //! their ground truth.
 
+pub mod bench;
 pub mod config;
 pub mod cpu;
+pub mod detect;
 pub mod error;
 pub mod eval;
 pub mod frame;
 pub mod gpu;
 pub mod indicators;
+pub mod io;
 pub mod pipeline;
 pub mod regions;
 pub mod synth;

@@ -41,6 +41,31 @@ struct State {
 pub struct CpuBackend {
     config: Config,
     state: Option<State>,
+    clock: StageClock,
+}
+
+/// Wall-clock time of each stage of the last frame, when profiling (for `nettear bench`).
+#[derive(Debug, Default)]
+struct StageClock {
+    on: bool,
+    last: Option<std::time::Instant>,
+    times: Vec<(&'static str, f64)>,
+}
+
+impl StageClock {
+    fn start(&mut self) {
+        self.times.clear();
+        self.last = self.on.then(std::time::Instant::now);
+    }
+
+    /// Ends the stage running since the last lap.
+    fn lap(&mut self, stage: &'static str) {
+        if let Some(last) = self.last {
+            let now = std::time::Instant::now();
+            self.times.push((stage, (now - last).as_secs_f64() * 1e3));
+            self.last = Some(now);
+        }
+    }
 }
 
 impl CpuBackend {
@@ -48,7 +73,18 @@ impl CpuBackend {
         Self {
             config: *config,
             state: None,
+            clock: StageClock::default(),
         }
+    }
+
+    /// Times every stage from now on (see [`CpuBackend::stage_ms`]).
+    pub fn set_profiling(&mut self, on: bool) {
+        self.clock.on = on;
+    }
+
+    /// Milliseconds per stage of the last frame, when profiling.
+    pub fn stage_ms(&self) -> &[(&'static str, f64)] {
+        &self.clock.times
     }
 }
 
@@ -76,7 +112,12 @@ impl Backend for CpuBackend {
     fn process(&mut self, frame: &RgbFrame, want: Want) -> Result<BackendFrame> {
         let cfg = &self.config;
         let (w, h) = (frame.width, frame.height);
-        let filtered = filtered_planes(frame, cfg);
+        let clock = &mut self.clock;
+        clock.start();
+        let planes = colour::colour(frame);
+        clock.lap("colour");
+        let filtered: Vec<Plane> = planes.iter().map(|p| gauss::gauss(p, &cfg.gauss)).collect();
+        clock.lap("gauss");
         let sd = match &self.state {
             None => BitMask::new(w, h), // SD_0 = 0; the first frame is always accepted.
             Some(s) => {
@@ -86,6 +127,7 @@ impl Backend for CpuBackend {
                     &cfg.single_difference.thresholds,
                 );
                 let motion = sd.count();
+                clock.lap("single_difference");
                 if is_duplicate(motion, w, h, cfg.frame_error.duplicate_motion_percent) {
                     return Ok(BackendFrame::Skipped { motion });
                 }
@@ -103,11 +145,14 @@ impl Backend for CpuBackend {
         });
         let k = s.k;
         let lspd = lspd::lspd(&filtered, &cfg.lspd, &cfg.gauss);
-        let update = k % t.sampling as u64 == 0;
+        clock.lap("lspd");
+        let update = k.is_multiple_of(t.sampling as u64);
         let blocking = (update || want.stages)
             .then(|| blocking_filter::blocking_filter(&s.temporal_fg, &sd, &lspd, t));
+        clock.lap("blocking filter");
         if update {
             let blocking = blocking.as_ref().expect("computed on update frames");
+            let mut changed = [false; PLANES];
             for c in 0..PLANES {
                 let before = s.background[c].clone();
                 tmcsu_update::tmcsu_update(
@@ -117,20 +162,25 @@ impl Backend for CpuBackend {
                     &mut s.background[c],
                     t.preservation,
                 );
-                // B̃ is recomputed only when B changed.
-                if s.background[c] != before {
-                    s.smoothed[c] =
-                        median_smooth::median_smooth(&s.background[c], t.smoothing_window);
-                }
+                changed[c] = s.background[c] != before;
             }
+            clock.lap("tmcsu_update");
+            // B̃ is recomputed only when B changed.
+            for c in (0..PLANES).filter(|&c| changed[c]) {
+                s.smoothed[c] = median_smooth::median_smooth(&s.background[c], t.smoothing_window);
+            }
+            clock.lap("median_smooth");
         }
         let thresholds = t.thresholds.as_array();
         let temporal: Vec<BitMask> = (0..PLANES)
             .map(|c| subtract_ddt::subtract_ddt(&filtered[c], &s.smoothed[c], thresholds[c]))
             .collect();
+        clock.lap("subtract_ddt");
         let (fg, temporal_fg, dropped) =
             foreground::foreground(&lspd, &sd, &temporal, t.overshoot_limit_percent);
+        clock.lap("foreground");
         let damage = damage::damage(&fg, &cfg.damage);
+        clock.lap("damage");
         let counts = Counts {
             lspd: lspd.count(),
             single_difference: sd.count(),
@@ -162,5 +212,95 @@ impl Backend for CpuBackend {
             damage,
             stages,
         })))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A frame whose pixels all change with `i` (so no frame is a duplicate of another).
+    fn frame(w: usize, h: usize, i: usize) -> RgbFrame {
+        let data = (0..3 * w * h)
+            .map(|j| ((j * 37 + i * 101) % 256) as u8 ^ ((j / 3 % w) * 9) as u8)
+            .collect();
+        RgbFrame::new(w, h, data)
+    }
+
+    fn accepted(f: BackendFrame) -> Accepted {
+        match f {
+            BackendFrame::Accepted(a) => *a,
+            BackendFrame::Skipped { .. } => panic!("expected an accepted frame"),
+        }
+    }
+
+    const STAGES: Want = Want {
+        foreground: true,
+        stages: true,
+    };
+
+    #[test]
+    fn background_changes_only_when_k_mod_m_is_zero() {
+        // Flat grey frames brightening by 5 a frame: nothing sharp, no motion above the SD
+        // thresholds, so nothing is blocked. With m = 3, w_b = 0 the background is, by hand:
+        // k=0 median{50} = 50; k=3 lower median{50, 65} = 50; k=6 median{50, 65, 80} = 65;
+        // k=9 lower median{50, 65, 80, 95} = 65; unchanged between updates.
+        let cfg = Config::default()
+            .with_overrides(&[
+                "tmcsu.sampling=3",
+                "tmcsu.preservation=0",
+                "frame_error.duplicate_motion_percent=0",
+            ])
+            .unwrap();
+        let mut b = CpuBackend::new(&cfg);
+        let expect = [50, 50, 50, 50, 50, 50, 65, 65, 65, 65];
+        for (i, &want) in expect.iter().enumerate() {
+            let f = RgbFrame::new(6, 4, vec![50 + 5 * i as u8; 72]);
+            let a = accepted(b.process(&f, STAGES).unwrap());
+            assert_eq!((a.k, a.update), (i as u64, i % 3 == 0), "frame {i}");
+            let s = a.stages.unwrap();
+            assert_eq!(s.blocking.count(), 0);
+            assert!(s.background[0].data.iter().all(|&v| v == want), "frame {i}");
+        }
+    }
+
+    #[test]
+    fn duplicates_are_skipped_without_any_state_change() {
+        let cfg = Config::default();
+        let (w, h) = (40, 30);
+        let frames: Vec<RgbFrame> = (0..8).map(|i| frame(w, h, i)).collect();
+        // Reference run: every frame once. Test run: frames 2 and 5 repeated.
+        let mut reference = CpuBackend::new(&cfg);
+        let expect: Vec<Accepted> = frames
+            .iter()
+            .map(|f| accepted(reference.process(f, STAGES).unwrap()))
+            .collect();
+        let mut b = CpuBackend::new(&cfg);
+        let mut got = Vec::new();
+        for (i, f) in frames.iter().enumerate() {
+            got.push(accepted(b.process(f, STAGES).unwrap()));
+            if i == 2 || i == 5 {
+                match b.process(f, STAGES).unwrap() {
+                    BackendFrame::Skipped { motion } => assert_eq!(motion, 0),
+                    BackendFrame::Accepted(_) => panic!("duplicate of frame {i} accepted"),
+                }
+            }
+        }
+        assert_eq!(got, expect, "skipping changed the model state");
+    }
+
+    #[test]
+    fn first_frame_is_always_accepted_and_zero_percent_never_skips() {
+        let cfg = Config::default()
+            .with_overrides(&["frame_error.duplicate_motion_percent=0"])
+            .unwrap();
+        let mut b = CpuBackend::new(&cfg);
+        let f = frame(10, 10, 0);
+        for _ in 0..3 {
+            let a = accepted(b.process(&f, Want::default()).unwrap());
+            assert_eq!(a.counts.single_difference, 0);
+        }
+        assert!(is_duplicate(0, 10, 10, 1) && !is_duplicate(1, 10, 10, 1));
+        assert!(!is_duplicate(0, 10, 10, 0));
     }
 }

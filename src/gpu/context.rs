@@ -38,7 +38,8 @@ pub fn adapters() -> Vec<wgpu::AdapterInfo> {
 
 impl GpuContext {
     /// Opens the adapter whose name contains `name` (case-insensitive), or the best one:
-    /// discrete, then integrated, then virtual, then software (lavapipe).
+    /// discrete, then integrated, then virtual, then software (lavapipe); Vulkan, Metal or
+    /// DX12 before OpenGL.
     pub fn new(name: Option<&str>) -> Result<Self> {
         let mut found = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
         if found.is_empty() {
@@ -70,15 +71,21 @@ impl GpuContext {
             wgpu::DeviceType::Cpu => 3,
             wgpu::DeviceType::Other => 4,
         };
-        found.sort_by_key(|a| rank(a.get_info().device_type));
+        // Among equals, a native API before OpenGL (which exposes the same driver again).
+        found.sort_by_key(|a| {
+            let info = a.get_info();
+            (rank(info.device_type), info.backend == wgpu::Backend::Gl)
+        });
         let adapter = found.remove(0);
         let info = adapter.get_info();
         let offered = adapter.limits();
         // WebGPU's defaults, which embedded Vulkan GPUs meet; larger storage bindings only
         // where the adapter offers them (they let bigger frames fit).
-        let mut limits = wgpu::Limits::default();
-        limits.max_storage_buffer_binding_size = offered.max_storage_buffer_binding_size;
-        limits.max_buffer_size = offered.max_buffer_size;
+        let limits = wgpu::Limits {
+            max_storage_buffer_binding_size: offered.max_storage_buffer_binding_size,
+            max_buffer_size: offered.max_buffer_size,
+            ..Default::default()
+        };
         let optional =
             wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::TIMESTAMP_QUERY_INSIDE_PASSES;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
