@@ -621,6 +621,10 @@ fn backends_agree_and_auto_says_what_it_chose() {
     let o = run("auto", &auto);
     assert_ok(&o);
     let s = json(&auto.join("summary.json"));
+    if common::gpu().is_some() {
+        // auto takes any adapter, a software one (lavapipe) included.
+        assert_eq!(s["backend"]["backend"], "gpu", "{s}");
+    }
     if let Some(why) = s.get("fallback") {
         assert_eq!(s["backend"]["backend"], "cpu");
         let notice = format!(
