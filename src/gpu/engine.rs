@@ -98,6 +98,54 @@ struct Pass {
     bytes: u64,
 }
 
+/// How the smoothing passes split a plane: strips of 32 columns, chunks of at most
+/// [`MedianGeometry::max_chunk_rows`] rows, one invocation each.
+struct MedianGeometry {
+    strips: u32,
+    chunk_rows: u32,
+    lanes: u32,
+}
+
+impl MedianGeometry {
+    /// Each chunk re-reads the 2r rows above it, so chunks are tall, but short enough that
+    /// the fine pass stays within llvmpipe's loop budget (`median_loop_iterations`) and
+    /// numbers its rows in a u8.
+    fn max_chunk_rows(window: u32) -> u32 {
+        if window < 128 {
+            128
+        } else {
+            64
+        }
+    }
+
+    fn new(width: u32, height: u32, window: u32) -> Self {
+        let chunks = height.div_ceil(Self::max_chunk_rows(window)).max(1);
+        // Evened out: 360 rows are three chunks of 120.
+        let chunk_rows = height.div_ceil(chunks).max(1);
+        let strips = width.div_ceil(32);
+        Self {
+            strips,
+            chunk_rows,
+            lanes: strips * height.div_ceil(chunk_rows),
+        }
+    }
+}
+
+/// The most loop iterations one invocation of the fine smoothing pass can run, for a window
+/// and chunk height: every loop, including each loop's final, exiting pass. llvmpipe (and so
+/// lavapipe) silently ends every loop of a shader once 65535 iterations in all have run
+/// (`LP_MAX_TGSI_LOOP_ITERATIONS`), so this must stay below that. The worst case has all 16
+/// coarse bins spanning the whole chunk.
+#[cfg(test)]
+fn median_loop_iterations(window: u32, chunk_rows: u32) -> u32 {
+    let r2 = window - 1;
+    // Windows over 32 add a loop over the rest of the mid run, 32 pixels a pass.
+    let blocks = window.saturating_sub(32).div_ceil(32);
+    let per_row = 1 + blocks + 1;
+    let sweep = (r2 + 1) + (chunk_rows + 1) + (r2 + chunk_rows) * per_row;
+    (chunk_rows + 1) + 17 + 16 * sweep
+}
+
 /// Per-frame statistics of the recorded passes, for benchmarks.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FrameStats {
@@ -161,7 +209,8 @@ struct Resources {
     lspd: [Vec<Pass>; 2],
     blocking: Vec<Pass>,
     tmcsu_update: [Vec<Pass>; 2],
-    median_smooth: Pass,
+    /// The coarse pass, then the fine pass.
+    median_smooth: [Pass; 2],
     subtract_ddt: [Pass; 2],
     foreground: Pass,
     damage: Vec<Pass>,
@@ -231,7 +280,13 @@ impl GpuBackend {
             lspd: build(stages::LSPD)?,
             morphology: build(stages::MORPHOLOGY)?,
             tmcsu_update: build(stages::TMCSU_UPDATE)?,
-            median_smooth: build(stages::MEDIAN_SMOOTH)?,
+            // The window is a pipeline constant (see the shader).
+            median_smooth: Stage::build_with(
+                device,
+                stages::MEDIAN_SMOOTH,
+                &[("WINDOW", config.tmcsu.smoothing_window as f64)],
+            )
+            .map_err(Error::Gpu)?,
             subtract_ddt: build(stages::SUBTRACT_DDT)?,
             foreground: build(stages::FOREGROUND)?,
         };
@@ -413,7 +468,9 @@ impl GpuBackend {
             ("morphology", _) => 2 * m,
             // Image, blocking, old B in; sample out; ring samples in; B out (one plane).
             ("tmcsu_update", _) => n + m + n + n + ring_n * n + n,
-            ("median_smooth", _) => 5 * n + 5 * n,
+            // B in, coarse bins out; B in, coarse bins in (twice), medians out.
+            ("median_smooth", "coarse") => 5 * n + 5 * n,
+            ("median_smooth", _) => 5 * n + 10 * n + 5 * n,
             ("subtract_ddt", _) => 10 * n + 5 * m,
             ("foreground", _) => 7 * m + 2 * m,
             _ => 0,
@@ -634,19 +691,22 @@ impl GpuBackend {
                 .collect::<Vec<_>>()
         });
 
-        let segments = w.div_ceil(64);
+        // Each invocation smooths a strip of 32 columns over a chunk of rows (see the shader).
+        let ms = MedianGeometry::new(w, h, t.smoothing_window);
         let p = uniform(
             "median_smooth params",
-            &[&geo[..], &[t.smoothing_window, segments, 0, 0]].concat(),
+            &[&geo[..], &[ms.strips, ms.chunk_rows, ms.lanes, 0]].concat(),
         );
-        let median_smooth = pass(
-            "median_smooth",
-            &st.median_smooth,
-            "main",
-            &p,
-            &[&background, &smoothed],
-            [groups(segments, 8), groups(h, 8), PLANES as u32],
-        );
+        let median_smooth = ["coarse", "fine"].map(|entry| {
+            pass(
+                "median_smooth",
+                &st.median_smooth,
+                entry,
+                &p,
+                &[&background, &smoothed],
+                [groups(ms.lanes, 16), 1, PLANES as u32],
+            )
+        });
 
         let p = uniform(
             "subtract_ddt params",
@@ -836,7 +896,7 @@ impl Backend for GpuBackend {
         }
         if update {
             indirect.extend(&res.tmcsu_update[cur]);
-            indirect.push(&res.median_smooth);
+            indirect.extend(&res.median_smooth);
         }
         indirect.push(&res.subtract_ddt[cur]);
         indirect.push(&res.foreground);
@@ -1053,5 +1113,25 @@ impl Backend for GpuBackend {
             }
         }
         Ok(result)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every window fits llvmpipe's loop budget at the chunk heights used, for every frame
+    /// height.
+    #[test]
+    fn median_smoothing_fits_the_llvmpipe_loop_budget() {
+        for window in (1..=crate::config::MAX_SMOOTHING_WINDOW).step_by(2) {
+            let most = MedianGeometry::max_chunk_rows(window);
+            assert!(most <= 256, "rows are numbered in a u8");
+            for h in [1, 2, 63, 64, 65, 127, 128, 129, 360, 720, 2160] {
+                assert!(MedianGeometry::new(64, h, window).chunk_rows <= most);
+            }
+            let n = median_loop_iterations(window, most);
+            assert!(n < 60_000, "window {window}: {n} loop iterations");
+        }
     }
 }

@@ -70,7 +70,7 @@ pub const TMCSU_UPDATE: StageDef = StageDef {
 pub const MEDIAN_SMOOTH: StageDef = StageDef {
     name: "median_smooth",
     includes: &["common"],
-    entry_points: &["main"],
+    entry_points: &["coarse", "fine"],
     bindings: &[Uniform, Read, ReadWrite],
 };
 pub const SUBTRACT_DDT: StageDef = StageDef {
@@ -164,6 +164,16 @@ pub struct Stage {
 impl Stage {
     /// Compiles a stage; shader or layout errors come back as the error scope's message.
     pub fn build(device: &wgpu::Device, def: StageDef) -> Result<Self, String> {
+        Self::build_with(device, def, &[])
+    }
+
+    /// As [`Stage::build`], with values for the shader's pipeline-overridable constants
+    /// (`override` declarations; the others keep their defaults).
+    pub fn build_with(
+        device: &wgpu::Device,
+        def: StageDef,
+        constants: &[(&str, f64)],
+    ) -> Result<Self, String> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(def.name),
@@ -187,7 +197,10 @@ impl Stage {
                     layout: Some(&pipeline_layout),
                     module: &module,
                     entry_point: Some(entry),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants,
+                        ..Default::default()
+                    },
                     cache: None,
                 })
             })
