@@ -126,19 +126,20 @@ fn add_stage(table: &mut Vec<StageTime>, name: &str, ms: f64) {
     }
 }
 
-/// The clip of one size (not timed).
+/// The clip of one size (not timed), from after the synthetic camera has settled: a hovering
+/// camera gives near-duplicate frames, which the method skips and would flatter the rate.
 fn clip(width: usize, height: usize, frames: usize) -> Vec<RgbFrame> {
-    SynthClip::new(SynthParams {
+    let params = |frames| SynthParams {
         frames,
         width,
         height,
         seed: 1,
         dup_rate: 0.0,
         ..Default::default()
-    })
-    .iter()
-    .map(|(f, _)| f)
-    .collect()
+    };
+    let settle = SynthClip::new(params(1)).settle_frames();
+    let clip = SynthClip::new(params(settle + frames));
+    (settle..settle + frames).map(|i| clip.frame(i).0).collect()
 }
 
 /// Times `runs` passes over `frames` after a warm-up of one update cycle; returns fps per run.

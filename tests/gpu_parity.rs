@@ -145,9 +145,12 @@ fn synthetic_clip_160x120_every_stage() {
 #[test]
 fn synthetic_clip_640x360_every_stage() {
     let Some(ctx) = gpu() else { return };
-    let frames = synthetic_clip(640, 360, 82, 0.03);
+    let frames = synthetic_clip(640, 360, 96, 0.03);
     let (skipped, damaged) = assert_parity(&ctx, &Config::default(), &frames, ALL);
-    assert!(skipped > 0, "the clip has duplicates");
+    assert!(
+        skipped > 0 && frames.len() - skipped >= 80,
+        "skipped {skipped}"
+    );
     assert!(damaged > 0, "the clip's tears are found");
 }
 

@@ -70,7 +70,7 @@ pub const TMCSU_UPDATE: StageDef = StageDef {
 pub const MEDIAN_SMOOTH: StageDef = StageDef {
     name: "median_smooth",
     includes: &["common"],
-    entry_points: &["main"],
+    entry_points: &["coarse", "fine"],
     bindings: &[Uniform, Read, ReadWrite],
 };
 pub const SUBTRACT_DDT: StageDef = StageDef {
@@ -165,6 +165,16 @@ pub struct Stage {
 impl Stage {
     /// Compiles a stage; shader or layout errors come back as the error scope's message.
     pub fn build(device: &wgpu::Device, def: StageDef) -> Result<Self, String> {
+        Self::build_with(device, def, &[])
+    }
+
+    /// As [`Stage::build`], with values for the shader's pipeline-overridable constants
+    /// (`override` declarations; the others keep their defaults).
+    pub fn build_with(
+        device: &wgpu::Device,
+        def: StageDef,
+        constants: &[(&str, f64)],
+    ) -> Result<Self, String> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(def.name),
@@ -188,7 +198,10 @@ impl Stage {
                     layout: Some(&pipeline_layout),
                     module: &module,
                     entry_point: Some(entry),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants,
+                        ..Default::default()
+                    },
                     cache: None,
                 })
             })
@@ -258,7 +271,15 @@ mod tests {
             )
             .validate(&module)
             .unwrap_or_else(|e| panic!("{}: {e:?}", def.name));
-            // The SPIR-V backend Vulkan drivers get must accept it too.
+            // The SPIR-V backend Vulkan drivers get must accept it too (with the
+            // pipeline-overridable constants at their defaults).
+            let (module, info) = naga::back::pipeline_constants::process_overrides(
+                &module,
+                &info,
+                None,
+                &Default::default(),
+            )
+            .unwrap_or_else(|e| panic!("{}: overrides: {e}", def.name));
             naga::back::spv::write_vec(&module, &info, &Default::default(), None)
                 .unwrap_or_else(|e| panic!("{}: SPIR-V: {e}", def.name));
             let mut found = Vec::new();
