@@ -6,17 +6,20 @@
 //! radius R = 14 px, so
 //!
 //! * the **net** covers the whole frame, square or diamond mesh, with openings clearly smaller
-//!   than that disc (pitch 20–24, threads 1.6–2.4 net units: at most ≈ 25 px across at the
-//!   strongest zoom, against the disc's 29), anti-aliased, slightly wavy, with knots, and
-//!   smooth greenish **algae** thickening some threads. Threads are dark grey, or light and
-//!   tinted by the water (white nylon seen through green water: water colour + 55–85);
+//!   than that disc, anti-aliased, slightly wavy, with knots, and smooth greenish **algae**
+//!   thickening some threads. [`NetStyle::Dense`] (the default): pitch 15–21, threads 2.2–3.6
+//!   net units, light or dark grey, openings at most ≈ 22 px across against the disc's 29.
+//!   [`NetStyle::Sparse`]: pitch 20–24, threads 1.4–2.0, dark grey or light and tinted by the
+//!   water (white nylon seen through green water: water colour + 55–85), openings at most
+//!   ≈ 26 px;
 //! * **tears** remove every thread inside a polygon in net coordinates, clearly larger than
 //!   the disc: a round or irregular hole (56–84 across), an L-shaped tear (arms 70–120 long,
 //!   38–48 wide) and a vertical tear (a lens 110–150 tall, 44–56 wide), with ragged edges;
 //!   they are placed where the camera looks in the middle part of the clip;
-//! * the **camera** first hovers almost still for 14–18 frames, then speeds up over 16–24
-//!   frames to a slow pan of 1.5–2.5 net units per frame, with a slight zoom (up to +4–8 %),
-//!   a little roll and a wobble that grows with the speed;
+//! * the **camera** pans slowly (1.5–2.5 net units per frame) with a slight zoom (up to
+//!   +4–8 %), a little roll and a slow wobble; with [`SynthParams::hover`] it first hovers
+//!   almost still for 14–18 frames (circling half a pixel a frame), then speeds up over 16–24
+//!   frames;
 //! * the **water** is a smooth gradient fixed in image coordinates (ambient light) with a slow
 //!   brightness drift, a thick twisted **rope** is fixed to the net away from the tears, fast
 //!   smooth **fish** of changing brightness swim in front of everything (when
@@ -24,17 +27,19 @@
 //! * with probability [`SynthParams::dup_rate`] an output frame repeats the previous output
 //!   frame exactly (a capture error, METHOD.md step 11); its ground truth repeats too.
 //!
-//! **Why the quiet start.** The TMCSU background (METHOD.md step 6) starts undefined (0), and
-//! a blocked pixel pushes 0 into its buffer until it is defined, so a pixel becomes defined
-//! only if it is unblocked in its first three sampled frames (k = 0, 5, 10), or in 7 of its
+//! **Why [`SynthParams::hover`].** The TMCSU background (METHOD.md step 6) starts undefined
+//! (0), and a blocked pixel pushes 0 into its buffer until it is defined, so a pixel becomes
+//! defined only if it is unblocked in its first three sampled frames (k = 0, 5, 10), or in 7 of its
 //! last 10. Once enough is defined that T_c stays below the 70 % overshoot limit, FG^T is
 //! used, and wherever the smoothed background is still undefined T_c is set, FG^T blocks it
 //! and it never learns: such patches stay foreground for good. So the model only comes up
 //! whole if the blocking filter is sparse and still during those first samples: a sparse net
 //! (LSPD and SD mark bands of about 4 px around each thread), a camera that hardly moves, and
 //! no rope or fish in view ([`SynthClip::settle_frames`]; rope and fish keep out of the first
-//! view). With sharp, high-contrast threads at a dense pitch the model never comes up (T_c
-//! overshoots in every frame) and damage rests on LSPD and SD alone.
+//! view). [`NetStyle::Sparse`] with `hover` is that scene. With the dense net, or without
+//! hovering, the model mostly never comes up (T_c overshoots in every frame) or comes up in
+//! patches, and damage rests on LSPD and SD alone, which still find most tears. Even with it
+//! a patch may stay blocked for good in some seeds.
 //!
 //! Lengths are in net units: one net unit is [`SynthParams::scale`] image pixels at zoom 1.
 //! They are not scaled with the frame size on purpose: the method's radius is in pixels, so a
@@ -67,6 +72,18 @@ pub enum MeshKind {
     Square,
     /// Threads along the diagonals.
     Diamond,
+}
+
+/// How dense and how contrasted the net is (lengths in net units).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NetStyle {
+    /// Pitch 15–21, threads 2.2–3.6, light or dark grey: LSPD and SD mark every thread
+    /// wherever the camera looks; the TMCSU background rarely comes up (T_c overshoots).
+    Dense,
+    /// Pitch 20–24, threads 1.4–2.0, dark grey or light and tinted by the water: sparse and
+    /// soft enough for the TMCSU background to come up, given [`SynthParams::hover`].
+    Sparse,
 }
 
 /// The tear kinds of the thesis (Section 1.4, Fig. 1.3).
@@ -102,11 +119,17 @@ pub struct SynthParams {
     pub dup_rate: f64,
     /// Mesh geometry; `None` picks one from the seed.
     pub mesh: Option<MeshKind>,
+    /// Mesh pitch, thread thickness and contrast.
+    pub net: NetStyle,
     /// Image pixels per net unit at zoom 1 (the net's distance); 1.0 gives the sizes in the
     /// module docs, which suit the default radius of 14 px.
     pub scale: f64,
     /// Standard deviation of the sensor noise, in grey levels.
     pub noise: f64,
+    /// Start with the camera hovering almost still, the rope and the fish out of view, so the
+    /// TMCSU background model comes up clean (see the module docs). Off, the camera pans from
+    /// the first frame.
+    pub hover: bool,
 }
 
 impl Default for SynthParams {
@@ -120,8 +143,10 @@ impl Default for SynthParams {
             fish: true,
             dup_rate: 0.0,
             mesh: None,
+            net: NetStyle::Dense,
             scale: 1.0,
             noise: 1.5,
+            hover: false,
         }
     }
 }
@@ -188,8 +213,8 @@ pub struct ClipMeta {
     /// Output frame indices that repeat the previous frame.
     pub duplicates: Vec<usize>,
     pub fish_count: usize,
-    /// Frames at the start until the camera cruises: it hovers almost still, then speeds up.
-    /// The method may skip some of them as duplicates (METHOD.md step 11: they barely differ).
+    /// Frames at the start until the camera cruises (0 without [`SynthParams::hover`]). The
+    /// method may skip some of them as duplicates (METHOD.md step 11: they barely differ).
     pub settle_frames: usize,
     /// Camera pose per output frame (net coordinates of what is seen).
     pub camera: Vec<CameraPose>,
@@ -321,6 +346,9 @@ struct Camera {
     settle: f64,
     ramp: f64,
     creep: f64,
+    /// Radius of the hovering jitter (thruster corrections), net units.
+    jitter: f64,
+    hover: bool,
     scale: f64,
     zoom_amp: f64,
     zoom_period: f64,
@@ -367,7 +395,7 @@ impl View {
 }
 
 impl Camera {
-    fn new(rng: &mut Rng, scale: f64) -> Self {
+    fn new(rng: &mut Rng, scale: f64, hover: bool) -> Self {
         let speed = rng.range(1.5, 2.5);
         let angle = rng.range(-0.45, 0.45) + if rng.chance(0.5) { 0.0 } else { PI };
         Self {
@@ -375,7 +403,9 @@ impl Camera {
             velocity: [speed * angle.cos(), speed * angle.sin()],
             settle: rng.range(14.0, 18.0).round(),
             ramp: rng.range(16.0, 24.0),
-            creep: rng.range(0.06, 0.1),
+            creep: rng.range(0.02, 0.04),
+            jitter: rng.range(0.35, 0.5),
+            hover,
             scale,
             zoom_amp: rng.range(0.04, 0.08),
             zoom_period: rng.range(150.0, 260.0),
@@ -389,6 +419,9 @@ impl Camera {
 
     /// Cruise-speed frames travelled by time `t`: ∫ speed / cruise speed.
     fn distance(&self, t: f64) -> f64 {
+        if !self.hover {
+            return t;
+        }
         let (f0, t1, t2) = (self.creep, self.settle, self.settle + self.ramp);
         if t <= t1 {
             f0 * t
@@ -402,22 +435,42 @@ impl Camera {
     /// Frames at the start whose view the rope and the fish stay out of (the settling phase
     /// and a little more), so that the background model starts from open water and net.
     fn clean_frames(&self) -> usize {
-        self.settle as usize + 5
+        if self.hover {
+            self.settle as usize + 5
+        } else {
+            0
+        }
+    }
+
+    /// Frames until the camera cruises (0 without hovering).
+    fn settle_frames(&self) -> usize {
+        if self.hover {
+            (self.settle + self.ramp).ceil() as usize
+        } else {
+            0
+        }
     }
 
     fn view(&self, t: f64, width: usize, height: usize) -> View {
         let zoom = 1.0 + self.zoom_amp * 0.5 * (1.0 - (TAU * t / self.zoom_period).cos());
         let roll =
             self.roll + self.roll_amp * (TAU * t / (1.7 * self.zoom_period) + self.phase).sin();
-        // The ROV hovers still while settling: the wobble grows with the speed.
-        let calm =
-            self.creep + (1.0 - self.creep) * smoothstep(self.settle, self.settle + self.ramp, t);
+        // While hovering the ROV barely drifts but circles a little (half a pixel a frame, so
+        // no frame repeats its predecessor); the slow wobble grows with the speed.
+        let moving = if self.hover {
+            smoothstep(self.settle, self.settle + self.ramp, t)
+        } else {
+            1.0
+        };
+        let calm = self.creep + (1.0 - self.creep) * moving;
         let wobble = calm * self.wobble_amp * (TAU * t / self.wobble_period + self.phase).sin();
+        let (jitter, orbit) = ((1.0 - moving) * self.jitter, TAU * t / 4.3 + self.phase);
+        let (jx, jy) = (jitter * orbit.cos(), jitter * orbit.sin());
         let d = self.distance(t);
         View {
             centre: [
-                self.start[0] + self.velocity[0] * d - self.velocity[1] * wobble / 2.0,
-                self.start[1] + self.velocity[1] * d + wobble,
+                self.start[0] + self.velocity[0] * d - self.velocity[1] * wobble / 2.0 + jx,
+                self.start[1] + self.velocity[1] * d + wobble + jy,
             ],
             half: [width as f64 / 2.0, height as f64 / 2.0],
             ppu: self.scale * zoom,
@@ -427,8 +480,8 @@ impl Camera {
     }
 }
 
-/// How threads look: light ones are the water colour plus a grey offset (white nylon seen
-/// through green water), dark ones a fixed dark grey.
+/// How threads look: the water colour plus a grey offset (white nylon seen through green
+/// water), or a fixed grey.
 #[derive(Clone, Copy)]
 enum Tone {
     Light(f64),
@@ -451,24 +504,42 @@ struct Net {
 }
 
 impl Net {
-    fn new(rng: &mut Rng, mesh: Option<MeshKind>) -> Self {
+    fn new(rng: &mut Rng, mesh: Option<MeshKind>, style: NetStyle) -> Self {
         let kind = mesh.unwrap_or(if rng.chance(0.5) {
             MeshKind::Square
         } else {
             MeshKind::Diamond
         });
-        let pitch = rng.range(20.0, 24.0);
-        let tone = if rng.chance(0.5) {
-            Tone::Light(rng.range(55.0, 85.0))
-        } else {
-            let g = rng.range(18.0, 32.0);
-            Tone::Dark([g * 0.7, g, g * 1.05])
+        let light = rng.chance(0.5);
+        let (pitch, thread, tone) = match style {
+            NetStyle::Dense => {
+                let g = if light {
+                    rng.range(145.0, 195.0)
+                } else {
+                    rng.range(18.0, 32.0)
+                };
+                let c = if light {
+                    [g * 0.95, g, g * 0.95]
+                } else {
+                    [g * 0.7, g, g * 1.05]
+                };
+                (rng.range(15.0, 21.0), rng.range(2.2, 3.6), Tone::Dark(c))
+            }
+            NetStyle::Sparse => {
+                let tone = if light {
+                    Tone::Light(rng.range(55.0, 85.0))
+                } else {
+                    let g = rng.range(18.0, 32.0);
+                    Tone::Dark([g * 0.7, g, g * 1.05])
+                };
+                (rng.range(20.0, 24.0), rng.range(1.4, 2.0), tone)
+            }
         };
         Self {
             kind,
             pitch,
             inv_pitch: 1.0 / pitch,
-            thread: rng.range(1.6, 2.4),
+            thread,
             tone,
             wave_amp: rng.range(0.3, 0.8),
             wave_freq: TAU / (pitch * rng.range(4.0, 7.0)),
@@ -887,8 +958,8 @@ impl SynthClip {
             panic!("{e}");
         }
         let (w, h, frames) = (params.width, params.height, params.frames);
-        let camera = Camera::new(&mut Rng::new(params.seed, 1), params.scale);
-        let net = Net::new(&mut Rng::new(params.seed, 2), params.mesh);
+        let camera = Camera::new(&mut Rng::new(params.seed, 1), params.scale, params.hover);
+        let net = Net::new(&mut Rng::new(params.seed, 2), params.mesh, params.net);
         let water = Water::new(&mut Rng::new(params.seed, 3));
 
         // Tears: each where the camera looks at a moment in the middle of the clip, apart from
@@ -922,7 +993,7 @@ impl SynthClip {
         // out of view while the camera settles.
         let mut rng = Rng::new(params.seed, 5);
         let clean = camera.clean_frames();
-        let early: Vec<View> = (0..=clean)
+        let early: Vec<View> = (0..clean + 5 * (clean > 0) as usize)
             .step_by(5)
             .map(|t| camera.view(t as f64, w, h))
             .collect();
@@ -1014,10 +1085,11 @@ impl SynthClip {
             .collect()
     }
 
-    /// Frames at the start until the camera cruises: it hovers almost still, giving the
-    /// background model (METHOD.md step 6) its first samples of the same water, then speeds up.
+    /// Frames at the start until the camera cruises (0 without [`SynthParams::hover`]): it
+    /// hovers almost still, giving the background model (METHOD.md step 6) its first samples
+    /// of the same water, then speeds up.
     pub fn settle_frames(&self) -> usize {
-        (self.camera.settle + self.camera.ramp).ceil() as usize
+        self.camera.settle_frames()
     }
 
     /// The tears as placed on the net.
@@ -1044,7 +1116,10 @@ impl SynthClip {
             mesh: self.net.kind,
             pitch: self.net.pitch,
             thread: self.net.thread,
-            bright_threads: matches!(self.net.tone, Tone::Light(_)),
+            bright_threads: match self.net.tone {
+                Tone::Light(_) => true,
+                Tone::Dark(c) => c[1] > 100.0,
+            },
             tear_count: self.tears.len(),
             tear_kinds: self.tears.iter().map(|t| t.info.kind).collect(),
             tears: self.tears(),
@@ -1395,10 +1470,14 @@ mod tests {
 
     #[test]
     fn intact_mesh_openings_cannot_hold_the_disc() {
-        for (seed, mesh) in (1..5).zip([MeshKind::Square, MeshKind::Diamond].into_iter().cycle()) {
+        let meshes = [MeshKind::Square, MeshKind::Diamond].into_iter().cycle();
+        let styles = [NetStyle::Dense, NetStyle::Sparse];
+        for ((seed, mesh), net) in (1..9).zip(meshes).zip(styles.into_iter().cycle().skip(1)) {
             let params = SynthParams {
                 fish: false,
                 mesh: Some(mesh),
+                net,
+                hover: net == NetStyle::Sparse,
                 frames: 250,
                 width: 320,
                 height: 240,
@@ -1414,21 +1493,19 @@ mod tests {
                 })
                 .unwrap();
             for i in [0, 60, 130, zoomed] {
+                let what = format!("seed {seed} {mesh:?} {net:?} frame {i}");
                 let fg = clip.foreground(i);
                 let share = fg.count() as f64 / (320.0 * 240.0);
                 assert!(
-                    (0.15..0.6).contains(&share),
-                    "seed {seed} frame {i}: net covers {share:.2}"
+                    (0.08..0.6).contains(&share),
+                    "{what}: net covers {share:.2}"
                 );
                 assert!(
                     !disc_fits(&fg.not(), 14),
-                    "seed {seed} {mesh:?} frame {i}: an opening holds the disc"
+                    "{what}: an opening holds the disc"
                 );
-                // With a margin: a disc of radius 12 (25 px across) does not fit either.
-                assert!(
-                    !disc_fits(&fg.not(), 12),
-                    "seed {seed} {mesh:?} frame {i}: no margin"
-                );
+                // With a margin: a disc of radius 13 (27 px across) does not fit either.
+                assert!(!disc_fits(&fg.not(), 13), "{what}: no margin");
             }
         }
     }

@@ -2,12 +2,14 @@
 //! with [`nettear::eval`]. The bounds are the measured numbers with a margin, so a change in
 //! the method or the scene that costs detections or adds false damage shows up here.
 //!
-//! 240×180 frames: large enough for a 29-px disc inside a tear and several meshes around it,
-//! small enough that two 80-frame clips run in a few seconds.
+//! The scene is the sparse net with a hovering start ([`NetStyle::Sparse`],
+//! [`SynthParams::hover`]): the one in which every stage, the TMCSU background included, does
+//! its part. 240×180 frames: large enough for a 29-px disc inside a tear and several meshes
+//! around it, small enough that two 80-frame clips run in a few seconds.
 
 use nettear::cpu::CpuBackend;
 use nettear::eval::{EvalReport, Evaluator};
-use nettear::synth::{SynthClip, SynthParams};
+use nettear::synth::{NetStyle, SynthClip, SynthParams};
 use nettear::{Config, Pipeline, Want};
 
 /// Background warm-up, in input frames: the settling camera gives the first three background
@@ -75,6 +77,8 @@ fn params(seed: u64, tears: usize, dup_rate: f64) -> SynthParams {
         tears,
         fish: true,
         dup_rate,
+        net: NetStyle::Sparse,
+        hover: true,
         ..SynthParams::default()
     }
 }
@@ -109,12 +113,12 @@ fn tears_are_found_and_duplicates_skipped() {
     );
     assert!(run.temporal_frames as u64 >= r.frames * 9 / 10);
 
-    // Measured (seed 2): recall 0.86, precision 1.0, 0 false regions, IoU 0.62.
+    // Measured (seed 2): recall 0.91 (50 of 55), precision 1.0, 0 false regions, IoU 0.91.
     assert!(r.gt_components >= 40, "tears in view: {}", r.gt_components);
-    assert!(r.tear_recall.unwrap() >= 0.75, "{r}");
+    assert!(r.tear_recall.unwrap() >= 0.8, "{r}");
     assert!(r.region_precision.unwrap() >= 0.9, "{r}");
     assert!(r.false_regions_per_100_frames.unwrap() <= 5.0, "{r}");
-    assert!(r.pixel_iou.unwrap() >= 0.5, "{r}");
+    assert!(r.pixel_iou.unwrap() >= 0.75, "{r}");
 }
 
 #[test]
