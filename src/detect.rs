@@ -218,10 +218,14 @@ impl DemoOptions {
     pub fn new(dir: impl Into<PathBuf>) -> Self {
         Self {
             dir: dir.into(),
+            // The scene in which every stage works as the thesis intends: a sparse net and a
+            // hovering start, so the TMCSU background comes up.
             synth: SynthParams {
                 frames: 120,
                 width: 640,
                 height: 360,
+                net: crate::synth::NetStyle::Sparse,
+                hover: true,
                 ..SynthParams::default()
             },
             skip: 20,

@@ -81,6 +81,12 @@ enum Command {
         /// Probability that a frame is a duplicate of the one before.
         #[arg(long, value_name = "P")]
         dup_rate: Option<f64>,
+        /// Net style: dense (default) or sparse (lets the background model come up).
+        #[arg(long, value_name = "dense|sparse")]
+        net: Option<String>,
+        /// Start with the camera hovering almost still before it pans.
+        #[arg(long)]
+        hover: bool,
     },
     /// Generates a synthetic clip in memory, detects on it into OUT and scores the result.
     Demo {
@@ -213,8 +219,18 @@ fn run(cli: Cli) -> Result<()> {
             tears,
             no_fish,
             dup_rate,
+            net,
+            hover,
         } => {
             let mut p = nettear::synth::SynthParams::default();
+            if let Some(net) = net {
+                p.net = match net.to_lowercase().as_str() {
+                    "dense" => nettear::synth::NetStyle::Dense,
+                    "sparse" => nettear::synth::NetStyle::Sparse,
+                    other => anyhow::bail!("unknown --net {other:?}; choose dense or sparse"),
+                };
+            }
+            p.hover = hover;
             p.frames = frames.unwrap_or(p.frames);
             (p.width, p.height) = size.unwrap_or((p.width, p.height));
             p.seed = seed.unwrap_or(p.seed);
