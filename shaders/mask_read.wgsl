@@ -8,36 +8,6 @@ fn mask_fetch(base: u32, s32: u32, y: u32, q: i32) -> u32 {
     return masks[base + y * s32 + u32(q)];
 }
 
-fn mask_bit(base: u32, s32: u32, x: u32, y: u32) -> u32 {
-    return (masks[base + y * s32 + (x >> 5u)] >> (x & 31u)) & 1u;
-}
-
-// Bit i = mask at (clamp(32·wx + i + dx), clamp(y)): a horizontally shifted, replicated row.
-fn mask_shifted(base: u32, w: u32, h: u32, s32: u32, wx: u32, y: i32, dx: i32) -> u32 {
-    let yc = u32(clamp(y, 0, i32(h) - 1));
-    let x0 = i32(wx * 32u) + dx;
-    let q = x0 >> 5u;
-    let r = u32(x0 & 31);
-    var word = mask_fetch(base, s32, yc, q) >> r;
-    if (r != 0u) {
-        word |= mask_fetch(base, s32, yc, q + 1) << (32u - r);
-    }
-    if (x0 < 0) {
-        let low = (1u << u32(-x0)) - 1u;
-        word = (word & ~low) | select(0u, low, mask_bit(base, s32, 0u, yc) == 1u);
-    }
-    let last = i32(w) - 1;
-    if (x0 + 31 > last) {
-        let first = last - x0 + 1;
-        var high = 0xffffffffu;
-        if (first > 0) {
-            high = ~((1u << u32(first)) - 1u);
-        }
-        word = (word & ~high) | select(0u, high, mask_bit(base, s32, u32(last), yc) == 1u);
-    }
-    return word;
-}
-
 // A bit-sliced counter: bit plane j of 32 per-pixel counts (named fields, not an array, so
 // llvmpipe keeps it in registers).
 struct Counter {
@@ -96,14 +66,60 @@ fn count_at_least(c: Counter, need: u32) -> u32 {
     return ge | eq;
 }
 
+// Row y (clamped) of a mask around word wx: words wx − 1, wx, wx + 1 (0 outside the row),
+// and the row's first and last pixels, for replicated borders.
+struct MaskRow {
+    l: u32,
+    c: u32,
+    r: u32,
+    first: u32,
+    last: u32,
+}
+
+fn mask_row(base: u32, w: u32, h: u32, s32: u32, wx: u32, y: i32) -> MaskRow {
+    let yc = u32(clamp(y, 0, i32(h) - 1));
+    let l = mask_fetch(base, s32, yc, i32(wx) - 1);
+    let c = mask_fetch(base, s32, yc, i32(wx));
+    let r = mask_fetch(base, s32, yc, i32(wx) + 1);
+    // The last pixel matters only where it lies in c or r (see mask_row_shifted).
+    let last_bit = (w - 1u) & 31u;
+    let last = select(r >> last_bit, c >> last_bit, wx + 1u >= s32) & 1u;
+    return MaskRow(l, c, r, c & 1u, last);
+}
+
+// Bit i = the row's pixel clamp(32·wx + i + dx), for |dx| < 32, from its three words.
+fn mask_row_shifted(m: MaskRow, w: u32, wx: u32, dx: i32) -> u32 {
+    var word = m.c;
+    if (dx > 0) {
+        word = (m.c >> u32(dx)) | (m.r << u32(32 - dx));
+    } else if (dx < 0) {
+        word = (m.c << u32(-dx)) | (m.l >> u32(32 + dx));
+    }
+    let x0 = i32(wx * 32u) + dx;
+    if (x0 < 0) {
+        let low = (1u << u32(-x0)) - 1u;
+        word = (word & ~low) | select(0u, low, m.first == 1u);
+    }
+    let first_out = i32(w) - x0;
+    if (first_out < 32) {
+        var high = 0xffffffffu;
+        if (first_out > 0) {
+            high = ~((1u << u32(first_out)) - 1u);
+        }
+        word = (word & ~high) | select(0u, high, m.last == 1u);
+    }
+    return word;
+}
+
 // Binary median of an odd size×size window (set when at least (size²+1)/2 are set), 32
 // pixels at once: the bit-sliced counter adds the shifted rows, then a bit-sliced compare.
 fn binary_median_word(base: u32, w: u32, h: u32, s32: u32, wx: u32, y: u32, size: u32) -> u32 {
     var cnt = Counter(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
     let half = i32(size / 2u);
     for (var dy = -half; dy <= half; dy++) {
+        let row = mask_row(base, w, h, s32, wx, i32(y) + dy);
         for (var dx = -half; dx <= half; dx++) {
-            cnt = count_add(cnt, mask_shifted(base, w, h, s32, wx, i32(y) + dy, dx));
+            cnt = count_add(cnt, mask_row_shifted(row, w, wx, dx));
         }
     }
     return count_at_least(cnt, (size * size + 1u) / 2u) & valid_bits(wx, w);
