@@ -43,6 +43,12 @@ struct Params {
 // The window s (odd, 1..=255), fixed per pipeline: every loop bound and mask that depends on
 // it is then a constant, so the loops for windows over 32 vanish from smaller ones.
 override WINDOW: u32 = 31u;
+// R, the count a threshold needs: (s² + 1) / 2.
+override NEED: u32 = (WINDOW * WINDOW + 1u) / 2u;
+// Windows up to 181 have s² < 2^15: the box sums K then run biased by 2^15 − R, so that
+// K ≥ R is the top bit of each u16 lane.
+override BIASED: bool = WINDOW <= 181u;
+override BIAS: u32 = select(0u, (32768u - NEED) * 0x00010001u, BIASED);
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> background: array<u32>;
@@ -81,17 +87,12 @@ fn low_bytes(n: u32) -> u32 {
     return ~((0xffffffffu << (4u * n)) << (4u * n));
 }
 
-// The first and last pixel of a row (replicated beyond the borders).
-fn edges(row: u32) -> vec2<u32> {
-    let last = p.width - 1u;
-    return vec2<u32>(background[row] & 0xffu, byte_of(background[row + (last >> 2u)], last & 3u));
-}
-
 fn raw(row: u32, wa: i32, k: i32) -> u32 {
     return background[row + u32(clamp(wa + k, 0, i32(p.s4) - 1))];
 }
 
-// Pixels c..c+3 of a row from the words holding them (byte shift sh), borders replicated.
+// Pixels c..c+3 of a row from the words holding them (byte shift sh), borders replicated
+// from e = (first pixel, last pixel).
 fn aligned(lo: u32, hi: u32, sh: u32, c: i32, e: vec2<u32>) -> u32 {
     let w = (lo >> sh) | ((hi << (31u - sh)) << 1u);
     let mlo = low_bytes(u32(clamp(-c, 0, 4)));
@@ -99,8 +100,10 @@ fn aligned(lo: u32, hi: u32, sh: u32, c: i32, e: vec2<u32>) -> u32 {
     return (w & ~(mlo | mhi)) | ((e.x * ONES) & mlo) | ((e.y * ONES) & mhi);
 }
 
-// Pixels xs..xs+31 of a row, four to a word.
-fn run(row: u32, xs: i32, e: vec2<u32>) -> array<u32, 8> {
+// Pixels xs..xs+31 of a row, four to a word, borders replicated. Word indices are clamped
+// to the row, so where a run needs the first pixel its first word is the row's first, and
+// where it needs the last its last word is the row's last: the edges come for free.
+fn run(row: u32, xs: i32) -> array<u32, 8> {
     let wa = xs >> 2u;
     let sh = u32(xs & 3) * 8u;
     let r0 = raw(row, wa, 0);
@@ -112,6 +115,7 @@ fn run(row: u32, xs: i32, e: vec2<u32>) -> array<u32, 8> {
     let r6 = raw(row, wa, 6);
     let r7 = raw(row, wa, 7);
     let r8 = raw(row, wa, 8);
+    let e = vec2<u32>(r0 & 0xffu, byte_of(r8, (p.width - 1u) & 3u));
     return array<u32, 8>(
         aligned(r0, r1, sh, xs, e),
         aligned(r1, r2, sh, xs + 4, e),
@@ -213,9 +217,15 @@ fn slide(
     *khi = *khi - ((sub >> vec4<u32>(8u)) & HALVES) + ((add >> vec4<u32>(8u)) & HALVES);
 }
 
-// How many of the sixteen u16 lanes reach `need`.
-fn reached(klo: vec4<u32>, khi: vec4<u32>, need: u32) -> u32 {
-    let n = vec4<u32>(need);
+// How many of the sixteen u16 lanes reach R.
+fn reached(klo: vec4<u32>, khi: vec4<u32>) -> u32 {
+    if (BIASED) {
+        let top = vec4<u32>(0x00010001u);
+        let a = ((klo >> vec4<u32>(15u)) & top) + ((khi >> vec4<u32>(15u)) & top);
+        let t = a.x + a.y + a.z + a.w;
+        return (t & 0xffffu) + (t >> 16u);
+    }
+    let n = vec4<u32>(NEED);
     let low = vec4<u32>(0xffffu);
     let one = vec4<u32>(1u);
     let zero = vec4<u32>(0u);
@@ -231,19 +241,18 @@ fn outputs4(
     left: ptr<function, Cols>,
     right: ptr<function, Cols>,
     k: u32,
-    need: u32,
 ) -> u32 {
     let i = 4u * k;
     if (k > 0u) {
         slide(klo, khi, (*right)[i - 1u], (*left)[i - 1u]);
     }
-    var w = reached(*klo, *khi, need);
+    var w = reached(*klo, *khi);
     slide(klo, khi, (*right)[i], (*left)[i]);
-    w |= reached(*klo, *khi, need) << 8u;
+    w |= reached(*klo, *khi) << 8u;
     slide(klo, khi, (*right)[i + 1u], (*left)[i + 1u]);
-    w |= reached(*klo, *khi, need) << 16u;
+    w |= reached(*klo, *khi) << 16u;
     slide(klo, khi, (*right)[i + 2u], (*left)[i + 2u]);
-    return w | (reached(*klo, *khi, need) << 24u);
+    return w | (reached(*klo, *khi) << 24u);
 }
 
 // Stores output word k of a row: the coarse pass writes c; the fine pass (a compile-time
@@ -295,20 +304,17 @@ fn advance(
     let xr = ln.x0 + r + 1;
     let yi = ln.y0 - r + s;
     let ri = ln.base + u32(clamp(yi, 0, h - 1)) * p.s4;
-    let ei = edges(ri);
-    let li = run(ri, xl, ei);
-    let qi = run(ri, xr, ei);
+    let li = run(ri, xl);
+    let qi = run(ri, xr);
     // Nothing leaves before the first window is full: a zero pixel has the code of nothing.
     var lo = array<u32, 8>();
     var qo = array<u32, 8>();
     var ro = 0u;
-    var eo = vec2<u32>(0u);
     var keep = 0u;
     if (leaves) {
         ro = ln.base + u32(clamp(yi - 2 * r - 1, 0, h - 1)) * p.s4;
-        eo = edges(ro);
-        lo = run(ro, xl, eo);
-        qo = run(ro, xr, eo);
+        lo = run(ro, xl);
+        qo = run(ro, xr);
         keep = select(0u, 0xffffffffu, s > 2 * r);
     }
     let nmid = sw.nmid;
@@ -333,10 +339,10 @@ fn advance(
     // Windows over 32: the rest of the mid run, pixels xl + 32 ..= xl + 2r, 32 at a time.
     for (var c = i32(STRIP); c < 2 * r + 1; c += i32(STRIP)) {
         let n = u32(2 * r + 1 - c);
-        let bi = run(ri, xl + c, ei);
+        let bi = run(ri, xl + c);
         var bo = array<u32, 8>();
         if (leaves) {
-            bo = run(ro, xl + c, eo);
+            bo = run(ro, xl + c);
         }
         mid4(bi[0], bo[0] & keep, 0u, n, lv, &rin, &rout);
         mid4(bi[1], bo[1] & keep, 4u, n, lv, &rin, &rout);
@@ -355,13 +361,13 @@ fn advance(
 fn sweep(ln: Lane, lv: Level, fine: bool, bin: u32) {
     let r = i32(WINDOW / 2u);
     let sw = Sweep(ln, lv, r, min(WINDOW, STRIP));
-    let need = (WINDOW * WINDOW + 1u) / 2u;
     var left: Cols;
     var right: Cols;
-    var mlo = vec4<u32>(0u);
-    var mhi = vec4<u32>(0u);
-    // Warm-up: rows y0 − r .. y0 + r − 1 enter.
-    for (var s = 0; s < 2 * r; s++) {
+    var mlo = vec4<u32>(BIAS);
+    var mhi = vec4<u32>(BIAS);
+    // Warm-up: rows y0 − r .. y0 + r − 1 enter (none for an idle lane).
+    let warm = select(0, 2 * r, ln.y1 > ln.y0);
+    for (var s = 0; s < warm; s++) {
         advance(&left, &right, &mlo, &mhi, sw, s, false);
     }
     // Then one row in, one out (none for the first), and a finished row y0 + s − 2r out.
@@ -370,14 +376,14 @@ fn sweep(ln: Lane, lv: Level, fine: bool, bin: u32) {
         let row = ln.base + u32(ln.y0 + s - 2 * r) * p.s4;
         var klo = mlo;
         var khi = mhi;
-        emit(row, ln.x0, 0u, outputs4(&klo, &khi, &left, &right, 0u, need), fine, bin);
-        emit(row, ln.x0, 1u, outputs4(&klo, &khi, &left, &right, 1u, need), fine, bin);
-        emit(row, ln.x0, 2u, outputs4(&klo, &khi, &left, &right, 2u, need), fine, bin);
-        emit(row, ln.x0, 3u, outputs4(&klo, &khi, &left, &right, 3u, need), fine, bin);
-        emit(row, ln.x0, 4u, outputs4(&klo, &khi, &left, &right, 4u, need), fine, bin);
-        emit(row, ln.x0, 5u, outputs4(&klo, &khi, &left, &right, 5u, need), fine, bin);
-        emit(row, ln.x0, 6u, outputs4(&klo, &khi, &left, &right, 6u, need), fine, bin);
-        emit(row, ln.x0, 7u, outputs4(&klo, &khi, &left, &right, 7u, need), fine, bin);
+        emit(row, ln.x0, 0u, outputs4(&klo, &khi, &left, &right, 0u), fine, bin);
+        emit(row, ln.x0, 1u, outputs4(&klo, &khi, &left, &right, 1u), fine, bin);
+        emit(row, ln.x0, 2u, outputs4(&klo, &khi, &left, &right, 2u), fine, bin);
+        emit(row, ln.x0, 3u, outputs4(&klo, &khi, &left, &right, 3u), fine, bin);
+        emit(row, ln.x0, 4u, outputs4(&klo, &khi, &left, &right, 4u), fine, bin);
+        emit(row, ln.x0, 5u, outputs4(&klo, &khi, &left, &right, 5u), fine, bin);
+        emit(row, ln.x0, 6u, outputs4(&klo, &khi, &left, &right, 6u), fine, bin);
+        emit(row, ln.x0, 7u, outputs4(&klo, &khi, &left, &right, 7u), fine, bin);
     }
 }
 
@@ -420,6 +426,10 @@ fn coarse(@builtin(global_invocation_id) id: vec3<u32>) {
     sweep(lane(id), Level(4u, 0), false, 0u);
 }
 
+// The coarse bins of the invocations that ran so far: a hint only (see `fine`), so it is
+// neither zeroed (the pipeline turns wgpu's zeroing off) nor guarded by a barrier.
+var<workgroup> group_bins: atomic<u32>;
+
 @compute @workgroup_size(16)
 fn fine(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= p.lanes) {
@@ -443,13 +453,25 @@ fn fine(@builtin(global_invocation_id) id: vec3<u32>) {
         last = (last & ~seen) | (at & seen);
         first = (first & ~fresh) | (at & fresh);
     }
-    // Highest bin first (see the header); each bin's sweep covers only its rows.
-    while (bins != 0u) {
-        let b = firstLeadingBit(bins);
-        bins &= ~(1u << b);
+    // Highest bin first (see the header). The lanes of a SIMD group run in step, so if each
+    // went through its own bins, one lane's bin 9 would run beside another's bin 8 and the
+    // group would pay for both bands in full. So all lanes go through one sequence, the union
+    // of their bins, and a lane idles (sweeps no rows) through the bins it lacks. Any set
+    // holding the lane's own bins is correct; on llvmpipe, where the SIMD groups of a
+    // workgroup without barriers run one after another and each clears the word when done,
+    // this is exactly the union over the lane's SIMD group.
+    atomicOr(&group_bins, bins);
+    var todo = (atomicLoad(&group_bins) & 0xffffu) | bins;
+    while (todo != 0u) {
+        let b = firstLeadingBit(todo);
+        todo &= ~(1u << b);
         let sh = 8u * (b & 3u);
-        let y0 = ln.y0 + i32((first[b >> 2u] >> sh) & 0xffu);
-        let y1 = ln.y0 + i32((last[b >> 2u] >> sh) & 0xffu) + 1;
-        sweep(Lane(ln.base, ln.x0, y0, y1), Level(0u, i32(16u * b)), true, b);
+        var sw = Lane(ln.base, ln.x0, 0, 0);
+        if ((bins & (1u << b)) != 0u) {
+            sw.y0 = ln.y0 + i32((first[b >> 2u] >> sh) & 0xffu);
+            sw.y1 = ln.y0 + i32((last[b >> 2u] >> sh) & 0xffu) + 1;
+        }
+        sweep(sw, Level(0u, i32(16u * b)), true, b);
     }
+    atomicStore(&group_bins, 0u);
 }

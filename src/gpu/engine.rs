@@ -280,11 +280,15 @@ impl GpuBackend {
             lspd: build(stages::LSPD)?,
             morphology: build(stages::MORPHOLOGY)?,
             tmcsu_update: build(stages::TMCSU_UPDATE)?,
-            // The window is a pipeline constant (see the shader).
+            // The window is a pipeline constant, and the shader's one workgroup word is only a
+            // hint that needs no zeroing (and so no barrier; see the shader).
             median_smooth: Stage::build_with(
                 device,
                 stages::MEDIAN_SMOOTH,
-                &[("WINDOW", config.tmcsu.smoothing_window as f64)],
+                wgpu::PipelineCompilationOptions {
+                    constants: &[("WINDOW", config.tmcsu.smoothing_window as f64)],
+                    zero_initialize_workgroup_memory: false,
+                },
             )
             .map_err(Error::Gpu)?,
             subtract_ddt: build(stages::SUBTRACT_DDT)?,

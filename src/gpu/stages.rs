@@ -164,15 +164,16 @@ pub struct Stage {
 impl Stage {
     /// Compiles a stage; shader or layout errors come back as the error scope's message.
     pub fn build(device: &wgpu::Device, def: StageDef) -> Result<Self, String> {
-        Self::build_with(device, def, &[])
+        Self::build_with(device, def, Default::default())
     }
 
-    /// As [`Stage::build`], with values for the shader's pipeline-overridable constants
-    /// (`override` declarations; the others keep their defaults).
+    /// As [`Stage::build`], with compilation options for every entry point: values for the
+    /// shader's pipeline-overridable constants (`override` declarations; the others keep
+    /// their defaults) and whether workgroup memory is zeroed first.
     pub fn build_with(
         device: &wgpu::Device,
         def: StageDef,
-        constants: &[(&str, f64)],
+        options: wgpu::PipelineCompilationOptions,
     ) -> Result<Self, String> {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -197,10 +198,7 @@ impl Stage {
                     layout: Some(&pipeline_layout),
                     module: &module,
                     entry_point: Some(entry),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants,
-                        ..Default::default()
-                    },
+                    compilation_options: options.clone(),
                     cache: None,
                 })
             })
