@@ -1,9 +1,10 @@
 //! The GPU smoothing (METHOD.md step 6, shaders/median_smooth.wgsl) equals the CPU reference
-//! bit for bit, driven through the whole pipeline with every frame an update frame: windows
-//! from 1 to 255 (below, at and above the shader's 32-column strip and 128-row chunk, and the
-//! largest), frames narrower than the window, widths that are not multiples of 4 or 32,
-//! heights over several chunks, and backgrounds of noise (many coarse bins per invocation),
-//! few levels (large jumps) and steep ramps (up to all sixteen bins per invocation).
+//! bit for bit, driven through the whole pipeline with B following the frames: windows from
+//! 1 to 255 (below, at and above the shader's 32-column strip, the one-pass-per-32-pixel mid
+//! run of wider windows, and the largest), frames narrower than the window, widths that are
+//! not multiples of 4 or 32, heights over several chunks, and backgrounds of noise (several
+//! coarse bins per invocation), few levels (large jumps) and steep ramps (up to all sixteen
+//! bins per invocation, the worst case for llvmpipe's loop budget).
 
 mod common;
 
@@ -135,12 +136,13 @@ fn windows_and_awkward_sizes() {
 #[test]
 fn many_bins_per_invocation_and_chunks() {
     let Some(ctx) = gpu() else { return };
-    // Steep ramps: up to all sixteen coarse bins in one 32-column strip of a 120-row chunk,
-    // over three chunks and strips that end mid-word.
+    // Steep ramps: up to all sixteen coarse bins in one 32-column strip of a chunk, over
+    // three chunks (of at most 192 rows; 64 for windows over 127) and a strip that ends
+    // mid-word.
     let mut rng = Rng(11);
     let frames: Vec<RgbFrame> = [16, 40, 256]
         .iter()
-        .map(|&period| ramp_frame(70, 300, period, &mut rng))
+        .map(|&period| ramp_frame(70, 400, period, &mut rng))
         .collect();
     for window in [31, 127, 255] {
         assert_smoothing(&ctx, window, &frames);

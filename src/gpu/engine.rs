@@ -112,7 +112,7 @@ impl MedianGeometry {
     /// numbers its rows in a u8.
     fn max_chunk_rows(window: u32) -> u32 {
         if window < 128 {
-            128
+            192
         } else {
             64
         }
@@ -120,7 +120,7 @@ impl MedianGeometry {
 
     fn new(width: u32, height: u32, window: u32) -> Self {
         let chunks = height.div_ceil(Self::max_chunk_rows(window)).max(1);
-        // Evened out: 360 rows are three chunks of 120.
+        // Evened out: 360 rows are two chunks of 180.
         let chunk_rows = height.div_ceil(chunks).max(1);
         let strips = width.div_ceil(32);
         Self {
