@@ -3,30 +3,38 @@
 //
 // Algorithm: threshold decomposition, coarse to fine. With N = s² window values and
 // R = (N + 1) / 2, the median m is the largest t with C_t ≥ R, where C_t counts the window
-// values ≥ t; so m = #{t in 1..=255 : C_t ≥ R}. C_t of a fixed t is a box sum, and box sums
-// are separable and slide in O(1) per pixel. Sixteen thresholds are counted at once, as
-// sixteen u8 lanes of a vec4<u32>: value v contributes the "thermometer" code of its level
-// q (lane j is 1 iff q > j), which costs a dozen integer operations and no memory access.
+// values ≥ t; so m = #{t in 1..=255 : C_t ≥ R}. For a fixed t, C_t is a box sum, which is
+// separable and slides in O(1) per pixel. Sixteen thresholds are counted at once, in the
+// sixteen u8 lanes of a vec4<u32>: a value v adds the "thermometer" code of its level q
+// (lane j is 1 iff q > j), a dozen integer operations and no memory access.
 //   * `coarse`: thresholds 16, 32, …, 256 (q = v >> 4) give c = ⌊m / 16⌋ for every pixel,
 //     written to B̃ as a placeholder.
 //   * `fine`: thresholds 16b + 1, …, 16b + 16 (q = clamp(v − 16b, 0, 16)) give m − 16b for
-//     the pixels whose coarse bin c is b. Each invocation sweeps once per bin present in its
-//     own outputs (usually one or two: backgrounds are smooth), over just the rows where
-//     that bin occurs, highest bin first, and turns those pixels' c into m in place. A finished pixel holds m ≥ 16·b_done > every bin still
-//     to come, so it is never taken for a later bin's c.
+//     the pixels whose coarse bin is b. An invocation sweeps once per bin present among its
+//     outputs (one or two where the background is smooth), over just the rows holding that
+//     bin, highest bin first, and turns those pixels' c into m in place: a finished pixel
+//     holds m ≥ 16·b ≥ 16 > every bin still to come (bin 0 comes last), so it is never
+//     taken for a later bin's c.
 //
-// Why this shape: under lavapipe (llvmpipe) invocations are SIMD lanes, so every buffer or
-// workgroup-memory access with a per-lane address becomes a loop of scalar loads (the old
-// per-invocation 256-bin histogram spent almost all its time there), while integer ALU work
-// on registers is ~50× cheaper per lane. So each invocation owns a strip of STRIP = 32
-// output columns over a chunk of rows and keeps all of its state in registers (constant
-// indices only, so no scratch memory): the sliding column counts of the 32 columns the
-// strip's window leaves at (left) and enters at (right), plus the box sum of its first
-// output (mid). Per row it loads 4 runs of 9 words (≈1.25 loads per pixel), and the row
-// of 32 outputs is one horizontal slide: K(x0 + j) = K(x0 + j − 1) + right[j − 1] −
-// left[j − 1], with K in u16 lanes (≤ 255² fits). Nothing depends on the window size but
-// offsets and the mid run, so any odd window 1..=255 works; windows over 32 add a loop.
-// On real GPUs it is a plain register-heavy kernel without shared memory or barriers.
+// Why this shape: lavapipe (llvmpipe) runs invocations as the 8 lanes of SIMD registers, and
+//   * every buffer or workgroup-memory access with a per-lane address is a loop over the
+//     lanes (~25 cycles per load for 8 lanes) while register ALU work is far cheaper; the
+//     old per-invocation 256-bin histogram spent nearly all its time in such accesses;
+//   * both sides of every `if` run (an `if` only masks lanes); only loops branch, and a
+//     loop body always runs at least once;
+//   * all the loops of an invocation share one budget of 65535 iterations, after which
+//     every loop ends early, silently (LP_MAX_TGSI_LOOP_ITERATIONS).
+// So each invocation owns a strip of STRIP = 32 output columns over a chunk of rows and
+// keeps all of its state in registers (constant indices only, so no scratch memory): the
+// sliding column counts of the 32 columns the strip's windows leave at (left) and enter at
+// (right), and the box sum of its first output (mid). Per row it loads four runs of 9 words
+// (~1.1 loads per pixel), and the row's 32 outputs are one horizontal slide,
+// K(x0 + j) = K(x0 + j − 1) + right[j − 1] − left[j − 1], with K in u16 lanes (255² fits).
+// The window is a pipeline constant, so its loop bounds and masks fold away; the warm-up
+// rows run in a loop of their own without the output code; windows over 32 add one loop
+// pass per 32 pixels of the mid run; the engine's chunk heights keep every window within
+// the loop budget (engine.rs, `median_loop_iterations`). On real GPUs it is a plain
+// register-heavy kernel without barriers.
 
 struct Params {
     width: u32,
@@ -275,9 +283,8 @@ fn emit(row: u32, x0: i32, k: u32, w: u32, fine: bool, bin: u32) {
     }
 }
 
-// The sliding state of a sweep: the column counts of the columns the windows leave at
-// (left: x0 − r + i) and enter at (right: x0 + r + 1 + i), and the box sum of the strip's
-// first output (mid, sixteen u16 lanes).
+// What a sweep counts, and where: its strip and rows, its thresholds, r, and how many of the
+// left columns make up the mid run.
 struct Sweep {
     ln: Lane,
     lv: Level,
@@ -287,6 +294,8 @@ struct Sweep {
 
 // Moves the windows down one row: row y0 − r + s enters and, where `leaves`, the row 2r + 1
 // above it leaves (`leaves` is a compile-time flag, so the warm-up rows skip that half).
+// The state: the column counts of the columns the windows leave at (left: x0 − r + i) and
+// enter at (right: x0 + r + 1 + i), and the box sum of the strip's first output (mid).
 fn advance(
     left: ptr<function, Cols>,
     right: ptr<function, Cols>,
