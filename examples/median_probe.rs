@@ -42,57 +42,15 @@ fn main() {
                 }
             }
         }
-        let f = gpu
-            .process(
-                &nettear::RgbFrame::new(w, h, d),
-                Want {
-                    stages: std::env::var("PROBE_BINS").is_ok(),
-                    ..Want::default()
-                },
-            )
+        gpu.process(&nettear::RgbFrame::new(w, h, d), Want::default())
             .unwrap();
-        if let nettear::pipeline::BackendFrame::Accepted(a) = &f {
-            if let Some(st) = &a.stages {
-                for (c, pl) in st.smoothed.iter().enumerate() {
-                    let mut hist = [0usize; 17];
-                    let mut rows = 0usize;
-                    for sy in 0..h.div_ceil(120) {
-                        for sx in 0..w.div_ceil(32) {
-                            let mut seen = [(usize::MAX, 0usize); 16];
-                            for y in sy * 120..((sy + 1) * 120).min(h) {
-                                for x in sx * 32..((sx + 1) * 32).min(w) {
-                                    let b = (pl.data[y * w + x] >> 4) as usize;
-                                    seen[b].0 = seen[b].0.min(y);
-                                    seen[b].1 = y;
-                                }
-                            }
-                            let n = seen.iter().filter(|s| s.0 != usize::MAX).count();
-                            rows += seen
-                                .iter()
-                                .filter(|s| s.0 != usize::MAX)
-                                .map(|s| s.1 - s.0 + 1 + 30)
-                                .sum::<usize>();
-                            hist[n] += 1;
-                        }
-                    }
-                    println!(
-                        "plane {c}: bins/lane hist {:?} swept rows {}",
-                        &hist[..8],
-                        rows
-                    );
-                }
-            }
-        }
-        let st = &gpu.last_stats().stage_ms;
-        let t: f64 = st
-            .iter()
-            .filter(|(l, _)| l.starts_with("median_"))
-            .map(|(_, t)| t)
-            .sum();
-        if std::env::var("PROBE_VERBOSE").is_ok() {
-            println!("{st:?}");
-        }
-        ms.push(t);
+        let stages = &gpu.last_stats().stage_ms;
+        ms.extend(
+            stages
+                .iter()
+                .filter(|(l, _)| *l == "median_smooth")
+                .map(|(_, t)| *t),
+        );
     }
     ms.sort_by(|a, b| a.partial_cmp(b).unwrap());
     println!(
