@@ -112,7 +112,7 @@ impl MedianGeometry {
     /// numbers its rows in a u8.
     fn max_chunk_rows(window: u32) -> u32 {
         if window < 128 {
-            128
+            192
         } else {
             64
         }
@@ -120,7 +120,7 @@ impl MedianGeometry {
 
     fn new(width: u32, height: u32, window: u32) -> Self {
         let chunks = height.div_ceil(Self::max_chunk_rows(window)).max(1);
-        // Evened out: 360 rows are three chunks of 120.
+        // Evened out: 360 rows are two chunks of 180.
         let chunk_rows = height.div_ceil(chunks).max(1);
         let strips = width.div_ceil(32);
         Self {
@@ -280,11 +280,15 @@ impl GpuBackend {
             lspd: build(stages::LSPD)?,
             morphology: build(stages::MORPHOLOGY)?,
             tmcsu_update: build(stages::TMCSU_UPDATE)?,
-            // The window is a pipeline constant (see the shader).
+            // The window is a pipeline constant, and the shader's one workgroup word is only a
+            // hint that needs no zeroing (and so no barrier; see the shader).
             median_smooth: Stage::build_with(
                 device,
                 stages::MEDIAN_SMOOTH,
-                &[("WINDOW", config.tmcsu.smoothing_window as f64)],
+                wgpu::PipelineCompilationOptions {
+                    constants: &[("WINDOW", config.tmcsu.smoothing_window as f64)],
+                    zero_initialize_workgroup_memory: false,
+                },
             )
             .map_err(Error::Gpu)?,
             subtract_ddt: build(stages::SUBTRACT_DDT)?,
