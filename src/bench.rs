@@ -2,8 +2,9 @@
 //! GPU engine against the CPU reference, on synthetic clips held in memory.
 //!
 //! Generation is not timed; frame upload and the damage-mask download are (they are part of
-//! real use). After a warm-up, each run processes the whole clip; fps is reported as the
-//! median, min and max over runs. A separate profiled pass gives per-stage times (GPU
+//! real use). The scene is the demo's (sparse net, hovering start), so every stage works. After
+//! a warm-up that passes the hover and fills the sample buffer (n·m frames), each run processes
+//! the timed frames; fps is reported as the median, min and max over runs. A separate profiled pass gives per-stage times (GPU
 //! timestamp queries; wall clock per stage on the CPU), dispatches per frame and the bytes
 //! the shaders read and write, averaged over whole m-frame update cycles.
 
@@ -18,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::frame::RgbFrame;
 use crate::gpu::{context, GpuBackend, GpuContext};
 use crate::pipeline::{Backend, Want};
-use crate::synth::{SynthClip, SynthParams};
+use crate::synth::{NetStyle, SynthClip, SynthParams};
 
 /// What to measure.
 #[derive(Clone, Debug)]
@@ -126,30 +127,41 @@ fn add_stage(table: &mut Vec<StageTime>, name: &str, ms: f64) {
     }
 }
 
-/// The clip of one size (not timed), from after the synthetic camera has settled: a hovering
-/// camera gives near-duplicate frames, which the method skips and would flatter the rate.
-fn clip(width: usize, height: usize, frames: usize) -> Vec<RgbFrame> {
+/// The clip of one size (not timed): the demo's scene (sparse net, hovering start), in which
+/// every stage works, the TMCSU background included. The first `warm_up` frames (the hover
+/// and the start of the pan) warm the model up; the `frames` after them are timed.
+fn clip(
+    width: usize,
+    height: usize,
+    warm_up: usize,
+    frames: usize,
+) -> (Vec<RgbFrame>, Vec<RgbFrame>) {
     let params = |frames| SynthParams {
         frames,
         width,
         height,
         seed: 1,
         dup_rate: 0.0,
+        net: NetStyle::Sparse,
+        hover: true,
         ..Default::default()
     };
-    let settle = SynthClip::new(params(1)).settle_frames();
-    let clip = SynthClip::new(params(settle + frames));
-    (settle..settle + frames).map(|i| clip.frame(i).0).collect()
+    // Never time the hover: its near-still frames would be skipped and flatter the rate.
+    let warm_up = warm_up.max(SynthClip::new(params(1)).settle_frames());
+    let clip = SynthClip::new(params(warm_up + frames));
+    let mut all: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
+    let timed = all.split_off(warm_up);
+    (all, timed)
 }
 
-/// Times `runs` passes over `frames` after a warm-up of one update cycle; returns fps per run.
+/// Times `runs` passes over `frames` after the warm-up frames; returns fps per run.
 fn time_runs(
     backend: &mut dyn Backend,
+    warm: &[RgbFrame],
     frames: &[RgbFrame],
     runs: usize,
-    m: usize,
 ) -> Result<Vec<f64>> {
-    for f in frames.iter().cycle().take(m.max(2)) {
+    for f in warm {
         backend.process(f, Want::default())?;
     }
     let mut fps = Vec::new();
@@ -187,7 +199,8 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
             )));
         }
         progress(&format!("generating {width}x{height} clip"));
-        let frames = clip(width, height, opts.frames.max(1));
+        // Enough warm-up to fill the sample buffer (n·m frames) and to pass the hover.
+        let (warm, frames) = clip(width, height, warm_up, opts.frames.max(1));
         let pixels = (width * height) as f64;
         for backend in &opts.backends {
             progress(&format!("{backend} {width}x{height}"));
@@ -200,7 +213,7 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                     let adapter = Some(context::describe(&ctx.info));
                     let mut engine =
                         GpuBackend::new(&ctx.device, &ctx.queue, &opts.config, adapter.clone())?;
-                    let mut fps = time_runs(&mut engine, &frames, opts.runs, warm_up)?;
+                    let mut fps = time_runs(&mut engine, &warm, &frames, opts.runs)?;
                     let timed = engine.set_profiling(true);
                     let (mut dispatches, mut bytes) = (0u64, 0u64);
                     for f in profiled {
@@ -231,7 +244,7 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                 }
                 "cpu" => {
                     let mut engine = CpuBackend::new(&opts.config);
-                    let mut fps = time_runs(&mut engine, &frames, opts.runs, warm_up)?;
+                    let mut fps = time_runs(&mut engine, &warm, &frames, opts.runs)?;
                     engine.set_profiling(true);
                     for f in profiled {
                         engine.process(f, Want::default())?;
