@@ -9,7 +9,7 @@ fn main() {
     if let Ok(b) = std::env::var("NETTEAR_BENCH_BACKENDS") {
         opts.backends = b.split(',').map(|s| s.trim().to_string()).collect();
     }
-    // `cargo bench -- --quick` (or any filter argument cargo passes) keeps it short.
+    // `cargo bench --bench pipeline -- --quick` keeps it short (10 frames, 2 runs).
     if std::env::args().any(|a| a == "--quick") {
         opts.frames = 10;
         opts.runs = 2;
