@@ -1,4 +1,4 @@
-// Step 11, frame error correction (METHOD.md; mirrors src/cpu/mod.rs `is_duplicate`): a frame
+// Step 11, frame error correction (METHOD.md; mirrors src/cpu/frame_error.rs): a frame
 // whose motion against the last accepted frame is below the limit (count·100 < percent·W·H)
 // is skipped. One invocation decides on the device and writes the indirect dispatch
 // arguments of every later pass: their normal sizes when accepted, zero when skipped, so no

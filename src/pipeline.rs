@@ -144,11 +144,6 @@ impl Pipeline {
         self.backend.info()
     }
 
-    /// Input frames seen so far.
-    pub fn frames_seen(&self) -> u64 {
-        self.next_index
-    }
-
     /// Processes one input frame. A frame of another size than the first, or an empty one, is
     /// an error and changes no state.
     pub fn process(&mut self, frame: &RgbFrame, want: Want) -> Result<FrameResult> {

@@ -8,6 +8,7 @@ pub mod colour;
 pub mod damage;
 pub mod ddt;
 pub mod foreground;
+pub mod frame_error;
 pub mod gauss;
 pub mod lspd;
 pub mod median_smooth;
@@ -20,6 +21,7 @@ use crate::config::Config;
 use crate::error::Result;
 use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
 use crate::pipeline::{Accepted, Backend, BackendFrame, BackendInfo, Counts, StageImages, Want};
+use frame_error::is_duplicate;
 use tmcsu_update::SampleBuffer;
 
 /// Model state carried between accepted frames.
@@ -94,11 +96,6 @@ pub fn filtered_planes(frame: &RgbFrame, config: &Config) -> Vec<Plane> {
         .iter()
         .map(|p| gauss::gauss(p, &config.gauss))
         .collect()
-}
-
-/// Step 11: whether a frame with `motion` set SD pixels is a duplicate of the last accepted one.
-pub fn is_duplicate(motion: u64, width: usize, height: usize, percent: u32) -> bool {
-    motion * 100 < percent as u64 * (width * height) as u64
 }
 
 impl Backend for CpuBackend {
