@@ -1,55 +1,44 @@
 // Step 1, colour conversion (METHOD.md; mirrors src/cpu/colour.rs): R, G, B copied,
-// V = max, S = 0 if V = 0 else (255·(V − min) + V/2) / V. One invocation per plane word
-// (4 pixels), writing that word of all five planes.
+// V = max, S = 0 if V = 0 else (255·(V − min) + V/2) / V. Not a pass of its own: the
+// Gaussian (gauss.wgsl) converts the pixels it reads straight from the RGB frame, so the
+// raw planes never go through memory.
+//
+// The RGB frame is uploaded with rows padded to a multiple of four pixels (3·s4 words), so
+// the four pixels of plane word wx are exactly RGB words 3wx .. 3wx + 2.
 
-struct Params {
-    width: u32,
-    height: u32,
-    s4: u32,
-    s32: u32,
+// Plane c (0 = R, 1 = G, 2 = B, 3 = S, 4 = V) of four pixels from their R, G, B.
+fn channel4(c: u32, r: vec4<u32>, g: vec4<u32>, b: vec4<u32>) -> vec4<u32> {
+    if (c == 0u) {
+        return r;
+    }
+    if (c == 1u) {
+        return g;
+    }
+    if (c == 2u) {
+        return b;
+    }
+    let v = max(r, max(g, b));
+    if (c == 4u) {
+        return v;
+    }
+    let mn = min(r, min(g, b));
+    let s = (vec4<u32>(255u) * (v - mn) + v / vec4<u32>(2u)) / max(v, vec4<u32>(1u));
+    return select(s, vec4<u32>(0u), v == vec4<u32>(0u));
 }
 
-@group(0) @binding(0) var<uniform> p: Params;
-@group(0) @binding(1) var<storage, read> rgb: array<u32>;
-@group(0) @binding(2) var<storage, read_write> planes: array<u32>;
-
-fn rgb_byte(i: u32) -> u32 {
-    return (rgb[i >> 2u] >> ((i & 3u) * 8u)) & 0xffu;
+// Plane c of the four pixels packed in RGB words w0..w2 (r0 g0 b0 r1 | g1 b1 r2 g2 | b2 r3 g3 b3).
+fn colour4(c: u32, w0: u32, w1: u32, w2: u32) -> vec4<u32> {
+    let r = vec4<u32>(w0, w0 >> 24u, w1 >> 16u, w2 >> 8u) & vec4<u32>(0xffu);
+    let g = vec4<u32>(w0 >> 8u, w1, w1 >> 24u, w2 >> 16u) & vec4<u32>(0xffu);
+    let b = vec4<u32>(w0 >> 16u, w1 >> 8u, w2, w2 >> 24u) & vec4<u32>(0xffu);
+    return channel4(c, r, g, b);
 }
 
-@compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    let wx = id.x;
-    let y = id.y;
-    if (wx >= p.s4 || y >= p.height) {
-        return;
-    }
-    var out = array<u32, 5>(0u, 0u, 0u, 0u, 0u);
-    for (var i = 0u; i < 4u; i++) {
-        let x = wx * 4u + i;
-        if (x >= p.width) {
-            break;
-        }
-        let at = 3u * (y * p.width + x);
-        let r = rgb_byte(at);
-        let g = rgb_byte(at + 1u);
-        let b = rgb_byte(at + 2u);
-        let v = max(r, max(g, b));
-        let mn = min(r, min(g, b));
-        var s = 0u;
-        if (v > 0u) {
-            s = (255u * (v - mn) + v / 2u) / v;
-        }
-        let sh = 8u * i;
-        out[0] |= r << sh;
-        out[1] |= g << sh;
-        out[2] |= b << sh;
-        out[3] |= s << sh;
-        out[4] |= v << sh;
-    }
-    let plane_words = p.s4 * p.height;
-    let idx = y * p.s4 + wx;
-    for (var c = 0u; c < 5u; c++) {
-        planes[c * plane_words + idx] = out[c];
-    }
+// Plane c of the pixels left and right of a plane word: the left one's R, G, B in bytes
+// 1..3 of RGB word `left` (3wx − 1), the right one's in bytes 0..2 of `right` (3wx + 3).
+fn colour2(c: u32, left: u32, right: u32) -> vec2<u32> {
+    let r = vec4<u32>(left >> 8u, right, 0u, 0u) & vec4<u32>(0xffu);
+    let g = vec4<u32>(left >> 16u, right >> 8u, 0u, 0u) & vec4<u32>(0xffu);
+    let b = vec4<u32>(left >> 24u, right >> 16u, 0u, 0u) & vec4<u32>(0xffu);
+    return channel4(c, r, g, b).xy;
 }

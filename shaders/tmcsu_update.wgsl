@@ -1,5 +1,6 @@
-// The TMCSU selective background update (METHOD.md step 6; mirrors src/cpu/tmcsu_update.rs),
-// one plane per dispatch (each plane has its own ring buffer binding). Per pixel: the sample
+// The TMCSU selective background update (METHOD.md step 6; mirrors src/cpu/tmcsu_update.rs).
+// One dispatch updates a group of planes (z), planes `plane` .. whose rings share one buffer
+// (all five, unless a plane's ring is too large for that). Per pixel: the sample
 // X = B where blocked else I goes into ring slot `slot`; unblocked pixels take the lower
 // median of the `len` buffered samples plus w_b copies of the old B, selected without
 // sorting by an 8-step bitwise search on counts. Zero (undefined) pixels of B are counted.
@@ -14,7 +15,8 @@ struct Params {
     len: u32,
     preservation: u32,
     blocking_offset: u32,
-    pad0: u32,
+    // n, the ring's slots per plane (tmcsu.buffer_size).
+    slots: u32,
     pad1: u32,
     pad2: u32,
 }
@@ -35,7 +37,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let plane_words = p.s4 * p.height;
     let idx = y * p.s4 + wx;
-    let at = p.plane * plane_words + idx;
+    let plane = p.plane + id.z;
+    let at = plane * plane_words + idx;
+    // This plane's ring within the group's buffer.
+    let ring_at = id.z * p.slots * plane_words + idx;
     let image = filtered[at];
     let old = background[at];
     let x0 = wx * 4u;
@@ -43,7 +48,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let lanes = vec4<u32>(0u, 1u, 2u, 3u);
     let keep = ((vec4<u32>(blocked) >> lanes) & vec4<u32>(1u)) == vec4<u32>(1u);
     let b = unpack4(old);
-    ring[p.slot * plane_words + idx] = pack4(select(unpack4(image), b, keep));
+    let sample = select(unpack4(image), b, keep);
+    ring[ring_at + p.slot * plane_words] = pack4(sample);
     // The lower median of the len samples and w_b copies of the old B, four pixels at once:
     // the largest v with count(values < v) ≤ (count − 1)/2, found bit by bit from the top.
     let wanted = vec4<u32>((p.len + p.preservation - 1u) / 2u);
@@ -51,8 +57,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     for (var bit = 8u; bit > 0u; bit--) {
         let candidate = median | vec4<u32>(1u << (bit - 1u));
         var below = select(vec4<u32>(0u), vec4<u32>(p.preservation), b < candidate);
+        // The new sample from registers, the others from the ring.
+        below += select(vec4<u32>(0u), vec4<u32>(1u), sample < candidate);
         for (var j = 0u; j < p.len; j++) {
-            below += select(vec4<u32>(0u), vec4<u32>(1u), unpack4(ring[j * plane_words + idx]) < candidate);
+            if (j != p.slot) {
+                below += select(vec4<u32>(0u), vec4<u32>(1u), unpack4(ring[ring_at + j * plane_words]) < candidate);
+            }
         }
         median = select(median, candidate, below <= wanted);
     }
@@ -61,6 +71,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let zeros = dot(select(vec4<u32>(0u), vec4<u32>(1u), (value == vec4<u32>(0u)) & inside), vec4<u32>(1u));
     background[at] = pack4(value);
     if (zeros != 0u) {
-        atomicAdd(&counts[COUNT_BZERO + p.plane], zeros);
+        atomicAdd(&counts[COUNT_BZERO + plane], zeros);
     }
 }

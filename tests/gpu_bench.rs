@@ -19,16 +19,15 @@ fn gpu_bench_reports_stages_dispatches_and_memory() {
     let gpu = &report.results[0];
     assert_eq!(gpu.backend, "gpu");
     assert!(gpu.adapter.is_some());
-    // 17 dispatches every frame, 18 more on each update frame (1 in m = 5): 20.6 on average.
+    // 14 dispatches every frame, 16 more on each update frame (1 in m = 5).
     let d = gpu.dispatches_per_frame.unwrap();
-    assert!((17.0..=35.0).contains(&d), "{d}");
+    assert!((14.0..=30.0).contains(&d), "{d}");
     assert!(gpu.bytes_per_pixel_per_frame.unwrap() > 10.0);
     assert!(gpu.device_bytes.unwrap() > 10 * 96 * 64);
     let names: Vec<&str> = gpu.stages.iter().map(|s| s.name.as_str()).collect();
     for stage in [
-        "colour",
         "gauss",
-        "single_difference",
+        "pixel_masks",
         "frame_error",
         "lspd",
         "blocking filter",

@@ -1,6 +1,7 @@
-//! Frame sizes against adapter limits: 3840×2160 runs and matches the CPU reference; a device
-//! whose storage bindings are too small for the frame is refused with a message naming the
-//! limit, not a panic.
+//! Frame sizes against adapter limits: 3840×2160 runs and matches the CPU reference; sample
+//! rings too large for one binding are split and still match; a device whose storage
+//! bindings are too small for the frame is refused with a message naming the limit, not a
+//! panic.
 
 mod common;
 
@@ -32,10 +33,11 @@ fn uhd_frames_match_the_reference() {
     assert!(gpu.device_bytes() > 0);
 }
 
-#[test]
-fn too_small_binding_limit_is_a_clear_error() {
-    let Some(ctx) = gpu() else { return };
-    // A second device on the same kind of adapter, asking for 1 MiB storage bindings.
+/// A second device on the context's kind of adapter, with storage bindings of `bytes`.
+fn device_with_binding_limit(
+    ctx: &nettear::gpu::GpuContext,
+    bytes: u64,
+) -> (wgpu::Device, wgpu::Queue) {
     let instance =
         wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
@@ -44,14 +46,20 @@ fn too_small_binding_limit_is_a_clear_error() {
         .find(|a| a.get_info().name == ctx.info.name)
         .expect("the adapter the context opened");
     let limits = wgpu::Limits {
-        max_storage_buffer_binding_size: 1 << 20,
+        max_storage_buffer_binding_size: bytes,
         ..Default::default()
     };
-    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+    pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         required_limits: limits,
         ..Default::default()
     }))
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn too_small_binding_limit_is_a_clear_error() {
+    let Some(ctx) = gpu() else { return };
+    let (device, queue) = device_with_binding_limit(&ctx, 1 << 20);
     let mut engine = GpuBackend::new(&device, &queue, &Config::default(), None).unwrap();
     let mut rng = Rng(1);
     let err = engine
@@ -60,6 +68,48 @@ fn too_small_binding_limit_is_a_clear_error() {
         .to_string();
     assert!(err.contains("max_storage_buffer_binding_size"), "{err}");
     assert!(err.contains("1280x720"), "{err}");
+}
+
+/// Where one binding cannot hold all five planes' sample rings, they are split into groups
+/// (here 2 + 2 + 1 planes, one tmcsu_update dispatch each) and still match the reference.
+#[test]
+fn sample_rings_split_across_bindings_match_the_reference() {
+    let Some(ctx) = gpu() else { return };
+    let (w, h) = (64, 48);
+    let mut config = Config::default();
+    config.tmcsu.sampling = 1;
+    // One plane's ring: n samples of a plane of w/4 · h words.
+    let ring = config.tmcsu.buffer_size as u64 * (w as u64 / 4) * h as u64 * 4;
+    let (device, queue) = device_with_binding_limit(&ctx, 2 * ring + ring / 2);
+    let mut cpu = CpuBackend::new(&config);
+    let mut gpu = GpuBackend::new(&device, &queue, &config, None).unwrap();
+    let mut rng = Rng(9);
+    let want = Want {
+        foreground: true,
+        stages: true,
+    };
+    for i in 0..14 {
+        let f = net_frame(w, h, i, &mut rng);
+        assert_eq!(
+            cpu.process(&f, want).unwrap(),
+            gpu.process(&f, want).unwrap(),
+            "frame {i}"
+        );
+    }
+    // 5 planes in 3 groups: two more dispatches than with one group.
+    assert_eq!(
+        gpu.last_stats().dispatches,
+        full_dispatches(&ctx, &config, w, h) + 2
+    );
+}
+
+/// Dispatches of an update frame on the context's own device (all rings in one group).
+fn full_dispatches(ctx: &nettear::gpu::GpuContext, config: &Config, w: usize, h: usize) -> u32 {
+    let mut gpu = GpuBackend::new(&ctx.device, &ctx.queue, config, None).unwrap();
+    let mut rng = Rng(9);
+    gpu.process(&net_frame(w, h, 0, &mut rng), Want::default())
+        .unwrap();
+    gpu.last_stats().dispatches
 }
 
 #[test]

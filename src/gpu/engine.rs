@@ -7,7 +7,7 @@
 //! changes on a skipped frame and no CPU round trip sits between stages.
 //!
 //! Device buffers (u8 planes four pixels to a word, masks 32 pixels to a word):
-//! the RGB frame; the five raw planes; two sets of five filtered planes (I_k and I_{k−1},
+//! the RGB frame (rows padded to whole plane words); two sets of five filtered planes (I_k and I_{k−1},
 //! swapped on accepted frames); B and B̃ (five planes each); one ring buffer of n samples per
 //! plane; a mask arena (SD, LSPD, sharp masks, F_k, T_c, FG, FG^T, damage, temporaries); one
 //! u8 distance plane for the morphology passes; the counts; the indirect arguments.
@@ -149,7 +149,7 @@ fn median_loop_iterations(window: u32, chunk_rows: u32) -> u32 {
 /// Per-frame statistics of the recorded passes, for benchmarks.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FrameStats {
-    /// Dispatches that ran (skipped frames run only the first four).
+    /// Dispatches that ran (skipped frames run only the first three).
     pub dispatches: u32,
     /// Bytes read plus written by the shaders that ran.
     pub bytes: u64,
@@ -169,15 +169,13 @@ const MAX_GROUPS: u32 = 32;
 
 /// All compiled stages.
 struct Stages {
-    colour: Stage,
     gauss: Stage,
-    single_difference: Stage,
+    pixel_masks: Stage,
     frame_error: Stage,
     lspd: Stage,
     morphology: Stage,
     tmcsu_update: Stage,
     median_smooth: Stage,
-    subtract_ddt: Stage,
     foreground: Stage,
 }
 
@@ -197,20 +195,23 @@ struct Resources {
     counts: wgpu::Buffer,
     args: wgpu::Buffer,
     staging: wgpu::Buffer,
-    sd_params: wgpu::Buffer,
+    /// Without and with the subtraction.
+    pixel_masks_params: [wgpu::Buffer; 2],
     frame_error_params: wgpu::Buffer,
     tmcsu_params: Vec<wgpu::Buffer>,
     device_bytes: u64,
-    colour: Pass,
     /// Per parity of the filtered buffers (index = which one holds I_k).
     gauss: [Pass; 2],
-    single_difference: [Pass; 2],
+    /// [without, with the subtraction][parity].
+    pixel_masks: [[Pass; 2]; 2],
     frame_error: Pass,
-    lspd: [Vec<Pass>; 2],
+    lspd: Pass,
     blocking: Vec<Pass>,
+    /// One pass per group of planes whose rings share a buffer.
     tmcsu_update: [Vec<Pass>; 2],
     /// The coarse pass, then the fine pass.
     median_smooth: [Pass; 2],
+    /// Update frames only: the subtraction after the smoothing.
     subtract_ddt: [Pass; 2],
     foreground: Pass,
     damage: Vec<Pass>,
@@ -273,9 +274,8 @@ impl GpuBackend {
         });
         let build = |def| Stage::build(device, def).map_err(Error::Gpu);
         let stages = Stages {
-            colour: build(stages::COLOUR)?,
             gauss: build(stages::GAUSS)?,
-            single_difference: build(stages::SINGLE_DIFFERENCE)?,
+            pixel_masks: build(stages::PIXEL_MASKS)?,
             frame_error: build(stages::FRAME_ERROR)?,
             lspd: build(stages::LSPD)?,
             morphology: build(stages::MORPHOLOGY)?,
@@ -291,7 +291,6 @@ impl GpuBackend {
                 },
             )
             .map_err(Error::Gpu)?,
-            subtract_ddt: build(stages::SUBTRACT_DDT)?,
             foreground: build(stages::FOREGROUND)?,
         };
         Ok(Self {
@@ -382,14 +381,14 @@ impl GpuBackend {
         let planes_bytes = PLANES as u64 * plane_words as u64 * 4;
         let ring_bytes = cfg.tmcsu.buffer_size as u64 * plane_words as u64 * 4;
         let limits = d.limits();
+        let allowed = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
         for (what, bytes) in [
             ("the five planes of a frame", planes_bytes),
             ("one plane's sample ring buffer", ring_bytes),
             ("the mask arena", at.total as u64 * 4),
         ] {
-            let allowed = limits
-                .max_storage_buffer_binding_size
-                .min(limits.max_buffer_size);
             if bytes > allowed {
                 return Err(Error::Gpu(format!(
                     "a {width}x{height} frame needs {} MiB for {what}, but this adapter allows \
@@ -421,16 +420,24 @@ impl GpuBackend {
             })
         };
         let none = wgpu::BufferUsages::empty();
-        let rgb = storage("rgb", (3 * width * height).div_ceil(4) as u64 * 4, none);
-        let raw = storage("raw planes", planes_bytes, none);
+        // Rows padded to whole plane words (see shaders/colour.wgsl).
+        let rgb = storage("rgb", 12 * s4 as u64 * h as u64, none);
         let filtered = [
             storage("filtered planes 0", planes_bytes, none),
             storage("filtered planes 1", planes_bytes, none),
         ];
         let background = storage("background", planes_bytes, none);
         let smoothed = storage("smoothed background", planes_bytes, none);
-        let rings: Vec<wgpu::Buffer> = (0..PLANES)
-            .map(|_| storage("sample ring", ring_bytes, none))
+        // As many planes' rings to a buffer as one binding holds, so that one dispatch
+        // updates them all (all five up to 1920×1080 at n = 10 under lavapipe's 128 MiB).
+        let per_group = (allowed / ring_bytes.max(1)).clamp(1, PLANES as u64) as usize;
+        let ring_groups: Vec<(usize, usize)> = (0..PLANES)
+            .step_by(per_group)
+            .map(|first| (first, per_group.min(PLANES - first)))
+            .collect();
+        let rings: Vec<wgpu::Buffer> = ring_groups
+            .iter()
+            .map(|&(_, planes)| storage("sample rings", planes as u64 * ring_bytes, none))
             .collect();
         let masks = storage("mask arena", at.total as u64 * 4, none);
         let dist = storage("distance plane", plane_words as u64 * 4, none);
@@ -461,22 +468,22 @@ impl GpuBackend {
         let (n, m) = ((w * h) as u64, ((w * h) as u64).div_ceil(8));
         let ring_n = cfg.tmcsu.buffer_size as u64;
         let footprint = |stage: &str, entry: &str| match (stage, entry) {
-            ("colour", _) => 3 * n + 5 * n,
-            ("gauss", _) => 5 * n + 5 * n,
-            ("single_difference", _) => 10 * n + m,
+            ("gauss", _) => 3 * n + 5 * n,
+            // I_k, I_{k−1} in; SD and five sharp masks out; with the subtraction also B̃
+            // in and five T_c out (which `subtract_ddt` does alone, reading I_k again).
+            ("pixel_masks", "main") => 10 * n + 6 * m,
+            ("pixel_masks", _) => 10 * n + 5 * m,
             ("frame_error", _) => 0,
-            ("lspd", "sharp") => 5 * n + 5 * m,
             ("lspd", _) => 5 * m + m,
             // One input read in each sweep; the distance plane written, read, rewritten.
             ("morphology", "column_distance") => 2 * m + 3 * n,
             ("morphology", "row_cover") => 2 * n + 3 * m,
             ("morphology", _) => 2 * m,
-            // Image, blocking, old B in; sample out; ring samples in; B out (one plane).
-            ("tmcsu_update", _) => n + m + n + n + ring_n * n + n,
+            // Per plane: image, blocking, old B in; sample out; the other samples in; B out.
+            ("tmcsu_update", _) => n + m + n + n + (ring_n - 1) * n + n,
             // B in, coarse bins out; B in, coarse bins in (twice), medians out.
             ("median_smooth", "coarse") => 5 * n + 5 * n,
             ("median_smooth", _) => 5 * n + 10 * n + 5 * n,
-            ("subtract_ddt", _) => 10 * n + 5 * m,
             ("foreground", _) => 7 * m + 2 * m,
             _ => 0,
         };
@@ -495,16 +502,6 @@ impl GpuBackend {
         let plane_groups = |z| [groups(s4, 8), groups(h, 8), z];
         let mask_groups = |z| [groups(s32, 8), groups(h, 8), z];
 
-        let p = uniform("colour params", &geo);
-        let colour = pass(
-            "colour",
-            &st.colour,
-            "main",
-            &p,
-            &[&rgb, &raw],
-            plane_groups(1),
-        );
-
         let g = &cfg.gauss;
         let p = uniform(
             "gauss params",
@@ -516,28 +513,49 @@ impl GpuBackend {
                 &st.gauss,
                 "main",
                 &p,
-                &[&raw, &filtered[c]],
+                &[&rgb, &filtered[c]],
                 [groups(s4, 8), groups(h.div_ceil(4), 8), PLANES as u32],
             )
         });
 
-        let sd_params = uniform(
-            "single_difference params",
-            &[
-                &geo[..],
-                &[0, at.sd, 0, 0],
-                &thresholds(&cfg.single_difference.thresholds),
-            ]
-            .concat(),
-        );
-        let single_difference = [0, 1].map(|c| {
+        let t = &cfg.tmcsu;
+        // Without (0) and with (1) the subtraction.
+        let pixel_masks_params = [0, 1].map(|subtract| {
+            uniform(
+                "pixel_masks params",
+                &[
+                    &geo[..],
+                    &[0, subtract, mask_words, at.sd, at.sharp, at.temporal, 0, 0],
+                    &[g.corner, g.edge, g.centre, 0],
+                    &thresholds(&cfg.single_difference.thresholds),
+                    &thresholds(&cfg.lspd.thresholds),
+                    &thresholds(&t.thresholds),
+                ]
+                .concat(),
+            )
+        });
+        let pixel_masks = [0, 1].map(|subtract| {
+            [0, 1].map(|c| Pass {
+                bytes: footprint("pixel_masks", "main")
+                    + subtract as u64 * footprint("pixel_masks", "subtract_ddt"),
+                ..pass(
+                    "pixel_masks",
+                    &st.pixel_masks,
+                    "main",
+                    &pixel_masks_params[subtract],
+                    &[&filtered[c], &filtered[1 - c], &smoothed, &masks, &counts],
+                    mask_groups(1),
+                )
+            })
+        });
+        let subtract_ddt = [0, 1].map(|c| {
             pass(
-                "single_difference",
-                &st.single_difference,
-                "main",
-                &sd_params,
-                &[&filtered[c], &filtered[1 - c], &masks, &counts],
-                mask_groups(1),
+                "subtract_ddt",
+                &st.pixel_masks,
+                "subtract_ddt",
+                &pixel_masks_params[0],
+                &[&filtered[c], &filtered[1 - c], &smoothed, &masks, &counts],
+                mask_groups(PLANES as u32),
             )
         });
 
@@ -551,45 +569,22 @@ impl GpuBackend {
             [1, 1, 1],
         );
 
-        let l = &cfg.lspd;
         let p = uniform(
             "lspd params",
             &[
                 &geo[..],
-                &[
-                    g.corner,
-                    g.edge,
-                    g.centre,
-                    l.median_size,
-                    at.sharp,
-                    at.lspd,
-                    mask_words,
-                    0,
-                ],
-                &thresholds(&l.thresholds),
+                &[cfg.lspd.median_size, at.sharp, at.lspd, mask_words],
             ]
             .concat(),
         );
-        let lspd = [0, 1].map(|c| {
-            vec![
-                pass(
-                    "lspd",
-                    &st.lspd,
-                    "sharp",
-                    &p,
-                    &[&filtered[c], &masks, &counts],
-                    mask_groups(PLANES as u32),
-                ),
-                pass(
-                    "lspd",
-                    &st.lspd,
-                    "median_or",
-                    &p,
-                    &[&filtered[c], &masks, &counts],
-                    mask_groups(1),
-                ),
-            ]
-        });
+        let lspd = pass(
+            "lspd",
+            &st.lspd,
+            "median_or",
+            &p,
+            &[&masks, &counts],
+            mask_groups(1),
+        );
 
         // Disc morphology: a dilation is a column pass and a row pass.
         let dilation = |label: &'static str,
@@ -651,7 +646,6 @@ impl GpuBackend {
             v.extend(dilation(label, &[at.tmp_a], true, r, out, true, NO_COUNT));
             v
         };
-        let t = &cfg.tmcsu;
         let mut blocking = Vec::new();
         let mut union = Vec::new();
         for (input, r, tmp) in [
@@ -673,24 +667,41 @@ impl GpuBackend {
             at.blocking,
         ));
 
-        let tmcsu_params: Vec<wgpu::Buffer> = (0..PLANES as u32)
-            .map(|c| {
+        let tmcsu_params: Vec<wgpu::Buffer> = ring_groups
+            .iter()
+            .map(|&(first, _)| {
                 uniform(
                     "tmcsu_update params",
-                    &[&geo[..], &[c, 0, 0, t.preservation, at.blocking, 0, 0, 0]].concat(),
+                    &[
+                        &geo[..],
+                        &[
+                            first as u32,
+                            0,
+                            0,
+                            t.preservation,
+                            at.blocking,
+                            t.buffer_size,
+                            0,
+                            0,
+                        ],
+                    ]
+                    .concat(),
                 )
             })
             .collect();
         let tmcsu_update = [0, 1].map(|f| {
-            (0..PLANES)
-                .map(|c| {
-                    pass(
+            ring_groups
+                .iter()
+                .enumerate()
+                .map(|(i, &(_, planes))| Pass {
+                    bytes: planes as u64 * footprint("tmcsu_update", "main"),
+                    ..pass(
                         "tmcsu_update",
                         &st.tmcsu_update,
                         "main",
-                        &tmcsu_params[c],
-                        &[&filtered[f], &masks, &rings[c], &background, &counts],
-                        plane_groups(1),
+                        &tmcsu_params[i],
+                        &[&filtered[f], &masks, &rings[i], &background, &counts],
+                        plane_groups(planes as u32),
                     )
                 })
                 .collect::<Vec<_>>()
@@ -710,26 +721,6 @@ impl GpuBackend {
                 &p,
                 &[&background, &smoothed],
                 [groups(ms.lanes, 16), 1, PLANES as u32],
-            )
-        });
-
-        let p = uniform(
-            "subtract_ddt params",
-            &[
-                &geo[..],
-                &[at.temporal, mask_words, 0, 0],
-                &thresholds(&t.thresholds),
-            ]
-            .concat(),
-        );
-        let subtract_ddt = [0, 1].map(|c| {
-            pass(
-                "subtract_ddt",
-                &st.subtract_ddt,
-                "main",
-                &p,
-                &[&filtered[c], &smoothed, &masks, &counts],
-                mask_groups(PLANES as u32),
             )
         });
 
@@ -826,13 +817,12 @@ impl GpuBackend {
             counts,
             args,
             staging,
-            sd_params,
+            pixel_masks_params,
             frame_error_params,
             tmcsu_params,
             device_bytes,
-            colour,
             gauss,
-            single_difference,
+            pixel_masks,
             frame_error,
             lspd,
             blocking,
@@ -880,12 +870,29 @@ impl Backend for GpuBackend {
         let has_previous = self.k > 0;
         let update = self.k.is_multiple_of(t.sampling as u64);
 
-        // Uploads: the frame, then the few per-frame parameters.
-        let mut rgb = frame.data.clone();
-        rgb.resize(rgb.len().div_ceil(4) * 4, 0);
-        self.queue.write_buffer(&res.rgb, 0, &rgb);
-        self.queue
-            .write_buffer(&res.sd_params, 16, words(&[has_previous as u32]));
+        // Uploads: the frame (rows padded to whole plane words), then the few per-frame
+        // parameters.
+        let row = 3 * frame.width;
+        let padded = 12 * res.s4 as usize;
+        if row == padded {
+            self.queue.write_buffer(&res.rgb, 0, &frame.data);
+        } else {
+            let mut rgb = vec![0u8; padded * frame.height];
+            for (dst, src) in rgb
+                .chunks_exact_mut(padded)
+                .zip(frame.data.chunks_exact(row))
+            {
+                dst[..row].copy_from_slice(src);
+            }
+            self.queue.write_buffer(&res.rgb, 0, &rgb);
+        }
+        // The subtraction joins pixel_masks unless this frame updates the background first.
+        let subtract_early = !update;
+        self.queue.write_buffer(
+            &res.pixel_masks_params[subtract_early as usize],
+            16,
+            words(&[has_previous as u32]),
+        );
         if update {
             let n = t.buffer_size as u64;
             let slot = (self.pushes % n) as u32;
@@ -894,16 +901,15 @@ impl Backend for GpuBackend {
                 self.queue.write_buffer(p, 20, words(&[slot, len]));
             }
         }
-        let mut indirect: Vec<&Pass> = Vec::new();
-        indirect.extend(&res.lspd[cur]);
+        let mut indirect: Vec<&Pass> = vec![&res.lspd];
         if update || want.stages {
             indirect.extend(&res.blocking);
         }
         if update {
             indirect.extend(&res.tmcsu_update[cur]);
             indirect.extend(&res.median_smooth);
+            indirect.push(&res.subtract_ddt[cur]);
         }
-        indirect.push(&res.subtract_ddt[cur]);
         indirect.push(&res.foreground);
         indirect.extend(&res.damage);
         let mut fe = vec![
@@ -925,9 +931,8 @@ impl Backend for GpuBackend {
         let mut enc = self.device.create_command_encoder(&Default::default());
         enc.clear_buffer(&res.counts, 0, Some(COUNT_CLEARED_BYTES));
         let head = [
-            &res.colour,
             &res.gauss[cur],
-            &res.single_difference[cur],
+            &res.pixel_masks[subtract_early as usize][cur],
             &res.frame_error,
         ];
         // (pass, indirect slot); one compute pass per stage when profiling, else one in all.

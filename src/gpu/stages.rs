@@ -13,7 +13,8 @@ pub enum Bind {
     ReadWrite,
 }
 
-/// One WGSL stage: `shaders/<name>.wgsl`, mirrored by `src/cpu/<name>.rs`.
+/// One WGSL stage: `shaders/<name>.wgsl`, mirrored by `src/cpu/<name>.rs`, or, where a pass
+/// fuses METHOD.md steps that read the same pixels, by the step modules its header names.
 #[derive(Clone, Copy, Debug)]
 pub struct StageDef {
     pub name: &'static str,
@@ -25,23 +26,17 @@ pub struct StageDef {
 
 use Bind::{Read, ReadWrite, Uniform};
 
-pub const COLOUR: StageDef = StageDef {
-    name: "colour",
-    includes: &["common"],
-    entry_points: &["main"],
-    bindings: &[Uniform, Read, ReadWrite],
-};
 pub const GAUSS: StageDef = StageDef {
     name: "gauss",
-    includes: &["common", "plane_read"],
+    includes: &["common", "gauss4", "colour"],
     entry_points: &["main"],
     bindings: &[Uniform, Read, ReadWrite],
 };
-pub const SINGLE_DIFFERENCE: StageDef = StageDef {
-    name: "single_difference",
-    includes: &["common"],
-    entry_points: &["main"],
-    bindings: &[Uniform, Read, Read, ReadWrite, ReadWrite],
+pub const PIXEL_MASKS: StageDef = StageDef {
+    name: "pixel_masks",
+    includes: &["common", "gauss4", "plane_read"],
+    entry_points: &["main", "subtract_ddt"],
+    bindings: &[Uniform, Read, Read, Read, ReadWrite, ReadWrite],
 };
 pub const FRAME_ERROR: StageDef = StageDef {
     name: "frame_error",
@@ -51,9 +46,9 @@ pub const FRAME_ERROR: StageDef = StageDef {
 };
 pub const LSPD: StageDef = StageDef {
     name: "lspd",
-    includes: &["common", "plane_read", "mask_read"],
-    entry_points: &["sharp", "median_or"],
-    bindings: &[Uniform, Read, ReadWrite, ReadWrite],
+    includes: &["common", "mask_read"],
+    entry_points: &["median_or"],
+    bindings: &[Uniform, ReadWrite, ReadWrite],
 };
 pub const MORPHOLOGY: StageDef = StageDef {
     name: "morphology",
@@ -73,12 +68,6 @@ pub const MEDIAN_SMOOTH: StageDef = StageDef {
     entry_points: &["coarse", "fine"],
     bindings: &[Uniform, Read, ReadWrite],
 };
-pub const SUBTRACT_DDT: StageDef = StageDef {
-    name: "subtract_ddt",
-    includes: &["common"],
-    entry_points: &["main"],
-    bindings: &[Uniform, Read, Read, ReadWrite, ReadWrite],
-};
 pub const FOREGROUND: StageDef = StageDef {
     name: "foreground",
     includes: &["common"],
@@ -88,15 +77,13 @@ pub const FOREGROUND: StageDef = StageDef {
 
 /// Every stage, in METHOD.md order.
 pub const STAGES: &[StageDef] = &[
-    COLOUR,
     GAUSS,
-    SINGLE_DIFFERENCE,
+    PIXEL_MASKS,
     FRAME_ERROR,
     LSPD,
     MORPHOLOGY,
     TMCSU_UPDATE,
     MEDIAN_SMOOTH,
-    SUBTRACT_DDT,
     FOREGROUND,
 ];
 
@@ -106,15 +93,15 @@ pub fn shader_file(name: &str) -> &'static str {
         "common" => include_str!("../../shaders/common.wgsl"),
         "mask_read" => include_str!("../../shaders/mask_read.wgsl"),
         "plane_read" => include_str!("../../shaders/plane_read.wgsl"),
+        "gauss4" => include_str!("../../shaders/gauss4.wgsl"),
         "colour" => include_str!("../../shaders/colour.wgsl"),
         "gauss" => include_str!("../../shaders/gauss.wgsl"),
-        "single_difference" => include_str!("../../shaders/single_difference.wgsl"),
+        "pixel_masks" => include_str!("../../shaders/pixel_masks.wgsl"),
         "frame_error" => include_str!("../../shaders/frame_error.wgsl"),
         "lspd" => include_str!("../../shaders/lspd.wgsl"),
         "morphology" => include_str!("../../shaders/morphology.wgsl"),
         "tmcsu_update" => include_str!("../../shaders/tmcsu_update.wgsl"),
         "median_smooth" => include_str!("../../shaders/median_smooth.wgsl"),
-        "subtract_ddt" => include_str!("../../shaders/subtract_ddt.wgsl"),
         "foreground" => include_str!("../../shaders/foreground.wgsl"),
         _ => panic!("no shader file {name}"),
     }

@@ -1,0 +1,118 @@
+// The per-pixel masks of a frame, steps 3, 4 and 6 of METHOD.md fused because they read the
+// same filtered pixels I_k (mirrors src/cpu/lspd.rs `lspd_plane` before its median, src/cpu/single_difference.rs
+// and src/cpu/subtract_ddt.rs):
+// - LSPD's sharpness masks: S = I − G⊗I (the step-2 Gaussian again), DDT, one mask per plane
+//   (lspd.wgsl takes their binary median and ORs them);
+// - single differencing: D = I_k − I_{k−1}, DDT, ORed over the planes → SD_k, counted for the
+//   motion indicator and the duplicate test; SD_0 = 0 (has_previous = 0);
+// - background subtraction: T_c = DDT(I_k,c − B̃_c), counted per plane. On frames without a
+//   background update B̃ is already final when the frame arrives, so `main` does it too
+//   (subtract = 1); on update frames `subtract_ddt` runs after the smoothing instead.
+// One invocation per mask word (32 pixels), over the five planes.
+
+struct Params {
+    width: u32,
+    height: u32,
+    s4: u32,
+    s32: u32,
+    has_previous: u32,
+    subtract: u32,
+    mask_words: u32,
+    sd_offset: u32,
+    sharp_offset: u32,
+    temporal_offset: u32,
+    pad0: u32,
+    pad1: u32,
+    corner: u32,
+    edge: u32,
+    centre: u32,
+    pad2: u32,
+    th_sd: array<vec4<u32>, 5>,
+    th_lspd: array<vec4<u32>, 5>,
+    th_temporal: array<vec4<u32>, 5>,
+}
+
+@group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(1) var<storage, read> planes_in: array<u32>;
+@group(0) @binding(2) var<storage, read> previous: array<u32>;
+@group(0) @binding(3) var<storage, read> smoothed: array<u32>;
+@group(0) @binding(4) var<storage, read_write> masks: array<u32>;
+@group(0) @binding(5) var<storage, read_write> counts: array<atomic<u32>>;
+
+// T_c of the mask word at (wx, y), written and counted.
+fn store_temporal(c: u32, wx: u32, y: u32, word: u32) {
+    masks[p.temporal_offset + c * p.mask_words + y * p.s32 + wx] = word;
+    if (word != 0u) {
+        atomicAdd(&counts[COUNT_TEMPORAL + c], countOneBits(word));
+    }
+}
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let wx = id.x;
+    let y = id.y;
+    if (wx >= p.s32 || y >= p.height) {
+        return;
+    }
+    let valid = valid_bits(wx, p.width);
+    var sd = 0u;
+    for (var c = 0u; c < 5u; c++) {
+        let base = c * p.s4 * p.height;
+        var sharp = 0u;
+        var temporal = 0u;
+        // The mask word's 32 pixels are eight plane words.
+        for (var k = 0u; k < 8u; k++) {
+            let pw = wx * 8u + k;
+            if (pw >= p.s4) {
+                break;
+            }
+            let t = row3(base, p.width, p.height, p.s4, pw, i32(y) - 1);
+            let m = row3(base, p.width, p.height, p.s4, pw, i32(y));
+            let b = row3(base, p.width, p.height, p.s4, pw, i32(y) + 1);
+            let current = vec4<i32>(m.c);
+            let blurred = vec4<i32>(gauss4(t, m, b, p.corner, p.edge, p.centre));
+            sharp |= bits4(ddt4(current - blurred, p.th_lspd[c].x, p.th_lspd[c].y)) << (4u * k);
+            let at = base + y * p.s4 + pw;
+            if (p.has_previous != 0u) {
+                let d = current - vec4<i32>(unpack4(previous[at]));
+                sd |= bits4(ddt4(d, p.th_sd[c].x, p.th_sd[c].y)) << (4u * k);
+            }
+            if (p.subtract != 0u) {
+                let d = current - vec4<i32>(unpack4(smoothed[at]));
+                temporal |= bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y)) << (4u * k);
+            }
+        }
+        masks[p.sharp_offset + c * p.mask_words + y * p.s32 + wx] = sharp & valid;
+        if (p.subtract != 0u) {
+            store_temporal(c, wx, y, temporal & valid);
+        }
+    }
+    sd &= valid;
+    masks[p.sd_offset + y * p.s32 + wx] = sd;
+    if (sd != 0u) {
+        atomicAdd(&counts[COUNT_SD], countOneBits(sd));
+    }
+}
+
+// Background subtraction alone, for update frames (z = plane).
+@compute @workgroup_size(8, 8)
+fn subtract_ddt(@builtin(global_invocation_id) id: vec3<u32>) {
+    let wx = id.x;
+    let y = id.y;
+    if (wx >= p.s32 || y >= p.height) {
+        return;
+    }
+    let c = id.z;
+    let base = c * p.s4 * p.height;
+    var temporal = 0u;
+    for (var k = 0u; k < 8u; k++) {
+        let pw = wx * 8u + k;
+        if (pw >= p.s4) {
+            break;
+        }
+        let at = base + y * p.s4 + pw;
+        let d = vec4<i32>(unpack4(planes_in[at])) - vec4<i32>(unpack4(smoothed[at]));
+        temporal |= bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y)) << (4u * k);
+    }
+    store_temporal(c, wx, y, temporal & valid_bits(wx, p.width));
+}
