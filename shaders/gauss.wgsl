@@ -1,9 +1,9 @@
 // Steps 1–2, colour conversion and noise reduction (METHOD.md; mirrors src/cpu/colour.rs and
-// src/cpu/gauss.rs): each pixel's plane value is converted from the RGB frame as it is read
+// src/cpu/gauss.rs): the pixels are converted from the RGB frame as they are read
 // (colour.wgsl), then the pinned 3×3 integer Gaussian, out = (Σ w·I + 512) >> 10, with
 // replicated borders. Fusing the two saves a pass and the raw planes' write and read. One
-// invocation per plane word (4 pixels) and ROWS rows, sliding three rows of six pixels down;
-// z = plane.
+// invocation per plane word (4 pixels) and ROWS rows of all five planes, sliding three rows
+// of six pixels down, so each RGB word is read once per row it serves.
 
 struct Params {
     width: u32,
@@ -22,21 +22,43 @@ struct Params {
 
 const ROWS: u32 = 4u;
 
-// Plane c of row y around plane word wx, as plane_read.wgsl's row3 but converted from RGB;
-// coordinates clamped to the image.
-fn rgb_row3(c: u32, wx: u32, y: i32) -> Row3 {
-    let row = u32(clamp(y, 0, i32(p.height) - 1)) * 3u * p.s4;
-    let at = row + 3u * wx;
-    let px = colour4(c, rgb[at], rgb[at + 1u], rgb[at + 2u]);
-    let left = rgb[row + max(3u * wx, 1u) - 1u];
-    let right = rgb[row + 3u * min(wx + 1u, p.s4 - 1u)];
-    let side = colour2(c, left, right);
+// The five planes' rows around a plane word.
+struct Rows5 {
+    r: Row3,
+    g: Row3,
+    b: Row3,
+    s: Row3,
+    v: Row3,
+}
+
+// One plane's row from the word's pixels and the pixels beside it, as plane_read.wgsl's
+// row3: the pixel left of the image's first is itself, as is the one right of its last.
+fn row_of(px: vec4<u32>, side: vec4<u32>, wx: u32) -> Row3 {
     let before = select(side.x, px.x, wx == 0u);
     var r = vec4<u32>(px.y, px.z, px.w, side.y);
-    // Pixel W − 1 is its own right neighbour.
     let last = i32(p.width) - 1 - i32(wx * 4u);
     r = select(r, px, vec4<i32>(0, 1, 2, 3) >= vec4<i32>(last));
     return Row3(vec4<u32>(before, px.x, px.y, px.z), px, r);
+}
+
+// Row y (clamped to the image) around plane word wx, converted from RGB.
+fn rgb_rows(wx: u32, y: i32) -> Rows5 {
+    let row = u32(clamp(y, 0, i32(p.height) - 1)) * 3u * p.s4;
+    let at = row + 3u * wx;
+    let px = colour4(rgb[at], rgb[at + 1u], rgb[at + 2u]);
+    let side = colour_sides(rgb[row + max(3u * wx, 1u) - 1u], rgb[row + 3u * min(wx + 1u, p.s4 - 1u)]);
+    return Rows5(
+        row_of(px.r, side.r, wx),
+        row_of(px.g, side.g, wx),
+        row_of(px.b, side.b, wx),
+        row_of(px.s, side.s, wx),
+        row_of(px.v, side.v, wx),
+    );
+}
+
+fn store(c: u32, wx: u32, y: u32, t: Row3, m: Row3, b: Row3) {
+    let out = valid4(gauss4(t, m, b, p.corner, p.edge, p.centre), wx, p.width);
+    dst[(c * p.height + y) * p.s4 + wx] = pack4(out);
 }
 
 @compute @workgroup_size(8, 8)
@@ -46,14 +68,15 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (wx >= p.s4 || y0 >= p.height) {
         return;
     }
-    let c = id.z;
-    let base = c * p.s4 * p.height;
-    var t = rgb_row3(c, wx, i32(y0) - 1);
-    var m = rgb_row3(c, wx, i32(y0));
+    var t = rgb_rows(wx, i32(y0) - 1);
+    var m = rgb_rows(wx, i32(y0));
     for (var y = y0; y < min(y0 + ROWS, p.height); y++) {
-        let b = rgb_row3(c, wx, i32(y) + 1);
-        let out = valid4(gauss4(t, m, b, p.corner, p.edge, p.centre), wx, p.width);
-        dst[base + y * p.s4 + wx] = pack4(out);
+        let b = rgb_rows(wx, i32(y) + 1);
+        store(0u, wx, y, t.r, m.r, b.r);
+        store(1u, wx, y, t.g, m.g, b.g);
+        store(2u, wx, y, t.b, m.b, b.b);
+        store(3u, wx, y, t.s, m.s, b.s);
+        store(4u, wx, y, t.v, m.v, b.v);
         t = m;
         m = b;
     }

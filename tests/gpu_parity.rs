@@ -93,6 +93,31 @@ fn noise_at_awkward_sizes() {
     }
 }
 
+/// Every (max, min) pair of R, G, B as a flat 3×3 block, whose centre the Gaussian leaves
+/// unchanged, so the filtered S and V planes hold each pair's exact conversion (the GPU
+/// converts inside its Gaussian pass, with its own division).
+#[test]
+fn colour_conversion_of_every_value_pair() {
+    let Some(ctx) = gpu() else { return };
+    let data = (0..768 * 768)
+        .flat_map(|i| {
+            let (x, y) = ((i % 768) / 3, (i / 768) / 3);
+            [x as u8, y as u8, y as u8]
+        })
+        .collect();
+    let frame = RgbFrame::new(768, 768, data);
+    let mut cpu = CpuBackend::new(&Config::default());
+    let mut gpu = GpuBackend::new(&ctx.device, &ctx.queue, &Config::default(), None).unwrap();
+    let stages = |f: BackendFrame| match f {
+        BackendFrame::Accepted(a) => a.stages.expect("stages asked for").filtered,
+        BackendFrame::Skipped { .. } => panic!("the first frame is accepted"),
+    };
+    let want = stages(cpu.process(&frame, ALL).unwrap());
+    assert_eq!(want, stages(gpu.process(&frame, ALL).unwrap()));
+    // The centre of the block (v, m) = (255, 128) has S = (255·127 + 127) / 255 = 127.
+    assert_eq!(want[3].get(3 * 255 + 1, 3 * 128 + 1), 127);
+}
+
 #[test]
 fn net_clip_with_duplicates_and_small_radius() {
     let Some(ctx) = gpu() else { return };

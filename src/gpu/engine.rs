@@ -514,7 +514,7 @@ impl GpuBackend {
                 "main",
                 &p,
                 &[&rgb, &filtered[c]],
-                [groups(s4, 8), groups(h.div_ceil(4), 8), PLANES as u32],
+                [groups(s4, 8), groups(h.div_ceil(4), 8), 1],
             )
         });
 
