@@ -31,8 +31,8 @@ struct Rows5 {
     v: Row3,
 }
 
-// One plane's row from the word's pixels and the pixels beside it, as plane_read.wgsl's
-// row3: the pixel left of the image's first is itself, as is the one right of its last.
+// One plane's row from the word's pixels and the pixels beside it: the pixel left of the
+// image's first is itself, as is the one right of its last (replicated borders).
 fn row_of(px: vec4<u32>, side: vec4<u32>, wx: u32) -> Row3 {
     let before = select(side.x, px.x, wx == 0u);
     var r = vec4<u32>(px.y, px.z, px.w, side.y);

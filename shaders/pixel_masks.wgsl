@@ -47,6 +47,36 @@ fn store_temporal(c: u32, wx: u32, y: u32, word: u32) {
     }
 }
 
+// A row's words around plane word pw (pw − 1, pw, pw + 1, clamped), slid along the row so
+// each word is read once.
+struct Words3 {
+    prev: u32,
+    cur: u32,
+    next: u32,
+}
+
+fn slide(w: Words3, row: u32, pw: u32) -> Words3 {
+    return Words3(w.cur, w.next, planes_in[row + min(pw + 2u, p.s4 - 1u)]);
+}
+
+fn words_row3(w: Words3, pw: u32) -> Row3 {
+    let c = unpack4(w.cur);
+    let before = select(byte_of(w.prev, 3u), c.x, pw == 0u);
+    var r = vec4<u32>(c.y, c.z, c.w, byte_of(w.next, 0u));
+    // Pixel W − 1 is its own right neighbour.
+    let last = i32(p.width) - 1 - i32(pw * 4u);
+    r = select(r, c, vec4<i32>(0, 1, 2, 3) >= vec4<i32>(last));
+    return Row3(vec4<u32>(before, c.x, c.y, c.z), c, r);
+}
+
+fn words_at(row: u32, pw: u32) -> Words3 {
+    return Words3(
+        planes_in[row + max(pw, 1u) - 1u],
+        planes_in[row + pw],
+        planes_in[row + min(pw + 1u, p.s4 - 1u)],
+    );
+}
+
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
@@ -55,23 +85,27 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let valid = valid_bits(wx, p.width);
+    let above = u32(max(i32(y) - 1, 0)) * p.s4;
+    let below = min(y + 1u, p.height - 1u) * p.s4;
+    let first = wx * 8u;
     var sd = 0u;
     for (var c = 0u; c < 5u; c++) {
         let base = c * p.s4 * p.height;
         var sharp = 0u;
         var temporal = 0u;
+        var wt = words_at(base + above, first);
+        var wm = words_at(base + y * p.s4, first);
+        var wb = words_at(base + below, first);
         // The mask word's 32 pixels are eight plane words.
         for (var k = 0u; k < 8u; k++) {
-            let pw = wx * 8u + k;
+            let pw = first + k;
             if (pw >= p.s4) {
                 break;
             }
-            let t = row3(base, p.width, p.height, p.s4, pw, i32(y) - 1);
-            let m = row3(base, p.width, p.height, p.s4, pw, i32(y));
-            let b = row3(base, p.width, p.height, p.s4, pw, i32(y) + 1);
+            let m = words_row3(wm, pw);
             let current = vec4<i32>(m.c);
-            let blurred = vec4<i32>(gauss4(t, m, b, p.corner, p.edge, p.centre));
-            sharp |= bits4(ddt4(current - blurred, p.th_lspd[c].x, p.th_lspd[c].y)) << (4u * k);
+            let blurred = gauss4(words_row3(wt, pw), m, words_row3(wb, pw), p.corner, p.edge, p.centre);
+            sharp |= bits4(ddt4(current - vec4<i32>(blurred), p.th_lspd[c].x, p.th_lspd[c].y)) << (4u * k);
             let at = base + y * p.s4 + pw;
             if (p.has_previous != 0u) {
                 let d = current - vec4<i32>(unpack4(previous[at]));
@@ -81,6 +115,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 let d = current - vec4<i32>(unpack4(smoothed[at]));
                 temporal |= bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y)) << (4u * k);
             }
+            wt = slide(wt, base + above, pw);
+            wm = slide(wm, base + y * p.s4, pw);
+            wb = slide(wb, base + below, pw);
         }
         masks[p.sharp_offset + c * p.mask_words + y * p.s32 + wx] = sharp & valid;
         if (p.subtract != 0u) {

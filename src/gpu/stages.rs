@@ -34,7 +34,7 @@ pub const GAUSS: StageDef = StageDef {
 };
 pub const PIXEL_MASKS: StageDef = StageDef {
     name: "pixel_masks",
-    includes: &["common", "gauss4", "plane_read"],
+    includes: &["common", "gauss4"],
     entry_points: &["main", "subtract_ddt"],
     bindings: &[Uniform, Read, Read, Read, ReadWrite, ReadWrite],
 };
@@ -92,7 +92,6 @@ pub fn shader_file(name: &str) -> &'static str {
     match name {
         "common" => include_str!("../../shaders/common.wgsl"),
         "mask_read" => include_str!("../../shaders/mask_read.wgsl"),
-        "plane_read" => include_str!("../../shaders/plane_read.wgsl"),
         "gauss4" => include_str!("../../shaders/gauss4.wgsl"),
         "colour" => include_str!("../../shaders/colour.wgsl"),
         "gauss" => include_str!("../../shaders/gauss.wgsl"),
