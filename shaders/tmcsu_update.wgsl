@@ -3,7 +3,8 @@
 // (all five, unless a plane's ring is too large for that). Per pixel: the sample
 // X = B where blocked else I goes into ring slot `slot`; unblocked pixels take the lower
 // median of the `len` buffered samples plus w_b copies of the old B, selected without
-// sorting by an 8-step bitwise search on counts. Zero (undefined) pixels of B are counted.
+// sorting by a search on counts, two bits per sweep of the ring. Zero (undefined) pixels
+// of B are counted.
 
 struct Params {
     width: u32,
@@ -51,20 +52,32 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let sample = select(unpack4(image), b, keep);
     ring[ring_at + p.slot * plane_words] = pack4(sample);
     // The lower median of the len samples and w_b copies of the old B, four pixels at once:
-    // the largest v with count(values < v) ≤ (count − 1)/2, found bit by bit from the top.
+    // the largest v with count(values < v) ≤ (count − 1)/2, found from the top two bits at a
+    // time (three candidates per sweep), so the ring is swept four times rather than eight.
     let wanted = vec4<u32>((p.len + p.preservation - 1u) / 2u);
-    var median = vec4<u32>(0u);
-    for (var bit = 8u; bit > 0u; bit--) {
-        let candidate = median | vec4<u32>(1u << (bit - 1u));
-        var below = select(vec4<u32>(0u), vec4<u32>(p.preservation), b < candidate);
-        // The new sample from registers, the others from the ring.
-        below += select(vec4<u32>(0u), vec4<u32>(1u), sample < candidate);
+    let one = vec4<u32>(1u);
+    let zero = vec4<u32>(0u);
+    var median = zero;
+    for (var shift = 6i; shift >= 0; shift -= 2) {
+        let c1 = median | vec4<u32>(1u << u32(shift));
+        let c2 = median | vec4<u32>(2u << u32(shift));
+        let c3 = median | vec4<u32>(3u << u32(shift));
+        let w = vec4<u32>(p.preservation);
+        // The old B's copies and the new sample (from registers), then the ring's others.
+        var n1 = select(zero, w, b < c1) + select(zero, one, sample < c1);
+        var n2 = select(zero, w, b < c2) + select(zero, one, sample < c2);
+        var n3 = select(zero, w, b < c3) + select(zero, one, sample < c3);
         for (var j = 0u; j < p.len; j++) {
             if (j != p.slot) {
-                below += select(vec4<u32>(0u), vec4<u32>(1u), unpack4(ring[ring_at + j * plane_words]) < candidate);
+                let v = unpack4(ring[ring_at + j * plane_words]);
+                n1 += select(zero, one, v < c1);
+                n2 += select(zero, one, v < c2);
+                n3 += select(zero, one, v < c3);
             }
         }
-        median = select(median, candidate, below <= wanted);
+        median = select(median, c1, n1 <= wanted);
+        median = select(median, c2, n2 <= wanted);
+        median = select(median, c3, n3 <= wanted);
     }
     let inside = vec4<u32>(x0) + lanes < vec4<u32>(p.width);
     let value = select(b, median, !keep & inside);
