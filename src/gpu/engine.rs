@@ -469,9 +469,9 @@ impl GpuBackend {
         let ring_n = cfg.tmcsu.buffer_size as u64;
         let footprint = |stage: &str, entry: &str| match (stage, entry) {
             ("gauss", _) => 3 * n + 5 * n,
-            // I_k, I_{k−1} in; SD and five sharp masks out; with the subtraction also B̃
-            // in and five T_c out (which `subtract_ddt` does alone, reading I_k again).
+            // I_k, I_{k−1} in; SD and five sharp masks out (see `early_subtraction`).
             ("pixel_masks", "main") => 10 * n + 6 * m,
+            // I_k, B̃ in; five T_c out.
             ("pixel_masks", _) => 10 * n + 5 * m,
             ("frame_error", _) => 0,
             ("lspd", _) => 5 * m + m,
@@ -534,10 +534,11 @@ impl GpuBackend {
                 .concat(),
             )
         });
+        // Done inside `main`, the subtraction adds only B̃ in and five T_c out.
+        let early_subtraction = 5 * n + 5 * m;
         let pixel_masks = [0, 1].map(|subtract| {
             [0, 1].map(|c| Pass {
-                bytes: footprint("pixel_masks", "main")
-                    + subtract as u64 * footprint("pixel_masks", "subtract_ddt"),
+                bytes: footprint("pixel_masks", "main") + subtract as u64 * early_subtraction,
                 ..pass(
                     "pixel_masks",
                     &st.pixel_masks,
