@@ -179,7 +179,12 @@ fn other_radii_windows_and_medians() {
     let (w, h) = (70, 45);
     let frames: Vec<RgbFrame> = (0..10).map(|i| net_frame(w, h, i, &mut rng)).collect();
     let configs: &[&[&str]] = &[
-        &["damage.radius=0", "lspd.median_size=1", "tmcsu.sampling=1"],
+        &[
+            "damage.radius=0",
+            "damage.median_size=1",
+            "lspd.median_size=1",
+            "tmcsu.sampling=1",
+        ],
         &[
             "damage.radius=1",
             "tmcsu.smoothing_window=1",

@@ -467,8 +467,9 @@ impl GpuBackend {
             ("frame_error", _) => 0,
             ("lspd", "sharp") => 5 * n + 5 * m,
             ("lspd", _) => 5 * m + m,
-            // One input read in each sweep; the distance plane written, read, rewritten.
-            ("morphology", "column_distance") => 2 * m + 3 * n,
+            // The input read once (the upward sweep finds it in the distance plane, and the
+            // fused median reads FG once); the distance plane written, read, rewritten.
+            ("morphology", "column_distance" | "column_distance_median") => m + 3 * n,
             ("morphology", "row_cover") => 2 * n + 3 * m,
             ("morphology", _) => 2 * m,
             // Image, blocking, old B in; sample out; ring samples in; B out (one plane).
@@ -593,6 +594,7 @@ impl GpuBackend {
 
         // Disc morphology: a dilation is a column pass and a row pass.
         let dilation = |label: &'static str,
+                        column: &str,
                         inputs: &[u32],
                         invert_in: bool,
                         r: u32,
@@ -630,7 +632,7 @@ impl GpuBackend {
                 pass(
                     label,
                     &st.morphology,
-                    "column_distance",
+                    column,
                     &p,
                     &[&masks, &dist, &counts],
                     [groups(s4, 64), 1, 1],
@@ -647,8 +649,18 @@ impl GpuBackend {
         };
         // close(X) = NOT dil(NOT dil(X)), into `out` via tmp_a.
         let closing = |label, inputs: &[u32], r: u32, out: u32| {
-            let mut v = dilation(label, inputs, false, r, at.tmp_a, false, NO_COUNT);
-            v.extend(dilation(label, &[at.tmp_a], true, r, out, true, NO_COUNT));
+            let col = "column_distance";
+            let mut v = dilation(label, col, inputs, false, r, at.tmp_a, false, NO_COUNT);
+            v.extend(dilation(
+                label,
+                col,
+                &[at.tmp_a],
+                true,
+                r,
+                out,
+                true,
+                NO_COUNT,
+            ));
             v
         };
         let t = &cfg.tmcsu;
@@ -759,56 +771,81 @@ impl GpuBackend {
             mask_groups(1),
         );
 
-        // damage = NOT open(close(median(FG))).
+        // damage = NOT open(close(median(FG))). The 3×3 median (the default) is computed on the
+        // fly by the closing's first column pass; size 1 is the identity; larger windows keep
+        // a median pass of their own (their loops would not fit the column pass's budget).
         let dm = &cfg.damage;
-        let p = uniform(
-            "damage median params",
-            &[
-                &geo[..],
-                &[
-                    0,
-                    1,
-                    1,
-                    0,
-                    at.fg,
-                    at.fg,
-                    at.fg,
-                    at.tmp_m,
-                    0,
-                    NO_COUNT,
-                    dm.median_size,
-                    0,
-                ],
-                &[0u32; 128][..],
-            ]
-            .concat(),
-        );
-        let mut damage = vec![pass(
-            "damage",
-            &st.morphology,
-            "median",
-            &p,
-            &[&masks, &dist, &counts],
-            mask_groups(1),
-        )];
-        damage.extend(closing("damage", &[at.tmp_m], dm.radius, at.tmp_b));
+        let col = "column_distance";
+        let mut damage = Vec::new();
+        let (first_in, first_col) = match dm.median_size {
+            1 => (at.fg, col),
+            3 => (at.fg, "column_distance_median"),
+            size => {
+                let p = uniform(
+                    "damage median params",
+                    &[
+                        &geo[..],
+                        &[
+                            0, 1, 1, 0, at.fg, at.fg, at.fg, at.tmp_m, 0, NO_COUNT, size, 0,
+                        ],
+                        &[0u32; 128][..],
+                    ]
+                    .concat(),
+                );
+                damage.push(pass(
+                    "damage",
+                    &st.morphology,
+                    "median",
+                    &p,
+                    &[&masks, &dist, &counts],
+                    mask_groups(1),
+                ));
+                (at.tmp_m, col)
+            }
+        };
+        let r = dm.radius;
+        let t_a = at.tmp_a;
+        let t_b = at.tmp_b;
         damage.extend(dilation(
             "damage",
-            &[at.tmp_b],
+            first_col,
+            &[first_in],
+            false,
+            r,
+            t_a,
+            false,
+            NO_COUNT,
+        ));
+        damage.extend(dilation(
+            "damage",
+            col,
+            &[t_a],
             true,
-            dm.radius,
-            at.tmp_a,
+            r,
+            t_b,
             true,
             NO_COUNT,
         ));
         damage.extend(dilation(
             "damage",
-            &[at.tmp_a],
+            col,
+            &[t_b],
+            true,
+            r,
+            t_a,
+            true,
+            NO_COUNT,
+        ));
+        let count = COUNT_DAMAGE as u32;
+        damage.extend(dilation(
+            "damage",
+            col,
+            &[t_a],
             false,
-            dm.radius,
+            r,
             at.damage,
             true,
-            COUNT_DAMAGE as u32,
+            count,
         ));
 
         Ok(Resources {

@@ -58,7 +58,12 @@ pub const LSPD: StageDef = StageDef {
 pub const MORPHOLOGY: StageDef = StageDef {
     name: "morphology",
     includes: &["common", "mask_read"],
-    entry_points: &["column_distance", "row_cover", "median"],
+    entry_points: &[
+        "column_distance",
+        "column_distance_median",
+        "row_cover",
+        "median",
+    ],
     bindings: &[Uniform, ReadWrite, ReadWrite, ReadWrite],
 };
 pub const TMCSU_UPDATE: StageDef = StageDef {
