@@ -3,22 +3,25 @@
 // grow with r:
 // `column_distance`: per column, the distance to the nearest set pixel, capped at r + 1,
 //   from the OR of up to three input masks (optionally complemented, for erosion), one
-//   invocation per 4 columns (one word of the u8 distance plane). The downward sweep writes 0
-//   exactly where the input is set, so the upward sweep reads only the distance plane.
-//   `column_distance_median` takes the 3×3 binary median of one mask instead, computed on the
-//   fly: the damage chain's first pass, with no median pass or mask before it.
+//   invocation per 8 columns. The downward sweep writes 0 exactly where the input is set, so
+//   the upward sweep reads only the distance plane. `column_distance_median` takes the 3×3
+//   binary median of one mask instead, computed on the fly (the damage chain's first pass).
 // `row_cover`: per row, pixel x′ with distance g ≤ r covers [x′ − w(g), x′ + w(g)],
 //   w(g) = ⌊√(r² − g²)⌋; two sweeps find the covered pixels; optionally complemented and
 //   counted. Erosion = NOT dilate(NOT X), closing and opening chain these.
 // `median`: the binary median of one mask (damage chain windows over 3×3).
+//
+// The distance plane dominates the traffic, so it is as narrow as the cap allows: 4 bits a
+// pixel (8 to a word) when cap ≤ 15, else 8 bits (4 to a word); `dbits` chooses. Either way
+// one column invocation owns 8 columns: one word of a 4-bit plane, two of an 8-bit one.
 
-struct Params {
-    width: u32,
-    height: u32,
-    s4: u32,
-    s32: u32,
+struct Job {
     r: u32,
     cap: u32,
+    // Bits per distance (4 or 8), distance words per row, the plane's first word.
+    dbits: u32,
+    dwords: u32,
+    dist_at: u32,
     n_in: u32,
     invert_in: u32,
     in0: u32,
@@ -28,9 +31,19 @@ struct Params {
     invert_out: u32,
     count_slot: u32,
     median_size: u32,
-    pad: u32,
-    // w(g) for g = 0..=127, four to a vector.
-    half: array<vec4<u32>, 32>,
+    pad0: u32,
+    pad1: u32,
+}
+
+struct Params {
+    width: u32,
+    height: u32,
+    // ceil(W/8): column invocations per job.
+    s8: u32,
+    s32: u32,
+    jobs: array<Job, 3>,
+    // w(g) for g = 0..=127, four to a vector, per job.
+    half: array<array<vec4<u32>, 32>, 3>,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -38,66 +51,104 @@ struct Params {
 @group(0) @binding(2) var<storage, read_write> dist: array<u32>;
 @group(0) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
 
-fn input_word(y: u32, q: u32) -> u32 {
+fn input_word(job: Job, y: u32, q: u32) -> u32 {
     let at = y * p.s32 + q;
-    var word = masks[p.in0 + at];
-    if (p.n_in > 1u) {
-        word |= masks[p.in1 + at];
+    var word = masks[job.in0 + at];
+    if (job.n_in > 1u) {
+        word |= masks[job.in1 + at];
     }
-    if (p.n_in > 2u) {
-        word |= masks[p.in2 + at];
+    if (job.n_in > 2u) {
+        word |= masks[job.in2 + at];
     }
-    if (p.invert_in != 0u) {
+    if (job.invert_in != 0u) {
         word = ~word;
     }
     return word;
 }
 
-// One step of a column sweep for four columns: 0 where the input bit is set, else one more
-// than the row before, capped.
-fn column_step(d: vec4<u32>, bits: u32) -> vec4<u32> {
-    let on = ((vec4<u32>(bits) >> vec4<u32>(0u, 1u, 2u, 3u)) & vec4<u32>(1u)) == vec4<u32>(1u);
-    return select(min(d + vec4<u32>(1u), vec4<u32>(p.cap)), vec4<u32>(0u), on);
+// The distances of one invocation's 8 columns: columns 0–3 and 4–7.
+struct Dist8 {
+    lo: vec4<u32>,
+    hi: vec4<u32>,
+}
+
+fn dist_step(d: vec4<u32>, on: vec4<bool>, cap: u32) -> vec4<u32> {
+    return select(min(d + vec4<u32>(1u), vec4<u32>(cap)), vec4<u32>(0u), on);
+}
+
+// One step of a column sweep: 0 where the input bit (bits 0–7) is set, else one more than the
+// row before, capped.
+fn column_step(job: Job, d: Dist8, bits: u32) -> Dist8 {
+    let b = vec4<u32>(bits);
+    let one = vec4<u32>(1u);
+    let lo = ((b >> vec4<u32>(0u, 1u, 2u, 3u)) & one) == one;
+    let hi = ((b >> vec4<u32>(4u, 5u, 6u, 7u)) & one) == one;
+    return Dist8(dist_step(d.lo, lo, job.cap), dist_step(d.hi, hi, job.cap));
+}
+
+// The distance words of columns 8·wx.. in row y.
+fn dist_at(job: Job, y: u32, wx: u32) -> u32 {
+    return job.dist_at + y * job.dwords + wx * (job.dbits >> 2u);
+}
+
+fn dist_store(job: Job, at: u32, d: Dist8) {
+    if (job.dbits == 4u) {
+        let v = (d.lo << vec4<u32>(0u, 4u, 8u, 12u)) | (d.hi << vec4<u32>(16u, 20u, 24u, 28u));
+        dist[at] = v.x | v.y | v.z | v.w;
+    } else {
+        dist[at] = pack4(d.lo);
+        dist[at + 1u] = pack4(d.hi);
+    }
+}
+
+fn dist_load(job: Job, at: u32) -> Dist8 {
+    if (job.dbits == 4u) {
+        let w = vec4<u32>(dist[at]);
+        let m = vec4<u32>(15u);
+        return Dist8((w >> vec4<u32>(0u, 4u, 8u, 12u)) & m, (w >> vec4<u32>(16u, 20u, 24u, 28u)) & m);
+    }
+    return Dist8(unpack4(dist[at]), unpack4(dist[at + 1u]));
 }
 
 // The upward sweep. The downward sweep wrote 0 exactly where the input is set, so it reads
 // only the distance plane, not the input again.
-fn column_up(wx: u32) {
-    var d = vec4<u32>(p.cap);
+fn column_up(job: Job, wx: u32) {
+    var d = Dist8(vec4<u32>(job.cap), vec4<u32>(job.cap));
+    let zero = vec4<u32>(0u);
     for (var yy = i32(p.height) - 1; yy >= 0; yy--) {
-        let at = u32(yy) * p.s4 + wx;
-        let down = unpack4(dist[at]);
-        d = select(min(d + vec4<u32>(1u), vec4<u32>(p.cap)), vec4<u32>(0u), down == vec4<u32>(0u));
-        dist[at] = pack4(min(d, down));
+        let at = dist_at(job, u32(yy), wx);
+        let down = dist_load(job, at);
+        d = Dist8(dist_step(d.lo, down.lo == zero, job.cap), dist_step(d.hi, down.hi == zero, job.cap));
+        dist_store(job, at, Dist8(min(d.lo, down.lo), min(d.hi, down.hi)));
     }
 }
 
 @compute @workgroup_size(64)
 fn column_distance(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
-    if (wx >= p.s4) {
+    if (wx >= p.s8) {
         return;
     }
-    let x0 = wx * 4u;
-    let q = x0 >> 5u;
-    let shift = x0 & 31u;
-    var d = vec4<u32>(p.cap);
+    let job = p.jobs[0];
+    let q = wx >> 2u;
+    let shift = (wx & 3u) * 8u;
+    var d = Dist8(vec4<u32>(job.cap), vec4<u32>(job.cap));
     for (var y = 0u; y < p.height; y++) {
-        d = column_step(d, input_word(y, q) >> shift);
-        dist[y * p.s4 + wx] = pack4(d);
+        d = column_step(job, d, input_word(job, y, q) >> shift);
+        dist_store(job, dist_at(job, y, wx), d);
     }
-    column_up(wx);
+    column_up(job, wx);
 }
 
 // Per-pixel sums of three horizontal neighbours in one row (clamped, replicated borders) of
-// mask in0 around word q: ones = bit 0 of the sum, twos = bit 1.
+// mask `base` around word q: ones = bit 0 of the sum, twos = bit 1.
 struct RowSum {
     ones: u32,
     twos: u32,
 }
 
-fn row_sum(y: i32, q: u32) -> RowSum {
-    let row = mask_row(p.in0, p.width, p.height, p.s32, q, y);
+fn row_sum(base: u32, y: i32, q: u32) -> RowSum {
+    let row = mask_row(base, p.width, p.height, p.s32, q, y);
     let l = mask_row_shifted(row, p.width, q, -1);
     let c = mask_row_shifted(row, p.width, q, 0);
     let r = mask_row_shifted(row, p.width, q, 1);
@@ -122,28 +173,28 @@ fn majority9(a: RowSum, b: RowSum, c: RowSum) -> u32 {
 @compute @workgroup_size(64)
 fn column_distance_median(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
-    if (wx >= p.s4) {
+    if (wx >= p.s8) {
         return;
     }
-    let x0 = wx * 4u;
-    let q = x0 >> 5u;
-    let shift = x0 & 31u;
-    var above = row_sum(0, q);
+    let job = p.jobs[0];
+    let q = wx >> 2u;
+    let shift = (wx & 3u) * 8u;
+    var above = row_sum(job.in0, 0, q);
     var centre = above;
-    var below = row_sum(1, q);
-    var d = vec4<u32>(p.cap);
+    var below = row_sum(job.in0, 1, q);
+    var d = Dist8(vec4<u32>(job.cap), vec4<u32>(job.cap));
     for (var y = 0u; y < p.height; y++) {
-        d = column_step(d, majority9(above, centre, below) >> shift);
-        dist[y * p.s4 + wx] = pack4(d);
+        d = column_step(job, d, majority9(above, centre, below) >> shift);
+        dist_store(job, dist_at(job, y, wx), d);
         above = centre;
         centre = below;
-        below = row_sum(i32(y) + 2, q);
+        below = row_sum(job.in0, i32(y) + 2, q);
     }
-    column_up(wx);
+    column_up(job, wx);
 }
 
-fn half_width(g: u32) -> u32 {
-    return p.half[g >> 2u][g & 3u];
+fn half_width(j: u32, g: u32) -> u32 {
+    return p.half[j][g >> 2u][g & 3u];
 }
 
 @compute @workgroup_size(64)
@@ -152,20 +203,24 @@ fn row_cover(@builtin(global_invocation_id) id: vec3<u32>) {
     if (y >= p.height) {
         return;
     }
-    let row = p.out_offset + y * p.s32;
-    let drow = y * p.s4;
+    let j = 0u;
+    let job = p.jobs[j];
+    let row = job.out_offset + y * p.s32;
+    let drow = job.dist_at + y * job.dwords;
+    let dmask = (1u << job.dbits) - 1u;
     // Left to right: the rightmost pixel reached by an interval starting at or left of x.
-    // One distance word serves four pixels.
+    // One distance word serves 8 (or 4) pixels; bit = x · dbits is the pixel's bit offset.
     var reach = -1;
     var word = 0u;
     var d = 0u;
     for (var x = 0u; x < p.width; x++) {
-        if ((x & 3u) == 0u) {
-            d = dist[drow + (x >> 2u)];
+        let bit = x * job.dbits;
+        if ((bit & 31u) == 0u) {
+            d = dist[drow + (bit >> 5u)];
         }
-        let g = byte_of(d, x & 3u);
-        if (g <= p.r) {
-            reach = max(reach, i32(x + half_width(g)));
+        let g = (d >> (bit & 31u)) & dmask;
+        if (g <= job.r) {
+            reach = max(reach, i32(x + half_width(j, g)));
         }
         if (reach >= i32(x)) {
             word |= 1u << (x & 31u);
@@ -178,22 +233,24 @@ fn row_cover(@builtin(global_invocation_id) id: vec3<u32>) {
     // Right to left: the leftmost pixel reached by an interval starting at or right of x.
     var reach_left = i32(p.width) + 1;
     var total = 0u;
-    d = dist[drow + ((p.width - 1u) >> 2u)];
+    let last_bit = 32u - job.dbits;
+    d = dist[drow + (((p.width - 1u) * job.dbits) >> 5u)];
     for (var xx = i32(p.width) - 1; xx >= 0; xx--) {
         let x = u32(xx);
-        if ((x & 3u) == 3u) {
-            d = dist[drow + (x >> 2u)];
+        let bit = x * job.dbits;
+        if ((bit & 31u) == last_bit) {
+            d = dist[drow + (bit >> 5u)];
         }
-        let g = byte_of(d, x & 3u);
-        if (g <= p.r) {
-            reach_left = min(reach_left, xx - i32(half_width(g)));
+        let g = (d >> (bit & 31u)) & dmask;
+        if (g <= job.r) {
+            reach_left = min(reach_left, xx - i32(half_width(j, g)));
         }
         if (reach_left <= xx) {
             word |= 1u << (x & 31u);
         }
         if ((x & 31u) == 0u) {
             var out = word | masks[row + (x >> 5u)];
-            if (p.invert_out != 0u) {
+            if (job.invert_out != 0u) {
                 out = ~out & valid_bits(x >> 5u, p.width);
             }
             masks[row + (x >> 5u)] = out;
@@ -201,8 +258,8 @@ fn row_cover(@builtin(global_invocation_id) id: vec3<u32>) {
             word = 0u;
         }
     }
-    if (p.count_slot != 0xffffffffu && total != 0u) {
-        atomicAdd(&counts[p.count_slot], total);
+    if (job.count_slot != 0xffffffffu && total != 0u) {
+        atomicAdd(&counts[job.count_slot], total);
     }
 }
 
@@ -213,6 +270,7 @@ fn median(@builtin(global_invocation_id) id: vec3<u32>) {
     if (wx >= p.s32 || y >= p.height) {
         return;
     }
-    masks[p.out_offset + y * p.s32 + wx] =
-        binary_median_word(p.in0, p.width, p.height, p.s32, wx, y, p.median_size);
+    let job = p.jobs[0];
+    masks[job.out_offset + y * p.s32 + wx] =
+        binary_median_word(job.in0, p.width, p.height, p.s32, wx, y, job.median_size);
 }

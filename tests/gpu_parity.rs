@@ -206,6 +206,22 @@ fn other_radii_windows_and_medians() {
             "tmcsu.close_lspd=4",
             "tmcsu.preservation=0",
         ],
+        // Radii either side of 14, the largest the 4-bit distance plane holds, and the
+        // largest allowed.
+        &["damage.radius=15", "tmcsu.close_blocking=14"],
+        &[
+            "damage.radius=127",
+            "tmcsu.close_sd=15",
+            "tmcsu.close_blocking=40",
+        ],
+        // All three inner closings of the blocking filter, in both distance layouts.
+        &[
+            "tmcsu.close_previous_fg=15",
+            "tmcsu.close_sd=14",
+            "tmcsu.close_lspd=1",
+            "tmcsu.close_blocking=16",
+            "tmcsu.sampling=1",
+        ],
         &[
             "tmcsu.buffer_size=1",
             "tmcsu.sampling=3",

@@ -9,8 +9,9 @@
 //! Device buffers (u8 planes four pixels to a word, masks 32 pixels to a word):
 //! the RGB frame; the five raw planes; two sets of five filtered planes (I_k and I_{k−1},
 //! swapped on accepted frames); B and B̃ (five planes each); one ring buffer of n samples per
-//! plane; a mask arena (SD, LSPD, sharp masks, F_k, T_c, FG, FG^T, damage, temporaries); one
-//! u8 distance plane for the morphology passes; the counts; the indirect arguments.
+//! plane; a mask arena (SD, LSPD, sharp masks, F_k, T_c, FG, FG^T, damage, temporaries); the
+//! morphology passes' distance planes (4 bits a pixel for radii up to 14, else 8); the
+//! counts; the indirect arguments.
 
 use std::sync::{Arc, Mutex};
 
@@ -84,6 +85,54 @@ impl MaskOffsets {
         };
         o.total = next;
         o
+    }
+}
+
+/// Dilations one morphology dispatch can run side by side (z-jobs; `Params.jobs` in
+/// shaders/morphology.wgsl).
+const MORPH_JOBS: usize = 3;
+
+/// One dilation by a disc: the OR of up to three input masks (complemented for erosion)
+/// into `out` (optionally complemented, its set pixels added to counts slot `count`).
+#[derive(Clone, Copy, Debug)]
+struct Dilation {
+    inputs: [u32; 3],
+    n_in: u32,
+    invert_in: bool,
+    r: u32,
+    out: u32,
+    invert_out: bool,
+    count: u32,
+}
+
+impl Dilation {
+    fn new(inputs: &[u32], invert_in: bool, r: u32, out: u32, invert_out: bool) -> Self {
+        let mut ins = [inputs[0]; 3];
+        ins[..inputs.len()].copy_from_slice(inputs);
+        Self {
+            inputs: ins,
+            n_in: inputs.len() as u32,
+            invert_in,
+            r,
+            out,
+            invert_out,
+            count: NO_COUNT,
+        }
+    }
+
+    /// Bits per pixel of its distance plane: distances are capped at r + 1, so 4 bits hold
+    /// them up to r = 14 (the default radii) and 8 bits up to `MAX_RADIUS`.
+    fn dist_bits(r: u32) -> u32 {
+        if r < 15 {
+            4
+        } else {
+            8
+        }
+    }
+
+    /// Words of its distance plane: rows of ⌈W/8⌉ column groups, one word each at 4 bits.
+    fn dist_words(r: u32, width: u32, height: u32) -> u32 {
+        width.div_ceil(8) * Self::dist_bits(r) / 4 * height
     }
 }
 
@@ -433,7 +482,19 @@ impl GpuBackend {
             .map(|_| storage("sample ring", ring_bytes, none))
             .collect();
         let masks = storage("mask arena", at.total as u64 * 4, none);
-        let dist = storage("distance plane", plane_words as u64 * 4, none);
+        // Distance planes: enough for the morphology pass that needs the most.
+        let dist_words = [
+            cfg.tmcsu.close_previous_fg,
+            cfg.tmcsu.close_sd,
+            cfg.tmcsu.close_lspd,
+            cfg.tmcsu.close_blocking,
+            cfg.damage.radius,
+        ]
+        .iter()
+        .map(|&r| Dilation::dist_words(r, w, h))
+        .max()
+        .unwrap_or(0);
+        let dist = storage("distance planes", dist_words as u64 * 4, none);
         let counts = storage("counts", (COUNT_WORDS * 4) as u64, none);
         let args = storage(
             "indirect args",
@@ -467,10 +528,7 @@ impl GpuBackend {
             ("frame_error", _) => 0,
             ("lspd", "sharp") => 5 * n + 5 * m,
             ("lspd", _) => 5 * m + m,
-            // The input read once (the upward sweep finds it in the distance plane, and the
-            // fused median reads FG once); the distance plane written, read, rewritten.
-            ("morphology", "column_distance" | "column_distance_median") => m + 3 * n,
-            ("morphology", "row_cover") => 2 * n + 3 * m,
+            // column_distance and row_cover: per dilation, where they are built.
             ("morphology", _) => 2 * m,
             // Image, blocking, old B in; sample out; ring samples in; B out (one plane).
             ("tmcsu_update", _) => n + m + n + n + ring_n * n + n,
@@ -592,75 +650,103 @@ impl GpuBackend {
             ]
         });
 
-        // Disc morphology: a dilation is a column pass and a row pass.
-        let dilation = |label: &'static str,
-                        column: &str,
-                        inputs: &[u32],
-                        invert_in: bool,
-                        r: u32,
-                        out: u32,
-                        invert_out: bool,
-                        count: u32| {
-            let half = crate::cpu::morphology::disc_half_widths(r);
-            let mut table = vec![0u32; 128];
-            table[..half.len()].copy_from_slice(&half);
-            let mut ins = [inputs[0]; 3];
-            ins[..inputs.len()].copy_from_slice(inputs);
-            let p = uniform(
+        // Disc morphology: dilations are a column pass and a row pass, up to MORPH_JOBS
+        // independent ones as z-jobs of the same two dispatches, each with its own distance
+        // plane. Per job the column pass reads its inputs once and writes, reads and rewrites
+        // its distance plane (4 or 8 bits a pixel); the row pass reads the plane twice and
+        // writes, reads and rewrites its output.
+        let s8 = w.div_ceil(8);
+        let morph_params = |label: &str, jobs: &[[u32; 16]], tables: &[Vec<u32>]| {
+            let mut job_words = vec![0u32; 16 * MORPH_JOBS];
+            let mut table_words = vec![0u32; 128 * MORPH_JOBS];
+            for (j, job) in jobs.iter().enumerate() {
+                job_words[16 * j..16 * (j + 1)].copy_from_slice(job);
+            }
+            for (j, table) in tables.iter().enumerate() {
+                table_words[128 * j..128 * j + table.len()].copy_from_slice(table);
+            }
+            uniform(
                 label,
-                &[
-                    &geo[..],
-                    &[
-                        r,
-                        r + 1,
-                        inputs.len() as u32,
-                        invert_in as u32,
-                        ins[0],
-                        ins[1],
-                        ins[2],
-                        out,
-                        invert_out as u32,
-                        count,
-                        0,
-                        0,
-                    ],
-                    &table[..],
-                ]
-                .concat(),
+                &[&[w, h, s8, s32][..], &job_words, &table_words].concat(),
+            )
+        };
+        let dilations = |label: &'static str, column: &str, jobs: &[Dilation]| {
+            assert!(
+                (1..=MORPH_JOBS).contains(&jobs.len()),
+                "{} jobs",
+                jobs.len()
             );
+            let mut words = Vec::new();
+            let mut tables = Vec::new();
+            let (mut next, mut col_bytes, mut row_bytes) = (0, 0, 0);
+            for j in jobs {
+                let dbits = Dilation::dist_bits(j.r);
+                words.push([
+                    j.r,
+                    j.r + 1,
+                    dbits,
+                    s8 * dbits / 4,
+                    next,
+                    j.n_in,
+                    j.invert_in as u32,
+                    j.inputs[0],
+                    j.inputs[1],
+                    j.inputs[2],
+                    j.out,
+                    j.invert_out as u32,
+                    j.count,
+                    0,
+                    0,
+                    0,
+                ]);
+                tables.push(crate::cpu::morphology::disc_half_widths(j.r));
+                next += Dilation::dist_words(j.r, w, h);
+                let plane = n * dbits as u64 / 8;
+                col_bytes += j.n_in as u64 * m + 3 * plane;
+                row_bytes += 2 * plane + 3 * m;
+            }
+            assert!(next <= dist_words, "distance planes");
+            let p = morph_params(label, &words, &tables);
+            let z = jobs.len() as u32;
+            let bufs = [&masks, &dist, &counts];
             vec![
-                pass(
-                    label,
-                    &st.morphology,
-                    column,
-                    &p,
-                    &[&masks, &dist, &counts],
-                    [groups(s4, 64), 1, 1],
-                ),
-                pass(
-                    label,
-                    &st.morphology,
-                    "row_cover",
-                    &p,
-                    &[&masks, &dist, &counts],
-                    [groups(h, 64), 1, 1],
-                ),
+                Pass {
+                    bytes: col_bytes,
+                    ..pass(
+                        label,
+                        &st.morphology,
+                        column,
+                        &p,
+                        &bufs,
+                        [groups(s8, 64), 1, z],
+                    )
+                },
+                Pass {
+                    bytes: row_bytes,
+                    ..pass(
+                        label,
+                        &st.morphology,
+                        "row_cover",
+                        &p,
+                        &bufs,
+                        [groups(h, 64), 1, z],
+                    )
+                },
             ]
         };
-        // close(X) = NOT dil(NOT dil(X)), into `out` via tmp_a.
-        let closing = |label, inputs: &[u32], r: u32, out: u32| {
-            let col = "column_distance";
-            let mut v = dilation(label, col, inputs, false, r, at.tmp_a, false, NO_COUNT);
-            v.extend(dilation(
-                label,
-                col,
-                &[at.tmp_a],
-                true,
-                r,
-                out,
-                true,
-                NO_COUNT,
-            ));
+        // close(X) = NOT dil(NOT dil(X)) per job (inputs, r, out), `out` holding the
+        // intermediate dilation.
+        let closing = |label, jobs: &[(&[u32], u32, u32)]| {
+            let dil: Vec<Dilation> = jobs
+                .iter()
+                .map(|&(ins, r, out)| Dilation::new(ins, false, r, out, false))
+                .collect();
+            let ero: Vec<Dilation> = jobs
+                .iter()
+                .map(|&(_, r, out)| Dilation::new(&[out], true, r, out, true))
+                .collect();
+            let mut v = dilations(label, "column_distance", &dil);
+            v.extend(dilations(label, "column_distance", &ero));
             v
         };
         let t = &cfg.tmcsu;
@@ -674,15 +760,13 @@ impl GpuBackend {
             if r == 0 {
                 union.push(input); // close₀ is the identity
             } else {
-                blocking.extend(closing("blocking filter", &[input], r, tmp));
+                blocking.extend(closing("blocking filter", &[(&[input], r, tmp)]));
                 union.push(tmp);
             }
         }
         blocking.extend(closing(
             "blocking filter",
-            &union,
-            t.close_blocking,
-            at.blocking,
+            &[(&union, t.close_blocking, at.blocking)],
         ));
 
         let tmcsu_params: Vec<wgpu::Buffer> = (0..PLANES as u32)
@@ -781,17 +865,9 @@ impl GpuBackend {
             1 => (at.fg, col),
             3 => (at.fg, "column_distance_median"),
             size => {
-                let p = uniform(
-                    "damage median params",
-                    &[
-                        &geo[..],
-                        &[
-                            0, 1, 1, 0, at.fg, at.fg, at.fg, at.tmp_m, 0, NO_COUNT, size, 0,
-                        ],
-                        &[0u32; 128][..],
-                    ]
-                    .concat(),
-                );
+                let mut job = [0u32; 16];
+                (job[7], job[10], job[13]) = (at.fg, at.tmp_m, size);
+                let p = morph_params("damage median params", &[job], &[]);
                 damage.push(pass(
                     "damage",
                     &st.morphology,
@@ -804,49 +880,19 @@ impl GpuBackend {
             }
         };
         let r = dm.radius;
-        let t_a = at.tmp_a;
-        let t_b = at.tmp_b;
-        damage.extend(dilation(
-            "damage",
-            first_col,
-            &[first_in],
-            false,
-            r,
-            t_a,
-            false,
-            NO_COUNT,
-        ));
-        damage.extend(dilation(
-            "damage",
-            col,
-            &[t_a],
-            true,
-            r,
-            t_b,
-            true,
-            NO_COUNT,
-        ));
-        damage.extend(dilation(
-            "damage",
-            col,
-            &[t_b],
-            true,
-            r,
-            t_a,
-            true,
-            NO_COUNT,
-        ));
-        let count = COUNT_DAMAGE as u32;
-        damage.extend(dilation(
-            "damage",
-            col,
-            &[t_a],
-            false,
-            r,
-            at.damage,
-            true,
-            count,
-        ));
+        let (t_a, t_b) = (at.tmp_a, at.tmp_b);
+        let opened = Dilation {
+            count: COUNT_DAMAGE as u32,
+            ..Dilation::new(&[t_a], false, r, at.damage, true)
+        };
+        for (column, job) in [
+            (first_col, Dilation::new(&[first_in], false, r, t_a, false)),
+            (col, Dilation::new(&[t_a], true, r, t_b, true)),
+            (col, Dilation::new(&[t_b], true, r, t_a, true)),
+            (col, opened),
+        ] {
+            damage.extend(dilations("damage", column, &[job]));
+        }
 
         Ok(Resources {
             width,
