@@ -14,6 +14,11 @@
 // The distance plane dominates the traffic, so it is as narrow as the cap allows: 4 bits a
 // pixel (8 to a word) when cap ≤ 15, else 8 bits (4 to a word); `dbits` chooses. Either way
 // one column invocation owns 8 columns: one word of a 4-bit plane, two of an 8-bit one.
+//
+// Independent dilations (the blocking filter's inner closings) run side by side as z-jobs of
+// one dispatch: workgroup z picks the job (input, radius, half widths, distance plane,
+// output), so they cost the dispatches of one. Each invocation still runs one sweep pair,
+// keeping its loop count (llvmpipe ends all loops of an invocation after 65535 iterations).
 
 struct Job {
     r: u32,
@@ -124,12 +129,15 @@ fn column_up(job: Job, wx: u32) {
 }
 
 @compute @workgroup_size(64)
-fn column_distance(@builtin(global_invocation_id) id: vec3<u32>) {
+fn column_distance(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(workgroup_id) group: vec3<u32>,
+) {
     let wx = id.x;
     if (wx >= p.s8) {
         return;
     }
-    let job = p.jobs[0];
+    let job = p.jobs[group.z];
     let q = wx >> 2u;
     let shift = (wx & 3u) * 8u;
     var d = Dist8(vec4<u32>(job.cap), vec4<u32>(job.cap));
@@ -198,12 +206,15 @@ fn half_width(j: u32, g: u32) -> u32 {
 }
 
 @compute @workgroup_size(64)
-fn row_cover(@builtin(global_invocation_id) id: vec3<u32>) {
+fn row_cover(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(workgroup_id) group: vec3<u32>,
+) {
     let y = id.x;
     if (y >= p.height) {
         return;
     }
-    let j = 0u;
+    let j = group.z;
     let job = p.jobs[j];
     let row = job.out_offset + y * p.s32;
     let drow = job.dist_at + y * job.dwords;

@@ -214,14 +214,6 @@ fn other_radii_windows_and_medians() {
             "tmcsu.close_sd=15",
             "tmcsu.close_blocking=40",
         ],
-        // All three inner closings of the blocking filter, in both distance layouts.
-        &[
-            "tmcsu.close_previous_fg=15",
-            "tmcsu.close_sd=14",
-            "tmcsu.close_lspd=1",
-            "tmcsu.close_blocking=16",
-            "tmcsu.sampling=1",
-        ],
         &[
             "tmcsu.buffer_size=1",
             "tmcsu.sampling=3",
@@ -232,4 +224,32 @@ fn other_radii_windows_and_medians() {
         let config = Config::default().with_overrides(sets).unwrap();
         assert_parity(&ctx, &config, &frames, ALL);
     }
+}
+
+#[test]
+fn inner_closings_batched_in_both_distance_layouts() {
+    let Some(ctx) = gpu() else { return };
+    // The blocking filter's three inner closings run as jobs of the same dispatches; here
+    // radii 15 (8-bit distance plane) and 14 and 1 (4-bit), on a clip whose temporal
+    // foreground comes up, so close(FG^T_{k−1}) has something to close.
+    let config = Config::default()
+        .with_overrides(&[
+            "tmcsu.close_previous_fg=15",
+            "tmcsu.close_sd=14",
+            "tmcsu.close_lspd=1",
+            "tmcsu.close_blocking=16",
+            "tmcsu.sampling=1",
+        ])
+        .unwrap();
+    let frames = synthetic_clip(160, 120, 24, 0.0);
+    assert_parity(&ctx, &config, &frames, ALL);
+    let mut cpu = CpuBackend::new(&config);
+    let with_fgt = frames
+        .iter()
+        .filter(|f| match cpu.process(f, Want::default()).unwrap() {
+            BackendFrame::Accepted(a) => a.counts.temporal_foreground > 0,
+            BackendFrame::Skipped { .. } => false,
+        })
+        .count();
+    assert!(with_fgt > 0, "FG^T is never set");
 }

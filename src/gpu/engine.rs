@@ -482,16 +482,21 @@ impl GpuBackend {
             .map(|_| storage("sample ring", ring_bytes, none))
             .collect();
         let masks = storage("mask arena", at.total as u64 * 4, none);
-        // Distance planes: enough for the morphology pass that needs the most.
+        // Distance planes: enough for the morphology pass that needs the most (the blocking
+        // filter's inner closings run together, one plane each).
+        let tm = &cfg.tmcsu;
+        let plane = |r| Dilation::dist_words(r, w, h);
+        let inner_words = [tm.close_previous_fg, tm.close_sd, tm.close_lspd]
+            .iter()
+            .filter(|&&r| r > 0)
+            .map(|&r| plane(r))
+            .sum();
         let dist_words = [
-            cfg.tmcsu.close_previous_fg,
-            cfg.tmcsu.close_sd,
-            cfg.tmcsu.close_lspd,
-            cfg.tmcsu.close_blocking,
-            cfg.damage.radius,
+            inner_words,
+            plane(tm.close_blocking),
+            plane(cfg.damage.radius),
         ]
-        .iter()
-        .map(|&r| Dilation::dist_words(r, w, h))
+        .into_iter()
         .max()
         .unwrap_or(0);
         let dist = storage("distance planes", dist_words as u64 * 4, none);
@@ -750,19 +755,25 @@ impl GpuBackend {
             v
         };
         let t = &cfg.tmcsu;
-        let mut blocking = Vec::new();
-        let mut union = Vec::new();
-        for (input, r, tmp) in [
+        // The inner closings (close₀ is the identity) run as jobs of the same four
+        // dispatches, then the union's closing.
+        let sources = [
             (at.fgt, t.close_previous_fg, at.tmp_m),
             (at.sd, t.close_sd, at.tmp_sd),
             (at.lspd, t.close_lspd, at.tmp_lspd),
-        ] {
-            if r == 0 {
-                union.push(input); // close₀ is the identity
-            } else {
-                blocking.extend(closing("blocking filter", &[(&[input], r, tmp)]));
-                union.push(tmp);
-            }
+        ];
+        let inner: Vec<(&[u32], u32, u32)> = sources
+            .iter()
+            .filter(|s| s.1 > 0)
+            .map(|(input, r, tmp)| (std::slice::from_ref(input), *r, *tmp))
+            .collect();
+        let union: Vec<u32> = sources
+            .iter()
+            .map(|&(input, r, tmp)| if r == 0 { input } else { tmp })
+            .collect();
+        let mut blocking = Vec::new();
+        if !inner.is_empty() {
+            blocking.extend(closing("blocking filter", &inner));
         }
         blocking.extend(closing(
             "blocking filter",
