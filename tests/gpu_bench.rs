@@ -19,10 +19,15 @@ fn gpu_bench_reports_stages_dispatches_and_memory() {
     let gpu = &report.results[0];
     assert_eq!(gpu.backend, "gpu");
     assert!(gpu.adapter.is_some());
-    // 14 dispatches every frame, 16 more on each update frame (1 in m = 5).
+    // 13 dispatches every frame (gauss, pixel_masks, frame_error, lspd, foreground, 8 for the
+    // damage chain), 12 more on update frames (8 blocking filter, tmcsu_update, 2 smoothing,
+    // subtract_ddt), 1 frame in m = 5: 15.4 on average, within the target of 16.
+    // Counted from the recorded passes, so a pass added or lost shows here.
     let d = gpu.dispatches_per_frame.unwrap();
-    assert!((14.0..=30.0).contains(&d), "{d}");
-    assert!(gpu.bytes_per_pixel_per_frame.unwrap() > 10.0);
+    assert!((d - 15.4).abs() < 1e-9, "{d}");
+    // The shaders' compulsory traffic, within the target of 64 bytes per pixel per frame.
+    let b = gpu.bytes_per_pixel_per_frame.unwrap();
+    assert!((40.0..=64.0).contains(&b), "{b}");
     assert!(gpu.device_bytes.unwrap() > 10 * 96 * 64);
     let names: Vec<&str> = gpu.stages.iter().map(|s| s.name.as_str()).collect();
     for stage in [
