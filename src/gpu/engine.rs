@@ -37,6 +37,8 @@ const COUNT_WORDS: usize = 32;
 /// The per-frame part of the counts, cleared before each frame (B's zero counts persist).
 const COUNT_CLEARED_BYTES: u64 = (COUNT_BZERO * 4) as u64;
 const NO_COUNT: u32 = u32::MAX;
+/// Rows per gauss invocation (the shader's `ROWS`): longer slides re-read fewer halo rows.
+const GAUSS_ROWS: u32 = 8;
 /// Most indirect passes one frame records (frame_error's table size).
 const MAX_INDIRECT: usize = 64;
 
@@ -323,7 +325,15 @@ impl GpuBackend {
         });
         let build = |def| Stage::build(device, def).map_err(Error::Gpu);
         let stages = Stages {
-            gauss: build(stages::GAUSS)?,
+            gauss: Stage::build_with(
+                device,
+                stages::GAUSS,
+                wgpu::PipelineCompilationOptions {
+                    constants: &[("ROWS", GAUSS_ROWS as f64)],
+                    ..Default::default()
+                },
+            )
+            .map_err(Error::Gpu)?,
             pixel_masks: build(stages::PIXEL_MASKS)?,
             frame_error: build(stages::FRAME_ERROR)?,
             lspd: build(stages::LSPD)?,
@@ -578,7 +588,7 @@ impl GpuBackend {
                 "main",
                 &p,
                 &[&rgb, &filtered[c]],
-                [groups(s4, 8), groups(h.div_ceil(4), 8), 1],
+                [groups(s4, 8), groups(h.div_ceil(GAUSS_ROWS), 8), 1],
             )
         });
 
