@@ -46,6 +46,11 @@ struct Params {
     // ceil(W/8): column invocations per job.
     s8: u32,
     s32: u32,
+    // Rows per column invocation (dispatch y = chunk); see `chunk_rows`.
+    chunk_rows: u32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
     jobs: array<Job, 3>,
     // w(g) for g = 0..=127, four to a vector, per job.
     half: array<array<vec4<u32>, 32>, 3>,
@@ -115,12 +120,43 @@ fn dist_load(job: Job, at: u32) -> Dist8 {
     return Dist8(unpack4(dist[at]), unpack4(dist[at + 1u]));
 }
 
-// The upward sweep. The downward sweep wrote 0 exactly where the input is set, so it reads
-// only the distance plane, not the input again.
-fn column_up(job: Job, wx: u32) {
+// Column passes split the height into chunks of `chunk_rows` rows, one invocation each, so
+// that a large GPU gets many more invocations than columns. Distances are capped at
+// cap = r + 1, so set pixels more than r rows away only ever give the cap: a sweep started
+// r rows before its chunk, at d = cap, reaches the chunk exactly as a sweep over the whole
+// column would. The halo rows are read, never written.
+struct Chunk {
+    y0: u32,
+    y1: u32,
+    // First row of the downward sweep, one past the last of the upward sweep.
+    start: u32,
+    end: u32,
+}
+
+fn chunk_rows(job: Job, chunk: u32) -> Chunk {
+    let y0 = chunk * p.chunk_rows;
+    let y1 = min(y0 + p.chunk_rows, p.height);
+    return Chunk(y0, y1, y0 - min(y0, job.r), min(y1 + job.r, p.height));
+}
+
+// The upward sweep from the rows below the chunk (their input: those rows belong to another
+// invocation), then over the chunk, where the downward sweep wrote 0 exactly where the input
+// is set, so it reads only the distance plane.
+fn column_up(job: Job, wx: u32, c: Chunk, median: bool) {
     var d = Dist8(vec4<u32>(job.cap), vec4<u32>(job.cap));
     let zero = vec4<u32>(0u);
-    for (var yy = i32(p.height) - 1; yy >= 0; yy--) {
+    let q = wx >> 2u;
+    let shift = (wx & 3u) * 8u;
+    for (var yy = i32(c.end) - 1; yy >= i32(c.y1); yy--) {
+        var bits = 0u;
+        if (median) {
+            bits = majority9(row_sum(job.in0, yy - 1, q), row_sum(job.in0, yy, q), row_sum(job.in0, yy + 1, q));
+        } else {
+            bits = input_word(job, u32(yy), q);
+        }
+        d = column_step(job, d, bits >> shift);
+    }
+    for (var yy = i32(c.y1) - 1; yy >= i32(c.y0); yy--) {
         let at = dist_at(job, u32(yy), wx);
         let down = dist_load(job, at);
         d = Dist8(dist_step(d.lo, down.lo == zero, job.cap), dist_step(d.hi, down.hi == zero, job.cap));
@@ -138,14 +174,17 @@ fn column_distance(
         return;
     }
     let job = p.jobs[group.z];
+    let c = chunk_rows(job, id.y);
     let q = wx >> 2u;
     let shift = (wx & 3u) * 8u;
     var d = Dist8(vec4<u32>(job.cap), vec4<u32>(job.cap));
-    for (var y = 0u; y < p.height; y++) {
+    for (var y = c.start; y < c.y1; y++) {
         d = column_step(job, d, input_word(job, y, q) >> shift);
-        dist_store(job, dist_at(job, y, wx), d);
+        if (y >= c.y0) {
+            dist_store(job, dist_at(job, y, wx), d);
+        }
     }
-    column_up(job, wx);
+    column_up(job, wx, c, false);
 }
 
 // Per-pixel sums of three horizontal neighbours in one row (clamped, replicated borders) of
@@ -185,20 +224,23 @@ fn column_distance_median(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let job = p.jobs[0];
+    let c = chunk_rows(job, id.y);
     let q = wx >> 2u;
     let shift = (wx & 3u) * 8u;
-    var above = row_sum(job.in0, 0, q);
-    var centre = above;
-    var below = row_sum(job.in0, 1, q);
+    var above = row_sum(job.in0, i32(c.start) - 1, q);
+    var centre = row_sum(job.in0, i32(c.start), q);
+    var below = row_sum(job.in0, i32(c.start) + 1, q);
     var d = Dist8(vec4<u32>(job.cap), vec4<u32>(job.cap));
-    for (var y = 0u; y < p.height; y++) {
+    for (var y = c.start; y < c.y1; y++) {
         d = column_step(job, d, majority9(above, centre, below) >> shift);
-        dist_store(job, dist_at(job, y, wx), d);
+        if (y >= c.y0) {
+            dist_store(job, dist_at(job, y, wx), d);
+        }
         above = centre;
         centre = below;
         below = row_sum(job.in0, i32(y) + 2, q);
     }
-    column_up(job, wx);
+    column_up(job, wx, c, true);
 }
 
 fn half_width(j: u32, g: u32) -> u32 {

@@ -21,8 +21,18 @@ fn assert_parity(
     frames: &[RgbFrame],
     want: Want,
 ) -> (usize, usize) {
+    let gpu = GpuBackend::new(&ctx.device, &ctx.queue, config, None).expect("GPU engine");
+    assert_parity_of(gpu, config, frames, want)
+}
+
+/// As [`assert_parity`], with a GPU engine set up by the caller.
+fn assert_parity_of(
+    mut gpu: GpuBackend,
+    config: &Config,
+    frames: &[RgbFrame],
+    want: Want,
+) -> (usize, usize) {
     let mut cpu = CpuBackend::new(config);
-    let mut gpu = GpuBackend::new(&ctx.device, &ctx.queue, config, None).expect("GPU engine");
     let (mut skipped, mut damaged) = (0, 0);
     for (i, f) in frames.iter().enumerate() {
         let a = cpu.process(f, want).unwrap();
@@ -177,6 +187,26 @@ fn synthetic_clip_640x360_every_stage() {
         "skipped {skipped}"
     );
     assert!(damaged > 0, "the clip's tears are found");
+}
+
+/// Morphology column sweeps split into row chunks (as on GPUs) give the same images as whole
+/// columns, also where the chunk is shorter than the distance cap (halo over several chunks),
+/// in both distance layouts, with the damage median fused (3) or a pass of its own (5).
+#[test]
+fn column_chunks_match_the_reference() {
+    let Some(ctx) = gpu() else { return };
+    let frames = synthetic_clip(160, 120, 24, 0.0);
+    for (radius, median) in [(14, 3), (20, 5)] {
+        let mut config = Config::default();
+        config.damage.radius = radius;
+        config.damage.median_size = median;
+        for rows in [1, 7, 16, 64] {
+            let mut gpu = GpuBackend::new(&ctx.device, &ctx.queue, &config, None).unwrap();
+            gpu.set_column_chunk_rows(rows);
+            let (_, damaged) = assert_parity_of(gpu, &config, &frames, ALL);
+            assert!(damaged > 0, "radius {radius}, {rows} rows: damage found");
+        }
+    }
 }
 
 #[test]

@@ -41,6 +41,11 @@ const NO_COUNT: u32 = u32::MAX;
 const GAUSS_ROWS: u32 = 8;
 /// Most indirect passes one frame records (frame_error's table size).
 const MAX_INDIRECT: usize = 64;
+/// Rows per morphology column invocation on a GPU: a whole column per invocation leaves a
+/// large GPU with only ⌈W/8⌉ invocations per pass (160 at 1280×720), each hiding none of its
+/// memory latency; 64-row chunks give it H/64 times as many for a 2(r + 1)-row halo. A CPU
+/// adapter (lavapipe) already has enough invocations for its cores and sweeps whole columns.
+const COLUMN_CHUNK_ROWS: u32 = 64;
 
 /// Masks in the arena, in words from its start.
 #[derive(Clone, Copy, Debug)]
@@ -286,6 +291,10 @@ pub struct GpuBackend {
     /// Samples pushed into the ring buffers so far.
     pushes: u64,
     profiler: Option<Profiler>,
+    /// Rows per morphology column invocation, when set (else by the adapter's type).
+    column_chunk_rows: Option<u32>,
+    /// Whether the device is a CPU adapter (lavapipe).
+    cpu_adapter: bool,
     stats: FrameStats,
 }
 
@@ -365,6 +374,8 @@ impl GpuBackend {
             cur: 0,
             pushes: 0,
             profiler: None,
+            column_chunk_rows: None,
+            cpu_adapter: device.adapter_info().device_type == wgpu::DeviceType::Cpu,
             stats: FrameStats::default(),
         })
     }
@@ -404,6 +415,13 @@ impl GpuBackend {
             }
         });
         self.profiler.is_some()
+    }
+
+    /// Splits the morphology column sweeps into chunks of `rows` rows (one invocation each)
+    /// instead of the adapter's default ([`COLUMN_CHUNK_ROWS`] on GPUs, whole columns on CPU
+    /// adapters). Takes effect from the first frame; the output does not depend on it.
+    pub fn set_column_chunk_rows(&mut self, rows: u32) {
+        self.column_chunk_rows = Some(rows.max(1));
     }
 
     /// Statistics of the last processed frame.
@@ -667,6 +685,16 @@ impl GpuBackend {
         // its distance plane (4 or 8 bits a pixel); the row pass reads the plane twice and
         // writes, reads and rewrites its output.
         let s8 = w.div_ceil(8);
+        // Column passes: rows per invocation (see `set_column_chunk_rows`).
+        let chunk_rows = self
+            .column_chunk_rows
+            .unwrap_or(if self.cpu_adapter {
+                h
+            } else {
+                COLUMN_CHUNK_ROWS
+            })
+            .clamp(1, h);
+        let chunks = h.div_ceil(chunk_rows);
         let morph_params = |label: &str, jobs: &[[u32; 16]], tables: &[Vec<u32>]| {
             let mut job_words = vec![0u32; 16 * MORPH_JOBS];
             let mut table_words = vec![0u32; 128 * MORPH_JOBS];
@@ -678,7 +706,12 @@ impl GpuBackend {
             }
             uniform(
                 label,
-                &[&[w, h, s8, s32][..], &job_words, &table_words].concat(),
+                &[
+                    &[w, h, s8, s32, chunk_rows, 0, 0, 0][..],
+                    &job_words,
+                    &table_words,
+                ]
+                .concat(),
             )
         };
         let dilations = |label: &'static str, column: &str, jobs: &[Dilation]| {
@@ -729,7 +762,7 @@ impl GpuBackend {
                         column,
                         &p,
                         &bufs,
-                        [groups(s8, 64), 1, z],
+                        [groups(s8, 64), chunks, z],
                     )
                 },
                 Pass {
