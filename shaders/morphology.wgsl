@@ -48,7 +48,8 @@ struct Params {
     s32: u32,
     // Rows per column invocation (dispatch y = chunk); see `chunk_rows`.
     chunk_rows: u32,
-    pad0: u32,
+    // Mask words per row invocation (dispatch y = chunk); see `row_cover`.
+    row_chunk_words: u32,
     pad1: u32,
     pad2: u32,
     jobs: array<Job, 3>,
@@ -247,6 +248,9 @@ fn half_width(j: u32, g: u32) -> u32 {
     return p.half[j][g >> 2u][g & 3u];
 }
 
+// Row passes split each row into chunks of `row_chunk_words` mask words, one invocation each
+// (dispatch y = chunk), for the same reason as the column chunks: an interval reaches at most
+// r pixels from where it starts, so sweeps started r pixels outside the chunk are exact.
 @compute @workgroup_size(64)
 fn row_cover(
     @builtin(global_invocation_id) id: vec3<u32>,
@@ -261,12 +265,15 @@ fn row_cover(
     let row = job.out_offset + y * p.s32;
     let drow = job.dist_at + y * job.dwords;
     let dmask = (1u << job.dbits) - 1u;
+    let x0 = id.y * p.row_chunk_words * 32u;
+    let x1 = min(x0 + p.row_chunk_words * 32u, p.width);
     // Left to right: the rightmost pixel reached by an interval starting at or left of x.
     // One distance word serves 8 (or 4) pixels; bit = x · dbits is the pixel's bit offset.
+    let start = x0 - min(x0, job.r);
     var reach = -1;
     var word = 0u;
-    var d = 0u;
-    for (var x = 0u; x < p.width; x++) {
+    var d = dist[drow + ((start * job.dbits) >> 5u)];
+    for (var x = start; x < x1; x++) {
         let bit = x * job.dbits;
         if ((bit & 31u) == 0u) {
             d = dist[drow + (bit >> 5u)];
@@ -275,20 +282,22 @@ fn row_cover(
         if (g <= job.r) {
             reach = max(reach, i32(x + half_width(j, g)));
         }
-        if (reach >= i32(x)) {
+        if (reach >= i32(x) && x >= x0) {
             word |= 1u << (x & 31u);
         }
-        if ((x & 31u) == 31u || x + 1u == p.width) {
+        if (((x & 31u) == 31u || x + 1u == p.width) && x >= x0) {
             masks[row + (x >> 5u)] = word;
             word = 0u;
         }
     }
     // Right to left: the leftmost pixel reached by an interval starting at or right of x.
+    let end = min(x1 + job.r, p.width);
     var reach_left = i32(p.width) + 1;
     var total = 0u;
     let last_bit = 32u - job.dbits;
-    d = dist[drow + (((p.width - 1u) * job.dbits) >> 5u)];
-    for (var xx = i32(p.width) - 1; xx >= 0; xx--) {
+    word = 0u;
+    d = dist[drow + (((end - 1u) * job.dbits) >> 5u)];
+    for (var xx = i32(end) - 1; xx >= i32(x0); xx--) {
         let x = u32(xx);
         let bit = x * job.dbits;
         if ((bit & 31u) == last_bit) {
@@ -298,10 +307,10 @@ fn row_cover(
         if (g <= job.r) {
             reach_left = min(reach_left, xx - i32(half_width(j, g)));
         }
-        if (reach_left <= xx) {
+        if (reach_left <= xx && x < x1) {
             word |= 1u << (x & 31u);
         }
-        if ((x & 31u) == 0u) {
+        if ((x & 31u) == 0u && x < x1) {
             var out = word | masks[row + (x >> 5u)];
             if (job.invert_out != 0u) {
                 out = ~out & valid_bits(x >> 5u, p.width);

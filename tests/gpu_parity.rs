@@ -189,20 +189,21 @@ fn synthetic_clip_640x360_every_stage() {
     assert!(damaged > 0, "the clip's tears are found");
 }
 
-/// Morphology column sweeps split into row chunks (as on GPUs) give the same images as whole
-/// columns, also where the chunk is shorter than the distance cap (halo over several chunks),
-/// in both distance layouts, with the damage median fused (3) or a pass of its own (5).
+/// Morphology sweeps split into chunks (as on GPUs: columns into rows, rows into mask words)
+/// give the same images as whole columns and rows, also where the chunk is shorter than the
+/// halo (r), in both distance layouts, with the damage median fused (3) or a pass of its own
+/// (5).
 #[test]
-fn column_chunks_match_the_reference() {
+fn sweep_chunks_match_the_reference() {
     let Some(ctx) = gpu() else { return };
     let frames = synthetic_clip(160, 120, 24, 0.0);
     for (radius, median) in [(14, 3), (20, 5)] {
         let mut config = Config::default();
         config.damage.radius = radius;
         config.damage.median_size = median;
-        for rows in [1, 7, 16, 64] {
+        for (rows, words) in [(1, 1), (7, 2), (16, 3), (64, 4)] {
             let mut gpu = GpuBackend::new(&ctx.device, &ctx.queue, &config, None).unwrap();
-            gpu.set_column_chunk_rows(rows);
+            gpu.set_sweep_chunks(rows, words);
             let (_, damaged) = assert_parity_of(gpu, &config, &frames, ALL);
             assert!(damaged > 0, "radius {radius}, {rows} rows: damage found");
         }

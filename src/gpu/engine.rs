@@ -46,6 +46,9 @@ const MAX_INDIRECT: usize = 64;
 /// memory latency; 64-row chunks give it H/64 times as many for a 2(r + 1)-row halo. A CPU
 /// adapter (lavapipe) already has enough invocations for its cores and sweeps whole columns.
 const COLUMN_CHUNK_ROWS: u32 = 64;
+/// Mask words (of 32 pixels) per morphology row invocation on a GPU, likewise: a row pass
+/// otherwise has only H invocations, each walking the whole row; the halo is r pixels.
+const ROW_CHUNK_WORDS: u32 = 4;
 
 /// Masks in the arena, in words from its start.
 #[derive(Clone, Copy, Debug)]
@@ -291,8 +294,9 @@ pub struct GpuBackend {
     /// Samples pushed into the ring buffers so far.
     pushes: u64,
     profiler: Option<Profiler>,
-    /// Rows per morphology column invocation, when set (else by the adapter's type).
-    column_chunk_rows: Option<u32>,
+    /// Rows per morphology column invocation and mask words per row invocation, when set
+    /// (else by the adapter's type).
+    sweep_chunks: Option<(u32, u32)>,
     /// Whether the device is a CPU adapter (lavapipe).
     cpu_adapter: bool,
     stats: FrameStats,
@@ -374,7 +378,7 @@ impl GpuBackend {
             cur: 0,
             pushes: 0,
             profiler: None,
-            column_chunk_rows: None,
+            sweep_chunks: None,
             cpu_adapter: device.adapter_info().device_type == wgpu::DeviceType::Cpu,
             stats: FrameStats::default(),
         })
@@ -417,11 +421,12 @@ impl GpuBackend {
         self.profiler.is_some()
     }
 
-    /// Splits the morphology column sweeps into chunks of `rows` rows (one invocation each)
-    /// instead of the adapter's default ([`COLUMN_CHUNK_ROWS`] on GPUs, whole columns on CPU
+    /// Splits the morphology sweeps into chunks, one invocation each: columns into `rows`
+    /// rows, rows into `words` mask words (32 pixels each), instead of the adapter's default
+    /// ([`COLUMN_CHUNK_ROWS`] and [`ROW_CHUNK_WORDS`] on GPUs, whole columns and rows on CPU
     /// adapters). Takes effect from the first frame; the output does not depend on it.
-    pub fn set_column_chunk_rows(&mut self, rows: u32) {
-        self.column_chunk_rows = Some(rows.max(1));
+    pub fn set_sweep_chunks(&mut self, rows: u32, words: u32) {
+        self.sweep_chunks = Some((rows.max(1), words.max(1)));
     }
 
     /// Statistics of the last processed frame.
@@ -685,16 +690,15 @@ impl GpuBackend {
         // its distance plane (4 or 8 bits a pixel); the row pass reads the plane twice and
         // writes, reads and rewrites its output.
         let s8 = w.div_ceil(8);
-        // Column passes: rows per invocation (see `set_column_chunk_rows`).
-        let chunk_rows = self
-            .column_chunk_rows
-            .unwrap_or(if self.cpu_adapter {
-                h
-            } else {
-                COLUMN_CHUNK_ROWS
-            })
-            .clamp(1, h);
-        let chunks = h.div_ceil(chunk_rows);
+        // Sweep chunks: rows per column invocation, words per row invocation (see
+        // `set_sweep_chunks`).
+        let (chunk_rows, chunk_words) = self.sweep_chunks.unwrap_or(if self.cpu_adapter {
+            (h, s32)
+        } else {
+            (COLUMN_CHUNK_ROWS, ROW_CHUNK_WORDS)
+        });
+        let (chunk_rows, chunk_words) = (chunk_rows.clamp(1, h), chunk_words.clamp(1, s32));
+        let (chunks, row_chunks) = (h.div_ceil(chunk_rows), s32.div_ceil(chunk_words));
         let morph_params = |label: &str, jobs: &[[u32; 16]], tables: &[Vec<u32>]| {
             let mut job_words = vec![0u32; 16 * MORPH_JOBS];
             let mut table_words = vec![0u32; 128 * MORPH_JOBS];
@@ -707,7 +711,7 @@ impl GpuBackend {
             uniform(
                 label,
                 &[
-                    &[w, h, s8, s32, chunk_rows, 0, 0, 0][..],
+                    &[w, h, s8, s32, chunk_rows, chunk_words, 0, 0][..],
                     &job_words,
                     &table_words,
                 ]
@@ -773,7 +777,7 @@ impl GpuBackend {
                         "row_cover",
                         &p,
                         &bufs,
-                        [groups(h, 64), 1, z],
+                        [groups(h, 64), row_chunks, z],
                     )
                 },
             ]
