@@ -915,6 +915,7 @@ impl GpuBackend {
             1 => (at.fg, col),
             3 => (at.fg, "column_distance_median"),
             size => {
+                // The shader's Job fields in0 (7), out_offset (10) and median_size (13).
                 let mut job = [0u32; 16];
                 (job[7], job[10], job[13]) = (at.fg, at.tmp_m, size);
                 let p = morph_params("damage median params", &[job], &[]);
