@@ -267,55 +267,59 @@ fn row_cover(
     let dmask = (1u << job.dbits) - 1u;
     let x0 = id.y * p.row_chunk_words * 32u;
     let x1 = min(x0 + p.row_chunk_words * 32u, p.width);
+    // One distance word serves `per` = 8 (or 4) pixels; the sweeps go a distance word at a
+    // time, so loads and stores are not masked per pixel (llvmpipe runs both sides of an
+    // `if`). Starting at a word boundary only adds real pixels to the halo.
+    let per = 32u / job.dbits;
     // Left to right: the rightmost pixel reached by an interval starting at or left of x.
-    // One distance word serves 8 (or 4) pixels; bit = x · dbits is the pixel's bit offset.
-    let start = x0 - min(x0, job.r);
+    let first = (x0 - min(x0, job.r)) / per;
+    let last = (x1 - 1u) / per;
     var reach = -1;
     var word = 0u;
-    var d = dist[drow + ((start * job.dbits) >> 5u)];
-    for (var x = start; x < x1; x++) {
-        let bit = x * job.dbits;
-        if ((bit & 31u) == 0u) {
-            d = dist[drow + (bit >> 5u)];
+    for (var dw = first; dw <= last; dw++) {
+        let d = dist[drow + dw];
+        let base = dw * per;
+        for (var i = 0u; i < min(per, p.width - base); i++) {
+            let x = base + i;
+            let g = (d >> (i * job.dbits)) & dmask;
+            if (g <= job.r) {
+                reach = max(reach, i32(x + half_width(j, g)));
+            }
+            if (reach >= i32(x) && x >= x0) {
+                word |= 1u << (x & 31u);
+            }
         }
-        let g = (d >> (bit & 31u)) & dmask;
-        if (g <= job.r) {
-            reach = max(reach, i32(x + half_width(j, g)));
-        }
-        if (reach >= i32(x) && x >= x0) {
-            word |= 1u << (x & 31u);
-        }
-        if (((x & 31u) == 31u || x + 1u == p.width) && x >= x0) {
-            masks[row + (x >> 5u)] = word;
+        let end_x = min(base + per, p.width);
+        if (((end_x & 31u) == 0u || end_x == p.width) && end_x > x0) {
+            masks[row + ((end_x - 1u) >> 5u)] = word;
             word = 0u;
         }
     }
     // Right to left: the leftmost pixel reached by an interval starting at or right of x.
-    let end = min(x1 + job.r, p.width);
+    let top = (min(x1 + job.r, p.width) - 1u) / per;
+    let bottom = x0 / per;
     var reach_left = i32(p.width) + 1;
     var total = 0u;
-    let last_bit = 32u - job.dbits;
     word = 0u;
-    d = dist[drow + (((end - 1u) * job.dbits) >> 5u)];
-    for (var xx = i32(end) - 1; xx >= i32(x0); xx--) {
-        let x = u32(xx);
-        let bit = x * job.dbits;
-        if ((bit & 31u) == last_bit) {
-            d = dist[drow + (bit >> 5u)];
-        }
-        let g = (d >> (bit & 31u)) & dmask;
-        if (g <= job.r) {
-            reach_left = min(reach_left, xx - i32(half_width(j, g)));
-        }
-        if (reach_left <= xx && x < x1) {
-            word |= 1u << (x & 31u);
-        }
-        if ((x & 31u) == 0u && x < x1) {
-            var out = word | masks[row + (x >> 5u)];
-            if (job.invert_out != 0u) {
-                out = ~out & valid_bits(x >> 5u, p.width);
+    for (var dw = i32(top); dw >= i32(bottom); dw--) {
+        let d = dist[drow + u32(dw)];
+        let base = u32(dw) * per;
+        for (var i = i32(min(per, p.width - base)) - 1; i >= 0; i--) {
+            let x = base + u32(i);
+            let g = (d >> (u32(i) * job.dbits)) & dmask;
+            if (g <= job.r) {
+                reach_left = min(reach_left, i32(x) - i32(half_width(j, g)));
             }
-            masks[row + (x >> 5u)] = out;
+            if (reach_left <= i32(x) && x < x1) {
+                word |= 1u << (x & 31u);
+            }
+        }
+        if ((base & 31u) == 0u && base < x1) {
+            var out = word | masks[row + (base >> 5u)];
+            if (job.invert_out != 0u) {
+                out = ~out & valid_bits(base >> 5u, p.width);
+            }
+            masks[row + (base >> 5u)] = out;
             total += countOneBits(out);
             word = 0u;
         }
