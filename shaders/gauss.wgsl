@@ -1,5 +1,5 @@
-// Steps 1–2, colour conversion and noise reduction (METHOD.md; mirrors src/cpu/colour.rs and
-// src/cpu/gauss.rs): the pixels are converted from the RGB frame as they are read
+// Steps 1–2, colour conversion and noise reduction (METHOD.md; mirrors src/cpu/gauss.rs after
+// src/cpu/colour.rs, as `cpu::filtered_planes` chains them): the pixels are converted from the RGB frame as they are read
 // (colour.wgsl), then the pinned 3×3 integer Gaussian, out = (Σ w·I + 512) >> 10, with
 // replicated borders. Fusing the two saves a pass and the raw planes' write and read. One
 // invocation per plane word (4 pixels) and ROWS rows of all five planes, sliding three rows

@@ -1,6 +1,5 @@
-// The per-pixel masks of a frame, steps 3, 4 and 6 of METHOD.md fused because they read the
-// same filtered pixels I_k (mirrors src/cpu/lspd.rs `lspd_plane` before its median, src/cpu/single_difference.rs
-// and src/cpu/subtract_ddt.rs):
+// The per-pixel masks of a frame, steps 3, 4 and 6 of METHOD.md made together because they
+// read the same filtered pixels I_k (mirrors src/cpu/pixel_masks.rs):
 // - LSPD's sharpness masks: S = I − G⊗I (the step-2 Gaussian again), DDT, one mask per plane
 //   (lspd.wgsl takes their binary median and ORs them);
 // - single differencing: D = I_k − I_{k−1}, DDT, ORed over the planes → SD_k, counted for the

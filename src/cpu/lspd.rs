@@ -1,11 +1,20 @@
 //! Step 3, LSPD — the local sharpness point detector (METHOD.md; thesis 3.6, 4.3, Table 4.1).
 //! Per filtered plane: S = I − G⊗I (the same 3×3 Gaussian as step 2), DDT with the LSPD
 //! thresholds (pinned default 6/6), then the binary median (pinned 5 of 9). The five planes are
-//! ORed into LSPD_k.
+//! ORed into LSPD_k. On the GPU the sharpness masks are made in `pixel_masks` (with the
+//! other per-pixel masks of the frame) and `lspd.wgsl` is [`median_or`].
 
 use crate::config::{GaussConfig, LspdConfig};
 use crate::cpu::{ddt::ddt, gauss::gauss, morphology::binary_median};
 use crate::frame::{BitMask, Plane};
+
+/// One plane's sharpness mask: S = I − G⊗I, DDT (before the median).
+pub fn sharp_mask(filtered: &Plane, t: crate::config::Ddt, gauss_w: &GaussConfig) -> BitMask {
+    let blurred = gauss(filtered, gauss_w);
+    BitMask::from_fn(filtered.width, filtered.height, |x, y| {
+        ddt(filtered.get(x, y) as i32 - blurred.get(x, y) as i32, t)
+    })
+}
 
 /// LSPD of one plane.
 pub fn lspd_plane(
@@ -14,20 +23,27 @@ pub fn lspd_plane(
     gauss_w: &GaussConfig,
     size: u32,
 ) -> BitMask {
-    let blurred = gauss(filtered, gauss_w);
-    let sharp = BitMask::from_fn(filtered.width, filtered.height, |x, y| {
-        ddt(filtered.get(x, y) as i32 - blurred.get(x, y) as i32, t)
-    });
-    binary_median(&sharp, size)
+    binary_median(&sharp_mask(filtered, t, gauss_w), size)
+}
+
+/// LSPD_k from the five sharpness masks: each one's binary median, ORed (the GPU's
+/// `median_or`; the masks come from `pixel_masks`).
+pub fn median_or(sharp: &[BitMask], size: u32) -> BitMask {
+    let mut out = BitMask::new(sharp[0].width, sharp[0].height);
+    for mask in sharp {
+        out.or_assign(&binary_median(mask, size));
+    }
+    out
 }
 
 /// LSPD_k: the OR over the five filtered planes.
 pub fn lspd(filtered: &[Plane], cfg: &LspdConfig, gauss_w: &GaussConfig) -> BitMask {
-    let mut out = BitMask::new(filtered[0].width, filtered[0].height);
-    for (plane, t) in filtered.iter().zip(cfg.thresholds.as_array()) {
-        out.or_assign(&lspd_plane(plane, t, gauss_w, cfg.median_size));
-    }
-    out
+    let sharp: Vec<BitMask> = filtered
+        .iter()
+        .zip(cfg.thresholds.as_array())
+        .map(|(plane, t)| sharp_mask(plane, t, gauss_w))
+        .collect();
+    median_or(&sharp, cfg.median_size)
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@ pub mod gauss;
 pub mod lspd;
 pub mod median_smooth;
 pub mod morphology;
+pub mod pixel_masks;
 pub mod single_difference;
 pub mod subtract_ddt;
 pub mod tmcsu_update;
@@ -115,23 +116,27 @@ impl Backend for CpuBackend {
         clock.lap("colour");
         let filtered: Vec<Plane> = planes.iter().map(|p| gauss::gauss(p, &cfg.gauss)).collect();
         clock.lap("gauss");
-        let sd = match &self.state {
-            None => BitMask::new(w, h), // SD_0 = 0; the first frame is always accepted.
-            Some(s) => {
-                let sd = single_difference::single_difference(
-                    &filtered,
-                    &s.previous,
-                    &cfg.single_difference.thresholds,
-                );
-                let motion = sd.count();
-                clock.lap("single_difference");
-                if is_duplicate(motion, w, h, cfg.frame_error.duplicate_motion_percent) {
-                    return Ok(BackendFrame::Skipped { motion });
-                }
-                sd
-            }
-        };
         let t = &cfg.tmcsu;
+        let k = self.state.as_ref().map_or(0, |s| s.k);
+        let update = k.is_multiple_of(t.sampling as u64);
+        // SD_0 = 0: the first frame has no previous one and is always accepted.
+        let masks = pixel_masks::pixel_masks(
+            &filtered,
+            self.state.as_ref().map(|s| &s.previous[..]),
+            self.state
+                .as_ref()
+                .filter(|_| !update)
+                .map(|s| &s.smoothed[..]),
+            cfg,
+        );
+        clock.lap("pixel_masks");
+        let sd = masks.single_difference;
+        if self.state.is_some() {
+            let motion = sd.count();
+            if is_duplicate(motion, w, h, cfg.frame_error.duplicate_motion_percent) {
+                return Ok(BackendFrame::Skipped { motion });
+            }
+        }
         let s = self.state.get_or_insert_with(|| State {
             k: 0,
             previous: Vec::new(),
@@ -140,10 +145,8 @@ impl Backend for CpuBackend {
             buffers: vec![SampleBuffer::new(t.buffer_size as usize); PLANES],
             temporal_fg: BitMask::new(w, h),
         });
-        let k = s.k;
-        let lspd = lspd::lspd(&filtered, &cfg.lspd, &cfg.gauss);
+        let lspd = lspd::median_or(&masks.sharp, cfg.lspd.median_size);
         clock.lap("lspd");
-        let update = k.is_multiple_of(t.sampling as u64);
         let blocking = (update || want.stages)
             .then(|| blocking_filter::blocking_filter(&s.temporal_fg, &sd, &lspd, t));
         clock.lap("blocking filter");
@@ -168,11 +171,12 @@ impl Backend for CpuBackend {
             }
             clock.lap("median_smooth");
         }
-        let thresholds = t.thresholds.as_array();
-        let temporal: Vec<BitMask> = (0..PLANES)
-            .map(|c| subtract_ddt::subtract_ddt(&filtered[c], &s.smoothed[c], thresholds[c]))
-            .collect();
-        clock.lap("subtract_ddt");
+        // T_c with the background as it stands after this frame's update.
+        let temporal = masks.temporal.unwrap_or_else(|| {
+            let temporal = subtract_ddt::subtract_ddt_planes(&filtered, &s.smoothed, &t.thresholds);
+            clock.lap("subtract_ddt");
+            temporal
+        });
         let (fg, temporal_fg, dropped) =
             foreground::foreground(&lspd, &sd, &temporal, t.overshoot_limit_percent);
         clock.lap("foreground");

@@ -1,7 +1,7 @@
 //! Background subtraction + DDT (METHOD.md step 6; thesis 3.7.1, Table 4.10):
 //! T_c = DDT(I_k,c − B̃_c), with the background as it stands after this frame's update.
 
-use crate::config::Ddt;
+use crate::config::{Ddt, PlaneThresholds};
 use crate::cpu::ddt::ddt;
 use crate::frame::{BitMask, Plane};
 
@@ -10,6 +10,20 @@ pub fn subtract_ddt(filtered: &Plane, smoothed: &Plane, t: Ddt) -> BitMask {
     BitMask::from_fn(filtered.width, filtered.height, |x, y| {
         ddt(filtered.get(x, y) as i32 - smoothed.get(x, y) as i32, t)
     })
+}
+
+/// T_c of every plane (the GPU's `subtract_ddt` entry of `pixel_masks.wgsl`, z = plane).
+pub fn subtract_ddt_planes(
+    filtered: &[Plane],
+    smoothed: &[Plane],
+    thresholds: &PlaneThresholds,
+) -> Vec<BitMask> {
+    filtered
+        .iter()
+        .zip(smoothed)
+        .zip(thresholds.as_array())
+        .map(|((f, s), t)| subtract_ddt(f, s, t))
+        .collect()
 }
 
 #[cfg(test)]

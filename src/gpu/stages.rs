@@ -13,8 +13,7 @@ pub enum Bind {
     ReadWrite,
 }
 
-/// One WGSL stage: `shaders/<name>.wgsl`, mirrored by `src/cpu/<name>.rs`, or, where a pass
-/// fuses METHOD.md steps that read the same pixels, by the step modules its header names.
+/// One WGSL stage: `shaders/<name>.wgsl`, mirrored by `src/cpu/<name>.rs`.
 #[derive(Clone, Copy, Debug)]
 pub struct StageDef {
     pub name: &'static str,

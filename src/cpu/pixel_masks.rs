@@ -1,0 +1,54 @@
+//! The per-pixel masks of a frame (mirrors `shaders/pixel_masks.wgsl`, inputs in its binding
+//! order): METHOD.md steps 3 (LSPD's sharpness masks, before their median), 4 (single
+//! differencing) and 6's background subtraction, made together because they read the same
+//! filtered pixels I_k. The subtraction joins them only on frames without a background
+//! update, whose B̃ is final before the frame arrives; update frames subtract after the
+//! smoothing ([`subtract_ddt::subtract_ddt_planes`]).
+
+use crate::config::Config;
+use crate::cpu::{lspd, single_difference, subtract_ddt};
+use crate::frame::{BitMask, Plane};
+
+/// What the pass makes.
+pub struct PixelMasks {
+    /// One sharpness mask per plane (LSPD before its median).
+    pub sharp: Vec<BitMask>,
+    /// SD_k (0 without a previous frame).
+    pub single_difference: BitMask,
+    /// T_c per plane, when `smoothed` was given.
+    pub temporal: Option<Vec<BitMask>>,
+}
+
+/// The masks of I_k (`current`) against I_{k−1} (`previous`, none for the first frame) and,
+/// when given, B̃ (`smoothed`).
+pub fn pixel_masks(
+    current: &[Plane],
+    previous: Option<&[Plane]>,
+    smoothed: Option<&[Plane]>,
+    config: &Config,
+) -> PixelMasks {
+    let (w, h) = (current[0].width, current[0].height);
+    let sharp = current
+        .iter()
+        .zip(config.lspd.thresholds.as_array())
+        .map(|(plane, t)| lspd::sharp_mask(plane, t, &config.gauss))
+        .collect();
+    let single_difference = previous.map_or_else(
+        || BitMask::new(w, h),
+        |previous| {
+            single_difference::single_difference(
+                current,
+                previous,
+                &config.single_difference.thresholds,
+            )
+        },
+    );
+    let temporal = smoothed.map(|smoothed| {
+        subtract_ddt::subtract_ddt_planes(current, smoothed, &config.tmcsu.thresholds)
+    });
+    PixelMasks {
+        sharp,
+        single_difference,
+        temporal,
+    }
+}
