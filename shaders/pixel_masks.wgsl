@@ -7,7 +7,8 @@
 // - background subtraction: T_c = DDT(I_k,c − B̃_c), counted per plane. On frames without a
 //   background update B̃ is already final when the frame arrives, so `main` does it too
 //   (subtract = 1); on update frames `subtract_ddt` runs after the smoothing instead.
-// One invocation per mask word (32 pixels), over the five planes.
+// It runs before frame_error (which needs SD_k's count), so a skipped frame pays for its other
+// masks too; none is state. One invocation per mask word (32 pixels), over the five planes.
 
 struct Params {
     width: u32,

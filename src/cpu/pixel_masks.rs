@@ -3,7 +3,8 @@
 //! differencing) and 6's background subtraction, made together because they read the same
 //! filtered pixels I_k. The subtraction joins them only on frames without a background
 //! update, whose B̃ is final before the frame arrives; update frames subtract after the
-//! smoothing ([`subtract_ddt::subtract_ddt_planes`]).
+//! smoothing ([`subtract_ddt::subtract_ddt_planes`]). It runs before the duplicate test
+//! (which needs SD_k), so a skipped frame pays for its other masks too; none is state.
 
 use crate::config::Config;
 use crate::cpu::{lspd, single_difference, subtract_ddt};
