@@ -6,7 +6,7 @@
 //! (default 640 360 12; e.g. `tmcsu.smoothing_window=63`).
 
 fn main() {
-    use nettear::pipeline::{Backend, Want};
+    use nettear::contract::{Backend, Want};
     let args: Vec<String> = std::env::args().skip(1).collect();
     let num = |i: usize, d: usize| args.get(i).map_or(d, |s| s.parse().expect("a number"));
     let (w, h, n) = (num(0, 640), num(1, 360), num(2, 12));

@@ -3,7 +3,7 @@
 // Gaussian (gauss.wgsl) converts the pixels it reads straight from the RGB frame, so the
 // raw planes never go through memory.
 //
-// The RGB frame is uploaded with rows padded to a multiple of four pixels (3·s4 words), so
+// The RGB frame is uploaded with rows padded to a multiple of four pixels (3·plane_row_words words), so
 // the four pixels of plane word wx are exactly RGB words 3wx .. 3wx + 2.
 
 // The five planes of four pixels.

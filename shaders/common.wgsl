@@ -1,19 +1,24 @@
-// Shared by every stage (prepended by the stage registry, src/gpu/stages.rs).
+// Shared by every stage (prepended by src/gpu/shader.rs). What llvmpipe makes cheap or
+// costly, which shapes every shader here, is in shaders/README.md.
 //
 // Layouts (METHOD.md "Data"; src/frame.rs): a u8 plane is row-major with rows of
-// s4 = ceil(W/4) words, pixel x in byte x % 4 of word x / 4; a binary mask has rows of
-// s32 = ceil(W/32) words, pixel x in bit x % 32 of word x / 32, padding bits 0.
+// plane_row_words = ceil(W/4) words, pixel x in byte x % 4 of word x / 4; a binary mask has
+// rows of mask_row_words = ceil(W/32) words, pixel x in bit x % 32 of word x / 32, padding
+// bits 0.
 
-// Slots of the per-frame counts buffer (src/gpu/engine.rs mirrors these).
-const COUNT_SD: u32 = 0u;
-const COUNT_LSPD: u32 = 1u;
-const COUNT_FG: u32 = 2u;
-const COUNT_DAMAGE: u32 = 3u;
-const COUNT_FGT: u32 = 4u;
-const COUNT_ACCEPT: u32 = 5u;
-const COUNT_TEMPORAL: u32 = 8u;
-const COUNT_DROPPED: u32 = 13u;
-const COUNT_BZERO: u32 = 24u;
+// The frame's size and row strides (src/gpu/resources.rs, `Geometry`): the first member of
+// every frame-sized stage's Params.
+struct Geometry {
+    width: u32,
+    height: u32,
+    // ceil(W/4): words per row of a u8 plane.
+    plane_row_words: u32,
+    // ceil(W/32): words per row of a binary mask.
+    mask_row_words: u32,
+}
+
+// The count slots (COUNT_SD, COUNT_LSPD, ...) are generated from src/gpu/counts.rs and
+// prepended to every stage.
 
 // METHOD.md step 5: set if (T_L > 0 and f <= -T_L) or (T_U > 0 and f >= T_U).
 fn ddt(f: i32, lower: u32, upper: u32) -> bool {

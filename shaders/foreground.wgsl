@@ -4,10 +4,7 @@
 // planes were dropped.
 
 struct Params {
-    width: u32,
-    height: u32,
-    s4: u32,
-    s32: u32,
+    frame: Geometry,
     pixels: u32,
     limit: u32,
     mask_words: u32,
@@ -26,10 +23,10 @@ struct Params {
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
     let y = id.y;
-    if (wx >= p.s32 || y >= p.height) {
+    if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
         return;
     }
-    let at = y * p.s32 + wx;
+    let at = y * p.frame.mask_row_words + wx;
     var fgt = 0u;
     for (var c = 0u; c < 5u; c++) {
         let dropped = atomicLoad(&counts[COUNT_TEMPORAL + c]) * 100u > p.limit * p.pixels;

@@ -14,7 +14,8 @@ struct Params {
     pad0: u32,
     pad1: u32,
     pad2: u32,
-    normal: array<vec4<u32>, 64>,
+    // MAX_INDIRECT comes from src/gpu/plan.rs.
+    normal: array<vec4<u32>, MAX_INDIRECT>,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;

@@ -6,10 +6,7 @@
 // of six pixels down, so each RGB word is read once per row it serves.
 
 struct Params {
-    width: u32,
-    height: u32,
-    s4: u32,
-    s32: u32,
+    frame: Geometry,
     corner: u32,
     edge: u32,
     centre: u32,
@@ -37,17 +34,17 @@ struct Rows5 {
 fn row_of(px: vec4<u32>, side: vec4<u32>, wx: u32) -> Row3 {
     let before = select(side.x, px.x, wx == 0u);
     var r = vec4<u32>(px.y, px.z, px.w, side.y);
-    let last = i32(p.width) - 1 - i32(wx * 4u);
+    let last = i32(p.frame.width) - 1 - i32(wx * 4u);
     r = select(r, px, vec4<i32>(0, 1, 2, 3) >= vec4<i32>(last));
     return Row3(vec4<u32>(before, px.x, px.y, px.z), px, r);
 }
 
 // Row y (clamped to the image) around plane word wx, converted from RGB.
 fn rgb_rows(wx: u32, y: i32) -> Rows5 {
-    let row = u32(clamp(y, 0, i32(p.height) - 1)) * 3u * p.s4;
+    let row = u32(clamp(y, 0, i32(p.frame.height) - 1)) * 3u * p.frame.plane_row_words;
     let at = row + 3u * wx;
     let px = colour4(rgb[at], rgb[at + 1u], rgb[at + 2u]);
-    let side = colour_sides(rgb[row + max(3u * wx, 1u) - 1u], rgb[row + 3u * min(wx + 1u, p.s4 - 1u)]);
+    let side = colour_sides(rgb[row + max(3u * wx, 1u) - 1u], rgb[row + 3u * min(wx + 1u, p.frame.plane_row_words - 1u)]);
     return Rows5(
         row_of(px.r, side.r, wx),
         row_of(px.g, side.g, wx),
@@ -58,20 +55,20 @@ fn rgb_rows(wx: u32, y: i32) -> Rows5 {
 }
 
 fn store(c: u32, wx: u32, y: u32, t: Row3, m: Row3, b: Row3) {
-    let out = valid4(gauss4(t, m, b, p.corner, p.edge, p.centre), wx, p.width);
-    dst[(c * p.height + y) * p.s4 + wx] = pack4(out);
+    let out = valid4(gauss4(t, m, b, p.corner, p.edge, p.centre), wx, p.frame.width);
+    dst[(c * p.frame.height + y) * p.frame.plane_row_words + wx] = pack4(out);
 }
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
     let y0 = id.y * ROWS;
-    if (wx >= p.s4 || y0 >= p.height) {
+    if (wx >= p.frame.plane_row_words || y0 >= p.frame.height) {
         return;
     }
     var t = rgb_rows(wx, i32(y0) - 1);
     var m = rgb_rows(wx, i32(y0));
-    for (var y = y0; y < min(y0 + ROWS, p.height); y++) {
+    for (var y = y0; y < min(y0 + ROWS, p.frame.height); y++) {
         let b = rgb_rows(wx, i32(y) + 1);
         store(0u, wx, y, t.r, m.r, b.r);
         store(1u, wx, y, t.g, m.g, b.g);

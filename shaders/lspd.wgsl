@@ -3,10 +3,7 @@
 // invocation per mask word.
 
 struct Params {
-    width: u32,
-    height: u32,
-    s4: u32,
-    s32: u32,
+    frame: Geometry,
     median_size: u32,
     sharp_offset: u32,
     lspd_offset: u32,
@@ -21,15 +18,15 @@ struct Params {
 fn median_or(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
     let y = id.y;
-    if (wx >= p.s32 || y >= p.height) {
+    if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
         return;
     }
     var word = 0u;
     for (var c = 0u; c < 5u; c++) {
         let base = p.sharp_offset + c * p.mask_words;
-        word |= binary_median_word(base, p.width, p.height, p.s32, wx, y, p.median_size);
+        word |= binary_median_word(base, p.frame.width, p.frame.height, p.frame.mask_row_words, wx, y, p.median_size);
     }
-    masks[p.lspd_offset + y * p.s32 + wx] = word;
+    masks[p.lspd_offset + y * p.frame.mask_row_words + wx] = word;
     if (word != 0u) {
         atomicAdd(&counts[COUNT_LSPD], countOneBits(word));
     }

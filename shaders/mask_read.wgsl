@@ -1,11 +1,11 @@
 // Reading binary masks from the `masks` arena with replicated borders, and the binary
 // median (METHOD.md steps 3 and 8). Prepended to stages that declare `masks`.
 
-fn mask_fetch(base: u32, s32: u32, y: u32, q: i32) -> u32 {
-    if (q < 0 || u32(q) >= s32) {
+fn mask_fetch(base: u32, mask_row_words: u32, y: u32, q: i32) -> u32 {
+    if (q < 0 || u32(q) >= mask_row_words) {
         return 0u;
     }
-    return masks[base + y * s32 + u32(q)];
+    return masks[base + y * mask_row_words + u32(q)];
 }
 
 // A bit-sliced counter: bit plane j of 32 per-pixel counts (named fields, not an array, so
@@ -76,14 +76,14 @@ struct MaskRow {
     last: u32,
 }
 
-fn mask_row(base: u32, w: u32, h: u32, s32: u32, wx: u32, y: i32) -> MaskRow {
+fn mask_row(base: u32, w: u32, h: u32, mask_row_words: u32, wx: u32, y: i32) -> MaskRow {
     let yc = u32(clamp(y, 0, i32(h) - 1));
-    let l = mask_fetch(base, s32, yc, i32(wx) - 1);
-    let c = mask_fetch(base, s32, yc, i32(wx));
-    let r = mask_fetch(base, s32, yc, i32(wx) + 1);
+    let l = mask_fetch(base, mask_row_words, yc, i32(wx) - 1);
+    let c = mask_fetch(base, mask_row_words, yc, i32(wx));
+    let r = mask_fetch(base, mask_row_words, yc, i32(wx) + 1);
     // The last pixel matters only where it lies in c or r (see mask_row_shifted).
     let last_bit = (w - 1u) & 31u;
-    let last = select(r >> last_bit, c >> last_bit, wx + 1u >= s32) & 1u;
+    let last = select(r >> last_bit, c >> last_bit, wx + 1u >= mask_row_words) & 1u;
     return MaskRow(l, c, r, c & 1u, last);
 }
 
@@ -113,11 +113,11 @@ fn mask_row_shifted(m: MaskRow, w: u32, wx: u32, dx: i32) -> u32 {
 
 // Binary median of an odd size×size window (set when at least (size²+1)/2 are set), 32
 // pixels at once: the bit-sliced counter adds the shifted rows, then a bit-sliced compare.
-fn binary_median_word(base: u32, w: u32, h: u32, s32: u32, wx: u32, y: u32, size: u32) -> u32 {
+fn binary_median_word(base: u32, w: u32, h: u32, mask_row_words: u32, wx: u32, y: u32, size: u32) -> u32 {
     var cnt = Counter(0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
     let half = i32(size / 2u);
     for (var dy = -half; dy <= half; dy++) {
-        let row = mask_row(base, w, h, s32, wx, i32(y) + dy);
+        let row = mask_row(base, w, h, mask_row_words, wx, i32(y) + dy);
         for (var dx = -half; dx <= half; dx++) {
             cnt = count_add(cnt, mask_row_shifted(row, w, wx, dx));
         }

@@ -37,10 +37,7 @@
 // register-heavy kernel without barriers.
 
 struct Params {
-    width: u32,
-    height: u32,
-    s4: u32,
-    s32: u32,
+    frame: Geometry,
     // Strips of STRIP columns per row, rows per chunk, strips × chunks.
     strips: u32,
     chunk_rows: u32,
@@ -96,7 +93,7 @@ fn low_bytes(n: u32) -> u32 {
 }
 
 fn raw(row: u32, wa: i32, k: i32) -> u32 {
-    return background[row + u32(clamp(wa + k, 0, i32(p.s4) - 1))];
+    return background[row + u32(clamp(wa + k, 0, i32(p.frame.plane_row_words) - 1))];
 }
 
 // Pixels c..c+3 of a row from the words holding them (byte shift sh), borders replicated
@@ -104,7 +101,7 @@ fn raw(row: u32, wa: i32, k: i32) -> u32 {
 fn aligned(lo: u32, hi: u32, sh: u32, c: i32, e: vec2<u32>) -> u32 {
     let w = (lo >> sh) | ((hi << (31u - sh)) << 1u);
     let mlo = low_bytes(u32(clamp(-c, 0, 4)));
-    let mhi = ~low_bytes(u32(clamp(i32(p.width) - c, 0, 4)));
+    let mhi = ~low_bytes(u32(clamp(i32(p.frame.width) - c, 0, 4)));
     return (w & ~(mlo | mhi)) | ((e.x * ONES) & mlo) | ((e.y * ONES) & mhi);
 }
 
@@ -123,7 +120,7 @@ fn run(row: u32, xs: i32) -> array<u32, 8> {
     let r6 = raw(row, wa, 6);
     let r7 = raw(row, wa, 7);
     let r8 = raw(row, wa, 8);
-    let e = vec2<u32>(r0 & 0xffu, byte_of(r8, (p.width - 1u) & 3u));
+    let e = vec2<u32>(r0 & 0xffu, byte_of(r8, (p.frame.width - 1u) & 3u));
     return array<u32, 8>(
         aligned(r0, r1, sh, xs, e),
         aligned(r1, r2, sh, xs + 4, e),
@@ -268,9 +265,9 @@ fn outputs4(
 // 16·bin + count and leaves the others.
 fn emit(row: u32, x0: i32, k: u32, w: u32, fine: bool, bin: u32) {
     let wx = u32(x0) / 4u + k;
-    let valid = low_bytes(u32(clamp(i32(p.width) - i32(4u * wx), 0, 4)));
+    let valid = low_bytes(u32(clamp(i32(p.frame.width) - i32(4u * wx), 0, 4)));
     if (fine) {
-        if (wx < p.s4) {
+        if (wx < p.frame.plane_row_words) {
             let old = smoothed[row + wx];
             let x = old ^ (bin * ONES);
             // Exact zero-byte test: bit 7 of a byte set iff that byte of x is 0.
@@ -278,7 +275,7 @@ fn emit(row: u32, x0: i32, k: u32, w: u32, fine: bool, bin: u32) {
             let take = ((z >> 7u) * 0xffu) & valid;
             smoothed[row + wx] = (old & ~take) | (((bin * 16u) * ONES + w) & take);
         }
-    } else if (wx < p.s4) {
+    } else if (wx < p.frame.plane_row_words) {
         smoothed[row + wx] = w & valid;
     }
 }
@@ -308,11 +305,11 @@ fn advance(
     let ln = sw.ln;
     let lv = sw.lv;
     let r = sw.r;
-    let h = i32(p.height);
+    let h = i32(p.frame.height);
     let xl = ln.x0 - r;
     let xr = ln.x0 + r + 1;
     let yi = ln.y0 - r + s;
-    let ri = ln.base + u32(clamp(yi, 0, h - 1)) * p.s4;
+    let ri = ln.base + u32(clamp(yi, 0, h - 1)) * p.frame.plane_row_words;
     let li = run(ri, xl);
     let qi = run(ri, xr);
     // Nothing leaves before the first window is full: a zero pixel has the code of nothing.
@@ -321,7 +318,7 @@ fn advance(
     var ro = 0u;
     var keep = 0u;
     if (leaves) {
-        ro = ln.base + u32(clamp(yi - 2 * r - 1, 0, h - 1)) * p.s4;
+        ro = ln.base + u32(clamp(yi - 2 * r - 1, 0, h - 1)) * p.frame.plane_row_words;
         lo = run(ro, xl);
         qo = run(ro, xr);
         keep = select(0u, 0xffffffffu, s > 2 * r);
@@ -382,7 +379,7 @@ fn sweep(ln: Lane, lv: Level, fine: bool, bin: u32) {
     // Then one row in, one out (none for the first), and a finished row y0 + s − 2r out.
     for (var s = 2 * r; s < ln.y1 - ln.y0 + 2 * r; s++) {
         advance(&left, &right, &mlo, &mhi, sw, s, true);
-        let row = ln.base + u32(ln.y0 + s - 2 * r) * p.s4;
+        let row = ln.base + u32(ln.y0 + s - 2 * r) * p.frame.plane_row_words;
         var klo = mlo;
         var khi = mhi;
         emit(row, ln.x0, 0u, outputs4(&klo, &khi, &left, &right, 0u), fine, bin);
@@ -407,10 +404,10 @@ fn spread(bits: u32) -> vec4<u32> {
 fn word_bins(row: u32, x0: i32, k: u32) -> u32 {
     let wx = u32(x0) / 4u + k;
     var w = 0u;
-    if (wx < p.s4) {
+    if (wx < p.frame.plane_row_words) {
         w = smoothed[row + wx];
     }
-    let n = clamp(i32(p.width) - i32(4u * wx), 0, 4);
+    let n = clamp(i32(p.frame.width) - i32(4u * wx), 0, 4);
     return select(0u, 1u << (w & 0xffu), n > 0) | select(0u, 1u << ((w >> 8u) & 0xffu), n > 1)
         | select(0u, 1u << ((w >> 16u) & 0xffu), n > 2) | select(0u, 1u << (w >> 24u), n > 3);
 }
@@ -420,10 +417,10 @@ fn lane(id: vec3<u32>) -> Lane {
     let strip = id.x % p.strips;
     let y0 = (id.x / p.strips) * p.chunk_rows;
     return Lane(
-        id.z * p.s4 * p.height,
+        id.z * p.frame.plane_row_words * p.frame.height,
         i32(strip * STRIP),
         i32(y0),
-        i32(min(y0 + p.chunk_rows, p.height)),
+        i32(min(y0 + p.chunk_rows, p.frame.height)),
     );
 }
 
@@ -451,7 +448,7 @@ fn fine(@builtin(global_invocation_id) id: vec3<u32>) {
     var first = vec4<u32>(0u);
     var last = vec4<u32>(0u);
     for (var y = ln.y0; y < ln.y1; y++) {
-        let row = ln.base + u32(y) * p.s4;
+        let row = ln.base + u32(y) * p.frame.plane_row_words;
         let here = word_bins(row, ln.x0, 0u) | word_bins(row, ln.x0, 1u)
             | word_bins(row, ln.x0, 2u) | word_bins(row, ln.x0, 3u) | word_bins(row, ln.x0, 4u)
             | word_bins(row, ln.x0, 5u) | word_bins(row, ln.x0, 6u) | word_bins(row, ln.x0, 7u);

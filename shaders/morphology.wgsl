@@ -41,20 +41,18 @@ struct Job {
 }
 
 struct Params {
-    width: u32,
-    height: u32,
+    frame: Geometry,
     // ceil(W/8): column invocations per job.
-    s8: u32,
-    s32: u32,
+    column_groups: u32,
     // Rows per column invocation (dispatch y = chunk); see `chunk_rows`.
     chunk_rows: u32,
     // Mask words per row invocation (dispatch y = chunk); see `row_cover`.
     row_chunk_words: u32,
-    pad1: u32,
-    pad2: u32,
-    jobs: array<Job, 3>,
+    pad0: u32,
+    // JOBS and HALF_WIDTH_VECS come from src/gpu/stages/morphology.rs.
+    jobs: array<Job, JOBS>,
     // w(g) for g = 0..=127, four to a vector, per job.
-    half: array<array<vec4<u32>, 32>, 3>,
+    half: array<array<vec4<u32>, HALF_WIDTH_VECS>, JOBS>,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -63,7 +61,7 @@ struct Params {
 @group(0) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
 
 fn input_word(job: Job, y: u32, q: u32) -> u32 {
-    let at = y * p.s32 + q;
+    let at = y * p.frame.mask_row_words + q;
     var word = masks[job.in0 + at];
     if (job.n_in > 1u) {
         word |= masks[job.in1 + at];
@@ -136,8 +134,8 @@ struct Chunk {
 
 fn chunk_rows(job: Job, chunk: u32) -> Chunk {
     let y0 = chunk * p.chunk_rows;
-    let y1 = min(y0 + p.chunk_rows, p.height);
-    return Chunk(y0, y1, y0 - min(y0, job.r), min(y1 + job.r, p.height));
+    let y1 = min(y0 + p.chunk_rows, p.frame.height);
+    return Chunk(y0, y1, y0 - min(y0, job.r), min(y1 + job.r, p.frame.height));
 }
 
 // The upward sweep from the rows below the chunk (their input: those rows belong to another
@@ -171,7 +169,7 @@ fn column_distance(
     @builtin(workgroup_id) group: vec3<u32>,
 ) {
     let wx = id.x;
-    if (wx >= p.s8) {
+    if (wx >= p.column_groups) {
         return;
     }
     let job = p.jobs[group.z];
@@ -196,10 +194,10 @@ struct RowSum {
 }
 
 fn row_sum(base: u32, y: i32, q: u32) -> RowSum {
-    let row = mask_row(base, p.width, p.height, p.s32, q, y);
-    let l = mask_row_shifted(row, p.width, q, -1);
-    let c = mask_row_shifted(row, p.width, q, 0);
-    let r = mask_row_shifted(row, p.width, q, 1);
+    let row = mask_row(base, p.frame.width, p.frame.height, p.frame.mask_row_words, q, y);
+    let l = mask_row_shifted(row, p.frame.width, q, -1);
+    let c = mask_row_shifted(row, p.frame.width, q, 0);
+    let r = mask_row_shifted(row, p.frame.width, q, 1);
     return RowSum(l ^ c ^ r, (l & c) | (l & r) | (c & r));
 }
 
@@ -221,7 +219,7 @@ fn majority9(a: RowSum, b: RowSum, c: RowSum) -> u32 {
 @compute @workgroup_size(64)
 fn column_distance_median(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
-    if (wx >= p.s8) {
+    if (wx >= p.column_groups) {
         return;
     }
     let job = p.jobs[0];
@@ -257,16 +255,16 @@ fn row_cover(
     @builtin(workgroup_id) group: vec3<u32>,
 ) {
     let y = id.x;
-    if (y >= p.height) {
+    if (y >= p.frame.height) {
         return;
     }
     let j = group.z;
     let job = p.jobs[j];
-    let row = job.out_offset + y * p.s32;
+    let row = job.out_offset + y * p.frame.mask_row_words;
     let drow = job.dist_at + y * job.dwords;
     let dmask = (1u << job.dbits) - 1u;
     let x0 = id.y * p.row_chunk_words * 32u;
-    let x1 = min(x0 + p.row_chunk_words * 32u, p.width);
+    let x1 = min(x0 + p.row_chunk_words * 32u, p.frame.width);
     // One distance word serves `per` = 8 (or 4) pixels; the sweeps go a distance word at a
     // time, so loads and stores are not masked per pixel (llvmpipe runs both sides of an
     // `if`). Starting at a word boundary only adds real pixels to the halo.
@@ -279,7 +277,7 @@ fn row_cover(
     for (var dw = first; dw <= last; dw++) {
         let d = dist[drow + dw];
         let base = dw * per;
-        for (var i = 0u; i < min(per, p.width - base); i++) {
+        for (var i = 0u; i < min(per, p.frame.width - base); i++) {
             let x = base + i;
             let g = (d >> (i * job.dbits)) & dmask;
             if (g <= job.r) {
@@ -289,22 +287,22 @@ fn row_cover(
                 word |= 1u << (x & 31u);
             }
         }
-        let end_x = min(base + per, p.width);
-        if (((end_x & 31u) == 0u || end_x == p.width) && end_x > x0) {
+        let end_x = min(base + per, p.frame.width);
+        if (((end_x & 31u) == 0u || end_x == p.frame.width) && end_x > x0) {
             masks[row + ((end_x - 1u) >> 5u)] = word;
             word = 0u;
         }
     }
     // Right to left: the leftmost pixel reached by an interval starting at or right of x.
-    let top = (min(x1 + job.r, p.width) - 1u) / per;
+    let top = (min(x1 + job.r, p.frame.width) - 1u) / per;
     let bottom = x0 / per;
-    var reach_left = i32(p.width) + 1;
+    var reach_left = i32(p.frame.width) + 1;
     var total = 0u;
     word = 0u;
     for (var dw = i32(top); dw >= i32(bottom); dw--) {
         let d = dist[drow + u32(dw)];
         let base = u32(dw) * per;
-        for (var i = i32(min(per, p.width - base)) - 1; i >= 0; i--) {
+        for (var i = i32(min(per, p.frame.width - base)) - 1; i >= 0; i--) {
             let x = base + u32(i);
             let g = (d >> (u32(i) * job.dbits)) & dmask;
             if (g <= job.r) {
@@ -317,7 +315,7 @@ fn row_cover(
         if ((base & 31u) == 0u && base < x1) {
             var out = word | masks[row + (base >> 5u)];
             if (job.invert_out != 0u) {
-                out = ~out & valid_bits(base >> 5u, p.width);
+                out = ~out & valid_bits(base >> 5u, p.frame.width);
             }
             masks[row + (base >> 5u)] = out;
             total += countOneBits(out);
@@ -333,10 +331,10 @@ fn row_cover(
 fn median(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
     let y = id.y;
-    if (wx >= p.s32 || y >= p.height) {
+    if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
         return;
     }
     let job = p.jobs[0];
-    masks[job.out_offset + y * p.s32 + wx] =
-        binary_median_word(job.in0, p.width, p.height, p.s32, wx, y, job.median_size);
+    masks[job.out_offset + y * p.frame.mask_row_words + wx] =
+        binary_median_word(job.in0, p.frame.width, p.frame.height, p.frame.mask_row_words, wx, y, job.median_size);
 }

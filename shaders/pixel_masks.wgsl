@@ -11,10 +11,7 @@
 // masks too; none is state. One invocation per mask word (32 pixels), over the five planes.
 
 struct Params {
-    width: u32,
-    height: u32,
-    s4: u32,
-    s32: u32,
+    frame: Geometry,
     has_previous: u32,
     subtract: u32,
     mask_words: u32,
@@ -41,7 +38,7 @@ struct Params {
 
 // T_c of the mask word at (wx, y), written and counted.
 fn store_temporal(c: u32, wx: u32, y: u32, word: u32) {
-    masks[p.temporal_offset + c * p.mask_words + y * p.s32 + wx] = word;
+    masks[p.temporal_offset + c * p.mask_words + y * p.frame.mask_row_words + wx] = word;
     if (word != 0u) {
         atomicAdd(&counts[COUNT_TEMPORAL + c], countOneBits(word));
     }
@@ -56,7 +53,7 @@ struct Words3 {
 }
 
 fn slide(w: Words3, row: u32, pw: u32) -> Words3 {
-    return Words3(w.cur, w.next, planes_in[row + min(pw + 2u, p.s4 - 1u)]);
+    return Words3(w.cur, w.next, planes_in[row + min(pw + 2u, p.frame.plane_row_words - 1u)]);
 }
 
 fn words_row3(w: Words3, pw: u32) -> Row3 {
@@ -64,7 +61,7 @@ fn words_row3(w: Words3, pw: u32) -> Row3 {
     let before = select(byte_of(w.prev, 3u), c.x, pw == 0u);
     var r = vec4<u32>(c.y, c.z, c.w, byte_of(w.next, 0u));
     // Pixel W − 1 is its own right neighbour.
-    let last = i32(p.width) - 1 - i32(pw * 4u);
+    let last = i32(p.frame.width) - 1 - i32(pw * 4u);
     r = select(r, c, vec4<i32>(0, 1, 2, 3) >= vec4<i32>(last));
     return Row3(vec4<u32>(before, c.x, c.y, c.z), c, r);
 }
@@ -73,7 +70,7 @@ fn words_at(row: u32, pw: u32) -> Words3 {
     return Words3(
         planes_in[row + max(pw, 1u) - 1u],
         planes_in[row + pw],
-        planes_in[row + min(pw + 1u, p.s4 - 1u)],
+        planes_in[row + min(pw + 1u, p.frame.plane_row_words - 1u)],
     );
 }
 
@@ -81,32 +78,32 @@ fn words_at(row: u32, pw: u32) -> Words3 {
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
     let y = id.y;
-    if (wx >= p.s32 || y >= p.height) {
+    if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
         return;
     }
-    let valid = valid_bits(wx, p.width);
-    let above = u32(max(i32(y) - 1, 0)) * p.s4;
-    let below = min(y + 1u, p.height - 1u) * p.s4;
+    let valid = valid_bits(wx, p.frame.width);
+    let above = u32(max(i32(y) - 1, 0)) * p.frame.plane_row_words;
+    let below = min(y + 1u, p.frame.height - 1u) * p.frame.plane_row_words;
     let first = wx * 8u;
     var sd = 0u;
     for (var c = 0u; c < 5u; c++) {
-        let base = c * p.s4 * p.height;
+        let base = c * p.frame.plane_row_words * p.frame.height;
         var sharp = 0u;
         var temporal = 0u;
         var wt = words_at(base + above, first);
-        var wm = words_at(base + y * p.s4, first);
+        var wm = words_at(base + y * p.frame.plane_row_words, first);
         var wb = words_at(base + below, first);
         // The mask word's 32 pixels are eight plane words.
         for (var k = 0u; k < 8u; k++) {
             let pw = first + k;
-            if (pw >= p.s4) {
+            if (pw >= p.frame.plane_row_words) {
                 break;
             }
             let m = words_row3(wm, pw);
             let current = vec4<i32>(m.c);
             let blurred = gauss4(words_row3(wt, pw), m, words_row3(wb, pw), p.corner, p.edge, p.centre);
             sharp |= bits4(ddt4(current - vec4<i32>(blurred), p.th_lspd[c].x, p.th_lspd[c].y)) << (4u * k);
-            let at = base + y * p.s4 + pw;
+            let at = base + y * p.frame.plane_row_words + pw;
             if (p.has_previous != 0u) {
                 let d = current - vec4<i32>(unpack4(previous[at]));
                 sd |= bits4(ddt4(d, p.th_sd[c].x, p.th_sd[c].y)) << (4u * k);
@@ -116,16 +113,16 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 temporal |= bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y)) << (4u * k);
             }
             wt = slide(wt, base + above, pw);
-            wm = slide(wm, base + y * p.s4, pw);
+            wm = slide(wm, base + y * p.frame.plane_row_words, pw);
             wb = slide(wb, base + below, pw);
         }
-        masks[p.sharp_offset + c * p.mask_words + y * p.s32 + wx] = sharp & valid;
+        masks[p.sharp_offset + c * p.mask_words + y * p.frame.mask_row_words + wx] = sharp & valid;
         if (p.subtract != 0u) {
             store_temporal(c, wx, y, temporal & valid);
         }
     }
     sd &= valid;
-    masks[p.sd_offset + y * p.s32 + wx] = sd;
+    masks[p.sd_offset + y * p.frame.mask_row_words + wx] = sd;
     if (sd != 0u) {
         atomicAdd(&counts[COUNT_SD], countOneBits(sd));
     }
@@ -136,20 +133,20 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 fn subtract_ddt(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
     let y = id.y;
-    if (wx >= p.s32 || y >= p.height) {
+    if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
         return;
     }
     let c = id.z;
-    let base = c * p.s4 * p.height;
+    let base = c * p.frame.plane_row_words * p.frame.height;
     var temporal = 0u;
     for (var k = 0u; k < 8u; k++) {
         let pw = wx * 8u + k;
-        if (pw >= p.s4) {
+        if (pw >= p.frame.plane_row_words) {
             break;
         }
-        let at = base + y * p.s4 + pw;
+        let at = base + y * p.frame.plane_row_words + pw;
         let d = vec4<i32>(unpack4(planes_in[at])) - vec4<i32>(unpack4(smoothed[at]));
         temporal |= bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y)) << (4u * k);
     }
-    store_temporal(c, wx, y, temporal & valid_bits(wx, p.width));
+    store_temporal(c, wx, y, temporal & valid_bits(wx, p.frame.width));
 }

@@ -7,10 +7,7 @@
 // of B are counted.
 
 struct Params {
-    width: u32,
-    height: u32,
-    s4: u32,
-    s32: u32,
+    frame: Geometry,
     plane: u32,
     slot: u32,
     len: u32,
@@ -33,11 +30,11 @@ struct Params {
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
     let y = id.y;
-    if (wx >= p.s4 || y >= p.height) {
+    if (wx >= p.frame.plane_row_words || y >= p.frame.height) {
         return;
     }
-    let plane_words = p.s4 * p.height;
-    let idx = y * p.s4 + wx;
+    let plane_words = p.frame.plane_row_words * p.frame.height;
+    let idx = y * p.frame.plane_row_words + wx;
     let plane = p.plane + id.z;
     let at = plane * plane_words + idx;
     // This plane's ring within the group's buffer.
@@ -45,7 +42,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let image = filtered[at];
     let old = background[at];
     let x0 = wx * 4u;
-    let blocked = masks[p.blocking_offset + y * p.s32 + (x0 >> 5u)] >> (x0 & 31u);
+    let blocked = masks[p.blocking_offset + y * p.frame.mask_row_words + (x0 >> 5u)] >> (x0 & 31u);
     let lanes = vec4<u32>(0u, 1u, 2u, 3u);
     let keep = ((vec4<u32>(blocked) >> lanes) & vec4<u32>(1u)) == vec4<u32>(1u);
     let b = unpack4(old);
@@ -79,7 +76,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         median = select(median, c2, n2 <= wanted);
         median = select(median, c3, n3 <= wanted);
     }
-    let inside = vec4<u32>(x0) + lanes < vec4<u32>(p.width);
+    let inside = vec4<u32>(x0) + lanes < vec4<u32>(p.frame.width);
     let value = select(b, median, !keep & inside);
     let zeros = dot(select(vec4<u32>(0u), vec4<u32>(1u), (value == vec4<u32>(0u)) & inside), vec4<u32>(1u));
     background[at] = pack4(value);

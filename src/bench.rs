@@ -14,11 +14,11 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::config::Config;
+use crate::contract::{Backend, Want};
 use crate::cpu::CpuBackend;
 use crate::error::{Error, Result};
 use crate::frame::RgbFrame;
 use crate::gpu::{context, GpuBackend, GpuContext};
-use crate::pipeline::{Backend, Want};
 use crate::synth::{NetStyle, SynthClip, SynthParams};
 
 /// What to measure.

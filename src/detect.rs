@@ -12,11 +12,13 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::config::Config;
+use crate::contract::BackendInfo;
 use crate::error::{Error, Result};
 use crate::eval::{evaluate_dirs, EvalReport};
 use crate::io::output::{remove_frame_pngs, write_mask_png};
 use crate::io::{OutputDir, Save, Source};
-use crate::pipeline::{choose_backend, BackendChoice, BackendInfo, FrameResult, Pipeline};
+use crate::pipeline::{FrameResult, Pipeline};
+use crate::select::{choose_backend, BackendChoice};
 use crate::synth::{SynthClip, SynthParams};
 
 /// Everything a detect run needs besides its frames.

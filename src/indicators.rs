@@ -8,8 +8,8 @@
 
 use serde::Serialize;
 
+use crate::contract::Counts;
 use crate::frame::PLANES;
-use crate::pipeline::Counts;
 
 /// Eq. 3.7: `mean_j = (mean_{j−1}·(j−1) + e)/j` while `j < Q`, else `(mean_{j−1}·(Q−1) + e)/Q`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -15,16 +15,19 @@
 //! 7. foreground = LSPD ∪ SD ∪ FG^T; 8. damage = NOT open(close(median(FG))) ([`cpu::damage`]);
 //! 9. damage regions ([`regions`]); 10. indicators ([`indicators`]); 11. duplicate frames skipped.
 //!
-//! [`pipeline::Pipeline`] runs either engine over a frame stream: [`cpu::CpuBackend`], the
-//! integer reference, or the GPU engine in [`gpu`], which must equal it bit for bit.
+//! Both engines implement the per-frame [`contract`]: [`cpu::CpuBackend`], the integer
+//! reference, and the GPU engine in [`gpu`], which must equal it bit for bit; [`select`]
+//! chooses one and [`pipeline::Pipeline`] runs it over a frame stream.
 //!
 //! [`synth`] renders synthetic clips with known tears and [`eval`] scores damage masks against
 //! their ground truth.
 
 pub mod bench;
 pub mod config;
+pub mod contract;
 pub mod cpu;
 pub mod detect;
+pub mod disc;
 pub mod error;
 pub mod eval;
 pub mod frame;
@@ -33,9 +36,11 @@ pub mod indicators;
 pub mod io;
 pub mod pipeline;
 pub mod regions;
+pub mod select;
 pub mod synth;
 
 pub use config::Config;
+pub use contract::{Backend, Want};
 pub use error::{Error, Result};
 pub use frame::{BitMask, Plane, RgbFrame};
-pub use pipeline::{Backend, FrameResult, Pipeline, Want};
+pub use pipeline::{FrameResult, Pipeline};

@@ -14,7 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nettear::detect::{demo, detect, DemoOptions, DetectOptions, Progress};
 use nettear::io::input::parse_size;
 use nettear::io::{Input, Save, Source};
-use nettear::pipeline::BackendChoice;
+use nettear::select::BackendChoice;
 use nettear::Config;
 
 #[derive(Parser)]

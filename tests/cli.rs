@@ -584,7 +584,7 @@ fn synth_then_detect_then_eval() {
 #[test]
 fn demo_runs_in_memory_and_scores_its_ground_truth() {
     use nettear::detect::{demo, DemoOptions};
-    use nettear::pipeline::BackendChoice;
+    use nettear::select::BackendChoice;
     let dir = tmp("demo");
     let mut opts = DemoOptions::new(&dir);
     (opts.synth.frames, opts.synth.width, opts.synth.height) = (16, 96, 64);

@@ -6,9 +6,9 @@
 mod common;
 
 use common::{gpu, net_frame, Rng};
+use nettear::contract::{Backend, Want};
 use nettear::cpu::CpuBackend;
 use nettear::gpu::GpuBackend;
-use nettear::pipeline::{Backend, Want};
 use nettear::Config;
 
 #[test]

@@ -4,9 +4,9 @@
 mod common;
 
 use common::{gpu, net_frame, noise_frame, Rng};
+use nettear::contract::{Backend, BackendFrame, Want};
 use nettear::cpu::CpuBackend;
 use nettear::gpu::GpuBackend;
-use nettear::pipeline::{Backend, BackendFrame, Want};
 use nettear::{Config, RgbFrame};
 
 const ALL: Want = Want {

@@ -9,10 +9,10 @@
 mod common;
 
 use common::{gpu, net_frame, noise_frame, Rng};
+use nettear::contract::{Backend, BackendFrame, Want};
 use nettear::cpu::CpuBackend;
 use nettear::frame::Plane;
 use nettear::gpu::GpuBackend;
-use nettear::pipeline::{Backend, BackendFrame, Want};
 use nettear::{Config, RgbFrame};
 
 const STAGES: Want = Want {

@@ -19,9 +19,9 @@ pub mod subtract_ddt;
 pub mod tmcsu_update;
 
 use crate::config::Config;
+use crate::contract::{Accepted, Backend, BackendFrame, BackendInfo, Counts, StageImages, Want};
 use crate::error::Result;
 use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
-use crate::pipeline::{Accepted, Backend, BackendFrame, BackendInfo, Counts, StageImages, Want};
 use frame_error::is_duplicate;
 use tmcsu_update::SampleBuffer;
 

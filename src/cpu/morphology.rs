@@ -13,21 +13,8 @@
 //! * The binary median of an odd s×s window is set when at least (s² + 1)/2 pixels are set
 //!   (**pinned**: 5 of 9 for 3×3). It is a filter, so it reads outside pixels replicated.
 
+use crate::disc::disc_half_widths;
 use crate::frame::BitMask;
-
-/// The disc's half width at each height: `w[g] = ⌊√(r² − g²)⌋` for g = 0..=r.
-pub fn disc_half_widths(r: u32) -> Vec<u32> {
-    (0..=r).map(|g| (r * r - g * g).isqrt()).collect()
-}
-
-/// Number of pixels in the disc of radius r.
-pub fn disc_area(r: u32) -> u64 {
-    disc_half_widths(r)
-        .iter()
-        .enumerate()
-        .map(|(g, &w)| (2 * w as u64 + 1) * if g == 0 { 1 } else { 2 })
-        .sum()
-}
 
 /// Vertical distance from each pixel to the nearest set pixel of its column, capped at
 /// `cap` (row-major, one u32 per pixel). First of the two dilation passes.
@@ -170,6 +157,7 @@ pub(crate) mod brute {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::disc::disc_area;
     use proptest::prelude::*;
 
     fn mask_strategy(max: usize) -> impl Strategy<Value = BitMask> {

@@ -23,10 +23,11 @@ use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder};
 use serde::Serialize;
 
+use crate::contract::{StageImages, Want};
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame, PLANE_NAMES};
 use crate::indicators::{percent, Indicator, Indicators};
-use crate::pipeline::{FrameResult, StageImages, Want};
+use crate::pipeline::FrameResult;
 use crate::regions::Region;
 
 use super::overlay::overlay;
@@ -349,7 +350,7 @@ pub fn write_rgb_png(path: &Path, frame: &RgbFrame) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::Counts;
+    use crate::contract::Counts;
 
     fn result(index: u64, skipped: bool) -> FrameResult {
         FrameResult {

@@ -1,0 +1,98 @@
+//! The per-frame contract both engines implement (METHOD.md, "Stages, per accepted frame k").
+//!
+//! A [`Backend`] runs steps 1–8 and 11 on one input frame and hands back integer [`Counts`],
+//! the damage mask and whatever else [`Want`] asked for. It sits below both engines
+//! ([`crate::cpu`], [`crate::gpu`]) and above nothing but the frame types, so neither engine
+//! depends on the other or on what runs them ([`crate::pipeline`]).
+
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
+
+/// What the caller wants back beyond counts, the damage mask and its regions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Want {
+    /// FG_k.
+    pub foreground: bool,
+    /// Every intermediate stage image ([`StageImages`]).
+    pub stages: bool,
+}
+
+/// Set-pixel counts of one accepted frame: everything the indicators need.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Counts {
+    pub lspd: u64,
+    pub single_difference: u64,
+    pub foreground: u64,
+    pub damage: u64,
+    /// Per plane, pixels with B_c = 0 after this frame's update.
+    pub background_zero: [u64; PLANES],
+    /// Per plane, set pixels of T_c.
+    pub temporal: [u64; PLANES],
+    /// Per plane, whether overshoot exclusion dropped T_c.
+    pub dropped: [bool; PLANES],
+    /// FG^T_k.
+    pub temporal_foreground: u64,
+}
+
+/// Intermediate images of one accepted frame, on request ([`Want::stages`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StageImages {
+    /// I_k: the five filtered planes (step 2).
+    pub filtered: Vec<Plane>,
+    /// LSPD_k (step 3).
+    pub lspd: BitMask,
+    /// SD_k (step 4).
+    pub single_difference: BitMask,
+    /// F_k, the blocking filter (step 6).
+    pub blocking: BitMask,
+    /// B_c after this frame's update, per plane.
+    pub background: Vec<Plane>,
+    /// B̃_c, the smoothed background, per plane.
+    pub smoothed: Vec<Plane>,
+    /// T_c per plane, before overshoot exclusion.
+    pub temporal: Vec<BitMask>,
+    /// FG^T_k.
+    pub temporal_foreground: BitMask,
+}
+
+/// An accepted frame as a backend returns it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Accepted {
+    /// k: the index among accepted frames.
+    pub k: u64,
+    /// Whether this frame updated the background (k mod m = 0).
+    pub update: bool,
+    pub counts: Counts,
+    pub damage: BitMask,
+    pub foreground: Option<BitMask>,
+    pub stages: Option<StageImages>,
+}
+
+/// What a backend returns for one input frame.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum BackendFrame {
+    /// A duplicate (step 11): no state changed. `motion` = set pixels of SD against the last
+    /// accepted frame.
+    Skipped {
+        motion: u64,
+    },
+    Accepted(Box<Accepted>),
+}
+
+/// Who computed a result, for summaries and benchmarks.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct BackendInfo {
+    /// `"cpu"` or `"gpu"`.
+    pub backend: String,
+    /// The GPU adapter's name and driver, if any.
+    pub adapter: Option<String>,
+}
+
+/// An engine that runs the method's per-frame stages with state kept between frames.
+pub trait Backend {
+    fn info(&self) -> BackendInfo;
+    /// Processes the next input frame (already checked for size by [`Pipeline`]).
+    fn process(&mut self, frame: &RgbFrame, want: Want) -> Result<BackendFrame>;
+}

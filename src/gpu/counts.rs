@@ -1,0 +1,76 @@
+//! The counts buffer: one u32 slot per integer result a frame produces on the device (set
+//! pixels, the accept flag, overshoot drops). Slots are named here once; every shader gets
+//! them as `COUNT_<NAME>` constants ([`super::shader::generated_wgsl`]).
+
+use crate::contract::Counts;
+
+pub const SD: u32 = 0;
+pub const LSPD: u32 = 1;
+pub const FG: u32 = 2;
+pub const DAMAGE: u32 = 3;
+pub const FGT: u32 = 4;
+/// 1 when frame_error accepted the frame.
+pub const ACCEPT: u32 = 5;
+/// T_c per plane (five slots).
+pub const TEMPORAL: u32 = 8;
+/// Overshoot exclusion per plane (five slots).
+pub const DROPPED: u32 = 13;
+/// Per plane, pixels with B_c = 0 (five slots). Kept between frames: B changes only on
+/// update frames, where frame_error resets them and tmcsu_update recounts.
+pub const BZERO: u32 = 24;
+/// Size of the buffer.
+pub const WORDS: u32 = 32;
+/// The per-frame part, cleared before each frame: every slot below [`BZERO`].
+pub const CLEARED_BYTES: u64 = BZERO as u64 * 4;
+/// A dilation that counts nothing.
+pub const NONE: u32 = u32::MAX;
+
+/// The slots as the shaders name them.
+pub const SLOTS: &[(&str, u32)] = &[
+    ("SD", SD),
+    ("LSPD", LSPD),
+    ("FG", FG),
+    ("DAMAGE", DAMAGE),
+    ("FGT", FGT),
+    ("ACCEPT", ACCEPT),
+    ("TEMPORAL", TEMPORAL),
+    ("DROPPED", DROPPED),
+    ("BZERO", BZERO),
+];
+
+/// The contract's counts from the buffer's words.
+pub fn decode(words: &[u32]) -> Counts {
+    let at = |slot: u32| words[slot as usize] as u64;
+    Counts {
+        lspd: at(LSPD),
+        single_difference: at(SD),
+        foreground: at(FG),
+        damage: at(DAMAGE),
+        background_zero: std::array::from_fn(|c| at(BZERO + c as u32)),
+        temporal: std::array::from_fn(|c| at(TEMPORAL + c as u32)),
+        dropped: std::array::from_fn(|c| at(DROPPED + c as u32) == 1),
+        temporal_foreground: at(FGT),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frame::PLANES;
+
+    /// Slot ranges do not overlap, and the kept ones lie past the cleared part.
+    #[test]
+    fn slots_are_disjoint_and_fit() {
+        let wide = [TEMPORAL, DROPPED, BZERO];
+        let mut used = vec![false; WORDS as usize];
+        for &(name, slot) in SLOTS {
+            let len = if wide.contains(&slot) { PLANES } else { 1 };
+            for s in slot as usize..slot as usize + len {
+                assert!(!used[s], "{name} overlaps at {s}");
+                used[s] = true;
+            }
+        }
+        assert!(BZERO as usize + PLANES <= WORDS as usize);
+        assert!(DROPPED as usize + PLANES <= BZERO as usize);
+    }
+}

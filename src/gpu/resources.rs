@@ -1,0 +1,256 @@
+//! Frame-sized device buffers and their sizes, allocated at the first frame.
+//!
+//! u8 planes go four pixels to a word, masks 32 pixels to a word (`shaders/common.wgsl`):
+//! the RGB frame (rows padded to whole plane words); two sets of five filtered planes (I_k and
+//! I_{k−1}, swapped on accepted frames); B and B̃ (five planes each); one ring buffer of n
+//! samples per plane; a mask arena (SD, LSPD, sharp masks, F_k, T_c, FG, FG^T, damage,
+//! temporaries); the morphology passes' distance planes; the counts; the indirect arguments;
+//! the staging buffer readback maps.
+
+use super::shader::uniform;
+use super::{counts, plan, stages};
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::frame::PLANES;
+
+uniform! {
+    /// The frame's size and row strides: the WGSL `Geometry` of `shaders/common.wgsl`, the
+    /// first member of every frame-sized stage's `Params`.
+    #[derive(Default, PartialEq, Eq)]
+    pub struct Geometry {
+        pub width: u32,
+        pub height: u32,
+        /// Words per row of a u8 plane: ⌈W/4⌉.
+        pub plane_row_words: u32,
+        /// Words per row of a binary mask: ⌈W/32⌉.
+        pub mask_row_words: u32,
+    }
+}
+
+impl Geometry {
+    pub fn new(width: usize, height: usize) -> Self {
+        let (width, height) = (width as u32, height as u32);
+        Self {
+            width,
+            height,
+            plane_row_words: width.div_ceil(4),
+            mask_row_words: width.div_ceil(32),
+        }
+    }
+
+    pub fn pixels(&self) -> u64 {
+        self.width as u64 * self.height as u64
+    }
+
+    /// Words of one u8 plane.
+    pub fn plane_words(&self) -> u32 {
+        self.plane_row_words * self.height
+    }
+
+    /// Words of one binary mask.
+    pub fn mask_words(&self) -> u32 {
+        self.mask_row_words * self.height
+    }
+
+    /// Bytes of the five planes of a frame.
+    pub fn planes_bytes(&self) -> u64 {
+        PLANES as u64 * self.plane_words() as u64 * 4
+    }
+
+    /// Bytes of one mask.
+    pub fn mask_bytes(&self) -> u64 {
+        self.mask_words() as u64 * 4
+    }
+}
+
+/// Masks in the arena, in words from its start.
+#[derive(Clone, Copy, Debug)]
+pub struct MaskArena {
+    pub sd: u32,
+    pub lspd: u32,
+    /// Five sharpness masks, one per plane.
+    pub sharp: u32,
+    pub blocking: u32,
+    /// Five T_c, one per plane.
+    pub temporal: u32,
+    pub fg: u32,
+    pub fgt: u32,
+    pub damage: u32,
+    pub tmp_a: u32,
+    pub tmp_b: u32,
+    pub tmp_m: u32,
+    pub tmp_sd: u32,
+    pub tmp_lspd: u32,
+    pub total_words: u32,
+}
+
+impl MaskArena {
+    pub fn new(mask_words: u32) -> Self {
+        let mut next = 0;
+        let mut take = |masks: u32| {
+            let at = next;
+            next += masks * mask_words;
+            at
+        };
+        let mut arena = MaskArena {
+            sd: take(1),
+            lspd: take(1),
+            sharp: take(PLANES as u32),
+            blocking: take(1),
+            temporal: take(PLANES as u32),
+            fg: take(1),
+            fgt: take(1),
+            damage: take(1),
+            tmp_a: take(1),
+            tmp_b: take(1),
+            tmp_m: take(1),
+            tmp_sd: take(1),
+            tmp_lspd: take(1),
+            total_words: 0,
+        };
+        arena.total_words = next;
+        arena
+    }
+}
+
+/// Planes whose sample rings share one buffer, so that one dispatch updates them all.
+pub struct RingGroup {
+    pub first_plane: u32,
+    pub planes: u32,
+    pub buffer: wgpu::Buffer,
+}
+
+/// The shared frame-sized buffers.
+pub struct Resources {
+    pub geometry: Geometry,
+    pub arena: MaskArena,
+    pub rgb: wgpu::Buffer,
+    pub filtered: [wgpu::Buffer; 2],
+    pub background: wgpu::Buffer,
+    pub smoothed: wgpu::Buffer,
+    pub rings: Vec<RingGroup>,
+    pub masks: wgpu::Buffer,
+    pub dist: wgpu::Buffer,
+    pub dist_words: u32,
+    pub counts: wgpu::Buffer,
+    pub args: wgpu::Buffer,
+    pub staging: wgpu::Buffer,
+    /// Bytes of device memory held by these buffers.
+    pub device_bytes: u64,
+}
+
+/// Workgroups of `per` invocations covering `n` (at least one).
+pub fn groups(n: u32, per: u32) -> u32 {
+    n.div_ceil(per).max(1)
+}
+
+impl Resources {
+    /// Allocates every buffer for `width`×`height` frames, or says which one this adapter's
+    /// limits cannot hold.
+    pub fn allocate(
+        device: &wgpu::Device,
+        config: &Config,
+        width: usize,
+        height: usize,
+    ) -> Result<Self> {
+        let geometry = Geometry::new(width, height);
+        let (w, h) = (geometry.width, geometry.height);
+        let arena = MaskArena::new(geometry.mask_words());
+        let planes_bytes = geometry.planes_bytes();
+        let ring_bytes = config.tmcsu.buffer_size as u64 * geometry.plane_words() as u64 * 4;
+        let limits = device.limits();
+        let allowed = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        for (what, bytes) in [
+            ("the five planes of a frame", planes_bytes),
+            ("one plane's sample ring buffer", ring_bytes),
+            ("the mask arena", arena.total_words as u64 * 4),
+        ] {
+            if bytes > allowed {
+                return Err(Error::Gpu(format!(
+                    "a {width}x{height} frame needs {} MiB for {what}, but this adapter allows \
+                     {} MiB per storage buffer (max_storage_buffer_binding_size); use smaller \
+                     frames, a smaller tmcsu.buffer_size or --backend cpu",
+                    bytes >> 20,
+                    allowed >> 20
+                )));
+            }
+        }
+        let max_groups = limits.max_compute_workgroups_per_dimension;
+        if groups(h, 8) > max_groups || groups(geometry.plane_row_words, 8) > max_groups {
+            return Err(Error::Gpu(format!(
+                "a {width}x{height} frame needs more workgroups than this adapter allows \
+                 (max_compute_workgroups_per_dimension = {max_groups})"
+            )));
+        }
+        let mut device_bytes = 0u64;
+        let mut storage = |label: &str, bytes: u64, extra: wgpu::BufferUsages| {
+            device_bytes += bytes;
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes.max(4),
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST
+                    | extra,
+                mapped_at_creation: false,
+            })
+        };
+        let none = wgpu::BufferUsages::empty();
+        // Rows padded to whole plane words (see shaders/colour.wgsl).
+        let rgb = storage("rgb", 12 * geometry.plane_words() as u64, none);
+        let filtered = [
+            storage("filtered planes 0", planes_bytes, none),
+            storage("filtered planes 1", planes_bytes, none),
+        ];
+        let background = storage("background", planes_bytes, none);
+        let smoothed = storage("smoothed background", planes_bytes, none);
+        // As many planes' rings to a buffer as one binding holds, so that one dispatch
+        // updates them all (all five up to 1920×1080 at n = 10 under lavapipe's 128 MiB).
+        let per_group = (allowed / ring_bytes.max(1)).clamp(1, PLANES as u64) as u32;
+        let rings = (0..PLANES as u32)
+            .step_by(per_group as usize)
+            .map(|first_plane| {
+                let planes = per_group.min(PLANES as u32 - first_plane);
+                RingGroup {
+                    first_plane,
+                    planes,
+                    buffer: storage("sample rings", planes as u64 * ring_bytes, none),
+                }
+            })
+            .collect();
+        let masks = storage("mask arena", arena.total_words as u64 * 4, none);
+        let dist_words = stages::morphology::distance_words(config, w, h);
+        let dist = storage("distance planes", dist_words as u64 * 4, none);
+        let count_bytes = counts::WORDS as u64 * 4;
+        let counts = storage("counts", count_bytes, none);
+        let args = storage(
+            "indirect args",
+            (plan::MAX_INDIRECT * 12) as u64,
+            wgpu::BufferUsages::INDIRECT,
+        );
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("staging"),
+            size: super::readback::staging_bytes(&geometry, &arena),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Self {
+            geometry,
+            arena,
+            rgb,
+            filtered,
+            background,
+            smoothed,
+            rings,
+            masks,
+            dist,
+            dist_words,
+            counts,
+            args,
+            staging,
+            device_bytes,
+        })
+    }
+}

@@ -1,0 +1,77 @@
+//! Step 7 and overshoot exclusion on the device (`shaders/foreground.wgsl`, mirrored by
+//! `cpu::foreground`): T_c dropped where it covers more than the limit, FG^T_k = ∪ T_c, and
+//! FG_k = LSPD_k ∪ SD_k ∪ FG^T_k, counted.
+
+use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
+use crate::gpu::resources::Geometry;
+use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
+
+pub const DEF: StageDef = StageDef {
+    name: "foreground",
+    wgsl: include_str!("../../../shaders/foreground.wgsl"),
+    includes: &["common"],
+    entry_points: &["main"],
+    bindings: &[Bind::Uniform, Bind::ReadWrite, Bind::ReadWrite],
+    consts: &[],
+    uniforms: || vec![Params::layout(), Geometry::layout()],
+    constants: no_constants,
+    zero_workgroup_memory: true,
+};
+
+uniform! {
+    pub struct Params {
+        pub frame: Geometry,
+        pub pixels: u32,
+        /// Overshoot limit, percent of the frame.
+        pub limit: u32,
+        pub mask_words: u32,
+        pub lspd_offset: u32,
+        pub sd_offset: u32,
+        pub temporal_offset: u32,
+        pub fg_offset: u32,
+        pub fgt_offset: u32,
+    }
+}
+
+pub struct Foreground {
+    pass: Pass,
+}
+
+impl Foreground {
+    pub fn new(b: &Builder) -> Self {
+        let (res, at) = (b.res, &b.res.arena);
+        let params = b.uniform(
+            "foreground params",
+            &Params {
+                frame: res.geometry,
+                pixels: res.geometry.pixels() as u32,
+                limit: b.config.tmcsu.overshoot_limit_percent,
+                mask_words: res.geometry.mask_words(),
+                lspd_offset: at.lspd,
+                sd_offset: at.sd,
+                temporal_offset: at.temporal,
+                fg_offset: at.fg,
+                fgt_offset: at.fgt,
+            },
+        );
+        let m = res.geometry.pixels().div_ceil(8);
+        Self {
+            // LSPD, SD and five T_c in; FG and FG^T out.
+            pass: b.pass(
+                "foreground",
+                &DEF,
+                "main",
+                &params,
+                &[&res.masks, &res.counts],
+                b.mask_groups(1),
+                7 * m + 2 * m,
+            ),
+        }
+    }
+}
+
+impl Step for Foreground {
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.push(&self.pass);
+    }
+}

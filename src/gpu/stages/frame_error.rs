@@ -1,0 +1,92 @@
+//! Step 11, the duplicate test, on the device (`shaders/frame_error.wgsl`, mirrored by
+//! `cpu::frame_error`): one invocation compares SD_k's count with the limit and writes the
+//! indirect dispatch sizes of every later pass, their normal sizes on an accepted frame and
+//! zero on a skipped one. The plan ([`crate::gpu::plan`]) gates its later steps with it.
+
+use crate::gpu::plan::{Builder, FrameCtx, Pass, MAX_INDIRECT};
+use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
+
+pub const DEF: StageDef = StageDef {
+    name: "frame_error",
+    wgsl: include_str!("../../../shaders/frame_error.wgsl"),
+    includes: &["common"],
+    entry_points: &["main"],
+    bindings: &[Bind::Uniform, Bind::ReadWrite, Bind::ReadWrite],
+    consts: &[("MAX_INDIRECT", MAX_INDIRECT as u32)],
+    uniforms: || vec![Params::layout()],
+    constants: no_constants,
+    zero_workgroup_memory: true,
+};
+
+uniform! {
+    pub struct Params {
+        pub pixels: u32,
+        pub percent: u32,
+        pub has_previous: u32,
+        pub update: u32,
+        /// Entries of `normal` in use.
+        pub n_args: u32,
+        pub pad0: u32,
+        pub pad1: u32,
+        pub pad2: u32,
+        /// The indirect passes' sizes in workgroups (x, y, z, 0).
+        pub normal: [[u32; 4]; MAX_INDIRECT],
+    }
+}
+
+pub struct FrameError {
+    params: wgpu::Buffer,
+    pass: Pass,
+    percent: u32,
+    pixels: u32,
+}
+
+impl FrameError {
+    pub fn new(b: &Builder) -> Self {
+        let res = b.res;
+        let params = b.uniform(
+            "frame_error params",
+            &<Params as bytemuck::Zeroable>::zeroed(),
+        );
+        let pass = b.pass(
+            "frame_error",
+            &DEF,
+            "main",
+            &params,
+            &[&res.counts, &res.args],
+            [1, 1, 1],
+            0,
+        );
+        Self {
+            params,
+            pass,
+            percent: b.config.frame_error.duplicate_motion_percent,
+            pixels: res.geometry.pixels() as u32,
+        }
+    }
+
+    pub fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.push(&self.pass);
+    }
+
+    /// Writes the frame's decision inputs and the sizes of the passes it gates.
+    pub fn write_table(&self, queue: &wgpu::Queue, frame: &FrameCtx, gated: &[&Pass]) {
+        assert!(
+            gated.len() <= MAX_INDIRECT,
+            "{} indirect passes",
+            gated.len()
+        );
+        let mut params = Params {
+            pixels: self.pixels,
+            percent: self.percent,
+            has_previous: frame.has_previous as u32,
+            update: frame.update as u32,
+            n_args: gated.len() as u32,
+            ..bytemuck::Zeroable::zeroed()
+        };
+        for (slot, p) in params.normal.iter_mut().zip(gated) {
+            *slot = [p.groups[0], p.groups[1], p.groups[2], 0];
+        }
+        queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+    }
+}

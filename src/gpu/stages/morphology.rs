@@ -1,0 +1,384 @@
+//! Disc morphology and the binary median on the device (`shaders/morphology.wgsl`, mirrored by
+//! `cpu::morphology`), used by two steps: the blocking filter F_k of step 6
+//! ([`BlockingFilter`], mirroring `cpu::blocking_filter`) and the damage chain of step 8,
+//! NOT open(close(median(FG))) ([`Damage`], mirroring `cpu::damage`).
+//!
+//! A dilation is a column pass and a row pass; up to [`JOBS`] independent ones run as z-jobs
+//! of the same two dispatches, each with its own distance plane. Per job the column pass reads
+//! its inputs once and writes, reads and rewrites its distance plane (4 or 8 bits a pixel); the
+//! row pass reads the plane twice and writes, reads and rewrites its output.
+
+use crate::config::Config;
+use crate::disc::disc_half_widths;
+use crate::gpu::counts;
+use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
+use crate::gpu::resources::{groups, Geometry};
+use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
+
+/// Dilations one dispatch can run side by side (z-jobs).
+pub const JOBS: usize = 3;
+/// Disc half widths per job: radii up to 127 (`config::MAX_RADIUS`).
+pub const HALF_WIDTHS: usize = 128;
+
+pub const DEF: StageDef = StageDef {
+    name: "morphology",
+    wgsl: include_str!("../../../shaders/morphology.wgsl"),
+    includes: &["common", "mask_read"],
+    entry_points: &[
+        "column_distance",
+        "column_distance_median",
+        "row_cover",
+        "median",
+    ],
+    bindings: &[
+        Bind::Uniform,
+        Bind::ReadWrite,
+        Bind::ReadWrite,
+        Bind::ReadWrite,
+    ],
+    consts: &[
+        ("JOBS", JOBS as u32),
+        ("HALF_WIDTH_VECS", HALF_WIDTHS as u32 / 4),
+    ],
+    uniforms: || vec![Params::layout(), Geometry::layout(), Job::layout()],
+    constants: no_constants,
+    zero_workgroup_memory: true,
+};
+
+/// Rows per column invocation on a GPU: a whole column per invocation leaves a large GPU with
+/// only ⌈W/8⌉ invocations per pass (160 at 1280×720), each hiding none of its memory latency;
+/// 64-row chunks give it H/64 times as many for a 2(r + 1)-row halo. A CPU adapter (lavapipe)
+/// already has enough invocations for its cores and sweeps whole columns.
+pub const COLUMN_CHUNK_ROWS: u32 = 64;
+/// Mask words (of 32 pixels) per row invocation on a GPU, likewise: a row pass otherwise has
+/// only H invocations, each walking the whole row; the halo is r pixels.
+pub const ROW_CHUNK_WORDS: u32 = 4;
+
+uniform! {
+    /// One dilation (or, for `median`, one binary median) of a dispatch.
+    pub struct Job {
+        pub r: u32,
+        /// r + 1: distances are capped there.
+        pub cap: u32,
+        /// Bits per distance (4 or 8).
+        pub dbits: u32,
+        /// Distance words per row.
+        pub dwords: u32,
+        /// The distance plane's first word.
+        pub dist_at: u32,
+        /// Input masks ORed (1..=3).
+        pub n_in: u32,
+        pub invert_in: u32,
+        pub in0: u32,
+        pub in1: u32,
+        pub in2: u32,
+        pub out_offset: u32,
+        pub invert_out: u32,
+        /// Counts slot of the output's set pixels, or `counts::NONE`.
+        pub count_slot: u32,
+        pub median_size: u32,
+        pub pad0: u32,
+        pub pad1: u32,
+    }
+}
+
+uniform! {
+    pub struct Params {
+        pub frame: Geometry,
+        /// ⌈W/8⌉: column invocations per job.
+        pub column_groups: u32,
+        /// Rows per column invocation.
+        pub chunk_rows: u32,
+        /// Mask words per row invocation.
+        pub row_chunk_words: u32,
+        pub pad0: u32,
+        pub jobs: [Job; JOBS],
+        /// w(g) for g = 0..=127, four to a vector, per job.
+        pub half: [[[u32; 4]; HALF_WIDTHS / 4]; JOBS],
+    }
+}
+
+/// One dilation by a disc: the OR of up to three input masks (complemented for erosion)
+/// into `out` (optionally complemented, its set pixels added to counts slot `count`).
+#[derive(Clone, Copy, Debug)]
+struct Dilation {
+    inputs: [u32; 3],
+    n_in: u32,
+    invert_in: bool,
+    r: u32,
+    out: u32,
+    invert_out: bool,
+    count: u32,
+}
+
+impl Dilation {
+    fn new(inputs: &[u32], invert_in: bool, r: u32, out: u32, invert_out: bool) -> Self {
+        let mut ins = [inputs[0]; 3];
+        ins[..inputs.len()].copy_from_slice(inputs);
+        Self {
+            inputs: ins,
+            n_in: inputs.len() as u32,
+            invert_in,
+            r,
+            out,
+            invert_out,
+            count: counts::NONE,
+        }
+    }
+}
+
+/// Bits per pixel of a distance plane: distances are capped at r + 1, so 4 bits hold them up
+/// to r = 14 (the default radii) and 8 bits up to `MAX_RADIUS`.
+fn dist_bits(r: u32) -> u32 {
+    if r < 15 {
+        4
+    } else {
+        8
+    }
+}
+
+/// Words of a distance plane: rows of ⌈W/8⌉ column groups, one word each at 4 bits.
+fn dist_words(r: u32, width: u32, height: u32) -> u32 {
+    width.div_ceil(8) * dist_bits(r) / 4 * height
+}
+
+/// Words of distance planes the pass that needs the most needs (the blocking filter's inner
+/// closings run together, one plane each).
+pub fn distance_words(config: &Config, width: u32, height: u32) -> u32 {
+    let tm = &config.tmcsu;
+    let plane = |r| dist_words(r, width, height);
+    let inner_words = [tm.close_previous_fg, tm.close_sd, tm.close_lspd]
+        .iter()
+        .filter(|&&r| r > 0)
+        .map(|&r| plane(r))
+        .sum();
+    [
+        inner_words,
+        plane(tm.close_blocking),
+        plane(config.damage.radius),
+    ]
+    .into_iter()
+    .max()
+    .unwrap_or(0)
+}
+
+/// Builds morphology passes over the mask arena.
+struct Sweeps<'a, 'b> {
+    b: &'a Builder<'b>,
+    base: Params,
+    column_chunks: u32,
+    row_chunks: u32,
+}
+
+impl<'a, 'b> Sweeps<'a, 'b> {
+    fn new(b: &'a Builder<'b>) -> Self {
+        let geo = b.res.geometry;
+        let (h, mask_row_words) = (geo.height, geo.mask_row_words);
+        let (rows, words) = b.sweep_chunks;
+        let (chunk_rows, row_chunk_words) = (rows.clamp(1, h), words.clamp(1, mask_row_words));
+        Self {
+            b,
+            base: Params {
+                frame: geo,
+                column_groups: geo.width.div_ceil(8),
+                chunk_rows,
+                row_chunk_words,
+                ..bytemuck::Zeroable::zeroed()
+            },
+            column_chunks: h.div_ceil(chunk_rows),
+            row_chunks: mask_row_words.div_ceil(row_chunk_words),
+        }
+    }
+
+    fn pass(
+        &self,
+        label: &'static str,
+        entry: &str,
+        params: &wgpu::Buffer,
+        size: [u32; 3],
+        bytes: u64,
+    ) -> Pass {
+        let res = self.b.res;
+        self.b.pass(
+            label,
+            &DEF,
+            entry,
+            params,
+            &[&res.masks, &res.dist, &res.counts],
+            size,
+            bytes,
+        )
+    }
+
+    /// A column pass (`column`) and a row pass running `jobs` side by side.
+    fn dilations(&self, label: &'static str, column: &str, jobs: &[Dilation]) -> [Pass; 2] {
+        assert!((1..=JOBS).contains(&jobs.len()), "{} jobs", jobs.len());
+        let geo = self.base.frame;
+        let (n, m) = (geo.pixels(), geo.pixels().div_ceil(8));
+        let mut params = self.base;
+        let (mut next, mut col_bytes, mut row_bytes) = (0, 0, 0);
+        for (i, j) in jobs.iter().enumerate() {
+            let dbits = dist_bits(j.r);
+            params.jobs[i] = Job {
+                r: j.r,
+                cap: j.r + 1,
+                dbits,
+                dwords: self.base.column_groups * dbits / 4,
+                dist_at: next,
+                n_in: j.n_in,
+                invert_in: j.invert_in as u32,
+                in0: j.inputs[0],
+                in1: j.inputs[1],
+                in2: j.inputs[2],
+                out_offset: j.out,
+                invert_out: j.invert_out as u32,
+                count_slot: j.count,
+                ..bytemuck::Zeroable::zeroed()
+            };
+            for (g, w) in disc_half_widths(j.r).into_iter().enumerate() {
+                params.half[i][g / 4][g % 4] = w;
+            }
+            next += dist_words(j.r, geo.width, geo.height);
+            let plane = n * dbits as u64 / 8;
+            col_bytes += j.n_in as u64 * m + 3 * plane;
+            row_bytes += 2 * plane + 3 * m;
+        }
+        assert!(next <= self.b.res.dist_words, "distance planes");
+        let z = jobs.len() as u32;
+        let params = self.b.uniform("morphology params", &params);
+        [
+            self.pass(
+                label,
+                column,
+                &params,
+                [groups(self.base.column_groups, 64), self.column_chunks, z],
+                col_bytes,
+            ),
+            self.pass(
+                label,
+                "row_cover",
+                &params,
+                [groups(geo.height, 64), self.row_chunks, z],
+                row_bytes,
+            ),
+        ]
+    }
+
+    /// close(X) = NOT dil(NOT dil(X)) per job (inputs, r, out), `out` holding the
+    /// intermediate dilation.
+    fn closing(&self, label: &'static str, jobs: &[(&[u32], u32, u32)]) -> Vec<Pass> {
+        let dil: Vec<Dilation> = jobs
+            .iter()
+            .map(|&(ins, r, out)| Dilation::new(ins, false, r, out, false))
+            .collect();
+        let ero: Vec<Dilation> = jobs
+            .iter()
+            .map(|&(_, r, out)| Dilation::new(&[out], true, r, out, true))
+            .collect();
+        let mut v = Vec::from(self.dilations(label, "column_distance", &dil));
+        v.extend(self.dilations(label, "column_distance", &ero));
+        v
+    }
+}
+
+/// F_k = close(close(FG^T_{k−1}) ∪ close(SD_k) ∪ close(LSPD_k)): on update frames, and on
+/// every frame when stage images are wanted.
+pub struct BlockingFilter {
+    passes: Vec<Pass>,
+}
+
+impl BlockingFilter {
+    pub fn new(b: &Builder) -> Self {
+        let (at, t) = (&b.res.arena, &b.config.tmcsu);
+        let sweeps = Sweeps::new(b);
+        // The inner closings (close₀ is the identity) run as jobs of the same four
+        // dispatches, then the union's closing.
+        let sources = [
+            (at.fgt, t.close_previous_fg, at.tmp_m),
+            (at.sd, t.close_sd, at.tmp_sd),
+            (at.lspd, t.close_lspd, at.tmp_lspd),
+        ];
+        let inner: Vec<(&[u32], u32, u32)> = sources
+            .iter()
+            .filter(|s| s.1 > 0)
+            .map(|(input, r, tmp)| (std::slice::from_ref(input), *r, *tmp))
+            .collect();
+        let union: Vec<u32> = sources
+            .iter()
+            .map(|&(input, r, tmp)| if r == 0 { input } else { tmp })
+            .collect();
+        let mut passes = Vec::new();
+        if !inner.is_empty() {
+            passes.extend(sweeps.closing("blocking filter", &inner));
+        }
+        passes.extend(sweeps.closing(
+            "blocking filter",
+            &[(&union, t.close_blocking, at.blocking)],
+        ));
+        Self { passes }
+    }
+}
+
+impl Step for BlockingFilter {
+    fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        if frame.update || frame.want.stages {
+            out.extend(&self.passes);
+        }
+    }
+}
+
+/// damage = NOT open(close(median(FG))), counted.
+pub struct Damage {
+    passes: Vec<Pass>,
+}
+
+impl Damage {
+    pub fn new(b: &Builder) -> Self {
+        let (at, dm) = (&b.res.arena, &b.config.damage);
+        let sweeps = Sweeps::new(b);
+        // The 3×3 median (the default) is computed on the fly by the closing's first column
+        // pass; size 1 is the identity; larger windows keep a median pass of their own (their
+        // loops would not fit the column pass's budget).
+        let col = "column_distance";
+        let mut passes = Vec::new();
+        let (first_in, first_col) = match dm.median_size {
+            1 => (at.fg, col),
+            3 => (at.fg, "column_distance_median"),
+            size => {
+                let mut params = sweeps.base;
+                params.jobs[0] = Job {
+                    in0: at.fg,
+                    out_offset: at.tmp_m,
+                    median_size: size,
+                    ..bytemuck::Zeroable::zeroed()
+                };
+                // FG in, the median out.
+                let m = b.res.geometry.pixels().div_ceil(8);
+                let params = b.uniform("damage median params", &params);
+                passes.push(sweeps.pass("damage", "median", &params, b.mask_groups(1), 2 * m));
+                (at.tmp_m, col)
+            }
+        };
+        let r = dm.radius;
+        let (t_a, t_b) = (at.tmp_a, at.tmp_b);
+        let opened = Dilation {
+            count: counts::DAMAGE,
+            ..Dilation::new(&[t_a], false, r, at.damage, true)
+        };
+        for (column, job) in [
+            (first_col, Dilation::new(&[first_in], false, r, t_a, false)),
+            (col, Dilation::new(&[t_a], true, r, t_b, true)),
+            (col, Dilation::new(&[t_b], true, r, t_a, true)),
+            (col, opened),
+        ] {
+            passes.extend(sweeps.dilations("damage", column, &[job]));
+        }
+        Self { passes }
+    }
+}
+
+impl Step for Damage {
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.extend(&self.passes);
+    }
+}

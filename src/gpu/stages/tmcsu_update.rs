@@ -1,0 +1,130 @@
+//! Step 6's selective background update on the device (`shaders/tmcsu_update.wgsl`,
+//! mirrored by `cpu::tmcsu_update`): on update frames each plane's sample goes into its ring
+//! buffer and unblocked pixels of B_c take the lower median of the samples and w_b copies of
+//! the old B_c. One pass per group of planes whose rings share a buffer.
+
+use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
+use crate::gpu::resources::Geometry;
+use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
+
+pub const DEF: StageDef = StageDef {
+    name: "tmcsu_update",
+    wgsl: include_str!("../../../shaders/tmcsu_update.wgsl"),
+    includes: &["common"],
+    entry_points: &["main"],
+    bindings: &[
+        Bind::Uniform,
+        Bind::Read,
+        Bind::Read,
+        Bind::ReadWrite,
+        Bind::ReadWrite,
+        Bind::ReadWrite,
+    ],
+    consts: &[],
+    uniforms: || vec![Params::layout(), Geometry::layout()],
+    constants: no_constants,
+    zero_workgroup_memory: true,
+};
+
+uniform! {
+    pub struct Params {
+        pub frame: Geometry,
+        /// The group's first plane.
+        pub plane: u32,
+        /// The ring slot this frame's sample goes into.
+        pub slot: u32,
+        /// Samples in the ring after this frame's.
+        pub len: u32,
+        pub preservation: u32,
+        pub blocking_offset: u32,
+        /// n, the ring's slots per plane (tmcsu.buffer_size).
+        pub slots: u32,
+        pub pad1: u32,
+        pub pad2: u32,
+    }
+}
+
+pub struct TmcsuUpdate {
+    /// Per ring group.
+    params: Vec<(Params, wgpu::Buffer)>,
+    /// Per parity of the filtered buffers, one pass per ring group.
+    passes: [Vec<Pass>; 2],
+    slots: u64,
+}
+
+impl TmcsuUpdate {
+    pub fn new(b: &Builder) -> Self {
+        let (res, t) = (b.res, &b.config.tmcsu);
+        let params: Vec<(Params, wgpu::Buffer)> = res
+            .rings
+            .iter()
+            .map(|ring| {
+                let p = Params {
+                    frame: res.geometry,
+                    plane: ring.first_plane,
+                    slot: 0,
+                    len: 0,
+                    preservation: t.preservation,
+                    blocking_offset: res.arena.blocking,
+                    slots: t.buffer_size,
+                    pad1: 0,
+                    pad2: 0,
+                };
+                (p, b.uniform("tmcsu_update params", &p))
+            })
+            .collect();
+        // Per plane: image, blocking, old B in; sample out; the other samples in; B out.
+        let (n, m) = (res.geometry.pixels(), res.geometry.pixels().div_ceil(8));
+        let per_plane = n + m + n + n + (t.buffer_size as u64 - 1) * n + n;
+        let passes = [0, 1].map(|c| {
+            res.rings
+                .iter()
+                .zip(&params)
+                .map(|(ring, (_, p))| {
+                    b.pass(
+                        "tmcsu_update",
+                        &DEF,
+                        "main",
+                        p,
+                        &[
+                            &res.filtered[c],
+                            &res.masks,
+                            &ring.buffer,
+                            &res.background,
+                            &res.counts,
+                        ],
+                        b.plane_groups(ring.planes),
+                        ring.planes as u64 * per_plane,
+                    )
+                })
+                .collect()
+        });
+        Self {
+            params,
+            passes,
+            slots: t.buffer_size as u64,
+        }
+    }
+}
+
+impl Step for TmcsuUpdate {
+    fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        if frame.update {
+            out.extend(&self.passes[frame.cur]);
+        }
+    }
+
+    fn prepare(&self, queue: &wgpu::Queue, frame: &FrameCtx) {
+        if !frame.update {
+            return;
+        }
+        for (params, buffer) in &self.params {
+            let params = Params {
+                slot: (frame.pushes % self.slots) as u32,
+                len: (frame.pushes + 1).min(self.slots) as u32,
+                ..*params
+            };
+            queue.write_buffer(buffer, 0, bytemuck::bytes_of(&params));
+        }
+    }
+}
