@@ -1,0 +1,150 @@
+//! The camera: where it looks on the net in each frame. A slow pan with a slight zoom, roll
+//! and wobble; with hovering, almost still at first, then speeding up to the cruise.
+
+use std::f64::consts::{PI, TAU};
+
+use super::rng::{smoothstep, Rng};
+
+/// Slow pan, slight zoom and roll, a little wobble.
+pub(super) struct Camera {
+    start: [f64; 2],
+    /// Cruise velocity, net units per frame.
+    velocity: [f64; 2],
+    /// The settling phase: `settle` frames at `creep` × the cruise speed, then a linear ramp
+    /// to cruise over `ramp` frames.
+    settle: f64,
+    ramp: f64,
+    creep: f64,
+    /// Radius of the hovering jitter (thruster corrections), net units.
+    jitter: f64,
+    hover: bool,
+    scale: f64,
+    zoom_amp: f64,
+    zoom_period: f64,
+    roll: f64,
+    roll_amp: f64,
+    wobble_amp: f64,
+    wobble_period: f64,
+    phase: f64,
+}
+
+/// The camera in one frame: image pixel centre ↔ net coordinates.
+#[derive(Clone, Copy)]
+pub(super) struct View {
+    pub(super) centre: [f64; 2],
+    pub(super) half: [f64; 2],
+    /// Pixels per net unit.
+    pub(super) ppu: f64,
+    pub(super) cos: f64,
+    pub(super) sin: f64,
+}
+
+impl View {
+    /// Net coordinates of the centre of pixel (x, y).
+    #[inline]
+    pub(super) fn to_net(self, x: f64, y: f64) -> [f64; 2] {
+        let (dx, dy) = (
+            (x + 0.5 - self.half[0]) / self.ppu,
+            (y + 0.5 - self.half[1]) / self.ppu,
+        );
+        [
+            self.centre[0] + self.cos * dx - self.sin * dy,
+            self.centre[1] + self.sin * dx + self.cos * dy,
+        ]
+    }
+
+    /// The inverse of [`View::to_net`]: the pixel whose centre is net point `p`, fractional.
+    pub(super) fn to_image(self, p: [f64; 2]) -> [f64; 2] {
+        let (du, dv) = (p[0] - self.centre[0], p[1] - self.centre[1]);
+        [
+            (self.cos * du + self.sin * dv) * self.ppu + self.half[0] - 0.5,
+            (-self.sin * du + self.cos * dv) * self.ppu + self.half[1] - 0.5,
+        ]
+    }
+}
+
+impl Camera {
+    pub(super) fn new(rng: &mut Rng, scale: f64, hover: bool) -> Self {
+        let speed = rng.range(1.5, 2.5);
+        let angle = rng.range(-0.45, 0.45) + if rng.chance(0.5) { 0.0 } else { PI };
+        Self {
+            start: [rng.range(-5000.0, 5000.0), rng.range(-5000.0, 5000.0)],
+            velocity: [speed * angle.cos(), speed * angle.sin()],
+            settle: rng.range(14.0, 18.0).round(),
+            ramp: rng.range(16.0, 24.0),
+            creep: rng.range(0.02, 0.04),
+            jitter: rng.range(0.35, 0.5),
+            hover,
+            scale,
+            zoom_amp: rng.range(0.04, 0.08),
+            zoom_period: rng.range(150.0, 260.0),
+            roll: rng.range(-0.08, 0.08),
+            roll_amp: rng.range(0.01, 0.03),
+            wobble_amp: rng.range(1.0, 3.0),
+            wobble_period: rng.range(40.0, 80.0),
+            phase: rng.range(0.0, TAU),
+        }
+    }
+
+    /// Cruise-speed frames travelled by time `t`: ∫ speed / cruise speed.
+    fn distance(&self, t: f64) -> f64 {
+        if !self.hover {
+            return t;
+        }
+        let (f0, t1, t2) = (self.creep, self.settle, self.settle + self.ramp);
+        if t <= t1 {
+            f0 * t
+        } else if t <= t2 {
+            f0 * t + (1.0 - f0) * (t - t1).powi(2) / (2.0 * self.ramp)
+        } else {
+            f0 * t1 + (1.0 + f0) / 2.0 * self.ramp + (t - t2)
+        }
+    }
+
+    /// Frames at the start whose view the rope and the fish stay out of (the settling phase
+    /// and a little more), so that the background model starts from open water and net.
+    pub(super) fn clean_frames(&self) -> usize {
+        if self.hover {
+            self.settle as usize + 5
+        } else {
+            0
+        }
+    }
+
+    /// Frames until the camera cruises (0 without hovering).
+    pub(super) fn settle_frames(&self) -> usize {
+        if self.hover {
+            (self.settle + self.ramp).ceil() as usize
+        } else {
+            0
+        }
+    }
+
+    pub(super) fn view(&self, t: f64, width: usize, height: usize) -> View {
+        let zoom = 1.0 + self.zoom_amp * 0.5 * (1.0 - (TAU * t / self.zoom_period).cos());
+        let roll =
+            self.roll + self.roll_amp * (TAU * t / (1.7 * self.zoom_period) + self.phase).sin();
+        // While hovering the ROV barely drifts but circles a little (half a pixel a frame, so
+        // no frame repeats its predecessor); the slow wobble grows with the speed.
+        let moving = if self.hover {
+            smoothstep(self.settle, self.settle + self.ramp, t)
+        } else {
+            1.0
+        };
+        let calm = self.creep + (1.0 - self.creep) * moving;
+        let wobble = calm * self.wobble_amp * (TAU * t / self.wobble_period + self.phase).sin();
+        let (jitter, orbit) = ((1.0 - moving) * self.jitter, TAU * t / 4.3 + self.phase);
+        let (jx, jy) = (jitter * orbit.cos(), jitter * orbit.sin());
+        let d = self.distance(t);
+        View {
+            centre: [
+                self.start[0] + self.velocity[0] * d - self.velocity[1] * wobble / 2.0 + jx,
+                self.start[1] + self.velocity[1] * d + wobble + jy,
+            ],
+            half: [width as f64 / 2.0, height as f64 / 2.0],
+            ppu: self.scale * zoom,
+            cos: roll.cos(),
+            sin: roll.sin(),
+        }
+    }
+}
