@@ -120,6 +120,14 @@ impl Camera {
         }
     }
 
+    /// Displacement in image pixels, from time `t0` to `t1`, of the net point seen at the
+    /// image centre at `t0`: it is at the centre + (dx, dy) at `t1`.
+    pub(super) fn motion(&self, t0: f64, t1: f64, width: usize, height: usize) -> [f64; 2] {
+        let (from, to) = (self.view(t0, width, height), self.view(t1, width, height));
+        let [x, y] = to.to_image(from.centre);
+        [x - (from.half[0] - 0.5), y - (from.half[1] - 0.5)]
+    }
+
     pub(super) fn view(&self, t: f64, width: usize, height: usize) -> View {
         let zoom = 1.0 + self.zoom_amp * 0.5 * (1.0 - (TAU * t / self.zoom_period).cos());
         let roll =
@@ -145,6 +153,61 @@ impl Camera {
             ppu: self.scale * zoom,
             cos: roll.cos(),
             sin: roll.sin(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A camera that only pans, at `velocity` net units per frame.
+    fn pan(velocity: [f64; 2], scale: f64, roll: f64) -> Camera {
+        Camera {
+            start: [100.0, -40.0],
+            velocity,
+            settle: 0.0,
+            ramp: 1.0,
+            creep: 0.0,
+            jitter: 0.0,
+            hover: false,
+            scale,
+            zoom_amp: 0.0,
+            zoom_period: 200.0,
+            roll,
+            roll_amp: 0.0,
+            wobble_amp: 0.0,
+            wobble_period: 50.0,
+            phase: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_pure_pan_moves_the_net_by_minus_velocity_times_ppu() {
+        let cam = pan([2.5, -0.75], 1.6, 0.0);
+        for t in [0.0, 1.0, 17.0] {
+            let [dx, dy] = cam.motion(t, t + 1.0, 640, 360);
+            assert!((dx + 2.5 * 1.6).abs() < 1e-9, "dx {dx}");
+            assert!((dy - 0.75 * 1.6).abs() < 1e-9, "dy {dy}");
+        }
+        // Over several frames the displacement adds up.
+        let [dx, dy] = cam.motion(3.0, 7.0, 640, 360);
+        assert!((dx + 4.0 * 4.0).abs() < 1e-9 && (dy - 4.0 * 1.2).abs() < 1e-9);
+        // A rolled camera sees the same pan turned by the roll.
+        let roll = 0.3f64;
+        let [dx, dy] = pan([2.0, 0.0], 1.0, roll).motion(0.0, 1.0, 320, 240);
+        assert!((dx + 2.0 * roll.cos()).abs() < 1e-9 && (dy - 2.0 * roll.sin()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn motion_tracks_the_centre_point() {
+        // Whatever the zoom and roll, the net point at the centre lands where motion says.
+        let cam = Camera::new(&mut Rng::new(3, 1), 1.2, true);
+        for t in [0.0, 15.0, 40.0, 90.0] {
+            let (a, b) = (cam.view(t, 200, 100), cam.view(t + 1.0, 200, 100));
+            let [dx, dy] = cam.motion(t, t + 1.0, 200, 100);
+            let back = b.to_net(99.5 + dx, 49.5 + dy);
+            assert!((back[0] - a.centre[0]).abs() < 1e-9 && (back[1] - a.centre[1]).abs() < 1e-9);
         }
     }
 }

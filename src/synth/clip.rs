@@ -130,6 +130,22 @@ impl SynthClip {
         }
     }
 
+    /// The true displacement of the net from output frame `frame − 1` to `frame` at the image
+    /// centre, in image pixels: the net point at the centre of frame − 1 is at the centre +
+    /// (dx, dy) in `frame`. Frame 0 and duplicates give (0, 0).
+    ///
+    /// # Panics
+    /// If `frame >= self.len()`.
+    pub fn true_motion(&self, frame: usize) -> (f64, f64) {
+        let (from, to) = (self.source[frame.saturating_sub(1)], self.source[frame]);
+        if from == to {
+            return (0.0, 0.0);
+        }
+        let (w, h) = (self.params.width, self.params.height);
+        let [dx, dy] = self.camera.motion(from as f64, to as f64, w, h);
+        (dx, dy)
+    }
+
     /// What `meta.json` holds.
     pub fn meta(&self) -> ClipMeta {
         ClipMeta {
@@ -148,6 +164,12 @@ impl SynthClip {
             fish_count: self.fish.len(),
             settle_frames: self.settle_frames(),
             camera: (0..self.len()).map(|i| self.camera(i)).collect(),
+            motion: (0..self.len())
+                .map(|i| {
+                    let (dx, dy) = self.true_motion(i);
+                    [dx, dy]
+                })
+                .collect(),
             ground_truth: GROUND_TRUTH,
         }
     }

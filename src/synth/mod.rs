@@ -228,6 +228,10 @@ pub struct ClipMeta {
     pub settle_frames: usize,
     /// Camera pose per output frame (net coordinates of what is seen).
     pub camera: Vec<CameraPose>,
+    /// True displacement of the net per output frame at the image centre, image pixels
+    /// ([`SynthClip::true_motion`]): a net point at (x, y) in frame k − 1 is at
+    /// (x + dx, y + dy) in frame k; frame 0 = [0, 0].
+    pub motion: Vec<[f64; 2]>,
     pub ground_truth: &'static str,
 }
 

@@ -108,6 +108,58 @@ fn frames_move_and_are_noisy_but_close() {
     );
 }
 
+/// Centroid of the set pixels, and whether the mask touches the frame's border.
+fn centroid(mask: &BitMask) -> ([f64; 2], bool) {
+    let (mut sx, mut sy, mut n, mut edge) = (0.0, 0.0, 0.0, false);
+    for y in 0..mask.height {
+        for x in 0..mask.width {
+            if mask.get(x, y) {
+                (sx, sy, n) = (sx + x as f64, sy + y as f64, n + 1.0);
+                edge |= x == 0 || y == 0 || x + 1 == mask.width || y + 1 == mask.height;
+            }
+        }
+    }
+    ([sx / n, sy / n], edge)
+}
+
+#[test]
+fn true_motion_moves_the_ground_truth() {
+    // The torn area is rasterised from the polygons, independently of `true_motion`: while a
+    // tear is wholly in view its centroid moves by the true motion (within the zoom and roll
+    // between two frames, and the pixel rounding of the edges).
+    for seed in [2, 6] {
+        let clip = SynthClip::new(SynthParams {
+            fish: false,
+            width: 320,
+            height: 240,
+            dup_rate: 0.2,
+            ..small(seed, 1)
+        });
+        assert_eq!(clip.true_motion(0), (0.0, 0.0));
+        let placed = clip.tears()[0].placed_at_frame;
+        let mut checked = 0;
+        for i in placed.saturating_sub(8)..(placed + 8).min(clip.len()) {
+            let (a, edge_a) = centroid(&clip.frame(i - 1).1);
+            let (b, edge_b) = centroid(&clip.frame(i).1);
+            let (dx, dy) = clip.true_motion(i);
+            if clip.duplicates().contains(&i) {
+                assert_eq!((dx, dy), (0.0, 0.0));
+            }
+            if edge_a || edge_b || a[0].is_nan() || b[0].is_nan() {
+                continue;
+            }
+            assert!(dx.hypot(dy) > 0.5 || clip.duplicates().contains(&i));
+            let err = (b[0] - a[0] - dx).hypot(b[1] - a[1] - dy);
+            assert!(err < 0.3, "seed {seed} frame {i}: off by {err:.2} px");
+            checked += 1;
+        }
+        assert!(
+            checked >= 10,
+            "seed {seed}: only {checked} frames in full view"
+        );
+    }
+}
+
 #[test]
 fn ground_truth_follows_the_tears() {
     for seed in 1..4 {
@@ -280,5 +332,9 @@ fn write_clip_writes_frames_truth_and_meta() {
     assert_eq!(meta["params"]["frames"], 4);
     assert_eq!(meta["duplicates"], serde_json::json!(clip.duplicates()));
     assert_eq!(meta["camera"].as_array().unwrap().len(), 4);
+    for i in 0..4 {
+        let (dx, dy) = clip.true_motion(i);
+        assert_eq!(meta["motion"][i], serde_json::json!([dx, dy]));
+    }
     fs::remove_dir_all(&out).unwrap();
 }
