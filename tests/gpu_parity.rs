@@ -39,26 +39,36 @@ fn assert_parity_of(
         let b = gpu.process(f, want).unwrap();
         if a != b {
             if let (BackendFrame::Accepted(x), BackendFrame::Accepted(y)) = (&a, &b) {
+                // In pipeline order, so the first failure names the first stage that diverged.
+                if let (Some(s), Some(t)) = (&x.stages, &y.stages) {
+                    assert_eq!(s.filtered, t.filtered, "frame {i} filtered (gauss)");
+                    assert_eq!(
+                        s.single_difference, t.single_difference,
+                        "frame {i} SD (pixel_masks)"
+                    );
+                    assert_eq!(s.lspd, t.lspd, "frame {i} LSPD (lspd)");
+                    assert_eq!(s.blocking, t.blocking, "frame {i} blocking (morphology)");
+                    assert_eq!(
+                        s.background, t.background,
+                        "frame {i} background (tmcsu_update)"
+                    );
+                    assert_eq!(s.smoothed, t.smoothed, "frame {i} smoothed (median_smooth)");
+                    assert_eq!(
+                        s.temporal, t.temporal,
+                        "frame {i} temporal (pixel_masks, subtract_ddt)"
+                    );
+                    assert_eq!(
+                        s.temporal_foreground, t.temporal_foreground,
+                        "frame {i} FG^T (foreground)"
+                    );
+                }
+                assert_eq!(x.foreground, y.foreground, "frame {i} FG (foreground)");
+                assert_eq!(x.damage, y.damage, "frame {i} damage (morphology)");
                 assert_eq!(
                     x.counts, y.counts,
                     "frame {i} counts ({}x{})",
                     f.width, f.height
                 );
-                if let (Some(s), Some(t)) = (&x.stages, &y.stages) {
-                    assert_eq!(s.filtered, t.filtered, "frame {i} filtered");
-                    assert_eq!(s.single_difference, t.single_difference, "frame {i} SD");
-                    assert_eq!(s.lspd, t.lspd, "frame {i} LSPD");
-                    assert_eq!(s.blocking, t.blocking, "frame {i} blocking");
-                    assert_eq!(s.background, t.background, "frame {i} background");
-                    assert_eq!(s.smoothed, t.smoothed, "frame {i} smoothed");
-                    assert_eq!(s.temporal, t.temporal, "frame {i} temporal");
-                    assert_eq!(
-                        s.temporal_foreground, t.temporal_foreground,
-                        "frame {i} FG^T"
-                    );
-                }
-                assert_eq!(x.foreground, y.foreground, "frame {i} FG");
-                assert_eq!(x.damage, y.damage, "frame {i} damage");
             }
             panic!(
                 "frame {i} differs ({}x{}): cpu {:?} gpu {:?}",

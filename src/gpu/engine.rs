@@ -140,11 +140,9 @@ impl GpuBackend {
     fn allocate(&self, width: usize, height: usize) -> Result<Frame> {
         let res = Resources::allocate(&self.device, &self.config, width, height)?;
         let geo = res.geometry;
-        let sweep_chunks = self.sweep_chunks.unwrap_or(if self.cpu_adapter {
-            (geo.height, geo.mask_row_words)
-        } else {
-            (morphology::COLUMN_CHUNK_ROWS, morphology::ROW_CHUNK_WORDS)
-        });
+        let sweep_chunks = self
+            .sweep_chunks
+            .unwrap_or_else(|| morphology::sweep_chunks(self.cpu_adapter, &geo));
         let plan = Plan::new(&Builder {
             device: &self.device,
             config: &self.config,
@@ -153,24 +151,6 @@ impl GpuBackend {
             sweep_chunks,
         })?;
         Ok(Frame { res, plan })
-    }
-
-    /// Uploads the frame, rows padded to whole plane words.
-    fn upload(&self, res: &Resources, frame: &RgbFrame) {
-        let row = 3 * frame.width;
-        let padded = 12 * res.geometry.plane_row_words as usize;
-        if row == padded {
-            self.queue.write_buffer(&res.rgb, 0, &frame.data);
-        } else {
-            let mut rgb = vec![0u8; padded * frame.height];
-            for (dst, src) in rgb
-                .chunks_exact_mut(padded)
-                .zip(frame.data.chunks_exact(row))
-            {
-                dst[..row].copy_from_slice(src);
-            }
-            self.queue.write_buffer(&res.rgb, 0, &rgb);
-        }
     }
 }
 
@@ -194,7 +174,7 @@ impl Backend for GpuBackend {
             want,
             pushes: self.pushes,
         };
-        self.upload(res, frame);
+        res.upload_rgb(&self.queue, frame);
         let passes = plan.frame(&self.queue, &ctx);
 
         let mut enc = self.device.create_command_encoder(&Default::default());

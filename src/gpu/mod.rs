@@ -7,10 +7,12 @@
 //!   [`stages`]: one module per shader, each building its passes.
 //! - [`plan`]: which passes run per frame, in which order; [`readback`]: what comes back;
 //!   [`profiler`]: timestamp queries; [`engine::GpuBackend`] ties them together.
+//! - [`harness`]: one stage's passes on given inputs, for its parity test.
 
 pub mod context;
 pub mod counts;
 pub mod engine;
+pub mod harness;
 pub mod plan;
 pub mod profiler;
 pub mod readback;

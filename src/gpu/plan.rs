@@ -37,7 +37,7 @@ pub struct Pass {
 }
 
 /// What a step needs to know about the frame being recorded.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct FrameCtx {
     /// Which filtered buffer receives this frame's I_k (the other holds I_{k−1}).
     pub cur: usize,

@@ -11,7 +11,7 @@ use super::shader::uniform;
 use super::{counts, plan, stages};
 use crate::config::Config;
 use crate::error::{Error, Result};
-use crate::frame::PLANES;
+use crate::frame::{RgbFrame, PLANES};
 
 uniform! {
     /// The frame's size and row strides: the WGSL `Geometry` of `shaders/common.wgsl`, the
@@ -252,5 +252,25 @@ impl Resources {
             staging,
             device_bytes,
         })
+    }
+}
+
+impl Resources {
+    /// Uploads an RGB frame, rows padded to whole plane words.
+    pub fn upload_rgb(&self, queue: &wgpu::Queue, frame: &RgbFrame) {
+        let row = 3 * frame.width;
+        let padded = 12 * self.geometry.plane_row_words as usize;
+        if row == padded {
+            queue.write_buffer(&self.rgb, 0, &frame.data);
+        } else {
+            let mut rgb = vec![0u8; padded * frame.height];
+            for (dst, src) in rgb
+                .chunks_exact_mut(padded)
+                .zip(frame.data.chunks_exact(row))
+            {
+                dst[..row].copy_from_slice(src);
+            }
+            queue.write_buffer(&self.rgb, 0, &rgb);
+        }
     }
 }

@@ -54,6 +54,16 @@ pub const COLUMN_CHUNK_ROWS: u32 = 64;
 /// only H invocations, each walking the whole row; the halo is r pixels.
 pub const ROW_CHUNK_WORDS: u32 = 4;
 
+/// Rows per column invocation and mask words per row invocation by adapter: whole columns
+/// and rows on a CPU adapter, chunks on a GPU.
+pub fn sweep_chunks(cpu_adapter: bool, geo: &Geometry) -> (u32, u32) {
+    if cpu_adapter {
+        (geo.height, geo.mask_row_words)
+    } else {
+        (COLUMN_CHUNK_ROWS, ROW_CHUNK_WORDS)
+    }
+}
+
 uniform! {
     /// One dilation (or, for `median`, one binary median) of a dispatch.
     pub struct Job {
