@@ -23,7 +23,8 @@ fn colour_of(r: vec4<u32>, g: vec4<u32>, b: vec4<u32>) -> Colour4 {
 }
 
 // ⌊a / d⌋ for quotients below 256, and 0 where d = 0: the largest q with q·d ≤ a, bit by
-// bit. llvmpipe has no vector division and would divide lane by lane; this stays in vectors.
+// bit. llvmpipe has no vector division and would divide lane by lane (shaders/README.md); this
+// stays in vectors.
 fn quotient8(a: vec4<u32>, d: vec4<u32>) -> vec4<u32> {
     var q = vec4<u32>(0u);
     for (var bit = 128u; bit > 0u; bit >>= 1u) {

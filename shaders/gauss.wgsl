@@ -17,7 +17,7 @@ struct Params {
 @group(0) @binding(1) var<storage, read> rgb: array<u32>;
 @group(0) @binding(2) var<storage, read_write> dst: array<u32>;
 
-// Rows per invocation, set by the engine (GAUSS_ROWS), which sizes the dispatch by it.
+// Rows per invocation, set by src/gpu/stages/gauss.rs (ROWS), which sizes the dispatch by it.
 override ROWS: u32 = 8u;
 
 // The five planes' rows around a plane word.

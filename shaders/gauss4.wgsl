@@ -1,6 +1,6 @@
 // The pinned 3×3 Gaussian (METHOD.md step 2) on four pixels at a time, from three rows of
 // six pixels. Everything stays in vectors: llvmpipe runs invocations as SIMD lanes, where
-// dynamically indexed private arrays would turn into scattered memory.
+// dynamically indexed private arrays would turn into per-lane memory access (shaders/README.md).
 
 // A row around a plane word: the word's pixels (c) and their left (l) and right (r)
 // neighbours.

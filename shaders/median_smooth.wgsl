@@ -16,15 +16,9 @@
 //     holds m ≥ 16·b ≥ 16 > every bin still to come (bin 0 comes last), so it is never
 //     taken for a later bin's c.
 //
-// Why this shape: lavapipe (llvmpipe) runs invocations as the 8 lanes of SIMD registers, and
-//   * every buffer or workgroup-memory access with a per-lane address is a loop over the
-//     lanes (~25 cycles per load for 8 lanes) while register ALU work is far cheaper; the
-//     old per-invocation 256-bin histogram spent nearly all its time in such accesses;
-//   * both sides of every `if` run (an `if` only masks lanes); only loops branch, and a
-//     loop body always runs at least once;
-//   * all the loops of an invocation share one budget of 65535 iterations, after which
-//     every loop ends early, silently (LP_MAX_TGSI_LOOP_ITERATIONS).
-// So each invocation owns a strip of STRIP = 32 output columns over a chunk of rows and
+// Why this shape: the llvmpipe findings in shaders/README.md (per-lane memory access
+// costs ~25 cycles a lane, both `if` sides run, a shared 65535-iteration loop budget); the
+// old per-invocation 256-bin histogram spent nearly all its time in per-lane accesses. So each invocation owns a strip of STRIP = 32 output columns over a chunk of rows and
 // keeps all of its state in registers (constant indices only, so no scratch memory): the
 // sliding column counts of the 32 columns the strip's windows leave at (left) and enter at
 // (right), and the box sum of its first output (mid). Per row it loads four runs of 9 words
@@ -33,7 +27,7 @@
 // The window is a pipeline constant, so its loop bounds and masks fold away; the warm-up
 // rows run in a loop of their own without the output code; windows over 32 add one loop
 // pass per 32 pixels of the mid run; the engine's chunk heights keep every window within
-// the loop budget (engine.rs, `median_loop_iterations`). On real GPUs it is a plain
+// the loop budget (src/gpu/stages/median_smooth.rs, `median_loop_iterations`). On real GPUs it is a plain
 // register-heavy kernel without barriers.
 
 struct Params {

@@ -18,7 +18,7 @@
 // Independent dilations (the blocking filter's inner closings) run side by side as z-jobs of
 // one dispatch: workgroup z picks the job (input, radius, half widths, distance plane,
 // output), so they cost the dispatches of one. Each invocation still runs one sweep pair,
-// keeping its loop count (llvmpipe ends all loops of an invocation after 65535 iterations).
+// keeping its loop count (llvmpipe's loop budget, shaders/README.md).
 
 struct Job {
     r: u32,

@@ -57,9 +57,9 @@ impl Profiler {
 
     /// Copies the timestamps of `groups` compute passes where [`Profiler::read`] finds them.
     pub fn resolve(&self, enc: &mut wgpu::CommandEncoder, groups: usize) {
-        let n = 2 * groups as u32;
-        enc.resolve_query_set(&self.queries, 0..n, &self.resolve, 0);
-        enc.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, n as u64 * 8);
+        let queries = 2 * groups as u32;
+        enc.resolve_query_set(&self.queries, 0..queries, &self.resolve, 0);
+        enc.copy_buffer_to_buffer(&self.resolve, 0, &self.readback, 0, queries as u64 * 8);
     }
 
     /// Milliseconds of each of the submitted frame's compute passes, labelled.

@@ -61,6 +61,16 @@ impl Geometry {
     pub fn mask_bytes(&self) -> u64 {
         self.mask_words() as u64 * 4
     }
+
+    /// Bytes of one u8 plane's pixels, unpadded: a unit of the passes' traffic figures.
+    pub fn plane_traffic(&self) -> u64 {
+        self.pixels()
+    }
+
+    /// Bytes of one mask's pixels (8 to a byte), unpadded: the other unit.
+    pub fn mask_traffic(&self) -> u64 {
+        self.pixels().div_ceil(8)
+    }
 }
 
 /// Masks in the arena, in words from its start.

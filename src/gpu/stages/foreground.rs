@@ -54,7 +54,7 @@ impl Foreground {
                 fgt_offset: at.fgt,
             },
         );
-        let m = res.geometry.pixels().div_ceil(8);
+        let mask = res.geometry.mask_traffic();
         Self {
             // LSPD, SD and five T_c in; FG and FG^T out.
             pass: b.pass(
@@ -64,7 +64,7 @@ impl Foreground {
                 &params,
                 &[&res.masks, &res.counts],
                 b.mask_groups(1),
-                7 * m + 2 * m,
+                7 * mask + 2 * mask,
             ),
         }
     }

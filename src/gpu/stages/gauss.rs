@@ -51,7 +51,7 @@ impl Gauss {
             },
         );
         // Reads the RGB frame (3 bytes a pixel), writes five planes.
-        let bytes = 8 * geo.pixels();
+        let bytes = 3 * geo.plane_traffic() + 5 * geo.plane_traffic();
         let size = [
             groups(geo.plane_row_words, 8),
             groups(geo.height.div_ceil(ROWS), 8),

@@ -44,7 +44,7 @@ impl Lspd {
                 mask_words: res.geometry.mask_words(),
             },
         );
-        let m = res.geometry.pixels().div_ceil(8);
+        let mask = res.geometry.mask_traffic();
         Self {
             // Five sharp masks in, LSPD out.
             pass: b.pass(
@@ -54,7 +54,7 @@ impl Lspd {
                 &params,
                 &[&res.masks, &res.counts],
                 b.mask_groups(1),
-                5 * m + m,
+                5 * mask + mask,
             ),
         }
     }

@@ -102,9 +102,12 @@ impl MedianSmooth {
                 pad: 0,
             },
         );
-        let n = geo.pixels();
+        let plane = geo.plane_traffic();
         // B in, coarse bins out; B in, coarse bins in (twice), medians out.
-        let passes = [("coarse", 5 * n + 5 * n), ("fine", 5 * n + 10 * n + 5 * n)];
+        let passes = [
+            ("coarse", 5 * plane + 5 * plane),
+            ("fine", 5 * plane + 10 * plane + 5 * plane),
+        ];
         Self {
             passes: passes.map(|(entry, bytes)| {
                 b.pass(
@@ -143,8 +146,11 @@ mod tests {
             for h in [1, 2, 63, 64, 65, 127, 128, 129, 360, 720, 2160] {
                 assert!(MedianGeometry::new(64, h, window).chunk_rows <= most);
             }
-            let n = median_loop_iterations(window, most);
-            assert!(n < 60_000, "window {window}: {n} loop iterations");
+            let iterations = median_loop_iterations(window, most);
+            assert!(
+                iterations < 60_000,
+                "window {window}: {iterations} loop iterations"
+            );
         }
     }
 }

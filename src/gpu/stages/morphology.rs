@@ -224,7 +224,7 @@ impl<'a, 'b> Sweeps<'a, 'b> {
     fn dilations(&self, label: &'static str, column: &str, jobs: &[Dilation]) -> [Pass; 2] {
         assert!((1..=JOBS).contains(&jobs.len()), "{} jobs", jobs.len());
         let geo = self.base.frame;
-        let (n, m) = (geo.pixels(), geo.pixels().div_ceil(8));
+        let (plane, mask) = (geo.plane_traffic(), geo.mask_traffic());
         let mut params = self.base;
         let (mut next, mut col_bytes, mut row_bytes) = (0, 0, 0);
         for (i, j) in jobs.iter().enumerate() {
@@ -249,9 +249,9 @@ impl<'a, 'b> Sweeps<'a, 'b> {
                 params.half[i][g / 4][g % 4] = w;
             }
             next += dist_words(j.r, geo.width, geo.height);
-            let plane = n * dbits as u64 / 8;
-            col_bytes += j.n_in as u64 * m + 3 * plane;
-            row_bytes += 2 * plane + 3 * m;
+            let dist_plane = plane * dbits as u64 / 8;
+            col_bytes += j.n_in as u64 * mask + 3 * dist_plane;
+            row_bytes += 2 * dist_plane + 3 * mask;
         }
         assert!(next <= self.b.res.dist_words, "distance planes");
         let z = jobs.len() as u32;
@@ -363,9 +363,9 @@ impl Damage {
                     ..bytemuck::Zeroable::zeroed()
                 };
                 // FG in, the median out.
-                let m = b.res.geometry.pixels().div_ceil(8);
+                let mask = b.res.geometry.mask_traffic();
                 let params = b.uniform("damage median params", &params);
-                passes.push(sweeps.pass("damage", "median", &params, b.mask_groups(1), 2 * m));
+                passes.push(sweeps.pass("damage", "median", &params, b.mask_groups(1), 2 * mask));
                 (at.tmp_m, col)
             }
         };

@@ -90,7 +90,7 @@ pub struct PixelMasks {
 impl PixelMasks {
     pub fn new(b: &Builder) -> Self {
         let res = b.res;
-        let (n, m) = (res.geometry.pixels(), res.geometry.pixels().div_ceil(8));
+        let (plane, mask) = (res.geometry.plane_traffic(), res.geometry.mask_traffic());
         let params = [false, true].map(|subtract| {
             let p = Params::new(b, subtract);
             (p, b.uniform("pixel_masks params", &p))
@@ -112,7 +112,7 @@ impl PixelMasks {
                         &res.counts,
                     ],
                     b.mask_groups(1),
-                    10 * n + 6 * m + subtract as u64 * (5 * n + 5 * m),
+                    10 * plane + 6 * mask + subtract as u64 * (5 * plane + 5 * mask),
                 )
             })
         });
@@ -148,7 +148,7 @@ pub struct SubtractDdt {
 impl SubtractDdt {
     pub fn new(b: &Builder) -> Self {
         let res = b.res;
-        let (n, m) = (res.geometry.pixels(), res.geometry.pixels().div_ceil(8));
+        let (plane, mask) = (res.geometry.plane_traffic(), res.geometry.mask_traffic());
         let params = b.uniform("subtract_ddt params", &Params::new(b, false));
         Self {
             passes: [0, 1].map(|c| {
@@ -166,7 +166,7 @@ impl SubtractDdt {
                     ],
                     b.mask_groups(PLANES as u32),
                     // I_k, B̃ in; five T_c out.
-                    10 * n + 5 * m,
+                    10 * plane + 5 * mask,
                 )
             }),
         }

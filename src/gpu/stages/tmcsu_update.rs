@@ -74,8 +74,8 @@ impl TmcsuUpdate {
             })
             .collect();
         // Per plane: image, blocking, old B in; sample out; the other samples in; B out.
-        let (n, m) = (res.geometry.pixels(), res.geometry.pixels().div_ceil(8));
-        let per_plane = n + m + n + n + (t.buffer_size as u64 - 1) * n + n;
+        let (plane, mask) = (res.geometry.plane_traffic(), res.geometry.mask_traffic());
+        let per_plane = plane + mask + plane + plane + (t.buffer_size as u64 - 1) * plane + plane;
         let passes = [0, 1].map(|c| {
             res.rings
                 .iter()
