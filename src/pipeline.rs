@@ -7,6 +7,7 @@
 //! means (step 10).
 
 use crate::config::Config;
+// The contract's types lived here before src/contract.rs; their old paths keep working.
 pub use crate::contract::{
     Accepted, Backend, BackendFrame, BackendInfo, Counts, StageImages, Want,
 };

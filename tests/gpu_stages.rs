@@ -66,7 +66,7 @@ fn planes(w: usize, h: usize, amplitude: u32, rng: &mut Rng) -> Vec<Plane> {
 fn mask(w: usize, h: usize, percent: u32, rng: &mut Rng) -> BitMask {
     let mut on = false;
     BitMask::from_fn(w, h, |_, _| {
-        if rng.next() % 4 == 0 {
+        if rng.next().is_multiple_of(4) {
             on = rng.next() % 100 < percent;
         }
         on

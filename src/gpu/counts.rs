@@ -65,9 +65,9 @@ mod tests {
         let mut used = vec![false; WORDS as usize];
         for &(name, slot) in SLOTS {
             let len = if wide.contains(&slot) { PLANES } else { 1 };
-            for s in slot as usize..slot as usize + len {
-                assert!(!used[s], "{name} overlaps at {s}");
-                used[s] = true;
+            for (s, taken) in used.iter_mut().enumerate().skip(slot as usize).take(len) {
+                assert!(!*taken, "{name} overlaps at {s}");
+                *taken = true;
             }
         }
         assert!(BZERO as usize + PLANES <= WORDS as usize);
