@@ -21,13 +21,14 @@ fn gpu_bench_reports_stages_dispatches_and_memory() {
     assert!(gpu.adapter.is_some());
     // 13 dispatches every frame (gauss, pixel_masks, frame_error, lspd, foreground, 8 for the
     // damage chain), 12 more on update frames (8 blocking filter, tmcsu_update, 2 smoothing,
-    // subtract_ddt), 1 frame in m = 5: 15.4 on average, within the target of 16.
+    // subtract_ddt), 1 frame in m = 5: 15.4 on average, and no more.
     // Counted from the recorded passes, so a pass added or lost shows here.
     let d = gpu.dispatches_per_frame.unwrap();
     assert!((d - 15.4).abs() < 1e-9, "{d}");
-    // The shaders' compulsory traffic, within the target of 64 bytes per pixel per frame.
+    // The shaders' compulsory traffic: 62.0 bytes per pixel per frame at 1280×720, 62.025 at
+    // this size (mask bytes round up), and no more.
     let b = gpu.bytes_per_pixel_per_frame.unwrap();
-    assert!((40.0..=64.0).contains(&b), "{b}");
+    assert!((40.0..=62.025 + 1e-9).contains(&b), "{b}");
     assert!(gpu.device_bytes.unwrap() > 10 * 96 * 64);
     let names: Vec<&str> = gpu.stages.iter().map(|s| s.name.as_str()).collect();
     for stage in [
