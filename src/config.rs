@@ -200,10 +200,10 @@ pub enum ConfigError {
     },
     #[error("cannot parse config {origin}: {message}")]
     Parse { origin: String, message: String },
-    #[error("cannot read config file {path}: {source}")]
+    #[error("cannot read config file {path}: {error}")]
     Io {
         path: String,
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 
@@ -228,9 +228,9 @@ impl Config {
 
     /// Reads and validates a TOML config file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
             path: path.display().to_string(),
-            source,
+            error,
         })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
@@ -241,10 +241,14 @@ impl Config {
         let mut table = toml::Table::new();
         for set in sets {
             let set = set.as_ref();
-            let (key, value) = set.split_once('=').ok_or_else(|| ConfigError::Parse {
-                origin: format!("--set {set}"),
-                message: "expected key=value".into(),
-            })?;
+            let parse_error = || ConfigError::Parse {
+                origin: format!("--set {set:?}"),
+                message: "expected KEY=VALUE, e.g. damage.radius=10".into(),
+            };
+            let (key, value) = set.split_once('=').ok_or_else(parse_error)?;
+            if key.trim().is_empty() || value.trim().is_empty() {
+                return Err(parse_error());
+            }
             let value = value.trim().parse::<i64>().map_err(|_| {
                 invalid(key.trim(), value.trim(), "expected a non-negative integer")
             })?;

@@ -5,8 +5,19 @@
 //! progress. If the input fails midway (an unreadable file, a truncated stream), the frames
 //! before it keep their files, `summary.json` records the error, and the error is returned.
 //! [`demo`] does the same on a synthetic clip generated in memory and scores it.
+//!
+//! Before anything in OUT is touched, [`detect`] refuses an input that overlaps OUT (the
+//! cleanup of an earlier run would delete it) and another run writing OUT (the lock). While
+//! it runs, SIGINT and SIGTERM stop it between frames: the frame in progress is finished and
+//! written, or dropped whole if it was still being read; `summary.json` records the frames
+//! done with `"error": "interrupted"` and [`Error::Interrupted`] is returned (exit 130 / 143).
+//! A second signal ends the process at once, which leaves the files as SIGKILL does. With
+//! `--backend auto`, a first frame that the GPU engine refuses (too large for its buffer
+//! limits) runs on the CPU reference instead, with the reason as the fallback notice.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use serde::Serialize;
@@ -91,12 +102,21 @@ pub struct Summary {
     /// Why `--backend auto` runs on the CPU, when it does.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fallback: Option<String>,
+    /// The process id in a stale lock file of OUT (a run that was killed) that this run took
+    /// over.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stale_lock: Option<String>,
     pub save: Save,
     pub timing: Timing,
-    /// False while running, or when the run stopped on an error.
+    /// False while running, or when the run stopped on an error: only a `true` here means
+    /// every input frame has its results.
     pub finished: bool,
+    /// Why the run stopped early: the error, or `"interrupted"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// The signal that interrupted the run (`"SIGINT"`, `"SIGTERM"`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub signal: Option<String>,
 }
 
 impl Summary {
@@ -116,19 +136,23 @@ impl Summary {
     }
 }
 
-/// Runs the method over `source`, writing results into `opts.out`. The engine and the config
-/// are checked before OUT is touched. See the module docs for what happens on an error.
+/// Runs the method over `source`, writing results into `opts.out`. The engine, the config,
+/// the overlap of input and OUT and OUT's lock are checked before OUT is touched. See the
+/// module docs for what happens on an error or a signal.
 pub fn detect(
     source: Source,
     opts: &DetectOptions,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary> {
+    if let Some(input) = source.path() {
+        check_no_overlap(input, &opts.out)?;
+    }
     let setup = Instant::now();
     let chosen = choose_backend(opts.backend, opts.adapter.as_deref(), &opts.config)?;
     let setup_seconds = setup.elapsed().as_secs_f64();
+    let signals = Signals::install()?;
     let started = Instant::now();
     let mut pipeline = Pipeline::new(chosen.backend, &opts.config);
-    let info = pipeline.info();
     let mut out = OutputDir::create(&opts.out, opts.save)?;
     let mut summary = Summary {
         input: source.description().to_string(),
@@ -140,24 +164,44 @@ pub fn detect(
         frames_with_damage: 0,
         regions: 0,
         config: opts.config,
-        backend: info.clone(),
+        backend: pipeline.info(),
         fallback: chosen.fallback,
+        stale_lock: out.lock().stale.clone(),
         save: opts.save,
         timing: Timing::default(),
         finished: false,
         error: None,
+        signal: None,
     };
     out.write_summary(&summary)?;
-    progress(Progress::Started {
-        backend: &info,
-        fallback: summary.fallback.as_deref(),
-        total: source.total(),
-    });
+    let total = source.total();
     let want = opts.save.want();
     let mut failure = None;
     for item in source {
+        if signals.caught().is_some() {
+            break; // the frame just read is dropped whole
+        }
         let step = item.and_then(|input| {
-            let r = pipeline.process(&input.frame, want).map_err(|e| match e {
+            if input.index == 0 {
+                check_disc_fits(&input, &opts.config)?;
+            }
+            let mut r = pipeline.process(&input.frame, want);
+            let refused = match (&r, opts.backend) {
+                (Err(Error::Gpu(why)), BackendChoice::Auto) if input.index == 0 => Some(why.clone()),
+                _ => None,
+            };
+            if let Some(why) = refused {
+                // The GPU refuses this frame size (its buffer limits); the CPU takes it.
+                pipeline = Pipeline::new(
+                    choose_backend(BackendChoice::Cpu, None, &opts.config)?.backend,
+                    &opts.config,
+                );
+                summary.fallback = Some(why);
+                summary.backend = pipeline.info();
+                out.write_summary(&summary)?;
+                r = pipeline.process(&input.frame, want);
+            }
+            let r = r.map_err(|e| match e {
                 Error::FrameSize { .. } | Error::EmptyFrame { .. } => e,
                 // An engine failure (e.g. a lost GPU) still says which frame it hit.
                 other => Error::FrameInput {
@@ -166,7 +210,14 @@ pub fn detect(
                     message: other.to_string(),
                 },
             })?;
-            out.write_frame(&input.frame, &r)?;
+            if input.index == 0 {
+                progress(Progress::Started {
+                    backend: &summary.backend,
+                    fallback: summary.fallback.as_deref(),
+                    total,
+                });
+            }
+            out.write_frame(&input.frame, &r, &input.source)?;
             summary.count(&r, input.frame.width, input.frame.height);
             progress(Progress::Frame(&r));
             Ok(())
@@ -175,6 +226,14 @@ pub fn detect(
             failure = Some(e);
             break;
         }
+        if signals.caught().is_some() {
+            break;
+        }
+    }
+    // A signal wins over the error it caused (a reader whose ffmpeg got the same SIGINT).
+    if let Some(signal) = signals.caught() {
+        failure = Some(Error::Interrupted { signal });
+        summary.signal = Some(signal_name(signal).to_string());
     }
     if failure.is_none() && summary.frames_read == 0 {
         failure = Some(Error::Input(format!("{} has no frames", summary.input)));
@@ -196,6 +255,114 @@ pub fn detect(
         Some(e) => Err(e),
         None => written.map(|_| summary),
     }
+}
+
+/// Refuses an input that is OUT, lies inside OUT or holds OUT: a run removes earlier results
+/// from OUT, and must never remove or overwrite its own input.
+fn check_no_overlap(input: &Path, out: &Path) -> Result<()> {
+    let (i, o) = (resolve(input), resolve(out));
+    if i.starts_with(&o) || (input.is_dir() && o.starts_with(&i)) {
+        return Err(Error::Output(format!(
+            "the input {} and the output folder {} overlap; a run clears earlier results \
+             from its output folder, so write to a folder outside the input",
+            input.display(),
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// `path` made absolute with links resolved, also where its last parts do not exist yet.
+fn resolve(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut existing = absolute.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(real) = existing.canonicalize() {
+            return rest.iter().rev().fold(real, |p, part| p.join(part));
+        }
+        match (existing.parent(), existing.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_os_string());
+                existing = parent;
+            }
+            _ => return absolute,
+        }
+    }
+}
+
+/// Damage is background that holds the disc of radius R (METHOD.md step 8); a frame
+/// narrower than the disc cannot hold it anywhere, and the opening would leave the whole
+/// frame as damage, so such frames are refused.
+fn check_disc_fits(input: &crate::io::InputFrame, config: &Config) -> Result<()> {
+    let disc = 2 * config.damage.radius as usize + 1;
+    let (w, h) = (input.frame.width, input.frame.height);
+    if w < disc || h < disc {
+        return Err(Error::FrameInput {
+            index: input.index,
+            label: input.label.clone(),
+            message: format!(
+                "the frame is {w}x{h}, smaller than the damage disc ({disc} px across for \
+                 damage.radius = {}); use larger frames or a smaller damage.radius",
+                config.damage.radius
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// SIGINT and SIGTERM handlers for the length of a run: the first signal is recorded and
+/// the run stops between frames; a second one exits at once (128 + signal).
+struct Signals {
+    caught: Arc<AtomicUsize>,
+    ids: Vec<signal_hook::SigId>,
+}
+
+impl Signals {
+    fn install() -> Result<Self> {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let caught = Arc::new(AtomicUsize::new(0));
+        let armed = Arc::new(AtomicBool::new(false));
+        let mut ids = Vec::new();
+        let fail = |e| Error::io("cannot install the SIGINT/SIGTERM handlers", e);
+        for signal in [SIGINT, SIGTERM] {
+            // The shutdown goes first, so that it only fires on a signal after the first.
+            ids.push(
+                signal_hook::flag::register_conditional_shutdown(
+                    signal,
+                    128 + signal,
+                    armed.clone(),
+                )
+                .map_err(fail)?,
+            );
+            ids.push(signal_hook::flag::register(signal, armed.clone()).map_err(fail)?);
+            ids.push(
+                signal_hook::flag::register_usize(signal, caught.clone(), signal as usize)
+                    .map_err(fail)?,
+            );
+        }
+        Ok(Self { caught, ids })
+    }
+
+    /// The signal caught, if any.
+    fn caught(&self) -> Option<i32> {
+        match self.caught.load(Ordering::SeqCst) {
+            0 => None,
+            s => Some(s as i32),
+        }
+    }
+}
+
+impl Drop for Signals {
+    fn drop(&mut self) {
+        for id in self.ids.drain(..) {
+            signal_hook::low_level::unregister(id);
+        }
+    }
+}
+
+fn signal_name(signal: i32) -> &'static str {
+    signal_hook::low_level::signal_name(signal).unwrap_or("signal")
 }
 
 /// Options of [`demo`]; [`DemoOptions::new`] is what `nettear demo` runs.

@@ -41,19 +41,39 @@ pub enum Error {
     FfmpegMissing { tool: String },
     #[error("output: {0}")]
     Output(String),
-    #[error("{context}: {source}")]
+    /// A problem with the masks `eval` compares; the message names the file or folder.
+    #[error("eval: {0}")]
+    Eval(String),
+    /// The OS error is part of the message, not a separate `source`, so that printing the
+    /// error chain does not repeat it.
+    #[error("{context}: {error}")]
     Io {
         context: String,
-        source: std::io::Error,
+        error: std::io::Error,
     },
+    /// Another run holds the output folder.
+    #[error("output folder {dir} is in use by another nettear run (process {pid}, lock file {lock}); wait for it to finish or choose another folder")]
+    Locked { dir: String, pid: String, lock: String },
+    /// The run stopped on SIGINT or SIGTERM; the frames before it are complete.
+    #[error("interrupted")]
+    Interrupted { signal: i32 },
 }
 
 impl Error {
     /// Wraps an I/O error with what was being done.
-    pub fn io(context: impl Into<String>, source: std::io::Error) -> Self {
+    pub fn io(context: impl Into<String>, error: std::io::Error) -> Self {
         Error::Io {
             context: context.into(),
-            source,
+            error,
+        }
+    }
+
+    /// The process exit status for this error: 128 + the signal for an interrupted run (130
+    /// for SIGINT, 143 for SIGTERM), else 1.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Interrupted { signal } => (128 + signal) as u8,
+            _ => 1,
         }
     }
 }

@@ -80,7 +80,7 @@ impl Evaluator {
     /// Compares one frame's prediction with its ground truth; the sizes must agree.
     pub fn add(&mut self, gt: &BitMask, pred: &BitMask) -> Result<()> {
         if (gt.width, gt.height) != (pred.width, pred.height) {
-            return Err(Error::Input(format!(
+            return Err(Error::Eval(format!(
                 "ground truth is {}x{} but the prediction is {}x{}",
                 gt.width, gt.height, pred.width, pred.height
             )));
@@ -208,7 +208,7 @@ pub(crate) fn frame_number(path: &Path) -> Option<u64> {
 /// The numbered PNGs of a folder, by frame number.
 fn numbered_pngs(dir: &Path, what: &str) -> Result<BTreeMap<u64, PathBuf>> {
     if !dir.is_dir() {
-        return Err(Error::Input(format!(
+        return Err(Error::Eval(format!(
             "{what} folder {} does not exist",
             dir.display()
         )));
@@ -227,19 +227,27 @@ fn numbered_pngs(dir: &Path, what: &str) -> Result<BTreeMap<u64, PathBuf>> {
     Ok(out)
 }
 
-/// Reads an 8-bit mask PNG: any non-zero sample is set.
-fn read_mask(path: &Path) -> Result<BitMask> {
-    let img = image::open(path).map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+/// Reads a mask PNG: 8-bit grey holding only 0 and 255 (what `detect` and `synth` write).
+/// Anything else (an RGB overlay, a grey stage image) is refused, naming the folder, rather
+/// than scored as if every non-zero pixel were set.
+fn read_mask(path: &Path, what: &str) -> Result<BitMask> {
+    let img = image::open(path).map_err(|e| Error::Eval(format!("{}: {e}", path.display())))?;
     let (w, h) = (img.width() as usize, img.height() as usize);
-    let data: Vec<u8> = match img {
-        image::DynamicImage::ImageLuma8(b) => b.into_raw(),
-        other => other
-            .to_rgb8()
-            .chunks_exact(3)
-            .map(|p| p[0] | p[1] | p[2])
-            .collect(),
+    let folder = path.parent().unwrap_or(Path::new(".")).display();
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    let wrong = |why: String| {
+        Error::Eval(format!(
+            "the {what} folder {folder} does not look like damage masks: {name} {why}; a mask \
+             is an 8-bit grey PNG of 0 and 255 (OUT/damage, not OUT/overlay)"
+        ))
     };
-    Ok(BitMask::from_luma(w, h, &data))
+    let image::DynamicImage::ImageLuma8(grey) = img else {
+        return Err(wrong(format!("is {:?}, not 8-bit grey", img.color())));
+    };
+    if let Some((x, y, p)) = grey.enumerate_pixels().find(|(_, _, p)| !matches!(p.0[0], 0 | 255)) {
+        return Err(wrong(format!("has the grey value {} at ({x}, {y})", p.0[0])));
+    }
+    Ok(BitMask::from_luma(w, h, grey.as_raw()))
 }
 
 /// Scores the masks in `pred` against those in `gt`, both folders of `NNNNNN.png` (8-bit,
@@ -258,7 +266,7 @@ pub fn evaluate_dirs(gt: &Path, pred: &Path, skip: usize) -> Result<EvalReport> 
     let gt_files = numbered_pngs(gt, "ground-truth")?;
     let pred_files = numbered_pngs(pred, "prediction")?;
     if gt_files.is_empty() {
-        return Err(Error::Input(format!(
+        return Err(Error::Eval(format!(
             "no NNNNNN.png masks in {}",
             gt.display()
         )));
@@ -275,9 +283,14 @@ pub fn evaluate_dirs(gt: &Path, pred: &Path, skip: usize) -> Result<EvalReport> 
             eval.add_missing();
             continue;
         };
-        let (g, p) = (read_mask(gt_path)?, read_mask(pred_path)?);
-        eval.add(&g, &p)
-            .map_err(|e| Error::Input(format!("frame {}: {e}", pred_path.display())))?;
+        let (g, p) = (
+            read_mask(gt_path, "ground-truth")?,
+            read_mask(pred_path, "prediction")?,
+        );
+        eval.add(&g, &p).map_err(|e| match e {
+            Error::Eval(m) => Error::Eval(format!("{}: {m}", pred_path.display())),
+            other => other,
+        })?;
     }
     let mut report = eval.report();
     report.warmup_frames = warmup;
@@ -286,7 +299,7 @@ pub fn evaluate_dirs(gt: &Path, pred: &Path, skip: usize) -> Result<EvalReport> 
         .filter(|n| !gt_files.contains_key(n))
         .count() as u64;
     if report.frames == 0 {
-        return Err(Error::Input(if report.missing_frames == 0 {
+        return Err(Error::Eval(if report.missing_frames == 0 {
             format!(
                 "all {} ground-truth frames in {} are below skip = {skip}",
                 gt_files.len(),
@@ -464,7 +477,35 @@ mod tests {
         assert!(err(&blank, &pred, 0).contains("no NNNNNN.png"));
         assert!(err(&gt, &blank, 0).contains("has a prediction"));
         write_masks(&root.join("small"), &[(1, BitMask::new(16, 16))]);
-        assert!(err(&gt, &root.join("small"), 0).contains("32x16"));
+        let small = err(&gt, &root.join("small"), 0);
+        assert!(small.contains("32x16") && small.contains("000001.png"), "{small}");
+        assert!(!small.contains("input:"), "{small}");
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    /// Overlays (RGB) or grey images that are not 0/255 are refused, naming the folder;
+    /// before, an overlay folder as the prediction scored recall 1.0 and precision 1.0.
+    #[test]
+    fn images_that_are_not_masks_are_refused() {
+        let root = std::env::temp_dir().join(format!("nettear-notmask-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let gt = root.join("gt");
+        write_masks(&gt, &[(0, rects(32, 16, &[[4, 4, 12, 12]]))]);
+        let overlay = root.join("overlay");
+        std::fs::create_dir_all(&overlay).unwrap();
+        image::RgbImage::from_pixel(32, 16, image::Rgb([90, 140, 120]))
+            .save(overlay.join("000000.png"))
+            .unwrap();
+        let e = evaluate_dirs(&gt, &overlay, 0).unwrap_err().to_string();
+        assert!(e.contains("prediction folder") && e.contains("overlay"), "{e}");
+        assert!(e.contains("Rgb8"), "{e}");
+        let grey = root.join("grey");
+        std::fs::create_dir_all(&grey).unwrap();
+        image::GrayImage::from_fn(32, 16, |x, _| image::Luma([if x == 7 { 128 } else { 0 }]))
+            .save(grey.join("000000.png"))
+            .unwrap();
+        let e = evaluate_dirs(&grey, &gt, 0).unwrap_err().to_string();
+        assert!(e.contains("ground-truth folder") && e.contains("grey value 128 at (7, 0)"), "{e}");
         std::fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -1,7 +1,8 @@
 //! `nettear`, the command line: parses arguments, builds the config and calls the library
 //! ([`nettear::detect`], [`nettear::synth`], [`nettear::eval`]). No method logic lives here.
 //!
-//! Errors print `error: …` and exit with 1; usage errors exit with 2 (clap's default).
+//! Errors print `error: …` and exit with 1; usage errors exit with 2 (clap's default); a run
+//! stopped by SIGINT or SIGTERM exits with 130 or 143.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -63,9 +64,9 @@ enum Command {
     /// Writes a synthetic clip with ground truth into OUT.
     Synth {
         out: PathBuf,
-        /// Number of frames.
-        #[arg(long)]
-        frames: Option<usize>,
+        /// Number of frames (at least 1).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        frames: Option<u64>,
         /// Frame size, e.g. 640x360.
         #[arg(long, value_name = "WxH", value_parser = parse_size)]
         size: Option<(usize, usize)>,
@@ -153,7 +154,8 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            let code = e.downcast_ref::<nettear::Error>().map_or(1, |e| e.exit_code());
+            ExitCode::from(code)
         }
     }
 }
@@ -231,7 +233,7 @@ fn run(cli: Cli) -> Result<()> {
                 };
             }
             p.hover = hover;
-            p.frames = frames.unwrap_or(p.frames);
+            p.frames = frames.map_or(p.frames, |n| n as usize);
             (p.width, p.height) = size.unwrap_or((p.width, p.height));
             p.seed = seed.unwrap_or(p.seed);
             p.tears = tears.unwrap_or(p.tears);

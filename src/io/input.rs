@@ -11,6 +11,12 @@
 //!
 //! Every failure names the frame index and where it came from (file name, video, stdin), so a
 //! long run that stops says exactly where. A source stops after its first error.
+//!
+//! Sizes are checked before anything is allocated ([`check_size`]): `--size`, an image
+//! header (a decompression bomb declares huge dimensions in a few bytes) and a video's
+//! stream. A video whose decoding ends before the container's frame count or duration, or
+//! on which ffmpeg reports damage, is an error naming the last good frame: ffmpeg itself
+//! exits 0 on a truncated mp4, mkv or ts.
 
 use std::cmp::Ordering;
 use std::io::{BufReader, Read};
@@ -18,11 +24,64 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStderr, Command, Stdio};
 use std::thread::JoinHandle;
 
+use serde::Serialize;
+
 use crate::error::{Error, Result};
 use crate::frame::RgbFrame;
 
 /// Extensions read as images, lower case.
 pub const IMAGE_EXTENSIONS: [&str; 6] = ["png", "jpg", "jpeg", "bmp", "tif", "tiff"];
+
+/// Largest frame side accepted, in pixels.
+pub const MAX_SIDE: usize = 1 << 16;
+/// Most pixels a frame may have: 8192x8192 (8K UHD is 7680x4320). The CPU reference keeps
+/// about 80 bytes of state per pixel (the sample rings of five planes, backgrounds, masks),
+/// so this is already about 5 GiB.
+pub const MAX_PIXELS: usize = 1 << 26;
+
+/// Checks a frame size against [`MAX_SIDE`] and [`MAX_PIXELS`] before anything is allocated.
+pub fn check_size(width: usize, height: usize) -> Result<(), String> {
+    if width == 0 || height == 0 {
+        return Err(format!("a {width}x{height} frame has no pixels"));
+    }
+    if width > MAX_SIDE || height > MAX_SIDE {
+        return Err(format!(
+            "a {width}x{height} frame is too large: each side may have at most {MAX_SIDE} pixels"
+        ));
+    }
+    if width * height > MAX_PIXELS {
+        return Err(format!(
+            "a {width}x{height} frame is too large: {} pixels, at most {MAX_PIXELS} (8192x8192) \
+             are accepted",
+            width * height
+        ));
+    }
+    Ok(())
+}
+
+/// Where one input frame came from, as written beside its results: the image's file name,
+/// or the video's timestamp in seconds from its start. Raw and in-memory frames have none.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum FrameSource {
+    File(String),
+    Seconds(f64),
+    None,
+}
+
+impl FrameSource {
+    /// As a CSV cell: the file name (quoted where CSV needs it), the seconds, or empty.
+    pub fn csv_cell(&self) -> String {
+        match self {
+            FrameSource::File(name) if name.contains([',', '"', '\n', '\r']) => {
+                format!("\"{}\"", name.replace('"', "\"\""))
+            }
+            FrameSource::File(name) => name.clone(),
+            FrameSource::Seconds(t) => t.to_string(),
+            FrameSource::None => String::new(),
+        }
+    }
+}
 
 /// What to read, as given on the command line.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -40,6 +99,8 @@ pub struct InputFrame {
     pub index: u64,
     /// Where the frame came from, for messages: the image file, or the stream.
     pub label: String,
+    /// Where the frame came from, for the outputs.
+    pub source: FrameSource,
     pub frame: RgbFrame,
 }
 
@@ -47,6 +108,8 @@ pub struct InputFrame {
 pub struct Source {
     kind: Kind,
     description: String,
+    /// The file or folder read, if any.
+    path: Option<PathBuf>,
     total: Option<u64>,
     next_index: u64,
     size: Option<(usize, usize)>,
@@ -86,21 +149,24 @@ impl Source {
                         Kind::Images(files.into_iter()),
                         path.display().to_string(),
                         total,
-                    ))
+                    )
+                    .at(path))
                 } else if is_image(path) {
                     Ok(Self::new(
                         Kind::Images(vec![path.clone()].into_iter()),
                         path.display().to_string(),
                         Some(1),
-                    ))
+                    )
+                    .at(path))
                 } else {
                     let video = Video::open(path)?;
-                    let total = video.frames;
+                    let total = video.expected.as_ref().map(|(n, _)| *n);
                     Ok(Self::new(
                         Kind::Video(video),
                         path.display().to_string(),
                         total,
-                    ))
+                    )
+                    .at(path))
                 }
             }
         }
@@ -132,11 +198,22 @@ impl Source {
         Self {
             kind,
             description,
+            path: None,
             total,
             next_index: 0,
             size: None,
             failed: false,
         }
+    }
+
+    fn at(mut self, path: &Path) -> Self {
+        self.path = Some(path.to_path_buf());
+        self
+    }
+
+    /// The file or folder being read; `None` for stdin and frames in memory.
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
     }
 
     /// What is being read, for summaries and messages.
@@ -149,17 +226,24 @@ impl Source {
         self.total
     }
 
-    /// Reads the next frame with the label used in messages; `None` at the end.
-    fn read(&mut self) -> Option<(String, Result<RgbFrame>)> {
+    /// Reads the next frame with the label used in messages and its source; `None` at the
+    /// end.
+    fn read(&mut self) -> Option<(String, FrameSource, Result<RgbFrame>)> {
+        let stream = |r| (self.description.clone(), FrameSource::None, r);
         match &mut self.kind {
             Kind::Images(files) => {
                 let path = files.next()?;
                 let label = path.display().to_string();
-                Some((label, read_image(&path)))
+                let name = path.file_name().unwrap_or_default().to_string_lossy();
+                Some((label, FrameSource::File(name.into_owned()), read_image(&path)))
             }
-            Kind::Video(v) => v.next().map(|r| (self.description.clone(), r)),
-            Kind::Raw(r) => r.next().map(|r| (self.description.clone(), r)),
-            Kind::Memory(frames) => frames.next().map(|r| (self.description.clone(), r)),
+            Kind::Video(v) => {
+                let at = v.seconds(self.next_index);
+                let at = at.map_or(FrameSource::None, FrameSource::Seconds);
+                v.next().map(|r| (self.description.clone(), at, r))
+            }
+            Kind::Raw(r) => r.next().map(stream),
+            Kind::Memory(frames) => frames.next().map(stream),
         }
     }
 }
@@ -172,7 +256,7 @@ impl Iterator for Source {
             return None;
         }
         let index = self.next_index;
-        let (label, frame) = self.read()?;
+        let (label, source, frame) = self.read()?;
         let fail = |message: String| Error::FrameInput {
             index,
             label: label.clone(),
@@ -206,6 +290,7 @@ impl Iterator for Source {
                 Some(Ok(InputFrame {
                     index,
                     label,
+                    source,
                     frame,
                 }))
             }
@@ -217,7 +302,8 @@ impl Iterator for Source {
     }
 }
 
-/// Parses `WxH` (e.g. `640x360`); both sides must be at least 1.
+/// Parses `WxH` (e.g. `640x360`); both sides must be at least 1 and the size within
+/// [`check_size`]'s limits.
 pub fn parse_size(text: &str) -> Result<(usize, usize), String> {
     let (w, h) = text
         .split_once(['x', 'X'])
@@ -230,7 +316,9 @@ pub fn parse_size(text: &str) -> Result<(usize, usize), String> {
             )),
         }
     };
-    Ok((side(w, "width")?, side(h, "height")?))
+    let (w, h) = (side(w, "width")?, side(h, "height")?);
+    check_size(w, h)?;
+    Ok((w, h))
 }
 
 fn is_image(path: &Path) -> bool {
@@ -312,6 +400,7 @@ fn trim_zeros(s: &[u8]) -> &[u8] {
 }
 
 /// Decodes one image file to 8-bit RGB (grey, alpha and 16-bit are converted; alpha dropped).
+/// The size its header declares is checked ([`check_size`]) before the pixels are decoded.
 pub fn read_image(path: &Path) -> Result<RgbFrame> {
     let len = std::fs::metadata(path)
         .map_err(|e| Error::Input(format!("cannot read the file: {e}")))?
@@ -319,9 +408,23 @@ pub fn read_image(path: &Path) -> Result<RgbFrame> {
     if len == 0 {
         return Err(Error::Input("image file is empty (0 bytes)".into()));
     }
-    let image = image::ImageReader::open(path)
-        .and_then(|r| r.with_guessed_format())
-        .map_err(|e| Error::Input(format!("cannot read image: {e}")))?
+    let open = || {
+        image::ImageReader::open(path)
+            .and_then(|r| r.with_guessed_format())
+            .map_err(|e| Error::Input(format!("cannot read image: {e}")))
+    };
+    let (w, h) = open()?
+        .into_dimensions()
+        .map_err(|e| Error::Input(format!("cannot decode image: {e}")))?;
+    check_size(w as usize, h as usize).map_err(|e| Error::Input(format!("image header: {e}")))?;
+    let mut reader = open()?;
+    // The header's size is fine; these limits stop a decoder that would allocate more anyway.
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_SIDE as u32);
+    limits.max_image_height = Some(MAX_SIDE as u32);
+    limits.max_alloc = Some(8 * MAX_PIXELS as u64); // 16-bit RGBA
+    reader.limits(limits);
+    let image = reader
         .decode()
         .map_err(|e| Error::Input(format!("cannot decode image: {e}")))?;
     Ok(to_rgb_frame(image))
@@ -339,6 +442,8 @@ struct RawReader<R> {
     reader: R,
     width: usize,
     height: usize,
+    /// Whole frames read so far.
+    frames: u64,
     done: bool,
 }
 
@@ -348,6 +453,7 @@ impl<R: Read> RawReader<R> {
             reader,
             width,
             height,
+            frames: 0,
             done: false,
         }
     }
@@ -355,6 +461,10 @@ impl<R: Read> RawReader<R> {
     fn next(&mut self) -> Option<Result<RgbFrame>> {
         if self.done {
             return None;
+        }
+        if let Err(e) = check_size(self.width, self.height) {
+            self.done = true;
+            return Some(Err(Error::Input(e)));
         }
         let want = 3 * self.width * self.height;
         let mut data = vec![0u8; want];
@@ -371,6 +481,7 @@ impl<R: Read> RawReader<R> {
             }
         }
         if got == want {
+            self.frames += 1;
             return Some(Ok(RgbFrame::new(self.width, self.height, data)));
         }
         self.done = true;
@@ -388,15 +499,20 @@ impl<R: Read> RawReader<R> {
 struct Video {
     child: Child,
     raw: RawReader<BufReader<std::process::ChildStdout>>,
-    /// Collects ffmpeg's stderr so a full pipe never blocks it; read when it fails.
+    /// Collects ffmpeg's stderr so a full pipe never blocks it; read at the end.
     stderr: Option<JoinHandle<String>>,
-    /// Frame count from the container, if it says.
-    frames: Option<u64>,
+    /// Frame rate (numerator, denominator), for timestamps.
+    rate: Option<(u64, u64)>,
+    /// The fewest frames a complete file decodes to, and what the container said.
+    expected: Option<(u64, String)>,
+    ended: bool,
 }
 
 impl Video {
     fn open(path: &Path) -> Result<Self> {
-        let (width, height, frames) = probe(path)?;
+        let p = probe(path)?;
+        check_size(p.width, p.height)
+            .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
         let mut child = Command::new("ffmpeg")
             .args(["-v", "error", "-nostdin", "-noautorotate", "-i"])
             .arg(path)
@@ -410,32 +526,78 @@ impl Video {
         let stderr = child.stderr.take().map(collect);
         Ok(Self {
             child,
-            raw: RawReader::new(BufReader::new(stdout), width, height),
+            raw: RawReader::new(BufReader::new(stdout), p.width, p.height),
             stderr,
-            frames,
+            rate: p.rate,
+            expected: p.expected,
+            ended: false,
         })
     }
 
+    /// Frame `index`'s time in seconds from the start (ffmpeg writes raw video at the
+    /// stream's constant frame rate), to the microsecond.
+    fn seconds(&self, index: u64) -> Option<f64> {
+        let (num, den) = self.rate?;
+        Some((index as f64 * den as f64 / num as f64 * 1e6).round() / 1e6)
+    }
+
     fn next(&mut self) -> Option<Result<RgbFrame>> {
+        if self.ended {
+            return None;
+        }
         match self.raw.next() {
             Some(Ok(frame)) => Some(Ok(frame)),
             Some(Err(e)) => {
                 let _ = self.child.kill();
                 Some(Err(e))
             }
-            // End of the stream: fine only if ffmpeg says so.
-            None => match self.child.wait() {
-                Ok(s) if s.success() => None,
-                Ok(s) => {
-                    let log = self.stderr.take().and_then(|h| h.join().ok());
-                    Some(Err(Error::Input(format!(
+            // End of the stream: fine only if ffmpeg says so and the file had no more frames.
+            None => {
+                self.ended = true;
+                let status = self.child.wait();
+                let log = self.stderr.take().and_then(|h| h.join().ok());
+                let log = log.unwrap_or_default();
+                match status {
+                    Ok(s) if s.success() => self.check_complete(log.trim()).err().map(Err),
+                    Ok(s) => Some(Err(Error::Input(format!(
                         "ffmpeg failed ({s}) before this frame: {}",
-                        log.unwrap_or_default().trim()
-                    ))))
+                        log.trim()
+                    )))),
+                    Err(e) => Some(Err(Error::Input(format!("waiting for ffmpeg: {e}")))),
                 }
-                Err(e) => Some(Err(Error::Input(format!("waiting for ffmpeg: {e}")))),
-            },
+            }
         }
+    }
+
+    /// After ffmpeg exited 0: were all frames the container declares decoded, without
+    /// errors? ffmpeg exits 0 on a truncated file, so its exit status is not enough.
+    fn check_complete(&self, log: &str) -> Result<()> {
+        let decoded = self.raw.frames;
+        let short = self.expected.as_ref().filter(|(n, _)| decoded < *n);
+        if short.is_none() && log.is_empty() {
+            return Ok(());
+        }
+        let mut message = match decoded {
+            0 => "the video is truncated or damaged: no frame could be decoded".to_string(),
+            n => {
+                let at = self
+                    .seconds(n - 1)
+                    .map(|t| format!(" at {t} s"))
+                    .unwrap_or_default();
+                format!(
+                    "the video is truncated or damaged: the last good frame is {}{at}",
+                    n - 1
+                )
+            }
+        };
+        if let Some((n, why)) = short {
+            message += &format!(" ({decoded} decoded, but {why}: {n} or more were due)");
+        }
+        if !log.is_empty() {
+            let first: Vec<&str> = log.lines().take(3).collect();
+            message += &format!("; ffmpeg reports: {}", first.join(" | "));
+        }
+        Err(Error::Input(message))
     }
 }
 
@@ -465,27 +627,58 @@ fn spawn_error(tool: &str, e: std::io::Error) -> Error {
     }
 }
 
-/// Width, height and (if the container says) frame count of the first video stream.
-fn probe(path: &Path) -> Result<(usize, usize, Option<u64>)> {
+/// What `ffprobe` says about the first video stream.
+struct Probe {
+    width: usize,
+    height: usize,
+    rate: Option<(u64, u64)>,
+    /// The fewest frames a complete file has: the stream's frame count, or the container's
+    /// duration times the frame rate (less one, for rounding); with the reason.
+    expected: Option<(u64, String)>,
+}
+
+fn probe(path: &Path) -> Result<Probe> {
     let out = Command::new("ffprobe")
         .args(["-v", "error", "-select_streams", "v:0"])
-        .args(["-show_entries", "stream=width,height,nb_frames"])
-        .args(["-of", "default=noprint_wrappers=1"])
+        .args([
+            "-show_entries",
+            "stream=width,height,nb_frames,r_frame_rate:format=duration",
+        ])
+        .args(["-of", "json"])
         .arg(path)
         .stdin(Stdio::null())
         .output()
         .map_err(|e| spawn_error("ffprobe", e))?;
-    let text = String::from_utf8_lossy(&out.stdout);
-    let field = |name: &str| {
-        text.lines()
-            .filter_map(|l| l.split_once('='))
-            .find(|(k, _)| k.trim() == name)
-            .and_then(|(_, v)| v.trim().parse::<u64>().ok())
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_default();
+    let stream = &json["streams"][0];
+    let number = |v: &serde_json::Value| -> Option<u64> {
+        v.as_u64().or_else(|| v.as_str()?.trim().parse().ok())
     };
-    match (out.status.success(), field("width"), field("height")) {
-        (true, Some(w), Some(h)) if w > 0 && h > 0 => {
-            Ok((w as usize, h as usize, field("nb_frames")))
+    let rate = stream["r_frame_rate"].as_str().and_then(|r| {
+        let (n, d) = r.split_once('/')?;
+        let (n, d) = (n.trim().parse::<u64>().ok()?, d.trim().parse::<u64>().ok()?);
+        (n > 0 && d > 0).then_some((n, d))
+    });
+    let duration = json["format"]["duration"]
+        .as_str()
+        .and_then(|d| d.trim().parse::<f64>().ok())
+        .filter(|d| d.is_finite() && *d > 0.0);
+    let expected = match (number(&stream["nb_frames"]).filter(|&n| n > 0), duration, rate) {
+        (Some(n), _, _) => Some((n, "the stream declares".to_string())),
+        (None, Some(d), Some((num, den))) => {
+            let n = (d * num as f64 / den as f64).floor() as u64;
+            let fps = num as f64 / den as f64;
+            (n > 1).then(|| (n - 1, format!("the container says {d} s at {fps} frames/s")))
         }
+        _ => None,
+    };
+    match (out.status.success(), number(&stream["width"]), number(&stream["height"])) {
+        (true, Some(w), Some(h)) if w > 0 && h > 0 => Ok(Probe {
+            width: w as usize,
+            height: h as usize,
+            rate,
+            expected,
+        }),
         _ => Err(Error::Input(format!(
             "{} is not an image folder, an image or a video FFmpeg can read: {}",
             path.display(),

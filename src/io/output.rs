@@ -1,21 +1,27 @@
 //! The files a detect run writes into its output folder OUT.
 //!
-//! * `regions.jsonl`: one JSON object per input frame (`frame`, `skipped`, `k`, `regions`).
-//! * `indicators.csv`: one row per input frame with every indicator and its running mean;
-//!   skipped frames leave all but `motion` blank (the running means only see accepted frames).
+//! * `regions.jsonl`: one JSON object per input frame (`frame`, `source`, `skipped`, `k`,
+//!   `regions`); `source` is the image's file name or the video timestamp in seconds.
+//! * `indicators.csv`: one row per input frame (`frame`, `source`, …) with every indicator and
+//!   its running mean; skipped frames leave all but `motion` blank (the running means only
+//!   see accepted frames).
 //! * `summary.json`: written at the start, rewritten at the end, and on an error with `error`.
+//! * `.nettear.lock`: held while a run writes OUT ([`OutputLock`]), removed at its end.
 //! * On request ([`Save`]): `damage/NNNNNN.png`, `fg/NNNNNN.png` (0/255), `overlay/NNNNNN.png`
 //!   ([`super::overlay`]), `stages/NNNNNN_<name>.png`, NNNNNN = input frame index. Skipped
 //!   frames have no images: nothing was computed for them.
 //!
 //! Images and the summary are written atomically (a temporary file in the same folder, then a
-//! rename), so a reader or a crash never sees half a file. The two logs are appended one whole
-//! line at a time and flushed per frame, so they can be followed while a run goes on and keep
-//! every finished frame if it stops.
+//! rename), so a reader or a crash never sees half a file; a temporary file is removed when
+//! its write fails, and stray ones of a killed run are removed by the next. A frame's outputs
+//! land all or nothing: its images first, then its line in each log, each line written from
+//! one buffer; if any of it fails (a full disk), the frame's images are removed and both logs
+//! cut back to their last whole line. So the logs can be followed while a run goes on, and a
+//! line in them means the frame's images are there.
 
 use std::fmt::Write as _;
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::fs::{File, OpenOptions};
+use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
@@ -29,6 +35,7 @@ use crate::indicators::{percent, Indicator, Indicators};
 use crate::pipeline::{FrameResult, StageImages, Want};
 use crate::regions::Region;
 
+use super::input::FrameSource;
 use super::overlay::overlay;
 
 /// Which images a run saves per frame (`--save damage,fg,overlay,stages`, or `none`).
@@ -94,25 +101,151 @@ impl FromStr for Save {
 /// Sub-folders of OUT holding per-frame images.
 const IMAGE_DIRS: [&str; 4] = ["damage", "fg", "overlay", "stages"];
 
+/// The lock file of an output folder.
+pub const LOCK_FILE: &str = ".nettear.lock";
+
+/// Exclusive use of an output folder for one run: an OS lock (`flock`) on `OUT/.nettear.lock`,
+/// which holds the process id. The OS drops the lock when its process ends, however it ends,
+/// so a lock file left by a killed run is stale and taken over; the file is removed when the
+/// lock is dropped.
+#[derive(Debug)]
+pub struct OutputLock {
+    path: PathBuf,
+    _file: File,
+    /// The process id a stale lock file named (a run that was killed), if any.
+    pub stale: Option<String>,
+}
+
+impl OutputLock {
+    /// Takes the lock of `dir` (which must exist), or fails naming the process holding it.
+    pub fn acquire(dir: &Path) -> Result<Self> {
+        let path = dir.join(LOCK_FILE);
+        let context = || format!("cannot lock {}", path.display());
+        loop {
+            let mut file = OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(&path)
+                .map_err(|e| Error::io(context(), e))?;
+            let mut pid = String::new();
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(std::fs::TryLockError::WouldBlock) => {
+                    let _ = file.read_to_string(&mut pid);
+                    return Err(Error::Locked {
+                        dir: dir.display().to_string(),
+                        pid: pid.trim().to_string(),
+                        lock: path.display().to_string(),
+                    });
+                }
+                Err(std::fs::TryLockError::Error(e)) => return Err(Error::io(context(), e)),
+            }
+            // The run before may have removed the file between our open and our lock: then
+            // we hold a lock on a file nobody else sees, and must lock the new one.
+            if !same_file(&file, &path) {
+                continue;
+            }
+            file.read_to_string(&mut pid)
+                .map_err(|e| Error::io(context(), e))?;
+            file.set_len(0)
+                .and_then(|_| file.seek(SeekFrom::Start(0)))
+                .and_then(|_| writeln!(file, "{}", std::process::id()))
+                .map_err(|e| Error::io(context(), e))?;
+            let stale = Some(pid.trim().to_string()).filter(|p| !p.is_empty());
+            return Ok(Self {
+                path,
+                _file: file,
+                stale,
+            });
+        }
+    }
+}
+
+impl Drop for OutputLock {
+    fn drop(&mut self) {
+        // Removed while still locked; the lock itself goes with the file handle after this.
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+#[cfg(unix)]
+fn same_file(file: &File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), std::fs::metadata(path)) {
+        (Ok(a), Ok(b)) => (a.dev(), a.ino()) == (b.dev(), b.ino()),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn same_file(_: &File, path: &Path) -> bool {
+    path.exists()
+}
+
+/// An append-only log of whole lines that can be cut back to its last whole line.
+struct Log {
+    path: PathBuf,
+    file: File,
+    /// Bytes of whole lines written.
+    len: u64,
+}
+
+impl Log {
+    fn create(path: PathBuf) -> Result<Self> {
+        let file = File::create(&path)
+            .map_err(|e| Error::io(format!("cannot create {}", path.display()), e))?;
+        Ok(Self { path, file, len: 0 })
+    }
+
+    /// Appends one line from one buffer; a short write is cut back off.
+    fn append(&mut self, line: &str) -> Result<()> {
+        match write_bytes(&mut self.file, line.as_bytes()) {
+            Ok(()) => {
+                self.len += line.len() as u64;
+                Ok(())
+            }
+            Err(e) => {
+                self.cut(self.len);
+                Err(Error::io(format!("cannot write {}", self.path.display()), e))
+            }
+        }
+    }
+
+    /// Cuts the log back to `len` bytes (best effort: this runs after a write failed).
+    fn cut(&mut self, len: u64) {
+        let _ = self.file.set_len(len);
+        let _ = self.file.seek(SeekFrom::Start(len));
+        self.len = len;
+    }
+}
+
 /// An output folder being written.
 pub struct OutputDir {
     dir: PathBuf,
     save: Save,
-    regions: BufWriter<File>,
-    indicators: BufWriter<File>,
+    regions: Log,
+    indicators: Log,
+    /// Last, so that it is released after everything else is closed.
+    lock: OutputLock,
 }
 
 impl OutputDir {
-    /// Creates OUT (and the image folders asked for), removes the files of an earlier run
-    /// (only names this module writes), and starts both logs.
+    /// Creates OUT (and the image folders asked for), takes its lock ([`OutputLock`]),
+    /// removes the files of an earlier run (only names this module writes, temporary files
+    /// of a killed run included), and starts both logs.
     pub fn create(dir: &Path, save: Save) -> Result<Self> {
         let mkdir = |d: &Path| {
             std::fs::create_dir_all(d)
                 .map_err(|e| Error::io(format!("cannot create folder {}", d.display()), e))
         };
         mkdir(dir)?;
+        let lock = OutputLock::acquire(dir)?;
+        remove_temporary_files(dir)?;
         for sub in IMAGE_DIRS {
             remove_frame_pngs(&dir.join(sub))?;
+            remove_temporary_files(&dir.join(sub))?;
         }
         let wanted = [save.damage, save.fg, save.overlay, save.stages];
         for (sub, on) in IMAGE_DIRS.iter().zip(wanted) {
@@ -120,37 +253,67 @@ impl OutputDir {
                 mkdir(&dir.join(sub))?;
             }
         }
-        let open = |name: &str| {
-            let path = dir.join(name);
-            File::create(&path)
-                .map(BufWriter::new)
-                .map_err(|e| Error::io(format!("cannot create {}", path.display()), e))
-        };
         let mut out = Self {
             dir: dir.to_path_buf(),
             save,
-            regions: open("regions.jsonl")?,
-            indicators: open("indicators.csv")?,
+            regions: Log::create(dir.join("regions.jsonl"))?,
+            indicators: Log::create(dir.join("indicators.csv"))?,
+            lock,
         };
-        let header = csv_header();
-        out.append_csv(&header)?;
+        out.indicators.append(&csv_header())?;
         Ok(out)
     }
 
-    /// Writes everything for one input frame: a log line each, and the images asked for.
-    pub fn write_frame(&mut self, frame: &RgbFrame, r: &FrameResult) -> Result<()> {
+    /// The lock this run holds.
+    pub fn lock(&self) -> &OutputLock {
+        &self.lock
+    }
+
+    /// Writes everything for one input frame, all or nothing: the images asked for, then a
+    /// line in each log. On an error nothing of the frame is left.
+    pub fn write_frame(
+        &mut self,
+        frame: &RgbFrame,
+        r: &FrameResult,
+        source: &FrameSource,
+    ) -> Result<()> {
+        let mut written = Vec::new();
+        let logs = (self.regions.len, self.indicators.len);
+        let result = self.write_frame_files(frame, r, source, &mut written);
+        if result.is_err() {
+            for path in &written {
+                let _ = std::fs::remove_file(path);
+            }
+            self.regions.cut(logs.0);
+            self.indicators.cut(logs.1);
+        }
+        result
+    }
+
+    fn write_frame_files(
+        &mut self,
+        frame: &RgbFrame,
+        r: &FrameResult,
+        source: &FrameSource,
+        written: &mut Vec<PathBuf>,
+    ) -> Result<()> {
         let name = format!("{:06}.png", r.index);
+        let mut image = |path: PathBuf, bytes: Vec<u8>| {
+            write_atomic(&path, &bytes)?;
+            written.push(path);
+            Ok::<_, Error>(())
+        };
         if let Some(damage) = &r.damage {
             if self.save.damage {
-                write_mask_png(&self.dir.join("damage").join(&name), damage)?;
+                image(self.dir.join("damage").join(&name), mask_png(damage))?;
             }
             if self.save.overlay {
                 let img = overlay(frame, damage, &r.regions);
-                write_rgb_png(&self.dir.join("overlay").join(&name), &img)?;
+                image(self.dir.join("overlay").join(&name), rgb_png(&img))?;
             }
         }
         if let (true, Some(fg)) = (self.save.fg, &r.foreground) {
-            write_mask_png(&self.dir.join("fg").join(&name), fg)?;
+            image(self.dir.join("fg").join(&name), mask_png(fg))?;
         }
         if let (true, Some(stages)) = (self.save.stages, &r.stages) {
             for (stage, img) in stage_images(stages) {
@@ -158,40 +321,80 @@ impl OutputDir {
                     .dir
                     .join("stages")
                     .join(format!("{:06}_{stage}.png", r.index));
-                write_gray_png(&path, img.width, img.height, &img.data)?;
+                let bytes = png(img.width, img.height, &img.data, ExtendedColorType::L8);
+                image(path, bytes)?;
             }
         }
         let line = RegionsLine {
             frame: r.index,
+            source,
             skipped: r.skipped,
             k: r.k,
             regions: &r.regions,
         };
         let mut json = serde_json::to_string(&line).expect("regions serialise");
         json.push('\n');
-        append(&mut self.regions, &json, &self.dir.join("regions.jsonl"))?;
-        let row = csv_row(r, (frame.width * frame.height) as u64);
-        self.append_csv(&row)
+        self.regions.append(&json)?;
+        let row = csv_row(r, (frame.width * frame.height) as u64, source);
+        self.indicators.append(&row)
     }
 
-    /// Rewrites `summary.json` atomically.
+    /// Rewrites `summary.json` atomically. Where that fails (a full disk has no room for
+    /// the temporary copy), the file is overwritten in place, so that it still says why the
+    /// run stopped.
     pub fn write_summary(&self, summary: &impl Serialize) -> Result<()> {
         let mut text = serde_json::to_string_pretty(summary).expect("summary serialises");
         text.push('\n');
-        write_atomic(&self.dir.join("summary.json"), text.as_bytes())
-    }
-
-    fn append_csv(&mut self, line: &str) -> Result<()> {
-        let path = self.dir.join("indicators.csv");
-        append(&mut self.indicators, line, &path)
+        let path = self.dir.join("summary.json");
+        write_atomic(&path, text.as_bytes()).or_else(|e| {
+            OpenOptions::new()
+                .write(true)
+                .truncate(true)
+                .open(&path)
+                .and_then(|mut f| write_bytes(&mut f, text.as_bytes()))
+                .map_err(|_| e)
+        })
     }
 }
 
-/// One whole line, then a flush, so a follower never waits on a buffered frame.
-fn append(w: &mut BufWriter<File>, line: &str, path: &Path) -> Result<()> {
-    w.write_all(line.as_bytes())
-        .and_then(|_| w.flush())
-        .map_err(|e| Error::io(format!("cannot write {}", path.display()), e))
+/// Writes all of `bytes`. In unit tests a byte quota ([`tests::QUOTA`]) makes it stop short
+/// with "no space left", as a full disk does.
+fn write_bytes(w: &mut impl Write, bytes: &[u8]) -> std::io::Result<()> {
+    #[cfg(test)]
+    if let Some(left) = tests::QUOTA.get() {
+        let n = left.min(bytes.len() as u64) as usize;
+        tests::QUOTA.set(Some(left - n as u64));
+        w.write_all(&bytes[..n])?;
+        if n < bytes.len() {
+            return Err(std::io::ErrorKind::StorageFull.into());
+        }
+        return Ok(());
+    }
+    w.write_all(bytes)
+}
+
+/// Removes `.<name>.<pid>.tmp` files that [`write_atomic`] of a killed run left behind.
+fn remove_temporary_files(dir: &Path) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(stem) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix('.'))
+            .and_then(|n| n.strip_suffix(".tmp"))
+        else {
+            continue;
+        };
+        let pid = stem.rsplit_once('.').map_or("", |(_, pid)| pid);
+        if !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()) {
+            let path = entry.path();
+            std::fs::remove_file(&path)
+                .map_err(|e| Error::io(format!("cannot remove old {}", path.display()), e))?;
+        }
+    }
+    Ok(())
 }
 
 /// Removes `NNNNNN.png` and `NNNNNN_<stage>.png` files of an earlier run; nothing else.
@@ -217,6 +420,7 @@ pub(crate) fn remove_frame_pngs(dir: &Path) -> Result<()> {
 #[derive(Serialize)]
 struct RegionsLine<'a> {
     frame: u64,
+    source: &'a FrameSource,
     skipped: bool,
     k: Option<u64>,
     regions: &'a [Region],
@@ -255,10 +459,10 @@ fn indicator_columns() -> Vec<Column> {
     cols
 }
 
-/// `frame,skipped,k,update,` then `<indicator>,<indicator>_mean` for every indicator.
+/// `frame,source,skipped,k,update,` then `<indicator>,<indicator>_mean` for every indicator.
 /// `dropped_<plane>` is 100 when overshoot exclusion dropped the plane, else 0.
 pub fn csv_header() -> String {
-    let mut h = String::from("frame,skipped,k,update");
+    let mut h = String::from("frame,source,skipped,k,update");
     for (name, _) in indicator_columns() {
         write!(h, ",{name},{name}_mean").unwrap();
     }
@@ -267,9 +471,16 @@ pub fn csv_header() -> String {
 }
 
 /// One row; percentages with six decimals.
-pub fn csv_row(r: &FrameResult, pixels: u64) -> String {
+pub fn csv_row(r: &FrameResult, pixels: u64, source: &FrameSource) -> String {
     let k = r.k.map(|k| k.to_string()).unwrap_or_default();
-    let mut row = format!("{},{},{},{}", r.index, r.skipped as u8, k, r.update as u8);
+    let mut row = format!(
+        "{},{},{},{},{}",
+        r.index,
+        source.csv_cell(),
+        r.skipped as u8,
+        k,
+        r.update as u8
+    );
     for (name, get) in indicator_columns() {
         match &r.indicators {
             Some(ind) => {
@@ -305,16 +516,18 @@ pub fn stage_images(s: &StageImages) -> Vec<(String, Plane)> {
     out
 }
 
-/// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
+/// Writes `bytes` to a temporary file beside `path`, then renames it over `path`; on a
+/// failure the temporary file is removed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let name = path.file_name().unwrap_or_default().to_string_lossy();
     let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let context = || format!("cannot write {}", path.display());
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io(context(), e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(context(), e)
-    })
+    File::create(&tmp)
+        .and_then(|mut f| write_bytes(&mut f, bytes))
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            Error::io(format!("cannot write {}", path.display()), e)
+        })
 }
 
 fn png(width: usize, height: usize, data: &[u8], color: ExtendedColorType) -> Vec<u8> {
@@ -325,31 +538,35 @@ fn png(width: usize, height: usize, data: &[u8], color: ExtendedColorType) -> Ve
     buf
 }
 
-/// An 8-bit grey PNG.
-pub fn write_gray_png(path: &Path, width: usize, height: usize, data: &[u8]) -> Result<()> {
-    write_atomic(path, &png(width, height, data, ExtendedColorType::L8))
+fn mask_png(mask: &BitMask) -> Vec<u8> {
+    png(mask.width, mask.height, &mask.to_luma(), ExtendedColorType::L8)
 }
 
-/// A mask as an 8-bit PNG, 255 = set.
-pub fn write_mask_png(path: &Path, mask: &BitMask) -> Result<()> {
-    write_gray_png(path, mask.width, mask.height, &mask.to_luma())
-}
-
-/// An RGB PNG.
-pub fn write_rgb_png(path: &Path, frame: &RgbFrame) -> Result<()> {
-    let bytes = png(
+fn rgb_png(frame: &RgbFrame) -> Vec<u8> {
+    png(
         frame.width,
         frame.height,
         &frame.data,
         ExtendedColorType::Rgb8,
-    );
-    write_atomic(path, &bytes)
+    )
 }
 
+/// A mask as an 8-bit PNG, 255 = set.
+pub fn write_mask_png(path: &Path, mask: &BitMask) -> Result<()> {
+    write_atomic(path, &mask_png(mask))
+}
+
+
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::pipeline::Counts;
+    use std::cell::Cell;
+
+    thread_local! {
+        /// Bytes this thread may still write ([`write_bytes`]); `None` = no limit.
+        pub(crate) static QUOTA: Cell<Option<u64>> = const { Cell::new(None) };
+    }
 
     fn result(index: u64, skipped: bool) -> FrameResult {
         FrameResult {
@@ -383,17 +600,148 @@ mod tests {
     fn csv_rows_match_the_header_and_skipped_rows_keep_motion() {
         let columns = csv_header().trim_end().split(',').count();
         assert_eq!(columns, 4 + 2 * (3 + 3 * 5 + 1));
-        let accepted = csv_row(&result(0, false), 100);
+        let file = FrameSource::File("f_0.png".into());
+        let accepted = csv_row(&result(0, false), 100, &file);
         assert_eq!(accepted.trim_end().split(',').count(), columns);
         assert!(
-            accepted.starts_with("0,0,0,1,0.000000,0.000000,"),
+            accepted.starts_with("0,f_0.png,0,0,1,0.000000,0.000000,"),
             "{accepted}"
         );
-        let skipped = csv_row(&result(4, true), 100);
+        let skipped = csv_row(&result(4, true), 100, &FrameSource::Seconds(0.4));
         let cells: Vec<&str> = skipped.trim_end().split(',').collect();
         assert_eq!(cells.len(), columns);
-        assert_eq!(&cells[..8], ["4", "1", "", "0", "", "", "3.000000", ""]);
-        assert!(cells[8..].iter().all(|c| c.is_empty()));
+        assert_eq!(&cells[..9], ["4", "0.4", "1", "", "0", "", "", "3.000000", ""]);
+        assert!(cells[9..].iter().all(|c| c.is_empty()));
+        let odd = FrameSource::File("a,\"b\".png".into());
+        assert_eq!(odd.csv_cell(), "\"a,\"\"b\"\".png\"");
+        assert_eq!(FrameSource::None.csv_cell(), "");
+    }
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("nettear-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// A result with a damage mask and a region, as an accepted frame has.
+    fn damaged(index: u64) -> FrameResult {
+        let damage = BitMask::from_fn(40, 30, |x, y| (5..15).contains(&x) && y < 9);
+        FrameResult {
+            regions: crate::regions::regions(&damage),
+            damage: Some(damage),
+            foreground: Some(BitMask::from_fn(40, 30, |x, _| x == 3)),
+            ..result(index, false)
+        }
+    }
+
+    /// Every whole line of a log; panics on a torn last line.
+    fn whole_lines(path: &Path) -> Vec<String> {
+        let text = std::fs::read_to_string(path).unwrap();
+        assert!(text.is_empty() || text.ends_with('\n'), "torn line in {path:?}");
+        text.lines().map(str::to_string).collect()
+    }
+
+    fn files_in(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .map(|d| {
+                d.flatten()
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
+        names.sort();
+        names
+    }
+
+    /// A full disk at every byte offset of a run: each frame lands whole (its images and a
+    /// line in each log) or not at all, no log ends in a torn line and no temporary file is
+    /// left; the summary can still be written where the frame's bytes were freed.
+    #[test]
+    fn a_full_disk_at_any_point_leaves_whole_frames() {
+        let frame = RgbFrame::new(40, 30, vec![77; 40 * 30 * 3]);
+        let save = Save {
+            fg: true,
+            ..Save::default()
+        };
+        let dir = scratch("full-disk");
+        // Bytes one run of three frames writes, to find every point it can stop at.
+        let total = {
+            let mut out = OutputDir::create(&dir, save).unwrap();
+            QUOTA.set(Some(u64::MAX));
+            for i in 0..3 {
+                out.write_frame(&frame, &damaged(i), &FrameSource::None)
+                    .unwrap();
+            }
+            u64::MAX - QUOTA.take().unwrap()
+        };
+        for quota in (0..=total).step_by(97).chain([total - 1]) {
+            let mut out = OutputDir::create(&dir, save).unwrap();
+            QUOTA.set(Some(quota));
+            let mut done = 0;
+            for i in 0..3 {
+                match out.write_frame(&frame, &damaged(i), &FrameSource::Seconds(i as f64)) {
+                    Ok(()) => done += 1,
+                    Err(e) => {
+                        assert!(e.to_string().contains("cannot write"), "{e}");
+                        break;
+                    }
+                }
+            }
+            QUOTA.set(None);
+            if quota == total - 1 {
+                assert_eq!(done, 2, "one byte short: the last frame is dropped whole");
+            }
+            let regions = whole_lines(&dir.join("regions.jsonl"));
+            let csv = whole_lines(&dir.join("indicators.csv"));
+            assert_eq!(regions.len(), done, "quota {quota}");
+            assert_eq!(csv.len(), done + 1, "quota {quota}: header and rows");
+            let want: Vec<String> = (0..done).map(|i| format!("{i:06}.png")).collect();
+            for sub in ["damage", "overlay", "fg"] {
+                assert_eq!(files_in(&dir.join(sub)), want, "quota {quota}: {sub}");
+            }
+            let tmp: Vec<_> = files_in(&dir)
+                .into_iter()
+                .filter(|n| n.ends_with(".tmp"))
+                .collect();
+            assert!(tmp.is_empty(), "quota {quota}: {tmp:?}");
+            out.write_summary(&serde_json::json!({ "done": done }))
+                .unwrap();
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn old_temporary_files_are_removed_and_others_kept() {
+        let dir = scratch("old-tmp");
+        std::fs::create_dir_all(dir.join("damage")).unwrap();
+        for name in [".summary.json.123.tmp", "damage/.000001.png.9.tmp", "mine.tmp"] {
+            std::fs::write(dir.join(name), "x").unwrap();
+        }
+        let _out = OutputDir::create(&dir, Save::default()).unwrap();
+        assert!(!dir.join(".summary.json.123.tmp").exists());
+        assert!(!dir.join("damage/.000001.png.9.tmp").exists());
+        assert!(dir.join("mine.tmp").exists(), "not ours: kept");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_second_writer_is_refused_and_a_stale_lock_taken_over() {
+        let dir = scratch("lock");
+        let first = OutputDir::create(&dir, Save::NONE).unwrap();
+        let pid = std::fs::read_to_string(dir.join(LOCK_FILE)).unwrap();
+        assert_eq!(pid.trim(), std::process::id().to_string());
+        let err = OutputDir::create(&dir, Save::NONE).err().unwrap().to_string();
+        assert!(err.contains(&dir.display().to_string()), "{err}");
+        assert!(err.contains(&format!("process {}", std::process::id())), "{err}");
+        drop(first);
+        assert!(!dir.join(LOCK_FILE).exists(), "removed at the end");
+        // A lock file nobody holds (its run was killed) is stale.
+        std::fs::write(dir.join(LOCK_FILE), "999999999\n").unwrap();
+        let out = OutputDir::create(&dir, Save::NONE).unwrap();
+        assert_eq!(out.lock().stale.as_deref(), Some("999999999"));
+        drop(out);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
