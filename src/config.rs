@@ -201,10 +201,7 @@ pub enum ConfigError {
     #[error("cannot parse config {origin}: {message}")]
     Parse { origin: String, message: String },
     #[error("cannot read config file {path}: {error}")]
-    Io {
-        path: String,
-        error: std::io::Error,
-    },
+    Io { path: String, error: std::io::Error },
 }
 
 fn invalid(field: &str, value: impl std::fmt::Display, reason: &str) -> ConfigError {

@@ -187,7 +187,9 @@ pub fn detect(
             }
             let mut r = pipeline.process(&input.frame, want);
             let refused = match (&r, opts.backend) {
-                (Err(Error::Gpu(why)), BackendChoice::Auto) if input.index == 0 => Some(why.clone()),
+                (Err(Error::Gpu(why)), BackendChoice::Auto) if input.index == 0 => {
+                    Some(why.clone())
+                }
                 _ => None,
             };
             if let Some(why) = refused {

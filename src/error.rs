@@ -53,7 +53,11 @@ pub enum Error {
     },
     /// Another run holds the output folder.
     #[error("output folder {dir} is in use by another nettear run (process {pid}, lock file {lock}); wait for it to finish or choose another folder")]
-    Locked { dir: String, pid: String, lock: String },
+    Locked {
+        dir: String,
+        pid: String,
+        lock: String,
+    },
     /// The run stopped on SIGINT or SIGTERM; the frames before it are complete.
     #[error("interrupted")]
     Interrupted { signal: i32 },

@@ -244,8 +244,14 @@ fn read_mask(path: &Path, what: &str) -> Result<BitMask> {
     let image::DynamicImage::ImageLuma8(grey) = img else {
         return Err(wrong(format!("is {:?}, not 8-bit grey", img.color())));
     };
-    if let Some((x, y, p)) = grey.enumerate_pixels().find(|(_, _, p)| !matches!(p.0[0], 0 | 255)) {
-        return Err(wrong(format!("has the grey value {} at ({x}, {y})", p.0[0])));
+    if let Some((x, y, p)) = grey
+        .enumerate_pixels()
+        .find(|(_, _, p)| !matches!(p.0[0], 0 | 255))
+    {
+        return Err(wrong(format!(
+            "has the grey value {} at ({x}, {y})",
+            p.0[0]
+        )));
     }
     Ok(BitMask::from_luma(w, h, grey.as_raw()))
 }
@@ -478,7 +484,10 @@ mod tests {
         assert!(err(&gt, &blank, 0).contains("has a prediction"));
         write_masks(&root.join("small"), &[(1, BitMask::new(16, 16))]);
         let small = err(&gt, &root.join("small"), 0);
-        assert!(small.contains("32x16") && small.contains("000001.png"), "{small}");
+        assert!(
+            small.contains("32x16") && small.contains("000001.png"),
+            "{small}"
+        );
         assert!(!small.contains("input:"), "{small}");
         std::fs::remove_dir_all(&root).unwrap();
     }
@@ -497,7 +506,10 @@ mod tests {
             .save(overlay.join("000000.png"))
             .unwrap();
         let e = evaluate_dirs(&gt, &overlay, 0).unwrap_err().to_string();
-        assert!(e.contains("prediction folder") && e.contains("overlay"), "{e}");
+        assert!(
+            e.contains("prediction folder") && e.contains("overlay"),
+            "{e}"
+        );
         assert!(e.contains("Rgb8"), "{e}");
         let grey = root.join("grey");
         std::fs::create_dir_all(&grey).unwrap();
@@ -505,7 +517,10 @@ mod tests {
             .save(grey.join("000000.png"))
             .unwrap();
         let e = evaluate_dirs(&grey, &gt, 0).unwrap_err().to_string();
-        assert!(e.contains("ground-truth folder") && e.contains("grey value 128 at (7, 0)"), "{e}");
+        assert!(
+            e.contains("ground-truth folder") && e.contains("grey value 128 at (7, 0)"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&root).unwrap();
     }
 }

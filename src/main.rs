@@ -154,7 +154,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            let code = e.downcast_ref::<nettear::Error>().map_or(1, |e| e.exit_code());
+            let code = e
+                .downcast_ref::<nettear::Error>()
+                .map_or(1, |e| e.exit_code());
             ExitCode::from(code)
         }
     }

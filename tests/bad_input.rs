@@ -162,7 +162,11 @@ fn encode(path: &Path, n: usize, options: &[&str]) {
         .unwrap();
     let raw: Vec<u8> = (0..n).flat_map(|i| frame(i, W, H)).collect();
     enc.stdin.take().unwrap().write_all(&raw).unwrap();
-    assert!(enc.wait().unwrap().success(), "ffmpeg encode {}", path.display());
+    assert!(
+        enc.wait().unwrap().success(),
+        "ffmpeg encode {}",
+        path.display()
+    );
 }
 
 /// Item 1: a video cut in half (mp4 with its index first, mkv) fails naming the last good
@@ -246,7 +250,11 @@ fn a_second_run_into_the_same_folder_is_refused() {
     drop(input);
     let o = first.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(assert_consistent(&out), 2, "the first run's results are whole");
+    assert_eq!(
+        assert_consistent(&out),
+        2,
+        "the first run's results are whole"
+    );
 
     // A lock file nobody holds any more (its run was killed) does not stop a run.
     let dead = Command::new("true").spawn().unwrap();
@@ -345,19 +353,28 @@ fn a_full_disk_leaves_whole_frames_and_says_why() {
     assert!(done < 40, "the disk filled up ({done} frames)");
     assert_eq!(s["finished"], false);
     assert_eq!(s["frames_read"], done as u64);
-    assert!(s["error"].as_str().unwrap().contains("No space left"), "{s}");
+    assert!(
+        s["error"].as_str().unwrap().contains("No space left"),
+        "{s}"
+    );
 }
 
-/// A PNG whose header declares `w`x`h` pixels, followed by no image data.
+/// A PNG whose header declares `w`x`h` pixels, with a few bytes of image data.
 fn png_header(w: u32, h: u32) -> Vec<u8> {
-    let mut ihdr = b"IHDR".to_vec();
-    ihdr.extend_from_slice(&w.to_be_bytes());
+    let mut ihdr = w.to_be_bytes().to_vec();
     ihdr.extend_from_slice(&h.to_be_bytes());
     ihdr.extend_from_slice(&[8, 2, 0, 0, 0]); // 8-bit RGB
     let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
-    png.extend_from_slice(&13u32.to_be_bytes());
-    png.extend_from_slice(&ihdr);
-    png.extend_from_slice(&crc32(&ihdr).to_be_bytes());
+    for (kind, data) in [
+        (b"IHDR", &ihdr[..]),
+        (b"IDAT", &[0x78, 0x9c, 0x03, 0x00][..]),
+        (b"IEND", &[][..]),
+    ] {
+        png.extend_from_slice(&(data.len() as u32).to_be_bytes());
+        let chunk = [&kind[..], data].concat();
+        png.extend_from_slice(&chunk);
+        png.extend_from_slice(&crc32(&chunk).to_be_bytes());
+    }
     png
 }
 
@@ -405,7 +422,11 @@ fn absurd_sizes_are_refused_before_allocating() {
         "--backend",
         "cpu",
     ]);
-    assert_error(&o, 1, &["frame 0 (", "huge.png", "image header", "too large"]);
+    assert_error(
+        &o,
+        1,
+        &["frame 0 (", "huge.png", "image header", "too large"],
+    );
 }
 
 /// Item 6: `eval` refuses overlays (RGB) given as predictions, naming the folder.
@@ -435,7 +456,11 @@ fn eval_refuses_overlays_as_masks() {
     };
     assert!(eval(&damage, &damage).status.success());
     let o = eval(&damage, &overlay);
-    assert_error(&o, 1, &["prediction folder", overlay.to_str().unwrap(), "masks"]);
+    assert_error(
+        &o,
+        1,
+        &["prediction folder", overlay.to_str().unwrap(), "masks"],
+    );
     let o = eval(&overlay, &damage);
     assert_error(&o, 1, &["ground-truth folder", overlay.to_str().unwrap()]);
 }
@@ -457,6 +482,7 @@ fn overlapping_input_and_output_are_refused() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let damage = out.join("damage");
+    std::fs::copy(frames.join("img_0.png"), out.join("img_0.png")).unwrap();
     for (input, output) in [
         (damage.clone(), out.clone()),
         (out.clone(), out.clone()),
@@ -488,7 +514,11 @@ fn auto_falls_back_to_the_cpu_when_the_gpu_refuses_the_frame_size() {
     let (w, h, samples) = (2048usize, 1032usize, 64u64);
     let ring = samples * (w as u64 / 4) * h as u64 * 4;
     let limits = ctx.device.limits();
-    if ring <= limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
+    if ring
+        <= limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size)
+    {
         eprintln!("SKIPPED: this adapter holds a {w}x{h} frame's ring in one binding");
         return;
     }
@@ -578,7 +608,14 @@ fn small_mistakes_get_clear_messages() {
     let f = frames.to_str().unwrap();
     let file = root.join("a-file");
     std::fs::write(&file, "not a folder").unwrap();
-    let o = nettear(&["detect", f, "-o", file.to_str().unwrap(), "--backend", "cpu"]);
+    let o = nettear(&[
+        "detect",
+        f,
+        "-o",
+        file.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
     assert_error(&o, 1, &["a-file"]);
     assert_eq!(stderr(&o).matches("os error").count(), 1, "{}", stderr(&o));
 
@@ -586,7 +623,12 @@ fn small_mistakes_get_clear_messages() {
     assert_error(&o, 1, &["expected KEY=VALUE"]);
     assert!(!stderr(&o).contains(" = :"), "{}", stderr(&o));
 
-    let o = nettear(&["synth", root.join("clip").to_str().unwrap(), "--frames", "0"]);
+    let o = nettear(&[
+        "synth",
+        root.join("clip").to_str().unwrap(),
+        "--frames",
+        "0",
+    ]);
     assert_error(&o, 2, &["--frames"]);
     assert!(!root.join("clip").exists());
 
@@ -607,7 +649,13 @@ fn small_mistakes_get_clear_messages() {
     assert_error(
         &o,
         1,
-        &["frame 0 (", "t.png", "20x20", "smaller than the damage disc", "29 px"],
+        &[
+            "frame 0 (",
+            "t.png",
+            "20x20",
+            "smaller than the damage disc",
+            "29 px",
+        ],
     );
 
     // eval: a size mismatch names the file once, without stacked prefixes.

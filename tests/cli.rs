@@ -105,6 +105,28 @@ fn lines(path: &Path) -> Vec<String> {
         .collect()
 }
 
+/// The lines of a log without the `source` field (file name, timestamp or none), which
+/// differs between input kinds while everything else must agree.
+fn without_source(path: &Path) -> Vec<String> {
+    lines(path)
+        .into_iter()
+        .map(
+            |line| match serde_json::from_str::<serde_json::Value>(&line) {
+                Ok(serde_json::Value::Object(mut v)) => {
+                    assert!(v.remove("source").is_some(), "{line}");
+                    serde_json::Value::Object(v).to_string()
+                }
+                _ => {
+                    let mut cells: Vec<&str> = line.split(',').collect();
+                    assert!(cells.len() > 1 && cells[0] != "", "{line}");
+                    cells.remove(1);
+                    cells.join(",")
+                }
+            },
+        )
+        .collect()
+}
+
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -275,7 +297,11 @@ fn stdin_raw_frames_match_the_folder_and_a_partial_frame_fails() {
     let mut raw: Vec<u8> = (0..3).flat_map(|i| frame(i, W, H)).collect();
     assert_ok(&run("-", &by_stdin, &raw));
     for f in ["regions.jsonl", "indicators.csv"] {
-        assert_eq!(lines(&by_folder.join(f)), lines(&by_stdin.join(f)), "{f}");
+        assert_eq!(
+            without_source(&by_folder.join(f)),
+            without_source(&by_stdin.join(f)),
+            "{f}"
+        );
     }
 
     // Half a fourth frame: the three whole ones are kept, the error names frame 3.
@@ -504,7 +530,11 @@ fn video_decodes_like_the_same_frames_as_images() {
     }
     assert_complete(&by_video, 4);
     for f in ["regions.jsonl", "indicators.csv"] {
-        assert_eq!(lines(&by_folder.join(f)), lines(&by_video.join(f)), "{f}");
+        assert_eq!(
+            without_source(&by_folder.join(f)),
+            without_source(&by_video.join(f)),
+            "{f}"
+        );
     }
 
     let broken = root.join("broken.mp4");

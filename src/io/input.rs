@@ -161,12 +161,7 @@ impl Source {
                 } else {
                     let video = Video::open(path)?;
                     let total = video.expected.as_ref().map(|(n, _)| *n);
-                    Ok(Self::new(
-                        Kind::Video(video),
-                        path.display().to_string(),
-                        total,
-                    )
-                    .at(path))
+                    Ok(Self::new(Kind::Video(video), path.display().to_string(), total).at(path))
                 }
             }
         }
@@ -235,7 +230,11 @@ impl Source {
                 let path = files.next()?;
                 let label = path.display().to_string();
                 let name = path.file_name().unwrap_or_default().to_string_lossy();
-                Some((label, FrameSource::File(name.into_owned()), read_image(&path)))
+                Some((
+                    label,
+                    FrameSource::File(name.into_owned()),
+                    read_image(&path),
+                ))
             }
             Kind::Video(v) => {
                 let at = v.seconds(self.next_index);
@@ -663,7 +662,11 @@ fn probe(path: &Path) -> Result<Probe> {
         .as_str()
         .and_then(|d| d.trim().parse::<f64>().ok())
         .filter(|d| d.is_finite() && *d > 0.0);
-    let expected = match (number(&stream["nb_frames"]).filter(|&n| n > 0), duration, rate) {
+    let expected = match (
+        number(&stream["nb_frames"]).filter(|&n| n > 0),
+        duration,
+        rate,
+    ) {
         (Some(n), _, _) => Some((n, "the stream declares".to_string())),
         (None, Some(d), Some((num, den))) => {
             let n = (d * num as f64 / den as f64).floor() as u64;
@@ -672,7 +675,11 @@ fn probe(path: &Path) -> Result<Probe> {
         }
         _ => None,
     };
-    match (out.status.success(), number(&stream["width"]), number(&stream["height"])) {
+    match (
+        out.status.success(),
+        number(&stream["width"]),
+        number(&stream["height"]),
+    ) {
         (true, Some(w), Some(h)) if w > 0 && h > 0 => Ok(Probe {
             width: w as usize,
             height: h as usize,

@@ -208,7 +208,10 @@ impl Log {
             }
             Err(e) => {
                 self.cut(self.len);
-                Err(Error::io(format!("cannot write {}", self.path.display()), e))
+                Err(Error::io(
+                    format!("cannot write {}", self.path.display()),
+                    e,
+                ))
             }
         }
     }
@@ -539,7 +542,12 @@ fn png(width: usize, height: usize, data: &[u8], color: ExtendedColorType) -> Ve
 }
 
 fn mask_png(mask: &BitMask) -> Vec<u8> {
-    png(mask.width, mask.height, &mask.to_luma(), ExtendedColorType::L8)
+    png(
+        mask.width,
+        mask.height,
+        &mask.to_luma(),
+        ExtendedColorType::L8,
+    )
 }
 
 fn rgb_png(frame: &RgbFrame) -> Vec<u8> {
@@ -555,7 +563,6 @@ fn rgb_png(frame: &RgbFrame) -> Vec<u8> {
 pub fn write_mask_png(path: &Path, mask: &BitMask) -> Result<()> {
     write_atomic(path, &mask_png(mask))
 }
-
 
 #[cfg(test)]
 pub(crate) mod tests {
@@ -599,7 +606,7 @@ pub(crate) mod tests {
     #[test]
     fn csv_rows_match_the_header_and_skipped_rows_keep_motion() {
         let columns = csv_header().trim_end().split(',').count();
-        assert_eq!(columns, 4 + 2 * (3 + 3 * 5 + 1));
+        assert_eq!(columns, 5 + 2 * (3 + 3 * 5 + 1));
         let file = FrameSource::File("f_0.png".into());
         let accepted = csv_row(&result(0, false), 100, &file);
         assert_eq!(accepted.trim_end().split(',').count(), columns);
@@ -610,7 +617,10 @@ pub(crate) mod tests {
         let skipped = csv_row(&result(4, true), 100, &FrameSource::Seconds(0.4));
         let cells: Vec<&str> = skipped.trim_end().split(',').collect();
         assert_eq!(cells.len(), columns);
-        assert_eq!(&cells[..9], ["4", "0.4", "1", "", "0", "", "", "3.000000", ""]);
+        assert_eq!(
+            &cells[..9],
+            ["4", "0.4", "1", "", "0", "", "", "3.000000", ""]
+        );
         assert!(cells[9..].iter().all(|c| c.is_empty()));
         let odd = FrameSource::File("a,\"b\".png".into());
         assert_eq!(odd.csv_cell(), "\"a,\"\"b\"\".png\"");
@@ -638,7 +648,10 @@ pub(crate) mod tests {
     /// Every whole line of a log; panics on a torn last line.
     fn whole_lines(path: &Path) -> Vec<String> {
         let text = std::fs::read_to_string(path).unwrap();
-        assert!(text.is_empty() || text.ends_with('\n'), "torn line in {path:?}");
+        assert!(
+            text.is_empty() || text.ends_with('\n'),
+            "torn line in {path:?}"
+        );
         text.lines().map(str::to_string).collect()
     }
 
@@ -715,7 +728,11 @@ pub(crate) mod tests {
     fn old_temporary_files_are_removed_and_others_kept() {
         let dir = scratch("old-tmp");
         std::fs::create_dir_all(dir.join("damage")).unwrap();
-        for name in [".summary.json.123.tmp", "damage/.000001.png.9.tmp", "mine.tmp"] {
+        for name in [
+            ".summary.json.123.tmp",
+            "damage/.000001.png.9.tmp",
+            "mine.tmp",
+        ] {
             std::fs::write(dir.join(name), "x").unwrap();
         }
         let _out = OutputDir::create(&dir, Save::default()).unwrap();
@@ -731,9 +748,15 @@ pub(crate) mod tests {
         let first = OutputDir::create(&dir, Save::NONE).unwrap();
         let pid = std::fs::read_to_string(dir.join(LOCK_FILE)).unwrap();
         assert_eq!(pid.trim(), std::process::id().to_string());
-        let err = OutputDir::create(&dir, Save::NONE).err().unwrap().to_string();
+        let err = OutputDir::create(&dir, Save::NONE)
+            .err()
+            .unwrap()
+            .to_string();
         assert!(err.contains(&dir.display().to_string()), "{err}");
-        assert!(err.contains(&format!("process {}", std::process::id())), "{err}");
+        assert!(
+            err.contains(&format!("process {}", std::process::id())),
+            "{err}"
+        );
         drop(first);
         assert!(!dir.join(LOCK_FILE).exists(), "removed at the end");
         // A lock file nobody holds (its run was killed) is stale.
