@@ -189,7 +189,7 @@ fn folder_run_writes_every_output() {
     let csv = lines(&out.join("indicators.csv"));
     let columns = csv[0].split(',').count();
     assert!(csv.iter().all(|l| l.split(',').count() == columns));
-    assert!(csv[1].starts_with("0,0,0,"), "{}", csv[1]);
+    assert!(csv[1].starts_with("0,frame_0.png,0,0,"), "{}", csv[1]);
 }
 
 #[test]

@@ -412,9 +412,17 @@ pub fn read_image(path: &Path) -> Result<RgbFrame> {
             .and_then(|r| r.with_guessed_format())
             .map_err(|e| Error::Input(format!("cannot read image: {e}")))
     };
-    let (w, h) = open()?
-        .into_dimensions()
-        .map_err(|e| Error::Input(format!("cannot decode image: {e}")))?;
+    // The header alone, without the decoder's own limits, so that the message below says
+    // what is wrong.
+    let mut header = open()?;
+    header.no_limits();
+    let decode_error = |e: image::ImageError| match e {
+        image::ImageError::Limits(e) => Error::Input(format!(
+            "image header: the image is too large to decode ({e})"
+        )),
+        e => Error::Input(format!("cannot decode image: {e}")),
+    };
+    let (w, h) = header.into_dimensions().map_err(decode_error)?;
     check_size(w as usize, h as usize).map_err(|e| Error::Input(format!("image header: {e}")))?;
     let mut reader = open()?;
     // The header's size is fine; these limits stop a decoder that would allocate more anyway.
@@ -423,9 +431,7 @@ pub fn read_image(path: &Path) -> Result<RgbFrame> {
     limits.max_image_height = Some(MAX_SIDE as u32);
     limits.max_alloc = Some(8 * MAX_PIXELS as u64); // 16-bit RGBA
     reader.limits(limits);
-    let image = reader
-        .decode()
-        .map_err(|e| Error::Input(format!("cannot decode image: {e}")))?;
+    let image = reader.decode().map_err(decode_error)?;
     Ok(to_rgb_frame(image))
 }
 
