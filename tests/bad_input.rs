@@ -197,13 +197,6 @@ fn truncated_videos_fail_naming_the_last_good_frame() {
                 "cpu",
             ])
         };
-        let o = run(&whole);
-        assert!(o.status.success(), "{name}: {}", stderr(&o));
-        assert_eq!(assert_consistent(&out), 40, "{name}");
-        let third: serde_json::Value =
-            serde_json::from_str(&lines(&out.join("regions.jsonl"))[3]).unwrap();
-        assert_eq!(third["source"], 0.3, "{name}: frame 3 is at 0.3 s");
-
         let bytes = std::fs::read(&whole).unwrap();
         let half = root.join(format!("half-{name}"));
         std::fs::write(&half, &bytes[..bytes.len() / 2]).unwrap();
@@ -222,6 +215,13 @@ fn truncated_videos_fail_naming_the_last_good_frame() {
         assert_eq!(s["finished"], false, "{name}");
         assert_eq!(s["frames_read"], kept as u64, "{name}");
         assert!(s["error"].as_str().unwrap().contains("truncated"), "{s}");
+
+        let o = run(&whole);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert_eq!(assert_consistent(&out), 40, "{name}");
+        let third: serde_json::Value =
+            serde_json::from_str(&lines(&out.join("regions.jsonl"))[3]).unwrap();
+        assert_eq!(third["source"], 0.3, "{name}: frame 3 is at 0.3 s");
     }
 }
 
