@@ -58,8 +58,9 @@ impl DetectOptions {
 /// What [`detect`] tells its caller while it runs.
 #[derive(Clone, Copy, Debug)]
 pub enum Progress<'a> {
-    /// The engine is ready; `total` is the number of frames, if known; `fallback` says why
-    /// `Auto` runs on the CPU.
+    /// The engine is settled: sent once the first frame has been processed, so that
+    /// `fallback` also covers a first frame the GPU refused; `total` is the number of frames,
+    /// if known; `fallback` says why `Auto` runs on the CPU.
     Started {
         backend: &'a BackendInfo,
         fallback: Option<&'a str>,

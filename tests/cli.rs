@@ -118,7 +118,7 @@ fn without_source(path: &Path) -> Vec<String> {
                 }
                 _ => {
                     let mut cells: Vec<&str> = line.split(',').collect();
-                    assert!(cells.len() > 1 && cells[0] != "", "{line}");
+                    assert!(cells.len() > 1 && !cells[0].is_empty(), "{line}");
                     cells.remove(1);
                     cells.join(",")
                 }

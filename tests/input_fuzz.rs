@@ -160,9 +160,12 @@ proptest! {
     }
 }
 
+/// A video file and its bytes.
+type Video = (PathBuf, Vec<u8>);
+
 /// Whole videos (mp4 with its index first, mkv), encoded once; `None` without ffmpeg.
-fn videos() -> Option<&'static [(PathBuf, Vec<u8>)]> {
-    static VIDEOS: OnceLock<Option<Vec<(PathBuf, Vec<u8>)>>> = OnceLock::new();
+fn videos() -> Option<&'static [Video]> {
+    static VIDEOS: OnceLock<Option<Vec<Video>>> = OnceLock::new();
     VIDEOS
         .get_or_init(|| {
             if Command::new("ffmpeg").arg("-version").output().is_err() {

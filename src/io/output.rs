@@ -136,7 +136,11 @@ impl OutputLock {
                     let _ = file.read_to_string(&mut pid);
                     return Err(Error::Locked {
                         dir: dir.display().to_string(),
-                        pid: pid.trim().to_string(),
+                        // Empty only in the instant between its lock and its write.
+                        pid: Some(pid.trim())
+                            .filter(|p| !p.is_empty())
+                            .unwrap_or("unknown")
+                            .to_string(),
                         lock: path.display().to_string(),
                     });
                 }
