@@ -29,10 +29,11 @@ use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder};
 use serde::Serialize;
 
+use crate::contract::{StageImages, Want};
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame, PLANE_NAMES};
 use crate::indicators::{percent, Indicator, Indicators};
-use crate::pipeline::{FrameResult, StageImages, Want};
+use crate::pipeline::FrameResult;
 use crate::regions::Region;
 
 use super::input::FrameSource;
@@ -568,10 +569,15 @@ pub fn write_mask_png(path: &Path, mask: &BitMask) -> Result<()> {
     write_atomic(path, &mask_png(mask))
 }
 
+/// An RGB PNG.
+pub fn write_rgb_png(path: &Path, frame: &RgbFrame) -> Result<()> {
+    write_atomic(path, &rgb_png(frame))
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::pipeline::Counts;
+    use crate::contract::Counts;
     use std::cell::Cell;
 
     thread_local! {
