@@ -201,10 +201,10 @@ fn truncated_videos_fail_naming_the_last_good_frame() {
         let half = root.join(format!("half-{name}"));
         std::fs::write(&half, &bytes[..bytes.len() / 2]).unwrap();
         let o = run(&half);
-        assert_error(&o, 1, &["truncated or damaged", "last good frame"]);
+        assert_error(&o, 1, &["truncated or damaged", "last frame decoded"]);
         let kept = assert_consistent(&out);
         assert!(kept > 0 && kept < 40, "{name}: {kept} frames kept");
-        let last = format!("the last good frame is {} at", kept - 1);
+        let last = format!("the last frame decoded is {} at", kept - 1);
         assert!(stderr(&o).contains(&last), "{name}: {}", stderr(&o));
         assert!(
             stderr(&o).contains(&format!("frame {kept} (")),

@@ -221,8 +221,10 @@ proptest! {
             Err(e) => prop_assert!(e.to_string().contains(&name), "{}", e),
             Ok(src) => {
                 let items: Vec<_> = src.collect();
+                // A cut inside the last frame's data may still decode it (concealed), so
+                // all 20 frames can come before the error.
                 let good = items.iter().take_while(|r| r.is_ok()).count();
-                prop_assert!(good < 20, "a cut video cannot decode all 20 frames");
+                prop_assert!(good <= 20);
                 prop_assert_eq!(items.len(), good + 1, "ends with one error");
                 let e = items[good].as_ref().unwrap_err().to_string();
                 prop_assert!(e.starts_with(&format!("frame {good} (")), "{}", e);

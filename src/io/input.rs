@@ -15,7 +15,7 @@
 //! Sizes are checked before anything is allocated ([`check_size`]): `--size`, an image
 //! header (a decompression bomb declares huge dimensions in a few bytes) and a video's
 //! stream. A video whose decoding ends before the container's frame count or duration, or
-//! on which ffmpeg reports damage, is an error naming the last good frame: ffmpeg itself
+//! on which ffmpeg reports damage, is an error naming the last frame decoded: ffmpeg itself
 //! exits 0 on a truncated mp4, mkv or ts.
 
 use std::cmp::Ordering;
@@ -590,7 +590,7 @@ impl Video {
                     .map(|t| format!(" at {t} s"))
                     .unwrap_or_default();
                 format!(
-                    "the video is truncated or damaged: the last good frame is {}{at}",
+                    "the video is truncated or damaged: the last frame decoded is {}{at}",
                     n - 1
                 )
             }
