@@ -334,6 +334,14 @@ fn a_full_disk_leaves_whole_frames_and_says_why() {
         eprintln!("SKIPPED: cannot mount a small tmpfs (needs root); the injected-error unit test in io::output covers this");
         return;
     }
+    /// Unmounts when the test ends, also when it fails.
+    struct Unmount<'a>(&'a Path);
+    impl Drop for Unmount<'_> {
+        fn drop(&mut self) {
+            let _ = Command::new("umount").arg(self.0).status();
+        }
+    }
+    let _unmount = Unmount(&mount);
     let frames = frame_folder(&root, 40, 160, 120);
     let out = mount.join("out");
     let o = nettear(&[
@@ -348,7 +356,6 @@ fn a_full_disk_leaves_whole_frames_and_says_why() {
     ]);
     let done = assert_consistent(&out);
     let s = json(&out.join("summary.json"));
-    let _ = Command::new("umount").arg(&mount).status();
     assert_error(&o, 1, &["cannot write", "No space left"]);
     assert!(done < 40, "the disk filled up ({done} frames)");
     assert_eq!(s["finished"], false);

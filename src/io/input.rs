@@ -160,7 +160,7 @@ impl Source {
                     .at(path))
                 } else {
                     let video = Video::open(path)?;
-                    let total = video.expected.as_ref().map(|(n, _)| *n);
+                    let total = video.total;
                     Ok(Self::new(Kind::Video(video), path.display().to_string(), total).at(path))
                 }
             }
@@ -510,6 +510,8 @@ struct Video {
     rate: Option<(u64, u64)>,
     /// The fewest frames a complete file decodes to, and what the container said.
     expected: Option<(u64, String)>,
+    /// The frames the container declares, for progress.
+    total: Option<u64>,
     ended: bool,
 }
 
@@ -535,6 +537,7 @@ impl Video {
             stderr,
             rate: p.rate,
             expected: p.expected,
+            total: p.total,
             ended: false,
         })
     }
@@ -640,6 +643,8 @@ struct Probe {
     /// The fewest frames a complete file has: the stream's frame count, or the container's
     /// duration times the frame rate (less one, for rounding); with the reason.
     expected: Option<(u64, String)>,
+    /// The stream's frame count, or duration times frame rate.
+    total: Option<u64>,
 }
 
 fn probe(path: &Path) -> Result<Probe> {
@@ -668,19 +673,19 @@ fn probe(path: &Path) -> Result<Probe> {
         .as_str()
         .and_then(|d| d.trim().parse::<f64>().ok())
         .filter(|d| d.is_finite() && *d > 0.0);
-    let expected = match (
-        number(&stream["nb_frames"]).filter(|&n| n > 0),
-        duration,
-        rate,
-    ) {
-        (Some(n), _, _) => Some((n, "the stream declares".to_string())),
-        (None, Some(d), Some((num, den))) => {
-            let n = (d * num as f64 / den as f64).floor() as u64;
-            let fps = num as f64 / den as f64;
-            (n > 1).then(|| (n - 1, format!("the container says {d} s at {fps} frames/s")))
+    let declared = number(&stream["nb_frames"]).filter(|&n| n > 0);
+    let from_duration = duration.zip(rate).map(|(d, (num, den))| {
+        let fps = num as f64 / den as f64;
+        ((d * fps).floor() as u64, d, fps)
+    });
+    let expected = match (declared, from_duration) {
+        (Some(n), _) => Some((n, "the stream declares".to_string())),
+        (None, Some((n, d, fps))) if n > 1 => {
+            Some((n - 1, format!("the container says {d} s at {fps} frames/s")))
         }
         _ => None,
     };
+    let total = declared.or(from_duration.map(|(n, _, _)| n));
     match (
         out.status.success(),
         number(&stream["width"]),
@@ -691,6 +696,7 @@ fn probe(path: &Path) -> Result<Probe> {
             height: h as usize,
             rate,
             expected,
+            total,
         }),
         _ => Err(Error::Input(format!(
             "{} is not an image folder, an image or a video FFmpeg can read: {}",
