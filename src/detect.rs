@@ -9,7 +9,8 @@
 //! Before anything in OUT is touched, [`detect`] refuses an input that overlaps OUT (the
 //! cleanup of an earlier run would delete it) and another run writing OUT (the lock). While
 //! it runs, SIGINT and SIGTERM stop it between frames: the frame in progress is finished and
-//! written, or dropped whole if it was still being read; `summary.json` records the frames
+//! written, or dropped whole if it was still being read (frames are read on a thread of their
+//! own, so a read waiting for input does not hold the run); `summary.json` records the frames
 //! done with `"error": "interrupted"` and [`Error::Interrupted`] is returned (exit 130 / 143).
 //! A second signal ends the process at once, which leaves the files as SIGKILL does. With
 //! `--backend auto`, a first frame that the GPU engine refuses (too large for its buffer
@@ -17,8 +18,10 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError};
 use std::sync::Arc;
-use std::time::Instant;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use serde::Serialize;
 
@@ -27,7 +30,7 @@ use crate::contract::BackendInfo;
 use crate::error::{Error, Result};
 use crate::eval::{evaluate_dirs, EvalReport};
 use crate::io::output::{remove_frame_pngs, write_mask_png};
-use crate::io::{OutputDir, Save, Source};
+use crate::io::{InputFrame, OutputDir, Save, Source};
 use crate::pipeline::{FrameResult, Pipeline};
 use crate::select::{choose_backend, BackendChoice};
 use crate::synth::{SynthClip, SynthParams};
@@ -180,7 +183,19 @@ pub fn detect(
     let total = source.total();
     let want = opts.save.want();
     let mut failure = None;
-    for item in source {
+    let (frames, reader) = read_ahead(source);
+    loop {
+        let item = match frames.recv_timeout(Duration::from_millis(50)) {
+            Ok(item) => item,
+            Err(RecvTimeoutError::Timeout) if signals.caught().is_none() => continue,
+            Err(RecvTimeoutError::Timeout) => break, // a read still waiting is dropped
+            Err(RecvTimeoutError::Disconnected) => {
+                if reader.join().is_err() {
+                    failure = Some(Error::Input("the input reader stopped unexpectedly".into()));
+                }
+                break;
+            }
+        };
         if signals.caught().is_some() {
             break; // the frame just read is dropped whole
         }
@@ -262,6 +277,21 @@ pub fn detect(
     }
 }
 
+/// Reads `source` on a thread of its own, one frame ahead: decoding overlaps processing, and
+/// a signal is seen while a read waits (stdin with nothing coming). The thread ends when the
+/// source does or the receiver is dropped; one blocked in a read ends with the process.
+fn read_ahead(source: Source) -> (Receiver<Result<InputFrame>>, JoinHandle<()>) {
+    let (send, receive) = sync_channel(1);
+    let reader = std::thread::spawn(move || {
+        for item in source {
+            if send.send(item).is_err() {
+                break;
+            }
+        }
+    });
+    (receive, reader)
+}
+
 /// Refuses an input that is OUT, lies inside OUT or holds OUT: a run removes earlier results
 /// from OUT, and must never remove or overwrite its own input.
 fn check_no_overlap(input: &Path, out: &Path) -> Result<()> {
@@ -299,7 +329,7 @@ fn resolve(path: &Path) -> PathBuf {
 /// Damage is background that holds the disc of radius R (METHOD.md step 8); a frame
 /// narrower than the disc cannot hold it anywhere, and the opening would leave the whole
 /// frame as damage, so such frames are refused.
-fn check_disc_fits(input: &crate::io::InputFrame, config: &Config) -> Result<()> {
+fn check_disc_fits(input: &InputFrame, config: &Config) -> Result<()> {
     let disc = 2 * config.damage.radius as usize + 1;
     let (w, h) = (input.frame.width, input.frame.height);
     if w < disc || h < disc {

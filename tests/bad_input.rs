@@ -283,7 +283,8 @@ fn wait_for_lines(path: &Path, n: usize, child: &mut Child) {
 }
 
 /// Item 3: SIGINT and SIGTERM mid-run: exit 130 / 143, whole results for the frames done,
-/// and a summary that says how many and that the run was interrupted.
+/// and a summary that says how many and that the run was interrupted; also while the run
+/// waits for input.
 #[test]
 fn sigint_and_sigterm_stop_between_frames() {
     let root = tmp("signals");
@@ -315,6 +316,40 @@ fn sigint_and_sigterm_stop_between_frames() {
         assert_eq!(s["signal"], format!("SIG{signal}"));
         assert_eq!(s["finished"], false);
     }
+
+    // A run waiting for input that does not come (stdin left open) stops on the signal too.
+    let out = root.join("out-waiting");
+    let args = [
+        "detect",
+        "-",
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ];
+    let mut child = spawn(&[&args[..], &["--size", "64x48"]].concat(), Stdio::piped());
+    let mut input = child.stdin.take().unwrap();
+    input.write_all(&frame(0, W, H)).unwrap();
+    input.write_all(&frame(1, W, H)[..100]).unwrap();
+    input.flush().unwrap();
+    wait_for_lines(&out.join("regions.jsonl"), 1, &mut child);
+    Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            panic!("a run waiting on stdin ignored SIGTERM");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let o = child.wait_with_output().unwrap();
+    drop(input);
+    assert_error(&o, 143, &["interrupted"]);
+    assert_eq!(assert_consistent(&out), 1, "the half-read frame is dropped");
+    assert_eq!(json(&out.join("summary.json"))["frames_read"], 1);
 }
 
 /// Item 4: a full disk (a 1 MiB tmpfs; needs root, as CI has): every frame lands whole or

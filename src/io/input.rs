@@ -105,6 +105,7 @@ pub struct InputFrame {
 }
 
 /// A stream of frames; an [`Iterator`] over `Result<InputFrame>` that ends after an error.
+/// It is `Send`, so that a job can read it on a thread of its own.
 pub struct Source {
     kind: Kind,
     description: String,
@@ -116,12 +117,12 @@ pub struct Source {
     failed: bool,
 }
 
-type FrameIter = Box<dyn Iterator<Item = Result<RgbFrame>>>;
+type FrameIter = Box<dyn Iterator<Item = Result<RgbFrame>> + Send>;
 
 enum Kind {
     Images(std::vec::IntoIter<PathBuf>),
     Video(Video),
-    Raw(RawReader<Box<dyn Read>>),
+    Raw(RawReader<Box<dyn Read + Send>>),
     Memory(FrameIter),
 }
 
@@ -131,7 +132,7 @@ impl Source {
     pub fn open(input: &Input) -> Result<Source> {
         match input {
             Input::Stdin { width, height } => Ok(Self::from_raw(
-                Box::new(std::io::stdin().lock()),
+                Box::new(std::io::stdin()),
                 *width,
                 *height,
                 &format!("stdin (raw rgb24 {width}x{height})"),
@@ -168,7 +169,12 @@ impl Source {
     }
 
     /// Raw rgb24 frames of a known size from any reader (stdin, a pipe, a buffer).
-    pub fn from_raw(reader: Box<dyn Read>, width: usize, height: usize, description: &str) -> Self {
+    pub fn from_raw(
+        reader: Box<dyn Read + Send>,
+        width: usize,
+        height: usize,
+        description: &str,
+    ) -> Self {
         Self::new(
             Kind::Raw(RawReader::new(reader, width, height)),
             description.to_string(),
@@ -178,7 +184,7 @@ impl Source {
 
     /// Frames already in memory or generated on the fly; `total` is for progress only.
     pub fn from_frames(
-        frames: impl Iterator<Item = Result<RgbFrame>> + 'static,
+        frames: impl Iterator<Item = Result<RgbFrame>> + Send + 'static,
         total: Option<u64>,
         description: &str,
     ) -> Self {
