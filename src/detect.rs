@@ -477,3 +477,37 @@ pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Resul
     let eval = evaluate_dirs(&gt, &opts.dir.join("damage"), opts.skip)?;
     Ok(DemoReport { summary, eval, gt })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overlap_sees_through_dots_links_and_folders_yet_to_be_made() {
+        let root = std::env::temp_dir().join(format!("nettear-overlap-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let (frames, sibling) = (root.join("frames"), root.join("frames2"));
+        std::fs::create_dir_all(&frames).unwrap();
+        std::fs::create_dir_all(&sibling).unwrap();
+        let refused = |input: &Path, out: &Path| check_no_overlap(input, out).is_err();
+        assert!(refused(&frames, &frames));
+        assert!(
+            refused(&frames, &frames.join("new/out")),
+            "OUT inside the input"
+        );
+        assert!(refused(&frames.join("new"), &frames), "input inside OUT");
+        assert!(refused(&frames, &sibling.join("../frames/x")), "through ..");
+        assert!(
+            !refused(&frames, &sibling),
+            "a common name prefix is no overlap"
+        );
+        assert!(!refused(&frames, &root.join("out")));
+        #[cfg(unix)]
+        {
+            let link = root.join("link");
+            std::os::unix::fs::symlink(&frames, &link).unwrap();
+            assert!(refused(&frames, &link.join("out")), "through a link");
+        }
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+}
