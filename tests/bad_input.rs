@@ -201,10 +201,10 @@ fn truncated_videos_fail_naming_the_last_good_frame() {
         let half = root.join(format!("half-{name}"));
         std::fs::write(&half, &bytes[..bytes.len() / 2]).unwrap();
         let o = run(&half);
-        assert_error(&o, 1, &["truncated or damaged", "last good frame"]);
+        assert_error(&o, 1, &["truncated or damaged", "last frame decoded"]);
         let kept = assert_consistent(&out);
         assert!(kept > 0 && kept < 40, "{name}: {kept} frames kept");
-        let last = format!("the last good frame is {} at", kept - 1);
+        let last = format!("the last frame decoded is {} at", kept - 1);
         assert!(stderr(&o).contains(&last), "{name}: {}", stderr(&o));
         assert!(
             stderr(&o).contains(&format!("frame {kept} (")),
@@ -283,7 +283,8 @@ fn wait_for_lines(path: &Path, n: usize, child: &mut Child) {
 }
 
 /// Item 3: SIGINT and SIGTERM mid-run: exit 130 / 143, whole results for the frames done,
-/// and a summary that says how many and that the run was interrupted.
+/// and a summary that says how many and that the run was interrupted; also while the run
+/// waits for input.
 #[test]
 fn sigint_and_sigterm_stop_between_frames() {
     let root = tmp("signals");
@@ -315,6 +316,40 @@ fn sigint_and_sigterm_stop_between_frames() {
         assert_eq!(s["signal"], format!("SIG{signal}"));
         assert_eq!(s["finished"], false);
     }
+
+    // A run waiting for input that does not come (stdin left open) stops on the signal too.
+    let out = root.join("out-waiting");
+    let args = [
+        "detect",
+        "-",
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ];
+    let mut child = spawn(&[&args[..], &["--size", "64x48"]].concat(), Stdio::piped());
+    let mut input = child.stdin.take().unwrap();
+    input.write_all(&frame(0, W, H)).unwrap();
+    input.write_all(&frame(1, W, H)[..100]).unwrap();
+    input.flush().unwrap();
+    wait_for_lines(&out.join("regions.jsonl"), 1, &mut child);
+    Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            panic!("a run waiting on stdin ignored SIGTERM");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let o = child.wait_with_output().unwrap();
+    drop(input);
+    assert_error(&o, 143, &["interrupted"]);
+    assert_eq!(assert_consistent(&out), 1, "the half-read frame is dropped");
+    assert_eq!(json(&out.join("summary.json"))["frames_read"], 1);
 }
 
 /// Item 4: a full disk (a 1 MiB tmpfs; needs root, as CI has): every frame lands whole or
@@ -334,6 +369,14 @@ fn a_full_disk_leaves_whole_frames_and_says_why() {
         eprintln!("SKIPPED: cannot mount a small tmpfs (needs root); the injected-error unit test in io::output covers this");
         return;
     }
+    /// Unmounts when the test ends, also when it fails.
+    struct Unmount<'a>(&'a Path);
+    impl Drop for Unmount<'_> {
+        fn drop(&mut self) {
+            let _ = Command::new("umount").arg(self.0).status();
+        }
+    }
+    let _unmount = Unmount(&mount);
     let frames = frame_folder(&root, 40, 160, 120);
     let out = mount.join("out");
     let o = nettear(&[
@@ -348,7 +391,6 @@ fn a_full_disk_leaves_whole_frames_and_says_why() {
     ]);
     let done = assert_consistent(&out);
     let s = json(&out.join("summary.json"));
-    let _ = Command::new("umount").arg(&mount).status();
     assert_error(&o, 1, &["cannot write", "No space left"]);
     assert!(done < 40, "the disk filled up ({done} frames)");
     assert_eq!(s["finished"], false);

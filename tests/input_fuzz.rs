@@ -160,9 +160,12 @@ proptest! {
     }
 }
 
+/// A video file and its bytes.
+type Video = (PathBuf, Vec<u8>);
+
 /// Whole videos (mp4 with its index first, mkv), encoded once; `None` without ffmpeg.
-fn videos() -> Option<&'static [(PathBuf, Vec<u8>)]> {
-    static VIDEOS: OnceLock<Option<Vec<(PathBuf, Vec<u8>)>>> = OnceLock::new();
+fn videos() -> Option<&'static [Video]> {
+    static VIDEOS: OnceLock<Option<Vec<Video>>> = OnceLock::new();
     VIDEOS
         .get_or_init(|| {
             if Command::new("ffmpeg").arg("-version").output().is_err() {
@@ -218,8 +221,10 @@ proptest! {
             Err(e) => prop_assert!(e.to_string().contains(&name), "{}", e),
             Ok(src) => {
                 let items: Vec<_> = src.collect();
+                // A cut inside the last frame's data may still decode it (concealed), so
+                // all 20 frames can come before the error.
                 let good = items.iter().take_while(|r| r.is_ok()).count();
-                prop_assert!(good < 20, "a cut video cannot decode all 20 frames");
+                prop_assert!(good <= 20);
                 prop_assert_eq!(items.len(), good + 1, "ends with one error");
                 let e = items[good].as_ref().unwrap_err().to_string();
                 prop_assert!(e.starts_with(&format!("frame {good} (")), "{}", e);

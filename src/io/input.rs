@@ -15,7 +15,7 @@
 //! Sizes are checked before anything is allocated ([`check_size`]): `--size`, an image
 //! header (a decompression bomb declares huge dimensions in a few bytes) and a video's
 //! stream. A video whose decoding ends before the container's frame count or duration, or
-//! on which ffmpeg reports damage, is an error naming the last good frame: ffmpeg itself
+//! on which ffmpeg reports damage, is an error naming the last frame decoded: ffmpeg itself
 //! exits 0 on a truncated mp4, mkv or ts.
 
 use std::cmp::Ordering;
@@ -105,6 +105,7 @@ pub struct InputFrame {
 }
 
 /// A stream of frames; an [`Iterator`] over `Result<InputFrame>` that ends after an error.
+/// It is `Send`, so that a job can read it on a thread of its own.
 pub struct Source {
     kind: Kind,
     description: String,
@@ -116,12 +117,12 @@ pub struct Source {
     failed: bool,
 }
 
-type FrameIter = Box<dyn Iterator<Item = Result<RgbFrame>>>;
+type FrameIter = Box<dyn Iterator<Item = Result<RgbFrame>> + Send>;
 
 enum Kind {
     Images(std::vec::IntoIter<PathBuf>),
     Video(Video),
-    Raw(RawReader<Box<dyn Read>>),
+    Raw(RawReader<Box<dyn Read + Send>>),
     Memory(FrameIter),
 }
 
@@ -131,7 +132,7 @@ impl Source {
     pub fn open(input: &Input) -> Result<Source> {
         match input {
             Input::Stdin { width, height } => Ok(Self::from_raw(
-                Box::new(std::io::stdin().lock()),
+                Box::new(std::io::stdin()),
                 *width,
                 *height,
                 &format!("stdin (raw rgb24 {width}x{height})"),
@@ -160,7 +161,7 @@ impl Source {
                     .at(path))
                 } else {
                     let video = Video::open(path)?;
-                    let total = video.expected.as_ref().map(|(n, _)| *n);
+                    let total = video.total;
                     Ok(Self::new(Kind::Video(video), path.display().to_string(), total).at(path))
                 }
             }
@@ -168,7 +169,12 @@ impl Source {
     }
 
     /// Raw rgb24 frames of a known size from any reader (stdin, a pipe, a buffer).
-    pub fn from_raw(reader: Box<dyn Read>, width: usize, height: usize, description: &str) -> Self {
+    pub fn from_raw(
+        reader: Box<dyn Read + Send>,
+        width: usize,
+        height: usize,
+        description: &str,
+    ) -> Self {
         Self::new(
             Kind::Raw(RawReader::new(reader, width, height)),
             description.to_string(),
@@ -178,7 +184,7 @@ impl Source {
 
     /// Frames already in memory or generated on the fly; `total` is for progress only.
     pub fn from_frames(
-        frames: impl Iterator<Item = Result<RgbFrame>> + 'static,
+        frames: impl Iterator<Item = Result<RgbFrame>> + Send + 'static,
         total: Option<u64>,
         description: &str,
     ) -> Self {
@@ -510,6 +516,8 @@ struct Video {
     rate: Option<(u64, u64)>,
     /// The fewest frames a complete file decodes to, and what the container said.
     expected: Option<(u64, String)>,
+    /// The frames the container declares, for progress.
+    total: Option<u64>,
     ended: bool,
 }
 
@@ -535,6 +543,7 @@ impl Video {
             stderr,
             rate: p.rate,
             expected: p.expected,
+            total: p.total,
             ended: false,
         })
     }
@@ -590,7 +599,7 @@ impl Video {
                     .map(|t| format!(" at {t} s"))
                     .unwrap_or_default();
                 format!(
-                    "the video is truncated or damaged: the last good frame is {}{at}",
+                    "the video is truncated or damaged: the last frame decoded is {}{at}",
                     n - 1
                 )
             }
@@ -640,6 +649,8 @@ struct Probe {
     /// The fewest frames a complete file has: the stream's frame count, or the container's
     /// duration times the frame rate (less one, for rounding); with the reason.
     expected: Option<(u64, String)>,
+    /// The stream's frame count, or duration times frame rate.
+    total: Option<u64>,
 }
 
 fn probe(path: &Path) -> Result<Probe> {
@@ -668,19 +679,19 @@ fn probe(path: &Path) -> Result<Probe> {
         .as_str()
         .and_then(|d| d.trim().parse::<f64>().ok())
         .filter(|d| d.is_finite() && *d > 0.0);
-    let expected = match (
-        number(&stream["nb_frames"]).filter(|&n| n > 0),
-        duration,
-        rate,
-    ) {
-        (Some(n), _, _) => Some((n, "the stream declares".to_string())),
-        (None, Some(d), Some((num, den))) => {
-            let n = (d * num as f64 / den as f64).floor() as u64;
-            let fps = num as f64 / den as f64;
-            (n > 1).then(|| (n - 1, format!("the container says {d} s at {fps} frames/s")))
+    let declared = number(&stream["nb_frames"]).filter(|&n| n > 0);
+    let from_duration = duration.zip(rate).map(|(d, (num, den))| {
+        let fps = num as f64 / den as f64;
+        ((d * fps).floor() as u64, d, fps)
+    });
+    let expected = match (declared, from_duration) {
+        (Some(n), _) => Some((n, "the stream declares".to_string())),
+        (None, Some((n, d, fps))) if n > 1 => {
+            Some((n - 1, format!("the container says {d} s at {fps} frames/s")))
         }
         _ => None,
     };
+    let total = declared.or(from_duration.map(|(n, _, _)| n));
     match (
         out.status.success(),
         number(&stream["width"]),
@@ -691,6 +702,7 @@ fn probe(path: &Path) -> Result<Probe> {
             height: h as usize,
             rate,
             expected,
+            total,
         }),
         _ => Err(Error::Input(format!(
             "{} is not an image folder, an image or a video FFmpeg can read: {}",

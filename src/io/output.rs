@@ -137,7 +137,11 @@ impl OutputLock {
                     let _ = file.read_to_string(&mut pid);
                     return Err(Error::Locked {
                         dir: dir.display().to_string(),
-                        pid: pid.trim().to_string(),
+                        // Empty only in the instant between its lock and its write.
+                        pid: Some(pid.trim())
+                            .filter(|p| !p.is_empty())
+                            .unwrap_or("unknown")
+                            .to_string(),
                         lock: path.display().to_string(),
                     });
                 }
@@ -563,6 +567,11 @@ fn rgb_png(frame: &RgbFrame) -> Vec<u8> {
 /// A mask as an 8-bit PNG, 255 = set.
 pub fn write_mask_png(path: &Path, mask: &BitMask) -> Result<()> {
     write_atomic(path, &mask_png(mask))
+}
+
+/// An RGB PNG.
+pub fn write_rgb_png(path: &Path, frame: &RgbFrame) -> Result<()> {
+    write_atomic(path, &rgb_png(frame))
 }
 
 #[cfg(test)]
