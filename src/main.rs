@@ -63,6 +63,11 @@ enum Command {
     /// Writes a synthetic clip with ground truth into OUT.
     Synth {
         out: PathBuf,
+        /// Named scene to start from (the flags below change it): default, hover-pan,
+        /// smooth-fish, textured-fish, fish-against, fish-across, fish-with, fish-over-tear,
+        /// fast-pan, flicker, tears-pass, many-fish.
+        #[arg(long, default_value = "default", value_name = "NAME")]
+        scene: String,
         /// Number of frames.
         #[arg(long)]
         frames: Option<usize>,
@@ -213,6 +218,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Synth {
             out,
+            scene,
             frames,
             size,
             seed,
@@ -222,7 +228,7 @@ fn run(cli: Cli) -> Result<()> {
             net,
             hover,
         } => {
-            let mut p = nettear::synth::SynthParams::default();
+            let mut p = nettear::synth::scene(&scene)?;
             if let Some(net) = net {
                 p.net = match net.to_lowercase().as_str() {
                     "dense" => nettear::synth::NetStyle::Dense,
@@ -230,12 +236,12 @@ fn run(cli: Cli) -> Result<()> {
                     other => anyhow::bail!("unknown --net {other:?}; choose dense or sparse"),
                 };
             }
-            p.hover = hover;
+            p.hover |= hover;
             p.frames = frames.unwrap_or(p.frames);
             (p.width, p.height) = size.unwrap_or((p.width, p.height));
             p.seed = seed.unwrap_or(p.seed);
             p.tears = tears.unwrap_or(p.tears);
-            p.fish = !no_fish;
+            p.fish &= !no_fish;
             p.dup_rate = dup_rate.unwrap_or(p.dup_rate);
             nettear::synth::write_clip(&p, &out)?;
             println!(

@@ -64,8 +64,10 @@ impl View {
 }
 
 impl Camera {
-    pub(super) fn new(rng: &mut Rng, scale: f64, hover: bool) -> Self {
-        let speed = rng.range(1.5, 2.5);
+    /// A seeded camera; `speed` (net units per frame) replaces the seeded cruise speed.
+    pub(super) fn new(rng: &mut Rng, scale: f64, hover: bool, speed: Option<f64>) -> Self {
+        let seeded = rng.range(1.5, 2.5);
+        let speed = speed.unwrap_or(seeded);
         let angle = rng.range(-0.45, 0.45) + if rng.chance(0.5) { 0.0 } else { PI };
         Self {
             start: [rng.range(-5000.0, 5000.0), rng.range(-5000.0, 5000.0)],
@@ -118,6 +120,11 @@ impl Camera {
         } else {
             0
         }
+    }
+
+    /// Cruise velocity, net units per frame.
+    pub(super) fn velocity(&self) -> [f64; 2] {
+        self.velocity
     }
 
     /// Displacement in image pixels, from time `t0` to `t1`, of the net point seen at the
@@ -202,7 +209,7 @@ mod tests {
     #[test]
     fn motion_tracks_the_centre_point() {
         // Whatever the zoom and roll, the net point at the centre lands where motion says.
-        let cam = Camera::new(&mut Rng::new(3, 1), 1.2, true);
+        let cam = Camera::new(&mut Rng::new(3, 1), 1.2, true, None);
         for t in [0.0, 15.0, 40.0, 90.0] {
             let (a, b) = (cam.view(t, 200, 100), cam.view(t + 1.0, 200, 100));
             let [dx, dy] = cam.motion(t, t + 1.0, 200, 100);

@@ -1,6 +1,8 @@
 //! The clip: the scene parts put together for one set of parameters, and the renderer of a
 //! frame with its ground truth.
 
+use std::f64::consts::TAU;
+
 use super::camera::Camera;
 use super::fish::{Fish, FishPose};
 use super::net::{Net, Tone};
@@ -8,7 +10,7 @@ use super::rng::{lerp3, mix, Rng};
 use super::rope::Rope;
 use super::tear::{place_tears, Tear};
 use super::water::Water;
-use super::{CameraPose, ClipMeta, SynthParams, TearInfo, GROUND_TRUTH};
+use super::{CameraPose, ClipMeta, FishInfo, FishMotion, SynthParams, TearInfo, GROUND_TRUTH};
 use crate::frame::{BitMask, RgbFrame};
 
 /// A deterministic synthetic clip: any frame can be rendered on its own.
@@ -23,6 +25,7 @@ pub struct SynthClip {
     /// Scene time shown by each output frame; a duplicate shows its predecessor's.
     source: Vec<usize>,
     noise_seed: u64,
+    flicker_seed: u64,
 }
 
 /// One rendered frame with its masks.
@@ -42,7 +45,16 @@ impl SynthClip {
             panic!("{e}");
         }
         let (w, h, frames) = (params.width, params.height, params.frames);
-        let camera = Camera::new(&mut Rng::new(params.seed, 1), params.scale, params.hover);
+        // The pan speed is given in pixels for a 640 px wide frame: scale it with the width.
+        let speed = params
+            .pan_speed
+            .map(|px| px * w as f64 / 640.0 / params.scale);
+        let camera = Camera::new(
+            &mut Rng::new(params.seed, 1),
+            params.scale,
+            params.hover,
+            speed,
+        );
         let net = Net::new(&mut Rng::new(params.seed, 2), params.mesh, params.net);
         let water = Water::new(&mut Rng::new(params.seed, 3));
 
@@ -57,13 +69,41 @@ impl SynthClip {
         );
 
         let mut rng = Rng::new(params.seed, 6);
-        let fish_count = if params.fish {
-            (frames as f64 / 40.0).round().max(1.0) as usize
-        } else {
-            0
+        let fish_count = match (params.fish, params.fish_count) {
+            (false, _) => 0,
+            (true, Some(n)) => n,
+            (true, None) => (frames as f64 / 40.0).round().max(1.0) as usize,
         };
         let fish = (0..fish_count)
-            .map(|_| Fish::new(&mut rng, clean, frames, w, h, params.scale))
+            .map(|j| {
+                if params.fish_motion == FishMotion::Free {
+                    return Fish::free(
+                        &mut rng,
+                        clean,
+                        frames,
+                        (w, h),
+                        params.scale,
+                        params.fish_look,
+                    );
+                }
+                // With `fish_over_tear` the first fish is over the first tear's centre when
+                // the camera is aimed at it.
+                let meet = (j == 0 && params.fish_over_tear)
+                    .then(|| tears.first())
+                    .flatten()
+                    .map(|t| (t.info.placed_at_frame as f64, t.info.centre));
+                Fish::relative(
+                    &mut rng,
+                    &camera,
+                    (clean, frames),
+                    (w, h),
+                    params.scale,
+                    params.fish_look,
+                    params.fish_motion,
+                    params.fish_speed,
+                    meet,
+                )
+            })
             .collect();
 
         let mut rng = Rng::new(params.seed, 7);
@@ -75,6 +115,7 @@ impl SynthClip {
 
         Self {
             noise_seed: Rng::new(params.seed, 8).next(),
+            flicker_seed: Rng::new(params.seed, 9).next(),
             params,
             camera,
             net,
@@ -113,9 +154,60 @@ impl SynthClip {
         self.camera.settle_frames()
     }
 
-    /// The tears as placed on the net.
+    /// The tears as placed on the net, with the frames they are in view.
     pub fn tears(&self) -> Vec<TearInfo> {
-        self.tears.iter().map(|t| t.info.clone()).collect()
+        let (w, h) = (self.params.width, self.params.height);
+        self.tears
+            .iter()
+            .map(|tear| {
+                let (mut visible, mut full) = (Vec::new(), Vec::new());
+                let mut mask = BitMask::new(w, h);
+                for i in 0..self.len() {
+                    let view = self.camera.view(self.source[i] as f64, w, h);
+                    mask.words.fill(0);
+                    tear.rasterise(&view, &mut mask);
+                    if mask.count() > 0 {
+                        push_run(&mut visible, i);
+                    }
+                    if tear.inside(&view, w, h) {
+                        push_run(&mut full, i);
+                    }
+                }
+                TearInfo {
+                    visible,
+                    in_full_view: full,
+                    ..tear.info.clone()
+                }
+            })
+            .collect()
+    }
+
+    /// The fish, with the frames they are in view.
+    pub fn fish(&self) -> Vec<FishInfo> {
+        let (w, h) = (self.params.width, self.params.height);
+        self.fish
+            .iter()
+            .enumerate()
+            .map(|(j, f)| {
+                let mut visible = Vec::new();
+                for i in 0..self.len() {
+                    let t = self.source[i] as f64;
+                    if in_frame(&f.pose(t, &self.camera.view(t, w, h)), w, h) {
+                        push_run(&mut visible, i);
+                    }
+                }
+                let over = j == 0 && self.params.fish_over_tear && f.motion != FishMotion::Free;
+                FishInfo {
+                    look: f.look,
+                    motion: f.motion,
+                    velocity: f.velocity(self.params.scale),
+                    speed_vs_pan: f.speed_vs_pan,
+                    length: f.length(),
+                    visible,
+                    over_tear: (over && !self.tears.is_empty()).then_some(0),
+                }
+            })
+            .collect()
     }
 
     /// Where the camera looks in output frame `i` (a duplicate repeats its predecessor's pose).
@@ -162,6 +254,7 @@ impl SynthClip {
             tears: self.tears(),
             duplicates: self.duplicates(),
             fish_count: self.fish.len(),
+            fish: self.fish(),
             settle_frames: self.settle_frames(),
             camera: (0..self.len()).map(|i| self.camera(i)).collect(),
             motion: (0..self.len())
@@ -194,6 +287,18 @@ impl SynthClip {
         (0..self.len()).map(|i| self.frame(i))
     }
 
+    /// The global illumination at scene time `t` (1 = steady): a random level per frame and
+    /// a slow swell, within 1 ± [`SynthParams::flicker`].
+    fn light(&self, t: usize) -> f64 {
+        let amp = self.params.flicker;
+        if amp == 0.0 {
+            return 1.0;
+        }
+        let jump = (mix(self.flicker_seed ^ t as u64) >> 11) as f64 / (1u64 << 53) as f64;
+        let swell = (TAU * t as f64 / 23.0).sin();
+        1.0 + amp * (0.6 * (2.0 * jump - 1.0) + 0.4 * swell)
+    }
+
     /// Renders scene time `t`.
     fn render(&self, t: usize) -> Rendered {
         let (w, h) = (self.params.width, self.params.height);
@@ -203,14 +308,10 @@ impl SynthClip {
         let fish: Vec<FishPose> = self
             .fish
             .iter()
-            .map(|f| f.pose(tf))
-            .filter(|p| {
-                p.bbox[2] >= 0.0
-                    && p.bbox[0] <= w as f64
-                    && p.bbox[3] >= 0.0
-                    && p.bbox[1] <= h as f64
-            })
+            .map(|f| f.pose(tf, &view))
+            .filter(|p| in_frame(p, w, h))
             .collect();
+        let light = self.light(t);
         let noise_scale = self.params.noise / (1.0f64 / 6.0).sqrt() / 1024.0;
         let frame_seed = mix(self.noise_seed ^ (t as u64).wrapping_mul(0xD6E8_FEB8_6659_FD93));
 
@@ -259,6 +360,9 @@ impl SynthClip {
                 if cover.max(occluded) >= 0.5 {
                     foreground.set(x, y, true);
                 }
+                if light != 1.0 {
+                    c = [c[0] * light, c[1] * light, c[2] * light];
+                }
                 // Sensor noise: a triangular distribution per channel from one hash.
                 let i = y * w + x;
                 let hash = mix(frame_seed ^ i as u64);
@@ -274,5 +378,18 @@ impl SynthClip {
             truth,
             foreground,
         }
+    }
+}
+
+/// Whether a fish's bounding box meets the frame.
+fn in_frame(p: &FishPose, w: usize, h: usize) -> bool {
+    p.bbox[2] >= 0.0 && p.bbox[0] <= w as f64 && p.bbox[3] >= 0.0 && p.bbox[1] <= h as f64
+}
+
+/// Adds frame `i` to inclusive runs of consecutive frames.
+fn push_run(runs: &mut Vec<[usize; 2]>, i: usize) {
+    match runs.last_mut() {
+        Some(last) if last[1] + 1 == i => last[1] = i,
+        _ => runs.push([i, i]),
     }
 }

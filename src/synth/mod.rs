@@ -65,6 +65,7 @@ mod fish;
 mod net;
 mod rng;
 mod rope;
+mod scene;
 mod tear;
 mod water;
 mod write;
@@ -77,6 +78,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 
 pub use clip::SynthClip;
+pub use scene::{scene, SCENES};
 pub use write::write_clip;
 
 /// Mesh geometry of the net.
@@ -113,6 +115,40 @@ pub enum TearKind {
     Vertical,
 }
 
+/// How a fish looks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FishLook {
+    /// One tone, a little darker on the back, brightness changing over time.
+    #[default]
+    Plain,
+    /// One uniform colour, no shading or texture: no edges inside the body for LSPD or SD.
+    Smooth,
+    /// A dark back, a light belly, a scale pattern and moving specular glints.
+    Textured,
+    /// Each fish smooth or textured, from the seed.
+    Mixed,
+}
+
+/// How fish move.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FishMotion {
+    /// Straight across the frame in image coordinates at 5–11 px per frame × scale, whatever
+    /// the camera does.
+    #[default]
+    Free,
+    /// Relative to the net, against the net's motion in the image (at 1× the pan speed such
+    /// a fish stands still in the image while the net pans behind it).
+    Against,
+    /// Relative to the net, perpendicular to its motion in the image.
+    Across,
+    /// Relative to the net, in the direction the net moves in the image, overtaking it.
+    With,
+    /// Each fish against, across or with the net, from the seed.
+    Mixed,
+}
+
 /// What to render.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -140,6 +176,21 @@ pub struct SynthParams {
     /// TMCSU background model comes up clean (see the module docs). Off, the camera pans from
     /// the first frame.
     pub hover: bool,
+    /// Cruise speed of the camera in image pixels per frame for a 640 px wide frame (scaled
+    /// with the width; the direction stays seeded); `None`: 1.5–2.5 net units per frame.
+    pub pan_speed: Option<f64>,
+    /// Number of fish (with [`SynthParams::fish`]); `None`: one per 40 frames.
+    pub fish_count: Option<usize>,
+    pub fish_look: FishLook,
+    pub fish_motion: FishMotion,
+    /// Speed of a fish relative to the net as a multiple of the pan speed, drawn per fish
+    /// from `[lo, hi]` (for the net-relative [`FishMotion`]s).
+    pub fish_speed: [f64; 2],
+    /// The first fish swims across the first tear when the camera is aimed at it.
+    pub fish_over_tear: bool,
+    /// Global illumination flicker: each frame's light is scaled by up to 1 ± `flicker`
+    /// (sunlight through waves, a lamp's strobe); 0 = steady.
+    pub flicker: f64,
 }
 
 impl Default for SynthParams {
@@ -157,6 +208,13 @@ impl Default for SynthParams {
             scale: 1.0,
             noise: 1.5,
             hover: false,
+            pan_speed: None,
+            fish_count: None,
+            fish_look: FishLook::Plain,
+            fish_motion: FishMotion::Free,
+            fish_speed: [0.5, 3.0],
+            fish_over_tear: false,
+            flicker: 0.0,
         }
     }
 }
@@ -180,6 +238,26 @@ impl SynthParams {
         if !(self.noise.is_finite() && self.noise >= 0.0) {
             return bad(format!("noise {} is not a non-negative number", self.noise));
         }
+        if let Some(v) = self.pan_speed {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("pan_speed {v} is not a positive number"));
+            }
+        }
+        let [lo, hi] = self.fish_speed;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi) {
+            return bad(format!(
+                "fish_speed [{lo}, {hi}] is not a range of positive numbers"
+            ));
+        }
+        if self.fish_over_tear && self.fish_motion == FishMotion::Free {
+            return bad(
+                "fish_over_tear needs a net-relative fish_motion (against, across, with or mixed)"
+                    .into(),
+            );
+        }
+        if !(0.0..1.0).contains(&self.flicker) {
+            return bad(format!("flicker {} is not in [0, 1)", self.flicker));
+        }
         Ok(())
     }
 }
@@ -194,6 +272,30 @@ pub struct TearInfo {
     pub bbox: [f64; 4],
     /// The frame at which the camera was aimed to show this tear.
     pub placed_at_frame: usize,
+    /// Output frames in which part of the tear is in view, as inclusive `[first, last]` runs
+    /// (a fish in front may still hide it: the ground truth says what is visible).
+    pub visible: Vec<[usize; 2]>,
+    /// Output frames in which the whole tear is in view, as inclusive runs.
+    pub in_full_view: Vec<[usize; 2]>,
+}
+
+/// One fish of a clip.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FishInfo {
+    pub look: FishLook,
+    /// [`FishMotion::Free`], or against, across or with the net.
+    pub motion: FishMotion,
+    /// Velocity, pixels per frame: in the image for [`FishMotion::Free`], relative to the
+    /// net (at zoom 1, net axes) otherwise.
+    pub velocity: [f64; 2],
+    /// Speed relative to the net as a multiple of the pan speed (net-relative motions only).
+    pub speed_vs_pan: Option<f64>,
+    /// Length of the body, pixels.
+    pub length: f64,
+    /// Output frames in which part of the fish is in view, as inclusive runs.
+    pub visible: Vec<[usize; 2]>,
+    /// The tear it swims across (index into `tears`), with [`SynthParams::fish_over_tear`].
+    pub over_tear: Option<usize>,
 }
 
 /// Where the camera looks in one output frame.
@@ -223,6 +325,7 @@ pub struct ClipMeta {
     /// Output frame indices that repeat the previous frame.
     pub duplicates: Vec<usize>,
     pub fish_count: usize,
+    pub fish: Vec<FishInfo>,
     /// Frames at the start until the camera cruises (0 without [`SynthParams::hover`]). The
     /// method may skip some of them as duplicates (METHOD.md step 11: they barely differ).
     pub settle_frames: usize,

@@ -91,6 +91,8 @@ impl Tear {
                 centre,
                 bbox,
                 placed_at_frame,
+                visible: Vec::new(),
+                in_full_view: Vec::new(),
             },
             poly,
         }
@@ -127,6 +129,14 @@ impl Tear {
                 }
             }
         }
+    }
+
+    /// Whether the whole polygon lies inside the `w` × `h` frame seen through `view`.
+    pub(super) fn inside(&self, view: &View, w: usize, h: usize) -> bool {
+        self.poly.iter().all(|&p| {
+            let [x, y] = view.to_image(p);
+            x >= 0.0 && y >= 0.0 && x <= w as f64 - 1.0 && y <= h as f64 - 1.0
+        })
     }
 
     /// Even-odd point-in-polygon test in net coordinates, the reference for `rasterise`.
