@@ -21,7 +21,7 @@ pub struct SynthClip {
     water: Water,
     rope: Option<Rope>,
     pub(super) tears: Vec<Tear>,
-    fish: Vec<Fish>,
+    pub(super) fish: Vec<Fish>,
     /// Scene time shown by each output frame; a duplicate shows its predecessor's.
     source: Vec<usize>,
     noise_seed: u64,

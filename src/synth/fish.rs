@@ -237,12 +237,6 @@ impl Fish {
 }
 
 impl FishPose {
-    /// Centre of the body, in pixel-corner coordinates (pixel x spans [x, x + 1]).
-    #[cfg(test)]
-    pub(super) fn centre(&self) -> [f64; 2] {
-        self.centre
-    }
-
     /// Coverage (soft edge of about 1.5 px) and colour at a pixel.
     #[inline]
     pub(super) fn sample(&self, x: f64, y: f64) -> (f64, [f64; 3]) {

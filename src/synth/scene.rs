@@ -110,3 +110,291 @@ pub fn scene(name: &str) -> Result<SynthParams> {
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::SynthClip;
+    use super::*;
+    use crate::frame::BitMask;
+
+    fn clip(name: &str, change: impl FnOnce(&mut SynthParams)) -> SynthClip {
+        let mut p = scene(name).unwrap();
+        change(&mut p);
+        SynthClip::new(p)
+    }
+
+    /// Fish `j`'s body (coverage ≥ ½) in output frame `i`, drawn from its pose alone.
+    fn fish_mask(c: &SynthClip, j: usize, i: usize) -> BitMask {
+        let (w, h) = (c.params().width, c.params().height);
+        let view = c.camera.view(i as f64, w, h);
+        let pose = c.fish[j].pose(i as f64, &view);
+        BitMask::from_fn(w, h, |x, y| pose.sample(x as f64, y as f64).0 >= 0.5)
+    }
+
+    /// Centroid of a mask that lies wholly inside the frame (none touching the border).
+    fn inner_centroid(m: &BitMask) -> Option<[f64; 2]> {
+        let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+        for y in 0..m.height {
+            for x in 0..m.width {
+                if m.get(x, y) {
+                    if x == 0 || y == 0 || x + 1 == m.width || y + 1 == m.height {
+                        return None;
+                    }
+                    (sx, sy, n) = (sx + x as f64, sy + y as f64, n + 1.0);
+                }
+            }
+        }
+        (n > 0.0).then(|| [sx / n, sy / n])
+    }
+
+    #[test]
+    fn every_scene_builds_and_unknown_names_are_refused() {
+        for (name, _) in SCENES {
+            scene(name).unwrap().validate().unwrap();
+        }
+        let e = scene("fish-over-tears").unwrap_err().to_string();
+        assert!(e.contains("fish-over-tear,"), "{e}");
+    }
+
+    #[test]
+    fn params_without_the_new_knobs_still_parse() {
+        let old = r#"{"frames": 10, "width": 64, "height": 48, "seed": 3, "tears": 1,
+            "fish": true, "dup_rate": 0.0, "mesh": null, "net": "sparse", "scale": 1.0,
+            "noise": 1.5, "hover": true}"#;
+        let p: SynthParams = serde_json::from_str(old).unwrap();
+        assert_eq!(
+            p,
+            SynthParams {
+                frames: 10,
+                width: 64,
+                height: 48,
+                seed: 3,
+                tears: 1,
+                net: NetStyle::Sparse,
+                hover: true,
+                ..SynthParams::default()
+            }
+        );
+    }
+
+    #[test]
+    fn fish_move_at_the_stated_speed_relative_to_the_net() {
+        // From the rendered body's centroid, independently of the fish's own velocity: over a
+        // few frames its displacement minus the net's displacement at the same place.
+        for (name, want) in [
+            ("fish-against", Some(FishMotion::Against)),
+            ("fish-across", Some(FishMotion::Across)),
+            ("fish-with", Some(FishMotion::With)),
+            ("smooth-fish", None),
+        ] {
+            for seed in [1, 4] {
+                let c = clip(name, |p| p.seed = seed);
+                let (w, h) = (c.params().width, c.params().height);
+                let mut checked = 0;
+                for (j, info) in c.fish().iter().enumerate() {
+                    let factor = info.speed_vs_pan.unwrap();
+                    assert!((0.5..=3.0).contains(&factor), "{name}: {factor}");
+                    if let Some(m) = want {
+                        assert_eq!(info.motion, m, "{name}");
+                    }
+                    let v = c.camera.velocity();
+                    let first = info.visible[0][0];
+                    for i in (first..c.len().saturating_sub(4)).step_by(9).take(4) {
+                        let (a, b) = (fish_mask(&c, j, i), fish_mask(&c, j, i + 4));
+                        let (Some(a), Some(b)) = (inner_centroid(&a), inner_centroid(&b)) else {
+                            continue;
+                        };
+                        let (va, vb) = (
+                            c.camera.view(i as f64, w, h),
+                            c.camera.view(i as f64 + 4.0, w, h),
+                        );
+                        let net = vb.to_image(va.to_net(a[0], a[1]));
+                        let rel = [(b[0] - net[0]) / 4.0, (b[1] - net[1]) / 4.0];
+                        // The net's own image motion of a pure pan: −v turned by the roll.
+                        let nm = [
+                            -(va.cos * v[0] + va.sin * v[1]),
+                            -(-va.sin * v[0] + va.cos * v[1]),
+                        ];
+                        let (rs, ns) = (rel[0].hypot(rel[1]), nm[0].hypot(nm[1]) * va.ppu);
+                        let ratio = rs / ns;
+                        assert!(
+                            (ratio / factor - 1.0).abs() < 0.05,
+                            "{name} seed {seed} fish {j} frame {i}: {ratio:.3} × pan, not {factor:.3}"
+                        );
+                        let cos = (rel[0] * nm[0] + rel[1] * nm[1]) / (rs * nm[0].hypot(nm[1]));
+                        let ok = match info.motion {
+                            FishMotion::Against => cos < -0.98,
+                            FishMotion::With => cos > 0.98,
+                            FishMotion::Across => cos.abs() < 0.1,
+                            other => panic!("{other:?}"),
+                        };
+                        assert!(ok, "{name} fish {j}: {:?} but cos {cos:.2}", info.motion);
+                        checked += 1;
+                    }
+                }
+                assert!(checked >= 4, "{name} seed {seed}: {checked} checks");
+            }
+        }
+    }
+
+    #[test]
+    fn smooth_fish_are_flat_and_textured_ones_are_not() {
+        for (name, look) in [
+            ("smooth-fish", FishLook::Smooth),
+            ("textured-fish", FishLook::Textured),
+        ] {
+            let c = clip(name, |_| {});
+            let (w, h) = (c.params().width, c.params().height);
+            let mut seen = 0;
+            for (j, info) in c.fish().iter().enumerate() {
+                assert_eq!(info.look, look);
+                let i = info.visible[0][0] + 5;
+                let view = c.camera.view(i as f64, w, h);
+                let poses: Vec<_> = c.fish.iter().map(|f| f.pose(i as f64, &view)).collect();
+                let rgb = c.frame(i).0;
+                // Green channel of pixels wholly inside this fish and no other.
+                let g: Vec<f64> = (0..h)
+                    .flat_map(|y| (0..w).map(move |x| (x, y)))
+                    .filter(|&(x, y)| {
+                        let (xf, yf) = (x as f64, y as f64);
+                        poses[j].sample(xf, yf).0 == 1.0
+                            && poses
+                                .iter()
+                                .enumerate()
+                                .all(|(k, p)| k == j || p.sample(xf, yf).0 == 0.0)
+                    })
+                    .map(|(x, y)| rgb.data[3 * (y * w + x) + 1] as f64)
+                    .collect();
+                if g.len() < 200 {
+                    continue;
+                }
+                let mean = g.iter().sum::<f64>() / g.len() as f64;
+                let sd =
+                    (g.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / g.len() as f64).sqrt();
+                let glints = g.iter().filter(|&&v| v >= 240.0).count();
+                match look {
+                    // Only the sensor noise (1.5) varies inside a smooth body.
+                    FishLook::Smooth => {
+                        assert!(sd < 2.5 && glints == 0, "{name} fish {j}: sd {sd:.1}")
+                    }
+                    _ => assert!(
+                        sd > 25.0 && glints > 0,
+                        "{name} fish {j}: sd {sd:.1}, {glints} glints"
+                    ),
+                }
+                seen += 1;
+            }
+            assert!(seen >= 3, "{name}: {seen} fish checked");
+        }
+    }
+
+    #[test]
+    fn fast_pans_reach_40_px_per_frame_scaled_with_the_width() {
+        for (w, h, want) in [(640, 360, 40.0), (320, 180, 20.0)] {
+            let c = clip("fast-pan", |p| (p.width, p.height, p.frames) = (w, h, 40));
+            let mut speeds: Vec<f64> = (1..c.len())
+                .map(|i| {
+                    let (dx, dy) = c.true_motion(i);
+                    dx.hypot(dy)
+                })
+                .collect();
+            speeds.sort_by(f64::total_cmp);
+            let median = speeds[speeds.len() / 2];
+            assert!((median / want - 1.0).abs() < 0.1, "{w}: median {median:.1}");
+        }
+        // The default pan is slow.
+        let slow = clip("default", |p| p.frames = 10);
+        assert!(slow.true_motion(5).0.hypot(slow.true_motion(5).1) < 4.0);
+    }
+
+    #[test]
+    fn a_hover_turns_into_a_pan() {
+        let c = clip("hover-pan", |p| p.frames = 60);
+        let speed = |i| {
+            let (dx, dy): (f64, f64) = c.true_motion(i);
+            dx.hypot(dy)
+        };
+        let settle = c.settle_frames();
+        assert!((1..settle / 2).all(|i| speed(i) < 1.0));
+        assert!((settle + 1..c.len()).all(|i| speed(i) > 1.2));
+    }
+
+    #[test]
+    fn flicker_changes_the_light_of_whole_frames() {
+        let mean = |c: &SynthClip, i| {
+            let d = c.frame(i).0.data;
+            d.iter().map(|&v| v as f64).sum::<f64>() / d.len() as f64
+        };
+        let jumps = |name| {
+            let c = clip(name, |p| (p.width, p.height, p.frames) = (160, 120, 25));
+            (1..c.len())
+                .filter(|&i| (mean(&c, i) / mean(&c, i - 1) - 1.0).abs() > 0.04)
+                .count()
+        };
+        assert!(jumps("flicker") >= 10, "flicker: {}", jumps("flicker"));
+        assert_eq!(jumps("default"), 0);
+    }
+
+    #[test]
+    fn tears_enter_and_leave_the_view() {
+        let c = clip("tears-pass", |_| {});
+        let tears = c.tears();
+        assert_eq!(tears.len(), 2);
+        for t in &tears {
+            assert_eq!(t.visible.len(), 1, "{:?}", t.visible);
+            let [first, last] = t.visible[0];
+            assert!(first > 0 && last + 1 < c.len(), "{first}..{last}");
+            let [full_first, full_last] = t.in_full_view[0];
+            assert!(first < full_first && full_last < last);
+            // The ground truth agrees: nothing torn shows before the tear enters or after it
+            // leaves, unless the other tear is in view then.
+            for i in [first - 1, last + 1] {
+                let others = tears.iter().any(|o| o.visible[0][0] <= i && i <= o.visible[0][1]);
+                assert!(others || c.frame(i).1.count() == 0, "frame {i}");
+            }
+            let middle = (full_first + full_last) / 2;
+            assert!(c.frame(middle).1.count() > 1000);
+        }
+    }
+
+    #[test]
+    fn a_fish_crosses_the_tear_and_hides_part_of_it() {
+        for seed in [1, 2, 3] {
+            let c = clip("fish-over-tear", |p| p.seed = seed);
+            let (w, h) = (c.params().width, c.params().height);
+            let tear = &c.tears()[0];
+            assert_eq!(c.fish()[0].over_tear, Some(0));
+            let i = tear.placed_at_frame;
+            let view = c.camera.view(i as f64, w, h);
+            let mut torn = BitMask::new(w, h);
+            c.tears[0].rasterise(&view, &mut torn);
+            let (gt, body) = (c.frame(i).1, fish_mask(&c, 0, i));
+            let hidden = (0..torn.words.len())
+                .map(|k| (torn.words[k] & body.words[k]).count_ones())
+                .sum::<u32>();
+            assert!(
+                hidden > 300,
+                "seed {seed}: the fish hides {hidden} px of the tear"
+            );
+            assert!((0..gt.words.len()).all(|k| gt.words[k] & body.words[k] == 0));
+            assert!(gt.count() + hidden as u64 <= torn.count());
+        }
+    }
+
+    #[test]
+    fn a_tear_free_net_with_many_fish_has_empty_ground_truth() {
+        let c = clip("many-fish", |p| (p.width, p.height) = (320, 180));
+        assert_eq!(c.fish().len(), 15);
+        let motions: Vec<_> = c.fish().iter().map(|f| f.motion).collect();
+        for m in [FishMotion::Against, FishMotion::Across, FishMotion::With] {
+            assert!(motions.contains(&m), "{m:?} missing");
+        }
+        let mut crowded = 0;
+        for i in (0..c.len()).step_by(10) {
+            assert_eq!(c.frame(i).1.count(), 0, "frame {i}");
+            let shown = (0..15).filter(|&j| fish_mask(&c, j, i).count() > 0).count();
+            crowded += (shown >= 2) as usize;
+        }
+        assert!(crowded >= 6, "{crowded} of 12 frames show two fish or more");
+    }
+}
