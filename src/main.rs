@@ -92,6 +92,9 @@ enum Command {
         /// Start with the camera hovering almost still before it pans.
         #[arg(long)]
         hover: bool,
+        /// Real-texture mode: pan over this image of a real net instead of a rendered one.
+        #[arg(long, value_name = "PATH")]
+        texture: Option<PathBuf>,
     },
     /// Generates a synthetic clip in memory, detects on it into OUT and scores the result.
     Demo {
@@ -227,6 +230,7 @@ fn run(cli: Cli) -> Result<()> {
             dup_rate,
             net,
             hover,
+            texture,
         } => {
             let mut p = nettear::synth::scene(&scene)?;
             if let Some(net) = net {
@@ -243,6 +247,7 @@ fn run(cli: Cli) -> Result<()> {
             p.tears = tears.unwrap_or(p.tears);
             p.fish &= !no_fish;
             p.dup_rate = dup_rate.unwrap_or(p.dup_rate);
+            p.texture = texture.or(p.texture);
             nettear::synth::write_clip(&p, &out)?;
             println!(
                 "wrote {} frames of {}x{} with ground truth to {}",

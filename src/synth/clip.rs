@@ -9,8 +9,12 @@ use super::net::{Net, Tone};
 use super::rng::{lerp3, mix, Rng};
 use super::rope::Rope;
 use super::tear::{place_tears, Tear};
+use super::texture::Texture;
 use super::water::Water;
-use super::{CameraPose, ClipMeta, FishInfo, FishMotion, SynthParams, TearInfo, GROUND_TRUTH};
+use super::{
+    CameraPose, ClipMeta, FishInfo, FishMotion, SynthParams, TearInfo, TextureInfo, GROUND_TRUTH,
+};
+use crate::error::Result;
 use crate::frame::{BitMask, RgbFrame};
 
 /// A deterministic synthetic clip: any frame can be rendered on its own.
@@ -18,6 +22,8 @@ pub struct SynthClip {
     params: SynthParams,
     pub(super) camera: Camera,
     net: Net,
+    /// The real net image that replaces `net` and `water` (real-texture mode).
+    texture: Option<Texture>,
     water: Water,
     rope: Option<Rope>,
     pub(super) tears: Vec<Tear>,
@@ -39,11 +45,16 @@ impl SynthClip {
     /// Builds the scene for `params`.
     ///
     /// # Panics
-    /// If [`SynthParams::validate`] rejects the parameters.
+    /// If [`SynthClip::try_new`] fails: the parameters are invalid or the texture cannot be
+    /// read.
     pub fn new(params: SynthParams) -> Self {
-        if let Err(e) = params.validate() {
-            panic!("{e}");
-        }
+        Self::try_new(params).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// Builds the scene for `params`, reading [`SynthParams::texture`] if set.
+    pub fn try_new(params: SynthParams) -> Result<Self> {
+        params.validate()?;
+        let texture = params.texture.as_deref().map(Texture::load).transpose()?;
         let (w, h, frames) = (params.width, params.height, params.frames);
         // The pan speed is given in pixels for a 640 px wide frame: scale it with the width.
         let speed = params
@@ -113,7 +124,8 @@ impl SynthClip {
             source.push(if dup { source[i - 1] } else { i });
         }
 
-        Self {
+        Ok(Self {
+            texture,
             noise_seed: Rng::new(params.seed, 8).next(),
             flicker_seed: Rng::new(params.seed, 9).next(),
             params,
@@ -124,7 +136,7 @@ impl SynthClip {
             tears,
             fish,
             source,
-        }
+        })
     }
 
     pub fn params(&self) -> &SynthParams {
@@ -240,15 +252,21 @@ impl SynthClip {
 
     /// What `meta.json` holds.
     pub fn meta(&self) -> ClipMeta {
+        let synthetic = self.texture.is_none();
         ClipMeta {
             params: self.params.clone(),
-            mesh: self.net.kind,
-            pitch: self.net.pitch,
-            thread: self.net.thread,
-            bright_threads: match self.net.tone {
+            mesh: synthetic.then_some(self.net.kind),
+            pitch: synthetic.then_some(self.net.pitch),
+            thread: synthetic.then_some(self.net.thread),
+            bright_threads: synthetic.then_some(match self.net.tone {
                 Tone::Light(_) => true,
                 Tone::Dark(c) => c[1] > 100.0,
-            },
+            }),
+            texture: self.texture.as_ref().map(|t| TextureInfo {
+                size: t.size(),
+                mean: t.mean(),
+                water: t.mean_water(),
+            }),
             tear_count: self.tears.len(),
             tear_kinds: self.tears.iter().map(|t| t.info.kind).collect(),
             tears: self.tears(),
@@ -336,7 +354,12 @@ impl SynthClip {
                 let p = view.to_net(xf, yf);
                 let torn = torn_mask.get(x, y);
                 let mut cover = 0.0f64;
-                if !torn {
+                if let Some(texture) = &self.texture {
+                    // The photograph, or the water behind it where the net is torn.
+                    let water = texture.water(p);
+                    c = if torn { water } else { texture.sample(p) };
+                    cover = (!torn && texture.is_thread(c, water)) as u8 as f64;
+                } else if !torn {
                     let (cov, col) = self.net.sample(p, view.ppu, c);
                     c = lerp3(c, col, cov);
                     cover = cov;

@@ -67,11 +67,14 @@ mod rng;
 mod rope;
 mod scene;
 mod tear;
+mod texture;
 mod water;
 mod write;
 
 #[cfg(test)]
 mod tests;
+
+use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
@@ -191,6 +194,9 @@ pub struct SynthParams {
     /// Global illumination flicker: each frame's light is scaled by up to 1 ± `flicker`
     /// (sunlight through waves, a lamp's strobe); 0 = steady.
     pub flicker: f64,
+    /// Real-texture mode: an image of a real net (e.g. `shared/data/real-net/`) replaces the
+    /// rendered net and water; `mesh` and `net` then only space the tears.
+    pub texture: Option<PathBuf>,
 }
 
 impl Default for SynthParams {
@@ -215,6 +221,7 @@ impl Default for SynthParams {
             fish_speed: [0.5, 3.0],
             fish_over_tear: false,
             flicker: 0.0,
+            texture: None,
         }
     }
 }
@@ -279,6 +286,16 @@ pub struct TearInfo {
     pub in_full_view: Vec<[usize; 2]>,
 }
 
+/// The real net image of a real-texture clip (one texel per net unit).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TextureInfo {
+    /// Width and height, texels.
+    pub size: [usize; 2],
+    /// Mean colour of the image, and of the water estimated behind the net.
+    pub mean: [f64; 3],
+    pub water: [f64; 3],
+}
+
 /// One fish of a clip.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FishInfo {
@@ -313,12 +330,15 @@ pub struct CameraPose {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ClipMeta {
     pub params: SynthParams,
-    pub mesh: MeshKind,
-    /// Mesh pitch and thread thickness, net units.
-    pub pitch: f64,
-    pub thread: f64,
-    /// Whether threads are brighter than the water.
-    pub bright_threads: bool,
+    /// The rendered net's mesh; `None` in real-texture mode.
+    pub mesh: Option<MeshKind>,
+    /// Mesh pitch and thread thickness, net units (`None` in real-texture mode).
+    pub pitch: Option<f64>,
+    pub thread: Option<f64>,
+    /// Whether threads are brighter than the water (`None` in real-texture mode).
+    pub bright_threads: Option<bool>,
+    /// The real net image, in real-texture mode.
+    pub texture: Option<TextureInfo>,
     pub tear_count: usize,
     pub tear_kinds: Vec<TearKind>,
     pub tears: Vec<TearInfo>,

@@ -349,7 +349,9 @@ mod tests {
             // The ground truth agrees: nothing torn shows before the tear enters or after it
             // leaves, unless the other tear is in view then.
             for i in [first - 1, last + 1] {
-                let others = tears.iter().any(|o| o.visible[0][0] <= i && i <= o.visible[0][1]);
+                let others = tears
+                    .iter()
+                    .any(|o| o.visible[0][0] <= i && i <= o.visible[0][1]);
                 assert!(others || c.frame(i).1.count() == 0, "frame {i}");
             }
             let middle = (full_first + full_last) / 2;

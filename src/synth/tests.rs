@@ -4,7 +4,7 @@
 use std::fs;
 
 use super::*;
-use crate::frame::BitMask;
+use crate::frame::{BitMask, RgbFrame};
 
 fn small(seed: u64, tears: usize) -> SynthParams {
     SynthParams {
@@ -337,4 +337,132 @@ fn write_clip_writes_frames_truth_and_meta() {
         assert_eq!(meta["motion"][i], serde_json::json!([dx, dy]));
     }
     fs::remove_dir_all(&out).unwrap();
+}
+
+/// A real net frame of `shared/data/real-net/` (a clone has `shared/` beside it; a worktree
+/// under `wt/` one level further up), or `None` with a SKIP message.
+fn real_net(name: &str) -> Option<std::path::PathBuf> {
+    let found = [
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/real-net/"),
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data/real-net/"),
+    ]
+    .iter()
+    .map(|dir| std::path::Path::new(dir).join(name))
+    .find(|p| p.is_file());
+    if found.is_none() {
+        eprintln!("SKIP: {name} not found in ../shared/data/real-net/ beside the crate");
+    }
+    found
+}
+
+fn real(texture: std::path::PathBuf, tears: usize) -> SynthParams {
+    SynthParams {
+        texture: Some(texture),
+        fish: false,
+        frames: 40,
+        width: 320,
+        height: 240,
+        ..small(3, tears)
+    }
+}
+
+#[test]
+fn a_real_texture_moves_with_the_true_motion() {
+    let Some(path) = real_net("solaqua-standoff-0.39m.png") else {
+        return;
+    };
+    let clip = SynthClip::new(SynthParams {
+        noise: 0.0,
+        ..real(path, 0)
+    });
+    let mean_abs = |a: &RgbFrame, b: &RgbFrame, (sx, sy): (i64, i64)| {
+        // Pixel (x, y) of `a` is at (x + sx, y + sy) in `b`, away from the borders.
+        let (mut sum, mut n) = (0u64, 0u64);
+        for y in 20..a.height as i64 - 20 {
+            for x in 20..a.width as i64 - 20 {
+                let (i, j) = (
+                    y as usize * a.width + x as usize,
+                    ((y + sy) as usize) * a.width + (x + sx) as usize,
+                );
+                for ch in 0..3 {
+                    sum += a.data[3 * i + ch].abs_diff(b.data[3 * j + ch]) as u64;
+                    n += 1;
+                }
+            }
+        }
+        sum as f64 / n as f64
+    };
+    let meta = clip.meta();
+    let texture = meta.texture.expect("texture info");
+    assert_eq!(texture.size, [472, 262]);
+    assert_eq!((meta.pitch, meta.mesh), (None, None));
+    for i in [1, 9, 25] {
+        let (a, b) = (clip.frame(i - 1).0, clip.frame(i).0);
+        let (dx, dy) = clip.true_motion(i);
+        let moved = mean_abs(&a, &b, (dx.round() as i64, dy.round() as i64));
+        let still = mean_abs(&a, &b, (0, 0));
+        // The photograph's threads are a few pixels wide: off by the pan, they differ a lot.
+        assert!(
+            moved < 9.0 && still > 2.0 * moved,
+            "frame {i}: {moved:.1} vs {still:.1}"
+        );
+        let mean = b.data.iter().map(|&v| v as f64).sum::<f64>() / b.data.len() as f64;
+        let want = texture.mean.iter().sum::<f64>() / 3.0;
+        assert!(
+            (mean - want).abs() < 15.0,
+            "frame {i}: mean {mean:.0} vs {want:.0}"
+        );
+    }
+}
+
+#[test]
+fn tears_in_a_real_texture_show_the_water_behind_the_net() {
+    for name in ["solaqua-standoff-0.39m.png", "solaqua-standoff-0.58m.png"] {
+        let Some(path) = real_net(name) else {
+            return;
+        };
+        let clip = SynthClip::new(real(path.clone(), 2));
+        let redness = |c: &[u8]| c[0] as f64 - 0.5 * (c[1] as f64 + c[2] as f64);
+        for t in clip.tears() {
+            let (rgb, gt) = clip.frame(t.placed_at_frame);
+            assert!(disc_fits(&gt, 14), "{name}: the tear holds the disc");
+            let (mut torn, mut intact) = (Vec::new(), Vec::new());
+            for (i, c) in rgb.data.chunks_exact(3).enumerate() {
+                let set = gt.get(i % gt.width, i / gt.width);
+                (if set { &mut torn } else { &mut intact }).push(redness(c));
+            }
+            intact.sort_by(f64::total_cmp);
+            let torn_mean = torn.iter().sum::<f64>() / torn.len() as f64;
+            // The water behind the net is what the openings show (about a third of the
+            // intact net): among the least red pixels around it.
+            let third = intact[intact.len() * 3 / 10];
+            assert!(
+                torn_mean <= third,
+                "{name}: torn {torn_mean:.0}, 30th pct {third:.0}"
+            );
+        }
+        // Without tears nothing is torn, and the real openings do not hold the disc.
+        let intact = SynthClip::new(real(path, 0));
+        for i in [0, 20, 39] {
+            assert_eq!(intact.frame(i).1.count(), 0);
+            assert!(
+                !disc_fits(&intact.foreground(i).not(), 14),
+                "{name} frame {i}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_missing_texture_is_an_error_naming_the_file() {
+    let params = real("/nonexistent/net.png".into(), 1);
+    let e = SynthClip::try_new(params.clone())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("/nonexistent/net.png"), "{e}");
+    let out = std::env::temp_dir().join(format!("nettear-synth-tex-{}", std::process::id()));
+    let e = write_clip(&params, &out).unwrap_err().to_string();
+    assert!(e.contains("/nonexistent/net.png"), "{e}");
+    let _ = fs::remove_dir_all(&out);
 }

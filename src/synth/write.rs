@@ -13,8 +13,7 @@ use crate::io::output::{write_atomic, write_mask_png, write_rgb_png};
 /// a reader never sees a half-written file. Numbered PNGs left in `frames/` or `gt/` by a longer
 /// earlier clip are removed, so the folders always describe exactly this clip.
 pub fn write_clip(params: &SynthParams, out: &Path) -> Result<()> {
-    params.validate()?;
-    let clip = SynthClip::new(params.clone());
+    let clip = SynthClip::try_new(params.clone())?;
     let (frames_dir, gt_dir) = (out.join("frames"), out.join("gt"));
     for dir in [&frames_dir, &gt_dir] {
         fs::create_dir_all(dir).map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
