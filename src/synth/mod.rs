@@ -22,10 +22,33 @@
 //!   frames;
 //! * the **water** is a smooth gradient fixed in image coordinates (ambient light) with a slow
 //!   brightness drift, a thick twisted **rope** is fixed to the net away from the tears, fast
-//!   smooth **fish** of changing brightness swim in front of everything (when
+//!   plain **fish** of changing brightness swim across the frame in front of everything (when
 //!   [`SynthParams::fish`]), and mild sensor **noise** is added per frame;
 //! * with probability [`SynthParams::dup_rate`] an output frame repeats the previous output
 //!   frame exactly (a capture error, METHOD.md step 11); its ground truth repeats too.
+//!
+//! **Failure cases** for the steps beyond the thesis (net motion, confirmation, sites), each a
+//! knob of [`SynthParams`] (serde-defaulted, so older parameter files still parse) and
+//! together the named scenes of [`SCENES`] (`nettear synth OUT --scene NAME`):
+//!
+//! * [`SynthParams::pan_speed`]: the camera's cruise speed in pixels per frame at 640 px wide,
+//!   scaled with the width (`fast-pan`: 40; `tears-pass`: 8 over 160 frames, so the tears
+//!   enter and leave the view);
+//! * [`SynthParams::fish_look`]: [`FishLook::Smooth`] bodies of one colour (no LSPD or SD
+//!   edges inside: their interior is a "hole" in the foreground) or [`FishLook::Textured`]
+//!   ones (dark back, light belly, scales, glints); [`SynthParams::fish_motion`]: fish that
+//!   swim relative to the net at [`SynthParams::fish_speed`] (0.5–3) × the pan speed,
+//!   against, across or with the net's motion in the image (against at 1× stands still in
+//!   the image while the net moves behind it); [`SynthParams::fish_count`];
+//!   [`SynthParams::fish_over_tear`]: the first fish crosses the first tear while the camera
+//!   is aimed at it (`fish-over-tear`); `many-fish`: fifteen fish and no tear;
+//! * [`SynthParams::flicker`]: the light of the whole frame changes by up to ± the amount from
+//!   one frame to the next (`flicker`: 25 %);
+//! * `hover-pan`: the hover that turns into a pan ([`SynthParams::hover`], sparse net).
+//!
+//! **Real-texture mode** ([`SynthParams::texture`], `--texture PATH`): a photograph of a real
+//! net replaces the rendered net and water; see the `texture` module. The camera, tears,
+//! rope, fish, flicker, noise, ground truth and true motion are as above.
 //!
 //! **Why [`SynthParams::hover`].** The TMCSU background (METHOD.md step 6) starts undefined
 //! (0), and a blocked pixel pushes 0 into its buffer until it is defined, so a pixel becomes
@@ -50,14 +73,19 @@
 //! or the rope in front. A fish passing in front of a hole hides it; the detector should not be
 //! asked to see through it.
 //!
+//! **`meta.json`** ([`ClipMeta`]) records the parameters, the camera pose and the true motion
+//! of the net per frame ([`SynthClip::true_motion`]), each tear with the runs of frames in
+//! which it is in view and wholly in view, and each fish with its look, motion, velocity and
+//! frames in view.
+//!
 //! Everything is a pure function of the parameters: [`SynthClip::frame`] renders any frame
 //! without rendering the ones before it, with a private splitmix64 generator and one derived
 //! stream per scene part (so, for one seed, changing `tears`, `fish` or `dup_rate` keeps the
 //! net, camera and water the same).
 //!
 //! One module per scene part: `rng` (random streams, noise and the fast maths of the
-//! per-pixel loops), `camera`, `net`, `water`, `rope`, `tear`, `fish`; `clip` puts them
-//! together and renders a frame, `write` writes a clip to disk.
+//! per-pixel loops), `camera`, `net`, `texture`, `water`, `rope`, `tear`, `fish`; `clip` puts
+//! them together and renders a frame, `scene` names the scenes, `write` writes a clip to disk.
 
 mod camera;
 mod clip;
