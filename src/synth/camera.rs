@@ -26,6 +26,8 @@ pub(super) struct Camera {
     wobble_amp: f64,
     wobble_period: f64,
     phase: f64,
+    /// Growth of the image scale per frame, log: the camera approaching (> 0) or receding.
+    approach_rate: f64,
 }
 
 /// The camera in one frame: image pixel centre ↔ net coordinates.
@@ -64,8 +66,15 @@ impl View {
 }
 
 impl Camera {
-    /// A seeded camera; `speed` (net units per frame) replaces the seeded cruise speed.
-    pub(super) fn new(rng: &mut Rng, scale: f64, hover: bool, speed: Option<f64>) -> Self {
+    /// A seeded camera; `speed` (net units per frame) replaces the seeded cruise speed; the
+    /// image scale grows by `approach` over `frames` frames (< 1: the camera recedes).
+    pub(super) fn new(
+        rng: &mut Rng,
+        scale: f64,
+        hover: bool,
+        speed: Option<f64>,
+        (approach, frames): (f64, usize),
+    ) -> Self {
         let seeded = rng.range(1.5, 2.5);
         let speed = speed.unwrap_or(seeded);
         let angle = rng.range(-0.45, 0.45) + if rng.chance(0.5) { 0.0 } else { PI };
@@ -85,6 +94,7 @@ impl Camera {
             wobble_amp: rng.range(1.0, 3.0),
             wobble_period: rng.range(40.0, 80.0),
             phase: rng.range(0.0, TAU),
+            approach_rate: approach.ln() / frames.saturating_sub(1).max(1) as f64,
         }
     }
 
@@ -157,7 +167,7 @@ impl Camera {
                 self.start[1] + self.velocity[1] * d + wobble + jy,
             ],
             half: [width as f64 / 2.0, height as f64 / 2.0],
-            ppu: self.scale * zoom,
+            ppu: self.scale * zoom * (self.approach_rate * t).exp(),
             cos: roll.cos(),
             sin: roll.sin(),
         }
@@ -186,6 +196,7 @@ mod tests {
             wobble_amp: 0.0,
             wobble_period: 50.0,
             phase: 0.0,
+            approach_rate: 0.0,
         }
     }
 
@@ -209,7 +220,7 @@ mod tests {
     #[test]
     fn motion_tracks_the_centre_point() {
         // Whatever the zoom and roll, the net point at the centre lands where motion says.
-        let cam = Camera::new(&mut Rng::new(3, 1), 1.2, true, None);
+        let cam = Camera::new(&mut Rng::new(3, 1), 1.2, true, None, (1.0, 100));
         for t in [0.0, 15.0, 40.0, 90.0] {
             let (a, b) = (cam.view(t, 200, 100), cam.view(t + 1.0, 200, 100));
             let [dx, dy] = cam.motion(t, t + 1.0, 200, 100);

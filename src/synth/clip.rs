@@ -65,6 +65,7 @@ impl SynthClip {
             params.scale,
             params.hover,
             speed,
+            (params.approach, frames),
         );
         let net = Net::new(&mut Rng::new(params.seed, 2), params.mesh, params.net);
         let water = Water::new(&mut Rng::new(params.seed, 3));
@@ -275,6 +276,9 @@ impl SynthClip {
             fish: self.fish(),
             settle_frames: self.settle_frames(),
             camera: (0..self.len()).map(|i| self.camera(i)).collect(),
+            mesh_pitch_px: (0..self.len())
+                .map(|i| synthetic.then(|| self.net.pitch * self.camera(i).pixels_per_unit))
+                .collect(),
             motion: (0..self.len())
                 .map(|i| {
                     let (dx, dy) = self.true_motion(i);

@@ -225,6 +225,9 @@ pub struct SynthParams {
     /// Real-texture mode: an image of a real net (e.g. `shared/data/real-net/`) replaces the
     /// rendered net and water; `mesh` and `net` then only space the tears.
     pub texture: Option<PathBuf>,
+    /// The camera approaches the net: the image scale (mesh, tears) grows by this factor over
+    /// the clip, evenly per frame; below 1 it recedes; 1 = the usual slight zoom only.
+    pub approach: f64,
 }
 
 impl Default for SynthParams {
@@ -250,6 +253,7 @@ impl Default for SynthParams {
             fish_over_tear: false,
             flicker: 0.0,
             texture: None,
+            approach: 1.0,
         }
     }
 }
@@ -289,6 +293,9 @@ impl SynthParams {
                 "fish_over_tear needs a net-relative fish_motion (against, across, with or mixed)"
                     .into(),
             );
+        }
+        if !(self.approach.is_finite() && (0.1..=10.0).contains(&self.approach)) {
+            return bad(format!("approach {} is not in [0.1, 10]", self.approach));
         }
         if !(0.0..1.0).contains(&self.flicker) {
             return bad(format!("flicker {} is not in [0, 1)", self.flicker));
@@ -383,6 +390,9 @@ pub struct ClipMeta {
     /// ([`SynthClip::true_motion`]): a net point at (x, y) in frame k − 1 is at
     /// (x + dx, y + dy) in frame k; frame 0 = [0, 0].
     pub motion: Vec<[f64; 2]>,
+    /// True mesh pitch per output frame at the image centre, pixels (the distance between
+    /// parallel threads); `None` in real-texture mode.
+    pub mesh_pitch_px: Vec<Option<f64>>,
     pub ground_truth: &'static str,
 }
 

@@ -101,6 +101,19 @@ pub fn scene(name: &str) -> Result<SynthParams> {
             fish_count: Some(15),
             ..fish(FishLook::Mixed, FishMotion::Mixed)
         },
+        "dense-pan" => SynthParams {
+            net: NetStyle::Dense,
+            hover: false,
+            ..SynthParams::default()
+        },
+        "approach" => SynthParams {
+            approach: 2.5,
+            ..SynthParams::default()
+        },
+        "recede" => SynthParams {
+            approach: 0.4,
+            ..SynthParams::default()
+        },
         other => {
             let names: Vec<&str> = SCENES.iter().map(|s| s.0).collect();
             return Err(Error::Input(format!(
@@ -305,6 +318,32 @@ mod tests {
         // The default pan is slow.
         let slow = clip("default", |p| p.frames = 10);
         assert!(slow.true_motion(5).0.hypot(slow.true_motion(5).1) < 4.0);
+    }
+
+    #[test]
+    fn the_mesh_grows_as_the_camera_approaches_and_shrinks_as_it_recedes() {
+        for (name, factor) in [("approach", 2.5), ("recede", 0.4), ("default", 1.0)] {
+            let c = clip(name, |p| (p.width, p.height) = (160, 120));
+            let pitch = c.meta().mesh_pitch_px;
+            let (first, last) = (pitch[0].unwrap(), pitch[c.len() - 1].unwrap());
+            // The usual slight zoom (≤ 8 %) comes on top.
+            assert!(
+                (last / first / factor - 1.0).abs() < 0.1,
+                "{name}: {first:.1} → {last:.1}"
+            );
+            // The net's threads in the image follow: count thread crossings along the middle row.
+            let crossings = |i: usize| {
+                let fg = c.foreground(i);
+                (1..fg.width)
+                    .filter(|&x| fg.get(x, 60) && !fg.get(x - 1, 60))
+                    .count() as f64
+            };
+            let ratio = crossings(0) / crossings(c.len() - 1).max(1.0);
+            assert!(
+                (ratio / factor - 1.0).abs() < 0.35,
+                "{name}: crossings ratio {ratio:.2}"
+            );
+        }
     }
 
     #[test]
