@@ -65,7 +65,8 @@ enum Command {
         out: PathBuf,
         /// Named scene to start from (the flags below change it): default, hover-pan,
         /// smooth-fish, textured-fish, fish-against, fish-across, fish-with, fish-over-tear,
-        /// fast-pan, flicker, tears-pass, many-fish, dense-pan, approach, recede.
+        /// fast-pan, flicker, tears-pass, many-fish, dense-pan, approach, recede, attached,
+        /// attached-intact, net-edge, defocus.
         #[arg(long, default_value = "default", value_name = "NAME")]
         scene: String,
         /// Number of frames.

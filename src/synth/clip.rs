@@ -3,6 +3,7 @@
 
 use std::f64::consts::TAU;
 
+use super::attach::{self, Attachment};
 use super::camera::Camera;
 use super::fish::{Fish, FishPose};
 use super::net::{Net, Tone};
@@ -25,9 +26,12 @@ pub struct SynthClip {
     /// The real net image that replaces `net` and `water` (real-texture mode).
     texture: Option<Texture>,
     water: Water,
-    rope: Option<Rope>,
+    pub(super) rope: Option<Rope>,
     pub(super) tears: Vec<Tear>,
     pub(super) fish: Vec<Fish>,
+    attachments: Vec<Attachment>,
+    /// Where the net ends, with [`SynthParams::net_edge`].
+    edge: Option<Edge>,
     /// Scene time shown by each output frame; a duplicate shows its predecessor's.
     source: Vec<usize>,
     noise_seed: u64,
@@ -79,6 +83,24 @@ impl SynthClip {
             &tears,
             net.pitch,
         );
+
+        let attachments = attach::place(
+            &mut Rng::new(params.seed, 10),
+            &params,
+            &camera,
+            &tears,
+            net.pitch,
+        );
+        // The net's edge: a line across the pan, reached by the image centre at 80 % of
+        // the clip.
+        let edge = params.net_edge.then(|| {
+            let v = camera.velocity();
+            let speed = v[0].hypot(v[1]);
+            Edge {
+                point: camera.view(0.8 * frames as f64, w, h).centre,
+                normal: [v[0] / speed, v[1] / speed],
+            }
+        });
 
         let mut rng = Rng::new(params.seed, 6);
         let fish_count = match (params.fish, params.fish_count) {
@@ -136,6 +158,8 @@ impl SynthClip {
             rope,
             tears,
             fish,
+            attachments,
+            edge,
             source,
         })
     }
@@ -274,6 +298,10 @@ impl SynthClip {
             duplicates: self.duplicates(),
             fish_count: self.fish.len(),
             fish: self.fish(),
+            attachments: self.attachments.iter().map(Attachment::info).collect(),
+            net_edge: self
+                .edge
+                .map(|e| [e.point[0], e.point[1], e.normal[0], e.normal[1]]),
             settle_frames: self.settle_frames(),
             camera: (0..self.len()).map(|i| self.camera(i)).collect(),
             mesh_pitch_px: (0..self.len())
@@ -334,6 +362,7 @@ impl SynthClip {
             .filter(|p| in_frame(p, w, h))
             .collect();
         let light = self.light(t);
+        let blur = self.params.defocus * tf / self.len().saturating_sub(1).max(1) as f64;
         let noise_scale = self.params.noise / (1.0f64 / 6.0).sqrt() / 1024.0;
         let frame_seed = mix(self.noise_seed ^ (t as u64).wrapping_mul(0xD6E8_FEB8_6659_FD93));
 
@@ -357,22 +386,32 @@ impl SynthClip {
                 let mut c = [row_water[0] * k, row_water[1] * k, row_water[2] * k];
                 let p = view.to_net(xf, yf);
                 let torn = torn_mask.get(x, y);
+                // Past the net's edge there is only water: nothing there is torn.
+                let netted = self.edge.is_none_or(|e| e.has_net(p));
                 let mut cover = 0.0f64;
                 if let Some(texture) = &self.texture {
                     // The photograph, or the water behind it where the net is torn.
                     let water = texture.water(p);
-                    c = if torn { water } else { texture.sample(p) };
-                    cover = (!torn && texture.is_thread(c, water)) as u8 as f64;
-                } else if !torn {
-                    let (cov, col) = self.net.sample(p, view.ppu, c);
+                    let open = torn || !netted;
+                    c = if open { water } else { texture.sample(p) };
+                    cover = (!open && texture.is_thread(c, water)) as u8 as f64;
+                } else if !torn && netted {
+                    let (cov, col) = self.net.sample(p, view.ppu, c, blur);
                     c = lerp3(c, col, cov);
                     cover = cov;
                 }
                 let mut occluded = 0.0f64;
+                for a in &self.attachments {
+                    let (cov, col) = a.sample(p, view.ppu);
+                    if cov > 0.0 {
+                        c = lerp3(c, col, cov);
+                        occluded = occluded.max(cov);
+                    }
+                }
                 if let Some(rope) = &self.rope {
                     let (cov, col) = rope.sample(p, view.ppu);
                     c = lerp3(c, col, cov);
-                    occluded = cov;
+                    occluded = occluded.max(cov);
                 }
                 for f in &row_fish {
                     if xf + 1.0 >= f.bbox[0] && xf <= f.bbox[2] {
@@ -381,7 +420,7 @@ impl SynthClip {
                         occluded = occluded.max(cov);
                     }
                 }
-                if torn && occluded < 0.5 {
+                if torn && netted && occluded < 0.5 {
                     truth.set(x, y, true);
                 }
                 if cover.max(occluded) >= 0.5 {
@@ -418,5 +457,20 @@ fn push_run(runs: &mut Vec<[usize; 2]>, i: usize) {
     match runs.last_mut() {
         Some(last) if last[1] + 1 == i => last[1] = i,
         _ => runs.push([i, i]),
+    }
+}
+
+/// The edge of the net: a line in net coordinates; the net lies on the side `normal` points
+/// away from.
+#[derive(Clone, Copy)]
+struct Edge {
+    point: [f64; 2],
+    normal: [f64; 2],
+}
+
+impl Edge {
+    #[inline]
+    fn has_net(self, p: [f64; 2]) -> bool {
+        (p[0] - self.point[0]) * self.normal[0] + (p[1] - self.point[1]) * self.normal[1] < 0.0
     }
 }

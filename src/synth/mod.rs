@@ -87,6 +87,7 @@
 //! per-pixel loops), `camera`, `net`, `texture`, `water`, `rope`, `tear`, `fish`; `clip` puts
 //! them together and renders a frame, `scene` names the scenes, `write` writes a clip to disk.
 
+mod attach;
 mod camera;
 mod clip;
 mod fish;
@@ -108,6 +109,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
+pub use attach::{AttachmentInfo, AttachmentKind};
 pub use clip::SynthClip;
 pub use scene::{scene, SCENES};
 pub use write::write_clip;
@@ -228,6 +230,17 @@ pub struct SynthParams {
     /// The camera approaches the net: the image scale (mesh, tears) grows by this factor over
     /// the clip, evenly per frame; below 1 it recedes; 1 = the usual slight zoom only.
     pub approach: f64,
+    /// Smooth dark marker plates and round buoys fixed to the net beside the tears.
+    pub plates: usize,
+    pub buoys: usize,
+    /// A tether cable fixed to the net, passing beside the first tear.
+    pub tether: bool,
+    /// The net ends along a line across the pan, which the image centre crosses at 80 % of
+    /// the clip: past it only water (the pass crosses the net's edge).
+    pub net_edge: bool,
+    /// Defocus: the blur, in pixels, over which the net's edges spread by the last frame,
+    /// growing evenly from sharp at the first.
+    pub defocus: f64,
 }
 
 impl Default for SynthParams {
@@ -254,6 +267,11 @@ impl Default for SynthParams {
             flicker: 0.0,
             texture: None,
             approach: 1.0,
+            plates: 0,
+            buoys: 0,
+            tether: false,
+            net_edge: false,
+            defocus: 0.0,
         }
     }
 }
@@ -296,6 +314,9 @@ impl SynthParams {
         }
         if !(self.approach.is_finite() && (0.1..=10.0).contains(&self.approach)) {
             return bad(format!("approach {} is not in [0.1, 10]", self.approach));
+        }
+        if !(self.defocus.is_finite() && (0.0..=50.0).contains(&self.defocus)) {
+            return bad(format!("defocus {} is not in [0, 50] pixels", self.defocus));
         }
         if !(0.0..1.0).contains(&self.flicker) {
             return bad(format!("flicker {} is not in [0, 1)", self.flicker));
@@ -381,6 +402,10 @@ pub struct ClipMeta {
     pub duplicates: Vec<usize>,
     pub fish_count: usize,
     pub fish: Vec<FishInfo>,
+    /// Plates, buoys and the tether fixed to the net.
+    pub attachments: Vec<AttachmentInfo>,
+    /// `[u, v, nu, nv]`: a point of the net's edge and the normal pointing off the net.
+    pub net_edge: Option<[f64; 4]>,
     /// Frames at the start until the camera cruises (0 without [`SynthParams::hover`]). The
     /// method may skip some of them as duplicates (METHOD.md step 11: they barely differ).
     pub settle_frames: usize,

@@ -85,7 +85,14 @@ impl Net {
 
     /// Thread coverage of the pixel whose centre is net point `p`, and the thread colour there.
     #[inline]
-    pub(super) fn sample(&self, p: [f64; 2], ppu: f64, water: [f64; 3]) -> (f64, [f64; 3]) {
+    /// `blur`: defocus, the width in pixels over which an edge is spread (0 = sharp).
+    pub(super) fn sample(
+        &self,
+        p: [f64; 2],
+        ppu: f64,
+        water: [f64; 3],
+        blur: f64,
+    ) -> (f64, [f64; 3]) {
         let (a, b) = match self.kind {
             MeshKind::Square => (p[0], p[1]),
             MeshKind::Diamond => ((p[0] + p[1]) * FRAC_1_SQRT_2, (p[0] - p[1]) * FRAC_1_SQRT_2),
@@ -100,7 +107,7 @@ impl Net {
         // Knots: discs 1.5 threads across where the threads cross.
         let knot = 0.75 * self.thread * ppu;
         let widest = knot.max((self.thread + ALGAE) * 0.5 * ppu);
-        if da.min(db) * ppu >= widest + 0.5 {
+        if da.min(db) * ppu >= widest + 0.5 + 0.5 * blur {
             return (0.0, [0.0; 3]);
         }
         // Algae thicken the threads where a two-octave noise field is high.
@@ -109,8 +116,15 @@ impl Net {
             + 0.35 * value_noise(self.algae_seed ^ 1, a * fine, b * fine);
         let algae = smoothstep(self.algae_threshold, self.algae_threshold + 0.12, n);
         let half = (self.thread + ALGAE * algae) * 0.5 * ppu;
-        let cov = band_coverage(half, da.min(db) * ppu)
-            .max(band_coverage(knot, (da * da + db * db).sqrt() * ppu));
+        let coverage = |half: f64, dist: f64| {
+            if blur == 0.0 {
+                band_coverage(half, dist)
+            } else {
+                blurred_coverage(half, dist, blur)
+            }
+        };
+        let cov =
+            coverage(half, da.min(db) * ppu).max(coverage(knot, (da * da + db * db).sqrt() * ppu));
         if cov == 0.0 {
             return (0.0, [0.0; 3]);
         }
@@ -125,4 +139,14 @@ impl Net {
         };
         (cov, lerp3(base, self.algae_colour, algae))
     }
+}
+
+/// [`band_coverage`] seen out of focus: the share of a box of width 1 + `blur` pixels around
+/// the pixel centre that the band covers (an edge spread over `blur` pixels, a thin thread
+/// also losing contrast).
+#[inline]
+fn blurred_coverage(half: f64, dist: f64, blur: f64) -> f64 {
+    let w = 1.0 + blur;
+    let overlap = (dist + 0.5 * w).min(half) - (dist - 0.5 * w).max(-half);
+    (overlap / w).clamp(0.0, 1.0)
 }

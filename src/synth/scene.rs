@@ -114,6 +114,26 @@ pub fn scene(name: &str) -> Result<SynthParams> {
             approach: 0.4,
             ..SynthParams::default()
         },
+        "attached" => SynthParams {
+            plates: 3,
+            buoys: 2,
+            tether: true,
+            ..SynthParams::default()
+        },
+        "attached-intact" => SynthParams {
+            tears: 0,
+            ..scene("attached")?
+        },
+        "net-edge" => SynthParams {
+            frames: 160,
+            pan_speed: Some(6.0),
+            net_edge: true,
+            ..SynthParams::default()
+        },
+        "defocus" => SynthParams {
+            defocus: 8.0,
+            ..SynthParams::default()
+        },
         other => {
             let names: Vec<&str> = SCENES.iter().map(|s| s.0).collect();
             return Err(Error::Input(format!(
@@ -126,6 +146,7 @@ pub fn scene(name: &str) -> Result<SynthParams> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::AttachmentKind;
     use super::super::SynthClip;
     use super::*;
     use crate::frame::BitMask;
@@ -437,5 +458,125 @@ mod tests {
             crowded += (shown >= 2) as usize;
         }
         assert!(crowded >= 6, "{crowded} of 12 frames show two fish or more");
+    }
+
+    #[test]
+    fn objects_fixed_to_the_net_are_smooth_foreground_but_not_damage() {
+        let small = |p: &mut SynthParams| (p.width, p.height) = (320, 240);
+        let c = clip("attached", small);
+        let bare = clip("attached", |p| {
+            small(p);
+            (p.plates, p.buoys, p.tether) = (0, 0, false);
+        });
+        let meta = c.meta();
+        assert_eq!(meta.attachments.len(), 6);
+        let (w, h) = (320, 240);
+        let mut seen = 0;
+        for i in (0..c.len()).step_by(6) {
+            let (rgb, gt) = c.frame(i);
+            // Never over a tear: the ground truth is that of the clip without them.
+            assert_eq!(gt, bare.frame(i).1, "frame {i}");
+            let fg = c.foreground(i);
+            let view = c.camera.view(i as f64, w, h);
+            for a in meta
+                .attachments
+                .iter()
+                .filter(|a| a.kind != AttachmentKind::Tether)
+            {
+                let [x, y] = view.to_image(a.centre).map(|v| v.round() as i64);
+                if !(4..w as i64 - 4).contains(&x) || !(4..h as i64 - 4).contains(&y) {
+                    continue;
+                }
+                let (x, y) = (x as usize, y as usize);
+                assert!(fg.get(x, y), "frame {i}: {:?} is foreground", a.kind);
+                // Smooth: no net texture shows through (noise and shading only).
+                let g: Vec<f64> = (y - 2..=y + 2)
+                    .flat_map(|yy| (x - 2..=x + 2).map(move |xx| (xx, yy)))
+                    .map(|(xx, yy)| rgb.data[3 * (yy * w + xx) + 1] as f64)
+                    .collect();
+                let mean = g.iter().sum::<f64>() / 25.0;
+                let sd = (g.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 25.0).sqrt();
+                if c.fish
+                    .iter()
+                    .all(|f| f.pose(i as f64, &view).sample(x as f64, y as f64).0 == 0.0)
+                {
+                    assert!(sd < 4.0, "frame {i}: {:?} sd {sd:.1}", a.kind);
+                    seen += 1;
+                }
+            }
+        }
+        assert!(seen >= 5, "{seen} objects checked");
+        let intact = clip("attached-intact", small);
+        assert!((0..intact.len())
+            .step_by(10)
+            .all(|i| intact.frame(i).1.count() == 0));
+    }
+
+    #[test]
+    fn a_pass_crosses_the_net_edge_into_open_water() {
+        let c = clip("net-edge", |p| {
+            (p.width, p.height, p.fish) = (320, 180, false)
+        });
+        let (w, h) = (320, 180);
+        let [u, v, nu, nv] = c.meta().net_edge.unwrap();
+        let off_net = |view: &super::super::camera::View, x: usize, y: usize| {
+            let p = view.to_net(x as f64, y as f64);
+            (p[0] - u) * nu + (p[1] - v) * nv >= 0.0
+        };
+        let mut crossed = false;
+        for i in (0..c.len()).step_by(8) {
+            let (gt, fg) = (c.frame(i).1, c.foreground(i));
+            let view = c.camera.view(i as f64, w, h);
+            let (mut off, mut off_fg, mut on, mut on_fg) = (0, 0, 0, 0);
+            for y in 0..h {
+                for x in 0..w {
+                    if off_net(&view, x, y) {
+                        assert!(!gt.get(x, y), "frame {i}: torn past the net's edge");
+                        let p = view.to_net(x as f64, y as f64);
+                        let rope = c.rope.as_ref().map_or(0.0, |r| r.sample(p, view.ppu).0);
+                        off += 1;
+                        off_fg += (fg.get(x, y) && rope < 0.5) as usize;
+                    } else {
+                        (on, on_fg) = (on + 1, on_fg + fg.get(x, y) as usize);
+                    }
+                }
+            }
+            // Past the edge only the rope is in front of the water.
+            if off > 2000 {
+                assert!(
+                    (off_fg as f64) < 0.04 * off as f64,
+                    "frame {i}: {off_fg} of {off}"
+                );
+            }
+            if on > 2000 {
+                assert!(
+                    (on_fg as f64) > 0.08 * on as f64,
+                    "frame {i}: net {on_fg} of {on}"
+                );
+            }
+            if i == 0 {
+                assert_eq!(off, 0, "the pass starts on the net");
+            }
+            crossed |= off > w * h / 2;
+        }
+        assert!(crossed, "the view ends mostly past the edge");
+    }
+
+    #[test]
+    fn defocus_grows_from_sharp_to_blurred() {
+        let small = |p: &mut SynthParams| (p.width, p.height) = (200, 150);
+        let c = clip("defocus", small);
+        let sharp = clip("default", small);
+        let spread = |rgb: &crate::frame::RgbFrame| {
+            let g: Vec<f64> = rgb.data.chunks_exact(3).map(|p| p[1] as f64).collect();
+            let mean = g.iter().sum::<f64>() / g.len() as f64;
+            (g.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / g.len() as f64).sqrt()
+        };
+        assert_eq!(c.frame(0), sharp.frame(0), "sharp at the first frame");
+        let last = c.len() - 1;
+        let (blurred, focused) = (c.frame(last), sharp.frame(last));
+        assert_eq!(blurred.1, focused.1, "the ground truth does not change");
+        let (a, b) = (spread(&blurred.0), spread(&focused.0));
+        assert!(a < 0.75 * b, "contrast {a:.1} vs {b:.1} in focus");
     }
 }
