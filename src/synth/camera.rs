@@ -28,6 +28,8 @@ pub(super) struct Camera {
     phase: f64,
     /// Growth of the image scale per frame, log: the camera approaching (> 0) or receding.
     approach_rate: f64,
+    /// The net wall seen at an angle: [`super::SynthParams::oblique`].
+    pub(super) oblique: f64,
 }
 
 /// The camera in one frame: image pixel centre ↔ net coordinates.
@@ -39,29 +41,59 @@ pub(super) struct View {
     pub(super) ppu: f64,
     pub(super) cos: f64,
     pub(super) sin: f64,
+    /// Perspective of a net wall turned about the vertical axis: image offset x′ (net units
+    /// at the centre's scale) shows net offset x′ / (1 + tilt·x′); 0 = facing the net.
+    tilt: f64,
 }
 
 impl View {
     /// Net coordinates of the centre of pixel (x, y).
     #[inline]
     pub(super) fn to_net(self, x: f64, y: f64) -> [f64; 2] {
-        let (dx, dy) = (
+        let (mut dx, mut dy) = (
             (x + 0.5 - self.half[0]) / self.ppu,
             (y + 0.5 - self.half[1]) / self.ppu,
         );
+        if self.tilt != 0.0 {
+            let d = 1.0 + self.tilt * dx;
+            (dx, dy) = (dx / d, dy / d);
+        }
         [
             self.centre[0] + self.cos * dx - self.sin * dy,
             self.centre[1] + self.sin * dx + self.cos * dy,
         ]
     }
 
-    /// The inverse of [`View::to_net`]: the pixel whose centre is net point `p`, fractional.
+    /// The inverse of [`View::to_net`]: the pixel whose centre is net point `p`, fractional
+    /// (NaN for a point behind the camera of an oblique view).
     pub(super) fn to_image(self, p: [f64; 2]) -> [f64; 2] {
         let (du, dv) = (p[0] - self.centre[0], p[1] - self.centre[1]);
+        let (mut u, mut v) = (
+            self.cos * du + self.sin * dv,
+            -self.sin * du + self.cos * dv,
+        );
+        if self.tilt != 0.0 {
+            let d = 1.0 - self.tilt * u;
+            if d <= 1e-6 {
+                return [f64::NAN; 2];
+            }
+            (u, v) = (u / d, v / d);
+        }
         [
-            (self.cos * du + self.sin * dv) * self.ppu + self.half[0] - 0.5,
-            (-self.sin * du + self.cos * dv) * self.ppu + self.half[1] - 0.5,
+            u * self.ppu + self.half[0] - 0.5,
+            v * self.ppu + self.half[1] - 0.5,
         ]
+    }
+
+    /// How far pixel column `x` lies towards the far side of an oblique view: 0 at the
+    /// centre and on the near side, 1 at the far (right) edge.
+    #[inline]
+    pub(super) fn far(self, x: f64) -> f64 {
+        if self.tilt == 0.0 {
+            0.0
+        } else {
+            ((x + 0.5) / self.half[0] - 1.0).clamp(0.0, 1.0)
+        }
     }
 }
 
@@ -95,6 +127,7 @@ impl Camera {
             wobble_period: rng.range(40.0, 80.0),
             phase: rng.range(0.0, TAU),
             approach_rate: approach.ln() / frames.saturating_sub(1).max(1) as f64,
+            oblique: 0.0,
         }
     }
 
@@ -170,6 +203,14 @@ impl Camera {
             ppu: self.scale * zoom * (self.approach_rate * t).exp(),
             cos: roll.cos(),
             sin: roll.sin(),
+            // The local scale goes as (1 + tilt·x′)²: (1 − oblique) × the centre's at the
+            // right edge, x′ = half width / ppu.
+            tilt: if self.oblique == 0.0 {
+                0.0
+            } else {
+                let ppu = self.scale * zoom * (self.approach_rate * t).exp();
+                ((1.0 - self.oblique).sqrt() - 1.0) * ppu / (width as f64 / 2.0)
+            },
         }
     }
 }
@@ -197,6 +238,7 @@ mod tests {
             wobble_period: 50.0,
             phase: 0.0,
             approach_rate: 0.0,
+            oblique: 0.0,
         }
     }
 

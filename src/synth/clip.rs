@@ -64,13 +64,14 @@ impl SynthClip {
         let speed = params
             .pan_speed
             .map(|px| px * w as f64 / 640.0 / params.scale);
-        let camera = Camera::new(
+        let mut camera = Camera::new(
             &mut Rng::new(params.seed, 1),
             params.scale,
             params.hover,
             speed,
             (params.approach, frames),
         );
+        camera.oblique = params.oblique;
         let net = Net::new(&mut Rng::new(params.seed, 2), params.mesh, params.net);
         let water = Water::new(&mut Rng::new(params.seed, 3));
 
@@ -385,6 +386,14 @@ impl SynthClip {
                 let k = drift * (1.0 + self.water.tilt * ((xf + 0.5) / w as f64 - 0.5));
                 let mut c = [row_water[0] * k, row_water[1] * k, row_water[2] * k];
                 let p = view.to_net(xf, yf);
+                // An oblique wall: the far side fades into dark water and blur.
+                let far = view.far(xf);
+                let mut blur = blur;
+                if far > 0.0 {
+                    c = c.map(|v| v * (1.0 - 0.55 * far));
+                    blur += 10.0 * far;
+                }
+                let far_water = c;
                 let torn = torn_mask.get(x, y);
                 // Past the net's edge there is only water: nothing there is torn.
                 let netted = self.edge.is_none_or(|e| e.has_net(p));
@@ -412,6 +421,10 @@ impl SynthClip {
                     let (cov, col) = rope.sample(p, view.ppu);
                     c = lerp3(c, col, cov);
                     occluded = occluded.max(cov);
+                }
+                if far > 0.0 {
+                    // Everything on the far part of the wall fades into the water.
+                    c = lerp3(c, far_water, 0.8 * far);
                 }
                 for f in &row_fish {
                     if xf + 1.0 >= f.bbox[0] && xf <= f.bbox[2] {

@@ -241,6 +241,10 @@ pub struct SynthParams {
     /// Defocus: the blur, in pixels, over which the net's edges spread by the last frame,
     /// growing evenly from sharp at the first.
     pub defocus: f64,
+    /// The net wall seen at an angle: perspective, the mesh pitch at the right edge of the
+    /// frame (1 − `oblique`) × the centre's (larger on the left), the far side fading into
+    /// blur and dark water; 0 = facing the net.
+    pub oblique: f64,
 }
 
 impl Default for SynthParams {
@@ -272,6 +276,7 @@ impl Default for SynthParams {
             tether: false,
             net_edge: false,
             defocus: 0.0,
+            oblique: 0.0,
         }
     }
 }
@@ -317,6 +322,9 @@ impl SynthParams {
         }
         if !(self.defocus.is_finite() && (0.0..=50.0).contains(&self.defocus)) {
             return bad(format!("defocus {} is not in [0, 50] pixels", self.defocus));
+        }
+        if !(0.0..0.9).contains(&self.oblique) {
+            return bad(format!("oblique {} is not in [0, 0.9)", self.oblique));
         }
         if !(0.0..1.0).contains(&self.flicker) {
             return bad(format!("flicker {} is not in [0, 1)", self.flicker));

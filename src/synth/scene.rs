@@ -134,6 +134,10 @@ pub fn scene(name: &str) -> Result<SynthParams> {
             defocus: 8.0,
             ..SynthParams::default()
         },
+        "oblique" => SynthParams {
+            oblique: 0.5,
+            ..SynthParams::default()
+        },
         other => {
             let names: Vec<&str> = SCENES.iter().map(|s| s.0).collect();
             return Err(Error::Input(format!(
@@ -578,5 +582,72 @@ mod tests {
         assert_eq!(blurred.1, focused.1, "the ground truth does not change");
         let (a, b) = (spread(&blurred.0), spread(&focused.0));
         assert!(a < 0.75 * b, "contrast {a:.1} vs {b:.1} in focus");
+    }
+
+    #[test]
+    fn an_oblique_wall_shrinks_the_pitch_and_fades_on_the_far_side() {
+        let c = clip("oblique", |p| (p.width, p.height) = (320, 180));
+        let (w, h) = (320, 180);
+        for i in [0, 40, 90] {
+            let view = c.camera.view(i as f64, w, h);
+            // Pixels per net unit along a row, at the centre and at the right edge.
+            let scale = |x: f64| {
+                let (a, b) = (view.to_net(x, 90.0), view.to_net(x + 1.0, 90.0));
+                1.0 / (a[0] - b[0]).hypot(a[1] - b[1])
+            };
+            let (centre, right, left) = (scale(159.5), scale(319.0), scale(0.0));
+            assert!(
+                (right / centre - 0.5).abs() < 0.03,
+                "frame {i}: {:.3}",
+                right / centre
+            );
+            assert!(
+                left / centre > 1.5,
+                "frame {i}: near side {:.2}",
+                left / centre
+            );
+            // The tears follow the same perspective: rasterised = point-in-polygon.
+            for tear in &c.tears {
+                let mut mask = BitMask::new(w, h);
+                tear.rasterise(&view, &mut mask);
+                let reference =
+                    BitMask::from_fn(w, h, |x, y| tear.contains(view.to_net(x as f64, y as f64)));
+                let differ = (0..mask.words.len())
+                    .map(|k| (mask.words[k] ^ reference.words[k]).count_ones())
+                    .sum::<u32>();
+                assert!(differ <= 2, "frame {i}: {differ} pixels differ");
+            }
+        }
+        // The far side is darker and blurred: its pixel-to-pixel contrast (the net's edges,
+        // without the sensor noise) is lower than the near side's, although it shows more
+        // threads per pixel.
+        let rgb = clip("oblique", |p| {
+            (p.width, p.height, p.noise) = (320, 180, 0.0)
+        })
+        .frame(60)
+        .0;
+        let stats = |xs: std::ops::Range<usize>| {
+            let g = |x: usize, y: usize| rgb.data[3 * (y * w + x) + 1] as f64;
+            let (mut sum, mut edges, mut n) = (0.0, 0.0, 0.0);
+            for y in 0..h {
+                for x in xs.clone() {
+                    (sum, edges, n) = (
+                        sum + g(x, y),
+                        edges + (g(x + 1, y) - g(x, y)).abs(),
+                        n + 1.0,
+                    );
+                }
+            }
+            (sum / n, edges / n)
+        };
+        let ((near_mean, near_edges), (far_mean, far_edges)) = (stats(0..80), stats(239..319));
+        assert!(
+            far_mean < 0.8 * near_mean,
+            "{far_mean:.0} vs {near_mean:.0}"
+        );
+        assert!(
+            far_edges < 0.6 * near_edges,
+            "{far_edges:.1} vs {near_edges:.1}"
+        );
     }
 }

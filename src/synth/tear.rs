@@ -102,6 +102,10 @@ impl Tear {
     /// (even-odd rule, one scanline per row).
     pub(super) fn rasterise(&self, view: &View, mask: &mut BitMask) {
         let img: Vec<[f64; 2]> = self.poly.iter().map(|&p| view.to_image(p)).collect();
+        // Part of it behind an oblique camera: far out of view.
+        if img.iter().any(|p| p[0].is_nan()) {
+            return;
+        }
         let (lo, hi) = img
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
