@@ -44,7 +44,16 @@
 //!   is aimed at it (`fish-over-tear`); `many-fish`: fifteen fish and no tear;
 //! * [`SynthParams::flicker`]: the light of the whole frame changes by up to ± the amount from
 //!   one frame to the next (`flicker`: 25 %);
-//! * `hover-pan`: the hover that turns into a pan ([`SynthParams::hover`], sparse net).
+//! * `hover-pan`: the hover that turns into a pan ([`SynthParams::hover`], sparse net);
+//!   `dense-pan`: the dense net panned from the first frame;
+//! * for the adaptive steps (issues "Beyond the thesis, 2" and the assessable area):
+//!   [`SynthParams::approach`], the image scale growing (`approach`: 2.5×) or shrinking
+//!   (`recede`: 0.4×) evenly over the clip; [`SynthParams::plates`], [`SynthParams::buoys`]
+//!   and [`SynthParams::tether`], smooth objects fixed to the net beside the tears
+//!   (`attached`, `attached-intact`); [`SynthParams::net_edge`], a pass that crosses the net's
+//!   edge into open water (`net-edge`); [`SynthParams::defocus`], a blur growing over the clip
+//!   (`defocus`: 8 px); [`SynthParams::oblique`], the net wall at an angle, the pitch halving
+//!   across the frame and the far side fading into blur and dark water (`oblique`).
 //!
 //! **Real-texture mode** ([`SynthParams::texture`], `--texture PATH`): a photograph of a real
 //! net replaces the rendered net and water; see the `texture` module. The camera, tears,
@@ -69,14 +78,15 @@
 //! smaller frame shows fewer meshes of the same pixel size rather than smaller meshes.
 //!
 //! **Ground truth** of a frame: the pixels whose centre maps into a tear polygon (threads
-//! missing) and where open water is actually visible, i.e. not covered (coverage ≥ ½) by a fish
-//! or the rope in front. A fish passing in front of a hole hides it; the detector should not be
+//! missing) on the net (not past its edge) and where open water is actually visible, i.e. not
+//! covered (coverage ≥ ½) by a fish, the rope or an object fixed to the net in front. A fish passing in front of a hole hides it; the detector should not be
 //! asked to see through it.
 //!
-//! **`meta.json`** ([`ClipMeta`]) records the parameters, the camera pose and the true motion
-//! of the net per frame ([`SynthClip::true_motion`]), each tear with the runs of frames in
-//! which it is in view and wholly in view, and each fish with its look, motion, velocity and
-//! frames in view.
+//! **`meta.json`** ([`ClipMeta`]) records the parameters, the camera pose, the true motion
+//! of the net ([`SynthClip::true_motion`]) and the true mesh pitch in pixels at the image
+//! centre per frame, each tear with the runs of frames in which it is in view and wholly in
+//! view, each fish with its look, motion, velocity and frames in view, the objects fixed to
+//! the net and the net's edge.
 //!
 //! Everything is a pure function of the parameters: [`SynthClip::frame`] renders any frame
 //! without rendering the ones before it, with a private splitmix64 generator and one derived
@@ -429,5 +439,6 @@ pub struct ClipMeta {
     pub ground_truth: &'static str,
 }
 
-const GROUND_TRUTH: &str = "255 = pixel centre inside a tear polygon (threads missing) and not \
-                            covered by a fish or the rope in front";
+const GROUND_TRUTH: &str =
+    "255 = pixel centre inside a tear polygon (threads missing) on the net, \
+                            not covered by a fish, the rope or an object fixed to the net in front";
