@@ -22,10 +22,42 @@
 //!   frames;
 //! * the **water** is a smooth gradient fixed in image coordinates (ambient light) with a slow
 //!   brightness drift, a thick twisted **rope** is fixed to the net away from the tears, fast
-//!   smooth **fish** of changing brightness swim in front of everything (when
+//!   plain **fish** of changing brightness swim across the frame in front of everything (when
 //!   [`SynthParams::fish`]), and mild sensor **noise** is added per frame;
 //! * with probability [`SynthParams::dup_rate`] an output frame repeats the previous output
 //!   frame exactly (a capture error, METHOD.md step 11); its ground truth repeats too.
+//!
+//! **Failure cases** for the steps beyond the thesis (net motion, confirmation, sites), each a
+//! knob of [`SynthParams`] (serde-defaulted, so older parameter files still parse) and
+//! together the named scenes of [`SCENES`] (`nettear synth OUT --scene NAME`):
+//!
+//! * [`SynthParams::pan_speed`]: the camera's cruise speed in pixels per frame at 640 px wide,
+//!   scaled with the width (`fast-pan`: 40; `tears-pass`: 8 over 160 frames, so the tears
+//!   enter and leave the view);
+//! * [`SynthParams::fish_look`]: [`FishLook::Smooth`] bodies of one colour (no LSPD or SD
+//!   edges inside: their interior is a "hole" in the foreground) or [`FishLook::Textured`]
+//!   ones (dark back, light belly, scales, glints); [`SynthParams::fish_motion`]: fish that
+//!   swim relative to the net at [`SynthParams::fish_speed`] (0.5–3) × the pan speed,
+//!   against, across or with the net's motion in the image (against at 1× stands still in
+//!   the image while the net moves behind it); [`SynthParams::fish_count`];
+//!   [`SynthParams::fish_over_tear`]: the first fish crosses the first tear while the camera
+//!   is aimed at it (`fish-over-tear`); `many-fish`: fifteen fish and no tear;
+//! * [`SynthParams::flicker`]: the light of the whole frame changes by up to ± the amount from
+//!   one frame to the next (`flicker`: 25 %);
+//! * `hover-pan`: the hover that turns into a pan ([`SynthParams::hover`], sparse net);
+//!   `dense-pan`: the dense net panned from the first frame;
+//! * for the adaptive steps (issues "Beyond the thesis, 2" and the assessable area):
+//!   [`SynthParams::approach`], the image scale growing (`approach`: 2.5×) or shrinking
+//!   (`recede`: 0.4×) evenly over the clip; [`SynthParams::plates`], [`SynthParams::buoys`]
+//!   and [`SynthParams::tether`], smooth objects fixed to the net beside the tears
+//!   (`attached`, `attached-intact`); [`SynthParams::net_edge`], a pass that crosses the net's
+//!   edge into open water (`net-edge`); [`SynthParams::defocus`], a blur growing over the clip
+//!   (`defocus`: 8 px); [`SynthParams::oblique`], the net wall at an angle, the pitch halving
+//!   across the frame and the far side fading into blur and dark water (`oblique`).
+//!
+//! **Real-texture mode** ([`SynthParams::texture`], `--texture PATH`): a photograph of a real
+//! net replaces the rendered net and water; see the `texture` module. The camera, tears,
+//! rope, fish, flicker, noise, ground truth and true motion are as above.
 //!
 //! **Why [`SynthParams::hover`].** The TMCSU background (METHOD.md step 6) starts undefined
 //! (0), and a blocked pixel pushes 0 into its buffer until it is defined, so a pixel becomes
@@ -46,9 +78,15 @@
 //! smaller frame shows fewer meshes of the same pixel size rather than smaller meshes.
 //!
 //! **Ground truth** of a frame: the pixels whose centre maps into a tear polygon (threads
-//! missing) and where open water is actually visible, i.e. not covered (coverage ≥ ½) by a fish
-//! or the rope in front. A fish passing in front of a hole hides it; the detector should not be
+//! missing) on the net (not past its edge) and where open water is actually visible, i.e. not
+//! covered (coverage ≥ ½) by a fish, the rope or an object fixed to the net in front. A fish passing in front of a hole hides it; the detector should not be
 //! asked to see through it.
+//!
+//! **`meta.json`** ([`ClipMeta`]) records the parameters, the camera pose, the true motion
+//! of the net ([`SynthClip::true_motion`]) and the true mesh pitch in pixels at the image
+//! centre per frame, each tear with the runs of frames in which it is in view and wholly in
+//! view, each fish with its look, motion, velocity and frames in view, the objects fixed to
+//! the net and the net's edge.
 //!
 //! Everything is a pure function of the parameters: [`SynthClip::frame`] renders any frame
 //! without rendering the ones before it, with a private splitmix64 generator and one derived
@@ -56,27 +94,34 @@
 //! net, camera and water the same).
 //!
 //! One module per scene part: `rng` (random streams, noise and the fast maths of the
-//! per-pixel loops), `camera`, `net`, `water`, `rope`, `tear`, `fish`; `clip` puts them
-//! together and renders a frame, `write` writes a clip to disk.
+//! per-pixel loops), `camera`, `net`, `texture`, `water`, `rope`, `tear`, `fish`; `clip` puts
+//! them together and renders a frame, `scene` names the scenes, `write` writes a clip to disk.
 
+mod attach;
 mod camera;
 mod clip;
 mod fish;
 mod net;
 mod rng;
 mod rope;
+mod scene;
 mod tear;
+mod texture;
 mod water;
 mod write;
 
 #[cfg(test)]
 mod tests;
 
+use std::path::PathBuf;
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
+pub use attach::{AttachmentInfo, AttachmentKind};
 pub use clip::SynthClip;
+pub use scene::{scene, SCENES};
 pub use write::write_clip;
 
 /// Mesh geometry of the net.
@@ -113,6 +158,40 @@ pub enum TearKind {
     Vertical,
 }
 
+/// How a fish looks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FishLook {
+    /// One tone, a little darker on the back, brightness changing over time.
+    #[default]
+    Plain,
+    /// One uniform colour, no shading or texture: no edges inside the body for LSPD or SD.
+    Smooth,
+    /// A dark back, a light belly, a scale pattern and moving specular glints.
+    Textured,
+    /// Each fish smooth or textured, from the seed.
+    Mixed,
+}
+
+/// How fish move.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FishMotion {
+    /// Straight across the frame in image coordinates at 5–11 px per frame × scale, whatever
+    /// the camera does.
+    #[default]
+    Free,
+    /// Relative to the net, against the net's motion in the image (at 1× the pan speed such
+    /// a fish stands still in the image while the net pans behind it).
+    Against,
+    /// Relative to the net, perpendicular to its motion in the image.
+    Across,
+    /// Relative to the net, in the direction the net moves in the image, overtaking it.
+    With,
+    /// Each fish against, across or with the net, from the seed.
+    Mixed,
+}
+
 /// What to render.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -140,6 +219,42 @@ pub struct SynthParams {
     /// TMCSU background model comes up clean (see the module docs). Off, the camera pans from
     /// the first frame.
     pub hover: bool,
+    /// Cruise speed of the camera in image pixels per frame for a 640 px wide frame (scaled
+    /// with the width; the direction stays seeded); `None`: 1.5–2.5 net units per frame.
+    pub pan_speed: Option<f64>,
+    /// Number of fish (with [`SynthParams::fish`]); `None`: one per 40 frames.
+    pub fish_count: Option<usize>,
+    pub fish_look: FishLook,
+    pub fish_motion: FishMotion,
+    /// Speed of a fish relative to the net as a multiple of the pan speed, drawn per fish
+    /// from `[lo, hi]` (for the net-relative [`FishMotion`]s).
+    pub fish_speed: [f64; 2],
+    /// The first fish swims across the first tear when the camera is aimed at it.
+    pub fish_over_tear: bool,
+    /// Global illumination flicker: each frame's light is scaled by up to 1 ± `flicker`
+    /// (sunlight through waves, a lamp's strobe); 0 = steady.
+    pub flicker: f64,
+    /// Real-texture mode: an image of a real net (e.g. `shared/data/real-net/`) replaces the
+    /// rendered net and water; `mesh` and `net` then only space the tears.
+    pub texture: Option<PathBuf>,
+    /// The camera approaches the net: the image scale (mesh, tears) grows by this factor over
+    /// the clip, evenly per frame; below 1 it recedes; 1 = the usual slight zoom only.
+    pub approach: f64,
+    /// Smooth dark marker plates and round buoys fixed to the net beside the tears.
+    pub plates: usize,
+    pub buoys: usize,
+    /// A tether cable fixed to the net, passing beside the first tear.
+    pub tether: bool,
+    /// The net ends along a line across the pan, which the image centre crosses at 80 % of
+    /// the clip: past it only water (the pass crosses the net's edge).
+    pub net_edge: bool,
+    /// Defocus: the blur, in pixels, over which the net's edges spread by the last frame,
+    /// growing evenly from sharp at the first.
+    pub defocus: f64,
+    /// The net wall seen at an angle: perspective, the mesh pitch at the right edge of the
+    /// frame (1 − `oblique`) × the centre's (larger on the left), the far side fading into
+    /// blur and dark water; 0 = facing the net.
+    pub oblique: f64,
 }
 
 impl Default for SynthParams {
@@ -157,6 +272,21 @@ impl Default for SynthParams {
             scale: 1.0,
             noise: 1.5,
             hover: false,
+            pan_speed: None,
+            fish_count: None,
+            fish_look: FishLook::Plain,
+            fish_motion: FishMotion::Free,
+            fish_speed: [0.5, 3.0],
+            fish_over_tear: false,
+            flicker: 0.0,
+            texture: None,
+            approach: 1.0,
+            plates: 0,
+            buoys: 0,
+            tether: false,
+            net_edge: false,
+            defocus: 0.0,
+            oblique: 0.0,
         }
     }
 }
@@ -180,6 +310,35 @@ impl SynthParams {
         if !(self.noise.is_finite() && self.noise >= 0.0) {
             return bad(format!("noise {} is not a non-negative number", self.noise));
         }
+        if let Some(v) = self.pan_speed {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("pan_speed {v} is not a positive number"));
+            }
+        }
+        let [lo, hi] = self.fish_speed;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi) {
+            return bad(format!(
+                "fish_speed [{lo}, {hi}] is not a range of positive numbers"
+            ));
+        }
+        if self.fish_over_tear && self.fish_motion == FishMotion::Free {
+            return bad(
+                "fish_over_tear needs a net-relative fish_motion (against, across, with or mixed)"
+                    .into(),
+            );
+        }
+        if !(self.approach.is_finite() && (0.1..=10.0).contains(&self.approach)) {
+            return bad(format!("approach {} is not in [0.1, 10]", self.approach));
+        }
+        if !(self.defocus.is_finite() && (0.0..=50.0).contains(&self.defocus)) {
+            return bad(format!("defocus {} is not in [0, 50] pixels", self.defocus));
+        }
+        if !(0.0..0.9).contains(&self.oblique) {
+            return bad(format!("oblique {} is not in [0, 0.9)", self.oblique));
+        }
+        if !(0.0..1.0).contains(&self.flicker) {
+            return bad(format!("flicker {} is not in [0, 1)", self.flicker));
+        }
         Ok(())
     }
 }
@@ -194,6 +353,40 @@ pub struct TearInfo {
     pub bbox: [f64; 4],
     /// The frame at which the camera was aimed to show this tear.
     pub placed_at_frame: usize,
+    /// Output frames in which part of the tear is in view, as inclusive `[first, last]` runs
+    /// (a fish in front may still hide it: the ground truth says what is visible).
+    pub visible: Vec<[usize; 2]>,
+    /// Output frames in which the whole tear is in view, as inclusive runs.
+    pub in_full_view: Vec<[usize; 2]>,
+}
+
+/// The real net image of a real-texture clip (one texel per net unit).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TextureInfo {
+    /// Width and height, texels.
+    pub size: [usize; 2],
+    /// Mean colour of the image, and of the water estimated behind the net.
+    pub mean: [f64; 3],
+    pub water: [f64; 3],
+}
+
+/// One fish of a clip.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FishInfo {
+    pub look: FishLook,
+    /// [`FishMotion::Free`], or against, across or with the net.
+    pub motion: FishMotion,
+    /// Velocity, pixels per frame: in the image for [`FishMotion::Free`], relative to the
+    /// net (at zoom 1, net axes) otherwise.
+    pub velocity: [f64; 2],
+    /// Speed relative to the net as a multiple of the pan speed (net-relative motions only).
+    pub speed_vs_pan: Option<f64>,
+    /// Length of the body, pixels.
+    pub length: f64,
+    /// Output frames in which part of the fish is in view, as inclusive runs.
+    pub visible: Vec<[usize; 2]>,
+    /// The tear it swims across (index into `tears`), with [`SynthParams::fish_over_tear`].
+    pub over_tear: Option<usize>,
 }
 
 /// Where the camera looks in one output frame.
@@ -211,18 +404,26 @@ pub struct CameraPose {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ClipMeta {
     pub params: SynthParams,
-    pub mesh: MeshKind,
-    /// Mesh pitch and thread thickness, net units.
-    pub pitch: f64,
-    pub thread: f64,
-    /// Whether threads are brighter than the water.
-    pub bright_threads: bool,
+    /// The rendered net's mesh; `None` in real-texture mode.
+    pub mesh: Option<MeshKind>,
+    /// Mesh pitch and thread thickness, net units (`None` in real-texture mode).
+    pub pitch: Option<f64>,
+    pub thread: Option<f64>,
+    /// Whether threads are brighter than the water (`None` in real-texture mode).
+    pub bright_threads: Option<bool>,
+    /// The real net image, in real-texture mode.
+    pub texture: Option<TextureInfo>,
     pub tear_count: usize,
     pub tear_kinds: Vec<TearKind>,
     pub tears: Vec<TearInfo>,
     /// Output frame indices that repeat the previous frame.
     pub duplicates: Vec<usize>,
     pub fish_count: usize,
+    pub fish: Vec<FishInfo>,
+    /// Plates, buoys and the tether fixed to the net.
+    pub attachments: Vec<AttachmentInfo>,
+    /// `[u, v, nu, nv]`: a point of the net's edge and the normal pointing off the net.
+    pub net_edge: Option<[f64; 4]>,
     /// Frames at the start until the camera cruises (0 without [`SynthParams::hover`]). The
     /// method may skip some of them as duplicates (METHOD.md step 11: they barely differ).
     pub settle_frames: usize,
@@ -232,8 +433,12 @@ pub struct ClipMeta {
     /// ([`SynthClip::true_motion`]): a net point at (x, y) in frame k − 1 is at
     /// (x + dx, y + dy) in frame k; frame 0 = [0, 0].
     pub motion: Vec<[f64; 2]>,
+    /// True mesh pitch per output frame at the image centre, pixels (the distance between
+    /// parallel threads); `None` in real-texture mode.
+    pub mesh_pitch_px: Vec<Option<f64>>,
     pub ground_truth: &'static str,
 }
 
-const GROUND_TRUTH: &str = "255 = pixel centre inside a tear polygon (threads missing) and not \
-                            covered by a fish or the rope in front";
+const GROUND_TRUTH: &str =
+    "255 = pixel centre inside a tear polygon (threads missing) on the net, \
+                            not covered by a fish, the rope or an object fixed to the net in front";

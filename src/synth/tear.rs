@@ -91,6 +91,8 @@ impl Tear {
                 centre,
                 bbox,
                 placed_at_frame,
+                visible: Vec::new(),
+                in_full_view: Vec::new(),
             },
             poly,
         }
@@ -100,6 +102,10 @@ impl Tear {
     /// (even-odd rule, one scanline per row).
     pub(super) fn rasterise(&self, view: &View, mask: &mut BitMask) {
         let img: Vec<[f64; 2]> = self.poly.iter().map(|&p| view.to_image(p)).collect();
+        // Part of it behind an oblique camera: far out of view.
+        if img.iter().any(|p| p[0].is_nan()) {
+            return;
+        }
         let (lo, hi) = img
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
@@ -127,6 +133,14 @@ impl Tear {
                 }
             }
         }
+    }
+
+    /// Whether the whole polygon lies inside the `w` × `h` frame seen through `view`.
+    pub(super) fn inside(&self, view: &View, w: usize, h: usize) -> bool {
+        self.poly.iter().all(|&p| {
+            let [x, y] = view.to_image(p);
+            x >= 0.0 && y >= 0.0 && x <= w as f64 - 1.0 && y <= h as f64 - 1.0
+        })
     }
 
     /// Even-odd point-in-polygon test in net coordinates, the reference for `rasterise`.
