@@ -393,7 +393,7 @@ impl SynthClip {
                     c = c.map(|v| v * (1.0 - 0.55 * far));
                     blur += 10.0 * far;
                 }
-                let far_water = c;
+                let mut far_water = c;
                 let torn = torn_mask.get(x, y);
                 // Past the net's edge there is only water: nothing there is torn.
                 let netted = self.edge.is_none_or(|e| e.has_net(p));
@@ -401,6 +401,9 @@ impl SynthClip {
                 if let Some(texture) = &self.texture {
                     // The photograph, or the water behind it where the net is torn.
                     let water = texture.water(p);
+                    if far > 0.0 {
+                        far_water = water.map(|v| v * (1.0 - 0.55 * far));
+                    }
                     let open = torn || !netted;
                     c = if open { water } else { texture.sample(p) };
                     cover = (!open && texture.is_thread(c, water)) as u8 as f64;

@@ -57,7 +57,8 @@
 //!
 //! **Real-texture mode** ([`SynthParams::texture`], `--texture PATH`): a photograph of a real
 //! net replaces the rendered net and water; see the `texture` module. The camera, tears,
-//! rope, fish, flicker, noise, ground truth and true motion are as above.
+//! rope, fish, objects, flicker, noise, ground truth and true motion are as above; the
+//! defocus blur applies to the rendered net only (the photograph is as sharp as it is).
 //!
 //! **Why [`SynthParams::hover`].** The TMCSU background (METHOD.md step 6) starts undefined
 //! (0), and a blocked pixel pushes 0 into its buffer until it is defined, so a pixel becomes
