@@ -123,6 +123,38 @@ pub struct FrameErrorConfig {
     pub duplicate_motion_percent: u32,
 }
 
+/// Beyond the thesis (issue 9, thesis 6.4): damage confirmed in net coordinates, and sites
+/// ([`crate::cpu::evidence`], [`crate::sites`]). Defaults chosen on synthetic clips (README).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConfirmConfig {
+    /// Off: every output is the thesis's alone.
+    pub enabled: bool,
+    /// Accepted frames of evidence kept per pixel, 1 to 8.
+    pub window: u32,
+    /// Frames of the window with damage in a footprint before it can be confirmed.
+    pub min_frames: u32,
+    /// Largest drift of a footprint's centre across the net, tenths of a pixel per frame.
+    pub max_drift_tenths: u32,
+    /// Pixels of damage the drift is measured on, at least, in each of the two frames.
+    pub min_pixels: u32,
+    /// Pixels a newly confirmed footprint may lie beside a site's net box and still join it.
+    pub site_margin: u32,
+}
+
+impl Default for ConfirmConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            window: 8,
+            min_frames: 3,
+            max_drift_tenths: 10,
+            min_pixels: 30,
+            site_margin: 16,
+        }
+    }
+}
+
 /// The whole method's configuration. `Config::default()` is METHOD.md.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -134,6 +166,8 @@ pub struct Config {
     pub damage: DamageConfig,
     pub indicators: IndicatorConfig,
     pub frame_error: FrameErrorConfig,
+    #[serde(default)]
+    pub confirm: ConfirmConfig,
 }
 
 impl Default for Config {
@@ -185,6 +219,7 @@ impl Default for Config {
             frame_error: FrameErrorConfig {
                 duplicate_motion_percent: 1,
             },
+            confirm: ConfirmConfig::default(),
         }
     }
 }
@@ -245,9 +280,14 @@ impl Config {
                 origin: format!("--set {set}"),
                 message: "expected key=value".into(),
             })?;
-            let value = value.trim().parse::<i64>().map_err(|_| {
-                invalid(key.trim(), value.trim(), "expected a non-negative integer")
-            })?;
+            let value = match value.trim() {
+                "true" => toml::Value::Boolean(true),
+                "false" => toml::Value::Boolean(false),
+                v => toml::Value::Integer(
+                    v.parse::<i64>()
+                        .map_err(|_| invalid(key.trim(), v, "expected a non-negative integer"))?,
+                ),
+            };
             let mut node = &mut table;
             let parts: Vec<&str> = key.trim().split('.').collect();
             for part in &parts[..parts.len() - 1] {
@@ -255,12 +295,9 @@ impl Config {
                     .entry(part.to_string())
                     .or_insert_with(|| toml::Value::Table(toml::Table::new()))
                     .as_table_mut()
-                    .ok_or_else(|| invalid(key.trim(), value, "conflicting --set keys"))?;
+                    .ok_or_else(|| invalid(key.trim(), &value, "conflicting --set keys"))?;
             }
-            node.insert(
-                parts[parts.len() - 1].to_string(),
-                toml::Value::Integer(value),
-            );
+            node.insert(parts[parts.len() - 1].to_string(), value);
         }
         self.merged(table)
     }
@@ -387,7 +424,7 @@ impl Config {
                 "a percentage from 0 (never skip) to 100",
             ));
         }
-        Ok(())
+        self.confirm.validate()
     }
 
     /// This config as TOML, with a comment on each field saying what it is and where in
@@ -419,7 +456,33 @@ impl Config {
     }
 }
 
-/// Lays `over` onto `base`, key by key; every leaf of the config is a non-negative integer.
+impl ConfirmConfig {
+    /// Refuses a rule that cannot confirm anything, naming the field.
+    fn validate(&self) -> Result<(), ConfigError> {
+        use crate::cpu::evidence::MAX_WINDOW;
+        if self.window < 2 || self.window > MAX_WINDOW {
+            return Err(invalid(
+                "confirm.window",
+                self.window,
+                &format!("cannot be met: a drift needs 2 to {MAX_WINDOW} frames of evidence"),
+            ));
+        }
+        if self.min_frames < 2 || self.min_frames > self.window {
+            return Err(invalid(
+                "confirm.min_frames",
+                self.min_frames,
+                &format!(
+                    "cannot be met: 2 (a drift needs two frames) to confirm.window = {}",
+                    self.window
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Lays `over` onto `base`, key by key; every leaf of the config is a non-negative integer
+/// or a switch.
 fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), ConfigError> {
     for (key, value) in over {
         let path = if prefix.is_empty() {
@@ -433,6 +496,10 @@ fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), 
         match (slot.is_table(), value) {
             (true, toml::Value::Table(t)) => merge(slot, t, &path)?,
             (true, v) => return Err(invalid(&path, v, "is a table; set one of its fields")),
+            (false, toml::Value::Boolean(b)) if slot.is_bool() => *slot = toml::Value::Boolean(b),
+            (false, v) if slot.is_bool() => {
+                return Err(invalid(&path, v, "expected true or false"))
+            }
             (false, toml::Value::Integer(i)) if (0..=u32::MAX as i64).contains(&i) => {
                 *slot = toml::Value::Integer(i)
             }
@@ -454,6 +521,7 @@ fn section_doc(section: &str) -> Option<&'static str> {
         "damage" => "Step 8, damage detection: binary median, close then open with a disc; damage = NOT open.",
         "indicators" => "Step 10, frame quality indicators (Eq. 3.7-3.8).",
         "frame_error" => "Step 11, frame error correction (duplicate frames).",
+        "confirm" => "Beyond the thesis (6.4): damage confirmed in net coordinates, sites (README).",
         _ => return None,
     })
 }
@@ -484,6 +552,20 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("indicators", "running_mean_frames") => "Q: frames in the running mean of Eq. 3.7 (default 50)",
         ("frame_error", "duplicate_motion_percent") => {
             "skip a frame whose motion against the last accepted one is below this % (default 1; 0 = never)"
+        }
+        ("confirm", "enabled") => "false: the thesis's outputs alone, exactly (default true)",
+        ("confirm", "window") => "accepted frames of damage evidence kept per pixel, 1 to 8 (default 8)",
+        ("confirm", "min_frames") => {
+            "frames of the window with damage in a footprint before it is confirmed (default 3)"
+        }
+        ("confirm", "max_drift_tenths") => {
+            "stationary: its centre drifts at most this many tenths of a px per frame (default 10)"
+        }
+        ("confirm", "min_pixels") => {
+            "stationary: the drift is measured on at least this many px per frame (default 30)"
+        }
+        ("confirm", "site_margin") => {
+            "px a confirmed footprint may lie beside a site in net coordinates to join it (default 16)"
         }
         _ => return None,
     })
@@ -551,6 +633,40 @@ mod tests {
                 .to_string();
             assert!(err.contains(field), "{set}: {err}");
         }
+    }
+
+    #[test]
+    fn confirm_switch_and_impossible_rules() {
+        let off = Config::default()
+            .with_overrides(&["confirm.enabled=false"])
+            .unwrap();
+        assert!(!off.confirm.enabled);
+        assert_eq!(off.damage, Config::default().damage);
+        let cases = [
+            ("confirm.window=0", "confirm.window"),
+            ("confirm.window=1", "confirm.window"),
+            ("confirm.window=9", "confirm.window"),
+            ("confirm.min_frames=0", "confirm.min_frames"),
+            ("confirm.min_frames=9", "confirm.min_frames"),
+            ("confirm.min_frames=1", "confirm.min_frames"),
+            ("confirm.enabled=3", "confirm.enabled"),
+            ("damage.radius=true", "damage.radius"),
+        ];
+        for (set, field) in cases {
+            let err = Config::default()
+                .with_overrides(&[set])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(field), "{set}: {err}");
+        }
+        let err = Config::default()
+            .with_overrides(&["confirm.window=4", "confirm.min_frames=5"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("confirm.min_frames = 5: cannot be met"),
+            "{err}"
+        );
     }
 
     #[test]

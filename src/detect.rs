@@ -13,10 +13,12 @@ use serde::Serialize;
 
 use crate::config::Config;
 use crate::error::{Error, Result};
-use crate::eval::{evaluate_dirs, EvalReport};
+use crate::eval::{evaluate_dirs, evaluate_sites, EvalReport, SiteReport};
 use crate::io::output::{remove_frame_pngs, write_mask_png};
 use crate::io::{OutputDir, Save, Source};
-use crate::pipeline::{choose_backend, BackendChoice, BackendInfo, FrameResult, Pipeline};
+use crate::pipeline::{
+    choose_backend, BackendChoice, BackendInfo, FrameResult, MotionOracle, NetMotion, Pipeline,
+};
 use crate::synth::{SynthClip, SynthParams};
 
 /// Everything a detect run needs besides its frames.
@@ -86,6 +88,9 @@ pub struct Summary {
     pub frames_with_damage: u64,
     /// Damage regions over all frames.
     pub regions: u64,
+    /// Confirmed sites (`sites.json`), with `confirm.enabled`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sites: Option<u64>,
     pub config: Config,
     pub backend: BackendInfo,
     /// Why `--backend auto` runs on the CPU, when it does.
@@ -123,13 +128,27 @@ pub fn detect(
     opts: &DetectOptions,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary> {
+    detect_with(source, opts, None, progress)
+}
+
+/// [`detect`] with the net motion taken from `oracle` (e.g. a synthetic clip's true path).
+pub fn detect_with(
+    source: Source,
+    opts: &DetectOptions,
+    oracle: Option<MotionOracle>,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<Summary> {
     let setup = Instant::now();
     let chosen = choose_backend(opts.backend, opts.adapter.as_deref(), &opts.config)?;
     let setup_seconds = setup.elapsed().as_secs_f64();
     let started = Instant::now();
     let mut pipeline = Pipeline::new(chosen.backend, &opts.config);
+    if let Some(oracle) = oracle {
+        pipeline.set_motion_oracle(oracle);
+    }
     let info = pipeline.info();
-    let mut out = OutputDir::create(&opts.out, opts.save)?;
+    let confirm = opts.config.confirm.enabled;
+    let mut out = OutputDir::create_with(&opts.out, opts.save, confirm)?;
     let mut summary = Summary {
         input: source.description().to_string(),
         width: None,
@@ -139,6 +158,7 @@ pub fn detect(
         accepted: 0,
         frames_with_damage: 0,
         regions: 0,
+        sites: confirm.then_some(0),
         config: opts.config,
         backend: info.clone(),
         fallback: chosen.fallback,
@@ -191,7 +211,12 @@ pub fn detect(
     };
     summary.finished = failure.is_none();
     summary.error = failure.as_ref().map(|e| e.to_string());
-    let written = out.write_summary(&summary);
+    let mut written = Ok(());
+    if confirm {
+        summary.sites = Some(pipeline.sites().len() as u64);
+        written = out.write_sites(pipeline.sites());
+    }
+    let written = written.and(out.write_summary(&summary));
     match failure {
         Some(e) => Err(e),
         None => written.map(|_| summary),
@@ -240,8 +265,35 @@ impl DemoOptions {
 pub struct DemoReport {
     pub summary: Summary,
     pub eval: EvalReport,
+    /// `dir/confirmed` against the ground truth, and the sites (with `confirm.enabled`).
+    pub confirmed: Option<(EvalReport, SiteReport)>,
     /// Where the ground truth went (`dir/gt`).
     pub gt: PathBuf,
+}
+
+/// The net's true displacement per frame at the image centre, from the clip's camera poses,
+/// as integers that follow the rounded accumulated path (no drift).
+fn true_motion(clip: &SynthClip) -> Vec<NetMotion> {
+    let mut out = Vec::with_capacity(clip.len());
+    let (mut path, mut applied) = ([0.0f64; 2], [0i64; 2]);
+    for i in 0..clip.len() {
+        if i > 0 {
+            let (a, b) = (clip.camera(i - 1), clip.camera(i));
+            let (du, dv) = (a.centre[0] - b.centre[0], a.centre[1] - b.centre[1]);
+            let (c, s) = (b.roll.cos(), b.roll.sin());
+            path[0] += (c * du + s * dv) * b.pixels_per_unit;
+            path[1] += (-s * du + c * dv) * b.pixels_per_unit;
+        }
+        let now = [path[0].round() as i64, path[1].round() as i64];
+        out.push(NetMotion {
+            dx: (now[0] - applied[0]) as i32,
+            dy: (now[1] - applied[1]) as i32,
+            confidence: 1000,
+            lost: i == 0,
+        });
+        applied = now;
+    }
+    out
 }
 
 /// Generates a synthetic clip in memory, runs detect on it into `opts.dir` (ground truth into
@@ -260,6 +312,7 @@ pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Resul
     let gt_dir = gt.clone();
     let clip = SynthClip::new(p.clone());
     let total = clip.len() as u64;
+    let motion = true_motion(&clip);
     let frames = (0..clip.len()).map(move |i| {
         let (frame, truth) = clip.frame(i);
         write_mask_png(&gt_dir.join(format!("{i:06}.png")), &truth)?;
@@ -269,9 +322,29 @@ pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Resul
     let detect_opts = DetectOptions {
         backend: opts.backend,
         adapter: opts.adapter.clone(),
+        save: Save {
+            confirmed: true,
+            ..Save::default()
+        },
         ..DetectOptions::new(&opts.dir)
     };
-    let summary = detect(source, &detect_opts, progress)?;
+    // The clip's true camera path stands in for the measured net motion.
+    let oracle: MotionOracle = Box::new(move |i| motion[i as usize]);
+    let summary = detect_with(source, &detect_opts, Some(oracle), progress)?;
     let eval = evaluate_dirs(&gt, &opts.dir.join("damage"), opts.skip)?;
-    Ok(DemoReport { summary, eval, gt })
+    let confirmed = if detect_opts.config.confirm.enabled {
+        let dir = opts.dir.join("confirmed");
+        Some((
+            evaluate_dirs(&gt, &dir, opts.skip)?,
+            evaluate_sites(&gt, &dir, &opts.dir.join("sites.json"))?,
+        ))
+    } else {
+        None
+    };
+    Ok(DemoReport {
+        summary,
+        eval,
+        confirmed,
+        gt,
+    })
 }

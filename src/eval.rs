@@ -195,6 +195,242 @@ impl fmt::Display for EvalReport {
     }
 }
 
+/// A tear in the ground truth followed over frames: its components linked by overlapping
+/// boxes from one frame to the next (tears lie apart on the net, so two never link).
+#[derive(Clone, Debug, Default)]
+struct TrueTear {
+    /// Per frame it is visible in: (frame, box, area, pixels covered by the prediction,
+    /// box clear of the frame border).
+    frames: Vec<(u64, [usize; 4], u64, u64, bool)>,
+}
+
+/// Scores confirmed damage and sites against ground truth (issue 9): per tear, when it was
+/// confirmed, how many of its later frames show it, and how many sites it got.
+#[derive(Clone, Debug, Default)]
+pub struct SiteEvaluator {
+    tears: Vec<TrueTear>,
+    /// Tears seen in the last frame, with their boxes there.
+    last: Vec<(usize, [usize; 4])>,
+    /// Frames added.
+    frames: u64,
+}
+
+/// A site as `sites.json` lists it (the fields scoring needs).
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+pub struct SiteRecord {
+    pub id: u32,
+    pub best_frame: u64,
+    pub bbox: [usize; 4],
+    pub confirmed_frame: u64,
+}
+
+/// Site scores and the counts behind them.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SiteReport {
+    /// Tears visible in at least [`MIN_SITE_FRAMES`] frames.
+    pub tears: u64,
+    /// Of those, tears with at least one site.
+    pub found: u64,
+    pub site_recall: Option<f64>,
+    pub sites: u64,
+    /// Sites meeting no tear.
+    pub false_sites: u64,
+    /// Sites beyond the first per tear, summed.
+    pub duplicate_sites: u64,
+    /// Frames after each tear's confirmation in which it is ≥ [`MIN_COVERAGE_PERCENT`] %
+    /// covered, over those in which it is visible.
+    pub recall_after_confirmation: Option<f64>,
+    pub frames_after_confirmation: u64,
+    pub covered_after_confirmation: u64,
+    /// Per tear seen in full view: accepted frames from the first full view (box clear of
+    /// the border) to the first covered frame (0 = at once); a tear never covered after it
+    /// came into full view counts as `None`.
+    pub latency: Vec<Option<u64>>,
+}
+
+/// A tear visible for fewer frames need not become a site.
+pub const MIN_SITE_FRAMES: usize = 8;
+
+fn boxes_meet(a: &[usize; 4], b: &[usize; 4]) -> bool {
+    a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]
+}
+
+impl SiteEvaluator {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// One accepted frame: its ground truth and its confirmed damage (same size).
+    pub fn add(&mut self, frame: u64, gt: &BitMask, confirmed: &BitMask) -> Result<()> {
+        if (gt.width, gt.height) != (confirmed.width, confirmed.height) {
+            return Err(Error::Input(format!(
+                "ground truth is {}x{} but the confirmed mask is {}x{}",
+                gt.width, gt.height, confirmed.width, confirmed.height
+            )));
+        }
+        self.frames += 1;
+        let (labels, comps) = labelled_regions(gt);
+        let mut covered = vec![0u64; comps.len()];
+        for (i, &l) in labels.iter().enumerate() {
+            if l != UNLABELLED && confirmed.get(i % gt.width, i / gt.width) {
+                covered[l as usize] += 1;
+            }
+        }
+        // Components of one tear in this frame: those meeting the same tear's last box.
+        let mut now: Vec<(usize, [usize; 4], u64, u64)> = Vec::new();
+        for (c, cov) in comps.iter().zip(&covered) {
+            let tear = self
+                .last
+                .iter()
+                .find(|(_, b)| boxes_meet(b, &c.bbox))
+                .map(|&(t, _)| t)
+                .or_else(|| now.iter().find(|n| boxes_meet(&n.1, &c.bbox)).map(|n| n.0));
+            let tear = tear.unwrap_or_else(|| {
+                self.tears.push(TrueTear::default());
+                self.tears.len() - 1
+            });
+            match now.iter_mut().find(|n| n.0 == tear) {
+                Some(n) => {
+                    n.1 = [
+                        n.1[0].min(c.bbox[0]),
+                        n.1[1].min(c.bbox[1]),
+                        n.1[2].max(c.bbox[2]),
+                        n.1[3].max(c.bbox[3]),
+                    ];
+                    n.2 += c.area;
+                    n.3 += cov;
+                }
+                None => now.push((tear, c.bbox, c.area, *cov)),
+            }
+        }
+        for &(t, b, area, cov) in &now {
+            let clear = b[0] > 0 && b[1] > 0 && b[2] + 1 < gt.width && b[3] + 1 < gt.height;
+            self.tears[t].frames.push((frame, b, area, cov, clear));
+        }
+        self.last = now.iter().map(|n| (n.0, n.1)).collect();
+        Ok(())
+    }
+
+    /// The scores, given the run's sites.
+    pub fn report(&self, sites: &[SiteRecord]) -> SiteReport {
+        let mut r = SiteReport {
+            sites: sites.len() as u64,
+            ..SiteReport::default()
+        };
+        let mut matched = vec![false; sites.len()];
+        let covered =
+            |f: &(u64, [usize; 4], u64, u64, bool)| 100 * f.3 >= MIN_COVERAGE_PERCENT * f.2;
+        for tear in &self.tears {
+            let mut mine = 0u64;
+            for (s, m) in sites.iter().zip(matched.iter_mut()) {
+                let meets = tear
+                    .frames
+                    .iter()
+                    .any(|f| f.0 == s.best_frame && boxes_meet(&f.1, &s.bbox));
+                if meets {
+                    *m = true;
+                    mine += 1;
+                }
+            }
+            if tear.frames.len() < MIN_SITE_FRAMES {
+                continue;
+            }
+            r.tears += 1;
+            r.found += (mine > 0) as u64;
+            r.duplicate_sites += mine.saturating_sub(1);
+            if let Some(first) = tear.frames.iter().position(covered) {
+                let after = &tear.frames[first..];
+                r.frames_after_confirmation += after.len() as u64;
+                r.covered_after_confirmation += after.iter().filter(|f| covered(f)).count() as u64;
+            }
+            if let Some(full) = tear.frames.iter().position(|f| f.4) {
+                r.latency.push(
+                    tear.frames[full..]
+                        .iter()
+                        .position(covered)
+                        .map(|d| d as u64),
+                );
+            }
+        }
+        r.false_sites = matched.iter().filter(|&&m| !m).count() as u64;
+        r.site_recall = ratio(r.found, r.tears);
+        r.recall_after_confirmation =
+            ratio(r.covered_after_confirmation, r.frames_after_confirmation);
+        r
+    }
+}
+
+impl fmt::Display for SiteReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let r = |v: Option<f64>| v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.3}"));
+        let latency: Vec<String> = self
+            .latency
+            .iter()
+            .map(|l| l.map_or_else(|| "never".to_string(), |l| l.to_string()))
+            .collect();
+        writeln!(
+            f,
+            "site recall        {} ({} of {} tears visible ≥ {MIN_SITE_FRAMES} frames have a site)",
+            r(self.site_recall),
+            self.found,
+            self.tears
+        )?;
+        writeln!(
+            f,
+            "sites              {} ({} false, {} duplicates)",
+            self.sites, self.false_sites, self.duplicate_sites
+        )?;
+        writeln!(
+            f,
+            "recall after conf. {} ({} of {} tear frames from each tear's confirmation on)",
+            r(self.recall_after_confirmation),
+            self.covered_after_confirmation,
+            self.frames_after_confirmation
+        )?;
+        write!(
+            f,
+            "confirmation lag   [{}] accepted frames after full view",
+            latency.join(", ")
+        )
+    }
+}
+
+/// Reads `sites.json` of a detect run.
+pub fn read_sites(path: &Path) -> Result<Vec<SiteRecord>> {
+    #[derive(serde::Deserialize)]
+    struct File {
+        sites: Vec<SiteRecord>,
+    }
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::io(format!("cannot read {}", path.display()), e))?;
+    let file: File = serde_json::from_str(&text)
+        .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+    Ok(file.sites)
+}
+
+/// [`SiteEvaluator`] over folders: ground truth and confirmed masks matched by frame number
+/// (frames below `skip` are still followed, only not scored in the pixel report), and the
+/// sites of `sites.json`.
+pub fn evaluate_sites(gt: &Path, confirmed: &Path, sites: &Path) -> Result<SiteReport> {
+    let gt_files = numbered_pngs(gt, "ground-truth")?;
+    let pred_files = numbered_pngs(confirmed, "confirmed")?;
+    let mut eval = SiteEvaluator::new();
+    for (&n, gt_path) in &gt_files {
+        if let Some(p) = pred_files.get(&n) {
+            eval.add(n, &read_mask(gt_path)?, &read_mask(p)?)
+                .map_err(|e| Error::Input(format!("frame {}: {e}", p.display())))?;
+        }
+    }
+    if eval.frames == 0 {
+        return Err(Error::Input(format!(
+            "no ground-truth frame in {} has a confirmed mask in {}",
+            gt.display(),
+            confirmed.display()
+        )));
+    }
+    Ok(eval.report(&read_sites(sites)?))
+}
+
 /// The frame number of a file named `<digits>.png` (e.g. `000042.png` → 42).
 pub(crate) fn frame_number(path: &Path) -> Option<u64> {
     let name = path.file_name()?.to_str()?;

@@ -33,6 +33,7 @@ pub mod indicators;
 pub mod io;
 pub mod pipeline;
 pub mod regions;
+pub mod sites;
 pub mod synth;
 
 pub use config::Config;

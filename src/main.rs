@@ -43,7 +43,7 @@ enum Command {
         /// Override one parameter, e.g. `--set damage.radius=10` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
-        /// Images to save per frame: any of damage, fg, overlay, stages, or none.
+        /// Images to save per frame: any of damage, fg, overlay, stages, confirmed, or none.
         #[arg(long, default_value = "damage,overlay", value_name = "LIST")]
         save: Save,
         /// Engine: auto (GPU if usable, else CPU), gpu or cpu.
@@ -111,6 +111,9 @@ enum Command {
         /// Leave out the first N frames (background warm-up).
         #[arg(long, default_value_t = 0)]
         skip: usize,
+        /// A detect run's sites.json: also score sites (then --pred is its OUT/confirmed).
+        #[arg(long, value_name = "SITES_JSON")]
+        sites: Option<PathBuf>,
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
@@ -270,18 +273,39 @@ fn run(cli: Cli) -> Result<()> {
             println!("ground truth: {}", r.gt.display());
             println!("regions:      {}", out.join("regions.jsonl").display());
             println!("eval (first {} frames left out):\n{}", opts.skip, r.eval);
+            if let Some((pixels, sites)) = &r.confirmed {
+                println!("confirmed:    {}", out.join("confirmed").display());
+                println!("sites:        {}", out.join("sites.json").display());
+                println!("confirmed damage, same frames:\n{pixels}");
+                println!("site score:\n{sites}");
+            }
         }
         Command::Eval {
             gt,
             pred,
             skip,
+            sites,
             json,
         } => {
             let report = nettear::eval::evaluate_dirs(&gt, &pred, skip)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&report)?);
-            } else {
-                println!("{report}");
+            let sites = match sites {
+                Some(path) => Some(nettear::eval::evaluate_sites(&gt, &pred, &path)?),
+                None => None,
+            };
+            match (json, sites) {
+                (true, None) => println!("{}", serde_json::to_string_pretty(&report)?),
+                (true, Some(s)) => println!(
+                    "{}",
+                    serde_json::to_string_pretty(
+                        &serde_json::json!({"pixels": report, "sites": s})
+                    )?
+                ),
+                (false, s) => {
+                    println!("{report}");
+                    if let Some(s) = s {
+                        println!("{s}");
+                    }
+                }
             }
         }
         Command::Bench {

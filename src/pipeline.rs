@@ -12,7 +12,8 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
 use crate::indicators::{IndicatorState, Indicators};
-use crate::regions::{regions, Region};
+use crate::regions::{labelled_regions, regions, Region};
+use crate::sites::{Confirmation, Site, SiteTracker};
 
 /// What the caller wants back beyond counts, the damage mask and its regions.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -38,6 +39,17 @@ pub struct Counts {
     pub dropped: [bool; PLANES],
     /// FG^T_k.
     pub temporal_foreground: u64,
+}
+
+/// Displacement of the net from accepted frame k−1 to k: a net point at (x, y) in k−1 is at
+/// (x + dx, y + dy) in k. confidence in permille (0..=1000); lost = confidence below the
+/// configured minimum (or no previous frame).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct NetMotion {
+    pub dx: i32,
+    pub dy: i32,
+    pub confidence: u16,
+    pub lost: bool,
 }
 
 /// Intermediate images of one accepted frame, on request ([`Want::stages`]).
@@ -120,6 +132,25 @@ pub struct FrameResult {
     pub damage: Option<BitMask>,
     pub foreground: Option<BitMask>,
     pub stages: Option<StageImages>,
+    /// The net motion the confirmation used; `None` on skipped frames.
+    pub net_motion: Option<NetMotion>,
+    /// Confirmed damage and the regions' sites; `None` on skipped frames and when
+    /// `confirm.enabled` is off.
+    pub confirmation: Option<Confirmation>,
+}
+
+/// Net motion per input frame index from outside the engines (a synthetic clip's true path),
+/// used instead of the engines' own estimate.
+pub type MotionOracle = Box<dyn FnMut(u64) -> NetMotion>;
+
+/// Confirmation state: the evidence map E_(k−1) and the site tracker.
+struct Confirm {
+    window: u32,
+    evidence: Option<Plane>,
+    tracker: SiteTracker,
+    oracle: Option<MotionOracle>,
+    /// The oracle's motion over skipped frames since the last accepted one.
+    pending: [i32; 2],
 }
 
 /// Runs a backend over a stream of frames and adds regions and indicators.
@@ -128,6 +159,7 @@ pub struct Pipeline {
     indicators: IndicatorState,
     next_index: u64,
     size: Option<(usize, usize)>,
+    confirm: Option<Confirm>,
 }
 
 impl Pipeline {
@@ -137,7 +169,26 @@ impl Pipeline {
             indicators: IndicatorState::new(config.indicators.running_mean_frames),
             next_index: 0,
             size: None,
+            confirm: config.confirm.enabled.then(|| Confirm {
+                window: config.confirm.window,
+                evidence: None,
+                tracker: SiteTracker::new(&config.confirm),
+                oracle: None,
+                pending: [0, 0],
+            }),
         }
+    }
+
+    /// Takes the net motion from `oracle` (by input frame index) instead of the engine.
+    pub fn set_motion_oracle(&mut self, oracle: MotionOracle) {
+        if let Some(c) = &mut self.confirm {
+            c.oracle = Some(oracle);
+        }
+    }
+
+    /// The confirmed sites so far (empty when confirmation is off).
+    pub fn sites(&self) -> &[Site] {
+        self.confirm.as_ref().map_or(&[], |c| c.tracker.sites())
     }
 
     pub fn info(&self) -> BackendInfo {
@@ -164,21 +215,36 @@ impl Pipeline {
         let out = self.backend.process(frame, want)?;
         self.next_index += 1;
         Ok(match out {
-            BackendFrame::Skipped { motion } => FrameResult {
-                index,
-                skipped: true,
-                k: None,
-                update: false,
-                motion,
-                counts: None,
-                indicators: None,
-                regions: Vec::new(),
-                damage: None,
-                foreground: None,
-                stages: None,
-            },
+            BackendFrame::Skipped { motion } => {
+                if let Some(c) = &mut self.confirm {
+                    c.skip(index);
+                }
+                FrameResult {
+                    index,
+                    skipped: true,
+                    k: None,
+                    update: false,
+                    motion,
+                    counts: None,
+                    indicators: None,
+                    regions: Vec::new(),
+                    damage: None,
+                    foreground: None,
+                    stages: None,
+                    net_motion: None,
+                    confirmation: None,
+                }
+            }
             BackendFrame::Accepted(a) => {
                 let pixels = (frame.width * frame.height) as u64;
+                let (net_motion, confirmation, regions) = match &mut self.confirm {
+                    Some(c) => {
+                        let (labels, regions) = labelled_regions(&a.damage);
+                        let (motion, confirmation) = c.step(index, &a.damage, &regions, &labels);
+                        (Some(motion), Some(confirmation), regions)
+                    }
+                    None => (None, None, regions(&a.damage)),
+                };
                 FrameResult {
                     index,
                     skipped: false,
@@ -187,13 +253,68 @@ impl Pipeline {
                     motion: a.counts.single_difference,
                     indicators: Some(self.indicators.push(&a.counts, pixels)),
                     counts: Some(a.counts),
-                    regions: regions(&a.damage),
+                    regions,
                     damage: Some(a.damage),
                     foreground: a.foreground,
                     stages: a.stages,
+                    net_motion,
+                    confirmation,
                 }
             }
         })
+    }
+}
+
+impl Confirm {
+    /// A skipped frame: the oracle's motion to it still counts towards the next accepted one.
+    fn skip(&mut self, index: u64) {
+        if let Some(oracle) = &mut self.oracle {
+            let m = oracle(index);
+            self.pending = [self.pending[0] + m.dx, self.pending[1] + m.dy];
+        }
+    }
+
+    /// Carries the evidence with the net motion and confirms this frame's regions. The
+    /// evidence update runs the CPU mirror of `shaders/evidence.wgsl` for now.
+    fn step(
+        &mut self,
+        index: u64,
+        damage: &BitMask,
+        regions: &[Region],
+        labels: &[u32],
+    ) -> (NetMotion, Confirmation) {
+        let first = self.evidence.is_none();
+        let mut motion = match &mut self.oracle {
+            Some(oracle) => {
+                let mut m = oracle(index);
+                m.dx += self.pending[0];
+                m.dy += self.pending[1];
+                self.pending = [0, 0];
+                m
+            }
+            // Until the engines measure it, no motion is known: every frame restarts.
+            None => NetMotion {
+                lost: true,
+                ..NetMotion::default()
+            },
+        };
+        if first {
+            motion.lost = true;
+        }
+        let previous = self
+            .evidence
+            .take()
+            .unwrap_or_else(|| Plane::new(damage.width, damage.height));
+        let params = crate::cpu::evidence::EvidenceParams {
+            dx: motion.dx,
+            dy: motion.dy,
+            lost: motion.lost,
+            window: self.window,
+        };
+        let evidence = crate::cpu::evidence::evidence(&params, damage, &previous);
+        let confirmation = self.tracker.step(index, motion, &evidence, regions, labels);
+        self.evidence = Some(evidence);
+        (motion, confirmation)
     }
 }
 

@@ -7,6 +7,7 @@ pub mod blocking_filter;
 pub mod colour;
 pub mod damage;
 pub mod ddt;
+pub mod evidence;
 pub mod foreground;
 pub mod frame_error;
 pub mod gauss;

@@ -4,6 +4,7 @@
 
 pub mod context;
 pub mod engine;
+pub mod evidence;
 pub mod stages;
 
 pub use context::GpuContext;

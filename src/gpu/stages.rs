@@ -79,6 +79,14 @@ pub const FOREGROUND: StageDef = StageDef {
     bindings: &[Uniform, ReadWrite, ReadWrite],
 };
 
+/// Beyond the thesis (issue 9): damage evidence in net coordinates.
+pub const EVIDENCE: StageDef = StageDef {
+    name: "evidence",
+    includes: &[],
+    entry_points: &["main"],
+    bindings: &[Uniform, Read, Read, ReadWrite],
+};
+
 /// Every stage, in METHOD.md order.
 pub const STAGES: &[StageDef] = &[
     GAUSS,
@@ -89,6 +97,7 @@ pub const STAGES: &[StageDef] = &[
     TMCSU_UPDATE,
     MEDIAN_SMOOTH,
     FOREGROUND,
+    EVIDENCE,
 ];
 
 /// The WGSL text of a shader file, embedded at build time.
@@ -106,6 +115,7 @@ pub fn shader_file(name: &str) -> &'static str {
         "tmcsu_update" => include_str!("../../shaders/tmcsu_update.wgsl"),
         "median_smooth" => include_str!("../../shaders/median_smooth.wgsl"),
         "foreground" => include_str!("../../shaders/foreground.wgsl"),
+        "evidence" => include_str!("../../shaders/evidence.wgsl"),
         _ => panic!("no shader file {name}"),
     }
 }

@@ -4,6 +4,10 @@
 //! * `indicators.csv`: one row per input frame with every indicator and its running mean;
 //!   skipped frames leave all but `motion` blank (the running means only see accepted frames).
 //! * `summary.json`: written at the start, rewritten at the end, and on an error with `error`.
+//! * With `confirm.enabled` ([`crate::sites`]): each region in `regions.jsonl` gains
+//!   `confirmed` and `site`, `indicators.csv` a last column `confirmed` (% of pixels), and
+//!   `sites.json` lists the confirmed sites (written at the end, also when a run stops);
+//!   `--save confirmed` writes `confirmed/NNNNNN.png` for every accepted frame.
 //! * On request ([`Save`]): `damage/NNNNNN.png`, `fg/NNNNNN.png` (0/255), `overlay/NNNNNN.png`
 //!   ([`super::overlay`]), `stages/NNNNNN_<name>.png`, NNNNNN = input frame index. Skipped
 //!   frames have no images: nothing was computed for them.
@@ -28,8 +32,9 @@ use crate::frame::{BitMask, Plane, RgbFrame, PLANE_NAMES};
 use crate::indicators::{percent, Indicator, Indicators};
 use crate::pipeline::{FrameResult, StageImages, Want};
 use crate::regions::Region;
+use crate::sites::{RegionStatus, Site};
 
-use super::overlay::overlay;
+use super::overlay::{overlay, overlay_confirmed};
 
 /// Which images a run saves per frame (`--save damage,fg,overlay,stages`, or `none`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -38,6 +43,9 @@ pub struct Save {
     pub fg: bool,
     pub overlay: bool,
     pub stages: bool,
+    /// Confirmed damage (issue 9); only with `confirm.enabled`.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub confirmed: bool,
 }
 
 impl Default for Save {
@@ -48,6 +56,7 @@ impl Default for Save {
             fg: false,
             overlay: true,
             stages: false,
+            confirmed: false,
         }
     }
 }
@@ -58,6 +67,7 @@ impl Save {
         fg: false,
         overlay: false,
         stages: false,
+        confirmed: false,
     };
 
     /// What the backend must hand back for these images.
@@ -80,9 +90,10 @@ impl FromStr for Save {
                 "fg" => save.fg = true,
                 "overlay" => save.overlay = true,
                 "stages" => save.stages = true,
+                "confirmed" => save.confirmed = true,
                 "none" => {}
                 other => {
-                    let kinds = "damage, fg, overlay, stages, none";
+                    let kinds = "damage, fg, overlay, stages, confirmed, none";
                     return Err(format!("unknown image kind {other:?}; choose from {kinds}"));
                 }
             }
@@ -92,7 +103,7 @@ impl FromStr for Save {
 }
 
 /// Sub-folders of OUT holding per-frame images.
-const IMAGE_DIRS: [&str; 4] = ["damage", "fg", "overlay", "stages"];
+const IMAGE_DIRS: [&str; 5] = ["damage", "fg", "overlay", "stages", "confirmed"];
 
 /// An output folder being written.
 pub struct OutputDir {
@@ -100,12 +111,19 @@ pub struct OutputDir {
     save: Save,
     regions: BufWriter<File>,
     indicators: BufWriter<File>,
+    /// Confirmation is on: the extra column and `sites.json`.
+    confirm: bool,
 }
 
 impl OutputDir {
     /// Creates OUT (and the image folders asked for), removes the files of an earlier run
     /// (only names this module writes), and starts both logs.
     pub fn create(dir: &Path, save: Save) -> Result<Self> {
+        Self::create_with(dir, save, false)
+    }
+
+    /// [`OutputDir::create`]; `confirm` adds the confirmation outputs (module docs).
+    pub fn create_with(dir: &Path, save: Save, confirm: bool) -> Result<Self> {
         let mkdir = |d: &Path| {
             std::fs::create_dir_all(d)
                 .map_err(|e| Error::io(format!("cannot create folder {}", d.display()), e))
@@ -114,7 +132,13 @@ impl OutputDir {
         for sub in IMAGE_DIRS {
             remove_frame_pngs(&dir.join(sub))?;
         }
-        let wanted = [save.damage, save.fg, save.overlay, save.stages];
+        let wanted = [
+            save.damage,
+            save.fg,
+            save.overlay,
+            save.stages,
+            save.confirmed && confirm,
+        ];
         for (sub, on) in IMAGE_DIRS.iter().zip(wanted) {
             if on {
                 mkdir(&dir.join(sub))?;
@@ -131,8 +155,15 @@ impl OutputDir {
             save,
             regions: open("regions.jsonl")?,
             indicators: open("indicators.csv")?,
+            confirm,
         };
-        let header = csv_header();
+        if confirm {
+            remove_file_if_any(&dir.join("sites.json"))?;
+        }
+        let mut header = csv_header();
+        if confirm {
+            header.insert_str(header.len() - 1, ",confirmed");
+        }
         out.append_csv(&header)?;
         Ok(out)
     }
@@ -145,9 +176,15 @@ impl OutputDir {
                 write_mask_png(&self.dir.join("damage").join(&name), damage)?;
             }
             if self.save.overlay {
-                let img = overlay(frame, damage, &r.regions);
+                let img = match &r.confirmation {
+                    Some(c) => overlay_confirmed(frame, damage, &r.regions, c),
+                    None => overlay(frame, damage, &r.regions),
+                };
                 write_rgb_png(&self.dir.join("overlay").join(&name), &img)?;
             }
+        }
+        if let (true, Some(c)) = (self.save.confirmed, &r.confirmation) {
+            write_mask_png(&self.dir.join("confirmed").join(&name), &c.confirmed)?;
         }
         if let (true, Some(fg)) = (self.save.fg, &r.foreground) {
             write_mask_png(&self.dir.join("fg").join(&name), fg)?;
@@ -161,17 +198,44 @@ impl OutputDir {
                 write_gray_png(&path, img.width, img.height, &img.data)?;
             }
         }
+        let status = |i: usize| r.confirmation.as_ref().map(|c| c.regions[i]);
         let line = RegionsLine {
             frame: r.index,
             skipped: r.skipped,
             k: r.k,
-            regions: &r.regions,
+            regions: r
+                .regions
+                .iter()
+                .enumerate()
+                .map(|(i, region)| RegionLine {
+                    region,
+                    status: status(i),
+                })
+                .collect(),
         };
         let mut json = serde_json::to_string(&line).expect("regions serialise");
         json.push('\n');
         append(&mut self.regions, &json, &self.dir.join("regions.jsonl"))?;
-        let row = csv_row(r, (frame.width * frame.height) as u64);
+        let pixels = (frame.width * frame.height) as u64;
+        let mut row = csv_row(r, pixels);
+        if self.confirm {
+            let cell = r.confirmation.as_ref().map_or_else(String::new, |c| {
+                format!("{:.6}", percent(c.confirmed.count(), pixels))
+            });
+            row.insert_str(row.len() - 1, &format!(",{cell}"));
+        }
         self.append_csv(&row)
+    }
+
+    /// Rewrites `sites.json` atomically: `{"sites": [...]}` (format in [`Site`]).
+    pub fn write_sites(&self, sites: &[Site]) -> Result<()> {
+        #[derive(Serialize)]
+        struct File<'a> {
+            sites: &'a [Site],
+        }
+        let mut text = serde_json::to_string_pretty(&File { sites }).expect("sites serialise");
+        text.push('\n');
+        write_atomic(&self.dir.join("sites.json"), text.as_bytes())
     }
 
     /// Rewrites `summary.json` atomically.
@@ -219,7 +283,26 @@ struct RegionsLine<'a> {
     frame: u64,
     skipped: bool,
     k: Option<u64>,
-    regions: &'a [Region],
+    regions: Vec<RegionLine<'a>>,
+}
+
+/// A region, with `confirmed` and `site` when confirmation is on.
+#[derive(Serialize)]
+struct RegionLine<'a> {
+    #[serde(flatten)]
+    region: &'a Region,
+    #[serde(flatten)]
+    status: Option<RegionStatus>,
+}
+
+fn remove_file_if_any(path: &Path) -> Result<()> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::io(
+            format!("cannot remove old {}", path.display()),
+            e,
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// An indicator column: its name and how to get it; it gives `<name>` and `<name>_mean`.
@@ -364,6 +447,8 @@ mod tests {
             damage: None,
             foreground: None,
             stages: None,
+            net_motion: None,
+            confirmation: None,
         }
     }
 

@@ -1,9 +1,114 @@
 //! The operator overlay: the input frame with damage tinted red, each damage region outlined
 //! and its centroid marked with a cross. A pure function of its inputs, integer-only, so it
 //! is easy to test and gives the same picture for the CPU and GPU engines.
+//!
+//! With confirmation on ([`overlay_confirmed`]) only confirmed damage is drawn solid, with its
+//! site id beside it; the thesis's unconfirmed candidates are thin outlines.
 
 use crate::frame::{BitMask, RgbFrame};
 use crate::regions::Region;
+use crate::sites::Confirmation;
+
+/// Colour confirmed damage is blended with (three quarters).
+pub const CONFIRMED: [u8; 3] = [255, 0, 0];
+/// Outline of thesis damage regions that are not confirmed.
+pub const CANDIDATE: [u8; 3] = [255, 160, 0];
+/// Site ids.
+pub const LABEL: [u8; 3] = [255, 255, 255];
+
+/// 3×5 digit glyphs, one row per 3 bits, top row first.
+const DIGITS: [[u8; 5]; 10] = [
+    [7, 5, 5, 5, 7],
+    [2, 6, 2, 2, 7],
+    [7, 1, 7, 4, 7],
+    [7, 1, 3, 1, 7],
+    [5, 5, 7, 1, 1],
+    [7, 4, 7, 1, 7],
+    [7, 4, 7, 5, 7],
+    [7, 1, 1, 1, 1],
+    [7, 5, 7, 5, 7],
+    [7, 5, 7, 1, 7],
+];
+
+/// Pixels of `mask` with a 4-neighbour outside it (or the frame).
+fn is_edge(mask: &BitMask, x: usize, y: usize) -> bool {
+    let (w, h) = (mask.width as isize, mask.height as isize);
+    [(-1, 0), (1, 0), (0, -1), (0, 1)].iter().any(|(dx, dy)| {
+        let (nx, ny) = (x as isize + dx, y as isize + dy);
+        nx < 0 || ny < 0 || nx >= w || ny >= h || !mask.get(nx as usize, ny as usize)
+    })
+}
+
+/// The overlay with confirmation: confirmed damage tinted solid with an outline and its site
+/// id (digits at twice the glyph size above its box), unconfirmed thesis regions as outlines.
+pub fn overlay_confirmed(
+    frame: &RgbFrame,
+    damage: &BitMask,
+    regions: &[Region],
+    confirmation: &Confirmation,
+) -> RgbFrame {
+    let conf = &confirmation.confirmed;
+    assert_eq!((frame.width, frame.height), (damage.width, damage.height));
+    assert_eq!((conf.width, conf.height), (damage.width, damage.height));
+    let (w, h) = (frame.width, frame.height);
+    let mut out = frame.clone();
+    let put = |out: &mut RgbFrame, x: usize, y: usize, c: [u8; 3]| {
+        let i = 3 * (y * w + x);
+        out.data[i..i + 3].copy_from_slice(&c);
+    };
+    for (r, status) in regions.iter().zip(&confirmation.regions) {
+        if status.confirmed {
+            continue;
+        }
+        let [x0, y0, x1, y1] = r.bbox;
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                if damage.get(x, y) && is_edge(damage, x, y) && !conf.get(x, y) {
+                    put(&mut out, x, y, CANDIDATE);
+                }
+            }
+        }
+    }
+    for y in 0..h {
+        for x in 0..w {
+            if conf.get(x, y) {
+                let c = if is_edge(conf, x, y) {
+                    OUTLINE
+                } else {
+                    let p = frame.pixel(x, y);
+                    let blend = |c: usize| ((p[c] as u16 + 3 * CONFIRMED[c] as u16) / 4) as u8;
+                    [blend(0), blend(1), blend(2)]
+                };
+                put(&mut out, x, y, c);
+            }
+        }
+    }
+    for (r, site) in &confirmation.confirmed_regions {
+        let text = site.to_string();
+        // Above the box, or inside its top when there is no room.
+        let (x0, y0) = (
+            r.bbox[0],
+            r.bbox[1].checked_sub(12).unwrap_or(r.bbox[1] + 1),
+        );
+        for (i, ch) in text.bytes().enumerate() {
+            let glyph = DIGITS[(ch - b'0') as usize];
+            for (gy, bits) in glyph.iter().enumerate() {
+                for gx in 0..3 {
+                    if bits >> (2 - gx) & 1 == 0 {
+                        continue;
+                    }
+                    for (sx, sy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        let (x, y) = (x0 + 8 * i + 2 * gx + sx, y0 + 2 * gy + sy);
+                        if x < w && y < h {
+                            put(&mut out, x, y, LABEL);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
 
 /// Colour damage pixels are blended with (half and half).
 pub const TINT: [u8; 3] = [255, 0, 0];
@@ -113,6 +218,43 @@ mod tests {
         // Interior away from the cross is tinted, outside untouched.
         assert_eq!(out.pixel(7, 6)[1], frame.pixel(7, 6)[1] / 2);
         assert_eq!(out.pixel(20, 2), frame.pixel(20, 2));
+    }
+
+    #[test]
+    fn confirmed_solid_with_site_id_candidates_outlined() {
+        use crate::sites::RegionStatus;
+        let frame = grey(40, 30);
+        // Two thesis regions; the right one is confirmed as site 7.
+        let damage = BitMask::from_fn(40, 30, |x, y| {
+            (2..8).contains(&x) && (15..21).contains(&y)
+                || (20..30).contains(&x) && (14..24).contains(&y)
+        });
+        let r = regions(&damage);
+        let confirmed = BitMask::from_fn(40, 30, |x, y| x >= 20 && damage.get(x, y));
+        let c = Confirmation {
+            // Raster order: the right region starts a row higher.
+            regions: vec![
+                RegionStatus {
+                    confirmed: true,
+                    site: Some(7),
+                },
+                RegionStatus::default(),
+            ],
+            confirmed_regions: vec![(regions(&confirmed)[0].clone(), 7)],
+            confirmed,
+        };
+        let out = overlay_confirmed(&frame, &damage, &r, &c);
+        // The candidate: outline only, inside untouched.
+        assert_eq!(out.pixel(2, 15), CANDIDATE);
+        assert_eq!(out.pixel(4, 17), frame.pixel(4, 17));
+        // The confirmed region: outline, solid tint inside.
+        assert_eq!(out.pixel(20, 14), OUTLINE);
+        let p = frame.pixel(25, 19);
+        assert_eq!(out.pixel(25, 19)[2], ((p[2] as u16) / 4) as u8);
+        // "7" at twice the glyph size above the box (y 2..12): its top row is set.
+        assert_eq!(out.pixel(20, 2), LABEL);
+        assert_eq!(out.pixel(24, 3), LABEL);
+        assert_eq!(out.pixel(20, 6), frame.pixel(20, 6));
     }
 
     #[test]

@@ -1,0 +1,69 @@
+// Damage evidence in net coordinates (issue 9; CPU mirror src/cpu/evidence.rs):
+// E_k(x, y) = ((E_(k-1)(x - dx, y - dy) << 1) | damage_k(x, y)) & keep, a source outside the
+// frame (or lost motion) giving 0. One invocation per evidence word (four pixels): the
+// source bytes come from two neighbouring words of the previous map, funnel-shifted, and the
+// four damage bits from one mask word.
+
+struct Params {
+    width: u32,
+    height: u32,
+    // Words per row of the u8 planes and of the masks.
+    s4: u32,
+    s32: u32,
+    dx: i32,
+    dy: i32,
+    lost: u32,
+    // 2^window - 1.
+    keep: u32,
+}
+
+@group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(1) var<storage, read> damage: array<u32>;
+@group(0) @binding(2) var<storage, read> previous: array<u32>;
+@group(0) @binding(3) var<storage, read_write> evidence: array<u32>;
+
+// Bytes i of a word where `ok` has bit i.
+fn byte_mask(ok: u32) -> u32 {
+    return select(0u, 0xffu, (ok & 1u) != 0u)
+        | select(0u, 0xff00u, (ok & 2u) != 0u)
+        | select(0u, 0xff0000u, (ok & 4u) != 0u)
+        | select(0u, 0xff000000u, (ok & 8u) != 0u);
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let wx = id.x;
+    let y = id.y;
+    if (wx >= p.s4 || y >= p.height) {
+        return;
+    }
+    let x0 = i32(4u * wx);
+    // Bytes of this word inside the frame.
+    let here = byte_mask(select(0xfu, (1u << (p.width - 4u * wx)) - 1u, 4u * wx + 4u > p.width));
+
+    // Four source bytes starting at sx0 = x0 - dx in row sy.
+    let sx0 = x0 - p.dx;
+    let sy = i32(y) - p.dy;
+    let row_ok = p.lost == 0u && sy >= 0 && sy < i32(p.height);
+    var ok = 0u;
+    for (var i = 0; i < 4; i++) {
+        let sx = sx0 + i;
+        ok |= select(0u, 1u << u32(i), sx >= 0 && sx < i32(p.width));
+    }
+    ok = select(0u, ok, row_ok);
+    let w0 = (sx0 - ((sx0 % 4) + 4) % 4) / 4;
+    let shift = u32(sx0 - 4 * w0);
+    let base = u32(clamp(sy, 0, i32(p.height) - 1)) * p.s4;
+    let last = i32(p.s4) - 1;
+    let a = previous[base + u32(clamp(w0, 0, last))];
+    let b = previous[base + u32(clamp(w0 + 1, 0, last))];
+    let hi = select(b << (32u - 8u * shift), 0u, shift == 0u);
+    let old = ((a >> (8u * shift)) | hi) & byte_mask(ok);
+
+    // damage_k at x0..x0+3: four bits of one mask word, spread to bytes.
+    let bits = (damage[y * p.s32 + wx / 8u] >> (4u * (wx % 8u))) & 0xfu;
+    let d = (bits & 1u) | ((bits & 2u) << 7u) | ((bits & 4u) << 14u) | ((bits & 8u) << 21u);
+
+    let keep = p.keep * 0x01010101u;
+    evidence[y * p.s4 + wx] = (((old << 1u) & 0xfefefefeu) | d) & keep & here;
+}

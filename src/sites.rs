@@ -1,0 +1,527 @@
+//! Confirmed damage and sites (issue 9; thesis 6.4): per-region bookkeeping on the evidence map
+//! ([`crate::cpu::evidence`]), shared by both engines like [`crate::regions`].
+//!
+//! The thesis's damage mask flags fish, smooth objects and flicker in most frames, and it
+//! flickers on real tears too. The thesis proposes the cure (6.4): keep a point only if it
+//! appeared "at the same relative position over several previous frames"; fish move fast
+//! relative to the net. A per-pixel rule strict enough to drop fish drops most tear frames, so
+//! the rule here is about *regions in net coordinates*:
+//!
+//! 1. **Footprints.** The evidence map E_k holds each pixel's damage over the last `window`
+//!    accepted frames at the net position seen there now. A footprint is an 8-connected
+//!    component of {E_k ≠ 0}: where damage was seen lately, in net coordinates. A tear that
+//!    flickers keeps one footprint; a fish leaves a streak.
+//! 2. **Stationary.** In a footprint F let n be the number of frames of the window with any
+//!    damage in F (popcount of the OR of E over F), the newest of them j₀ frames ago and the
+//!    oldest j₁. F is stationary when n ≥ `min_frames` and the centre of its damage j₁ frames
+//!    ago lies within `max_drift_tenths`/10 px per frame (j₁ − j₀ frames) of the centre of its
+//!    damage j₀ frames ago, both in net coordinates (E is carried with the net) and both taken
+//!    over the part of F in view in all those frames (so a tear coming into view does not seem
+//!    to move), each of at least `min_pixels` pixels. A fish drifts across the net at its
+//!    speed relative to the net whatever its length and however long the thesis flags it; a
+//!    tear stays put up to the jitter of its outline. A per-pixel "k of the last n frames"
+//!    cannot tell them apart: a fish ℓ px long moving v px a frame covers a net point for ℓ/v
+//!    frames, as many as a tear that shows in only some frames.
+//! 3. **Tracks.** Footprints are followed from frame to frame by the overlap of their boxes in
+//!    net coordinates (image position minus the accumulated motion). A track is confirmed the
+//!    first time its footprint is stationary and stays confirmed while it has a footprint
+//!    (damage at least once in the last `window` frames): that is what carries a tear through
+//!    the frames the thesis mask misses it and through a fish passing over it.
+//! 4. **Sites.** A confirmed track starts a site, or joins the site of the same epoch whose
+//!    net box (grown by `site_margin` px) it meets: a tear that leaves the view and comes back,
+//!    or that shows as two pieces, stays one site. Lost motion starts a new epoch (net
+//!    coordinates do not carry across it), and tracks restart with the evidence.
+//!
+//! Confirmed damage of frame k is the union of the confirmed tracks' footprints.
+
+use serde::Serialize;
+
+use crate::config::ConfirmConfig;
+use crate::frame::{BitMask, Plane};
+use crate::pipeline::NetMotion;
+use crate::regions::{labelled_regions, Region, UNLABELLED};
+
+/// One confirmed site, as `sites.json` lists it. Frames are input indices.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Site {
+    pub id: u32,
+    /// First frame its track was seen (before confirmation).
+    pub first_frame: u64,
+    pub last_frame: u64,
+    /// Frames in which it had confirmed damage.
+    pub frames_seen: u64,
+    pub confirmed_frame: u64,
+    /// The frame with its largest confirmed area.
+    pub best_frame: u64,
+    /// `[x0, y0, x1, y1]` in `best_frame`, inclusive.
+    pub bbox: [usize; 4],
+    /// Confirmed pixels in `best_frame`.
+    pub area: u64,
+    /// Centre of its box in `best_frame`, in net coordinates (pixels of the first frame of the
+    /// epoch, following the measured motion).
+    pub net_position: [i64; 2],
+    #[serde(skip)]
+    epoch: u32,
+    #[serde(skip)]
+    net_box: [i64; 4],
+}
+
+/// How one thesis damage region of a frame came out.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct RegionStatus {
+    /// Inside confirmed damage.
+    pub confirmed: bool,
+    /// The site it belongs to, if confirmed.
+    pub site: Option<u32>,
+}
+
+/// Confirmation of one accepted frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Confirmation {
+    /// Confirmed damage: the confirmed footprints.
+    pub confirmed: BitMask,
+    /// One per thesis damage region, in the regions' order.
+    pub regions: Vec<RegionStatus>,
+    /// Connected regions of `confirmed`, each with its site.
+    pub confirmed_regions: Vec<(Region, u32)>,
+}
+
+#[derive(Clone, Debug)]
+struct Track {
+    net_box: [i64; 4],
+    first_frame: u64,
+    site: Option<u32>,
+}
+
+/// The rule's state between accepted frames.
+#[derive(Clone, Debug)]
+pub struct SiteTracker {
+    config: ConfirmConfig,
+    epoch: u32,
+    /// Accumulated motion of this epoch: net coordinates = image coordinates − offset.
+    offset: [i64; 2],
+    tracks: Vec<Track>,
+    sites: Vec<Site>,
+    /// The motion of the epoch's last `window` frames, newest first.
+    recent: Vec<[i64; 2]>,
+}
+
+fn intersects(a: &[i64; 4], b: &[i64; 4]) -> bool {
+    a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]
+}
+
+fn overlap(a: &[i64; 4], b: &[i64; 4]) -> i64 {
+    let w = a[2].min(b[2]) - a[0].max(b[0]) + 1;
+    let h = a[3].min(b[3]) - a[1].max(b[1]) + 1;
+    w.max(0) * h.max(0)
+}
+
+/// Per-footprint sums of the rule.
+#[derive(Clone, Copy, Default)]
+struct Sums {
+    /// OR of E over the footprint.
+    frames: u8,
+    /// Pixels, Σx and Σy of the newest and the oldest frame's damage in the common view.
+    new: [i64; 3],
+    old: [i64; 3],
+}
+
+impl Sums {
+    /// Newest and oldest frame with damage, as E's bit numbers.
+    fn span(&self) -> (u32, u32) {
+        (
+            self.frames.trailing_zeros(),
+            7 - self.frames.leading_zeros(),
+        )
+    }
+}
+
+impl SiteTracker {
+    pub fn new(config: &ConfirmConfig) -> Self {
+        Self {
+            config: *config,
+            epoch: 0,
+            offset: [0, 0],
+            tracks: Vec::new(),
+            sites: Vec::new(),
+            recent: Vec::new(),
+        }
+    }
+
+    /// The confirmed sites so far, by id.
+    pub fn sites(&self) -> &[Site] {
+        &self.sites
+    }
+
+    /// Confirms frame `index` from its evidence map E_k (already carried with `motion`), its
+    /// damage regions and their label image ([`labelled_regions`] of damage_k).
+    pub fn step(
+        &mut self,
+        index: u64,
+        motion: NetMotion,
+        evidence: &Plane,
+        regions: &[Region],
+        region_labels: &[u32],
+    ) -> Confirmation {
+        let c = self.config;
+        let (w, h) = (evidence.width, evidence.height);
+        if motion.lost {
+            self.epoch += 1;
+            self.offset = [0, 0];
+            self.tracks.clear();
+            self.recent.clear();
+        } else {
+            self.offset[0] += motion.dx as i64;
+            self.offset[1] += motion.dy as i64;
+            self.recent.insert(0, [motion.dx as i64, motion.dy as i64]);
+            self.recent.truncate(c.window as usize);
+        }
+        // views[j]: the pixels of this frame that were in view in each of the last j frames.
+        let mut views = vec![[0i64, 0, w as i64 - 1, h as i64 - 1]];
+        let mut shift = [0i64; 2];
+        for m in &self.recent {
+            shift = [shift[0] + m[0], shift[1] + m[1]];
+            let v = *views.last().expect("one view");
+            views.push([
+                v[0].max(shift[0]),
+                v[1].max(shift[1]),
+                v[2].min(w as i64 - 1 + shift[0]),
+                v[3].min(h as i64 - 1 + shift[1]),
+            ]);
+        }
+        let held = BitMask::from_fn(w, h, |x, y| evidence.get(x, y) != 0);
+        let (labels, footprints) = labelled_regions(&held);
+        let mut sums = vec![Sums::default(); footprints.len()];
+        for (i, &l) in labels.iter().enumerate() {
+            if l != UNLABELLED {
+                sums[l as usize].frames |= evidence.data[i];
+            }
+        }
+        for (i, &l) in labels.iter().enumerate() {
+            if l == UNLABELLED {
+                continue;
+            }
+            let s = &mut sums[l as usize];
+            let (j0, j1) = s.span();
+            // Outside the view common to the oldest frame and this one: not compared.
+            let Some(v) = views.get(j1 as usize) else {
+                continue;
+            };
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            if x < v[0] || x > v[2] || y < v[1] || y > v[3] {
+                continue;
+            }
+            let e = evidence.data[i];
+            for (j, acc) in [(j0, &mut s.new), (j1, &mut s.old)] {
+                if e >> j & 1 == 1 {
+                    *acc = [acc[0] + 1, acc[1] + x, acc[2] + y];
+                }
+            }
+        }
+        let [ox, oy] = self.offset;
+        let mut next = Vec::with_capacity(footprints.len());
+        for (f, s) in footprints.iter().zip(&sums) {
+            let b = f.bbox;
+            let net_box = [
+                b[0] as i64 - ox,
+                b[1] as i64 - oy,
+                b[2] as i64 - ox,
+                b[3] as i64 - oy,
+            ];
+            // The previous tracks this footprint continues: the best overlap gives its start,
+            // any confirmed one its site (the lowest id when two sites merge).
+            let mut first_frame = index;
+            let mut best = 0;
+            let mut site: Option<u32> = None;
+            for t in &self.tracks {
+                let o = overlap(&net_box, &t.net_box);
+                if o > 0 {
+                    if o > best {
+                        best = o;
+                        first_frame = t.first_frame;
+                    }
+                    site = match (site, t.site) {
+                        (Some(a), Some(b)) => Some(a.min(b)),
+                        (a, b) => a.or(b),
+                    };
+                }
+            }
+            let stationary = self.stationary(s);
+            if site.is_none() && stationary {
+                site = Some(self.site_for(&net_box, index, first_frame));
+            }
+            next.push(Track {
+                net_box,
+                first_frame,
+                site,
+            });
+        }
+        let site_of: Vec<Option<u32>> = next.iter().map(|t| t.site).collect();
+        self.tracks = next;
+
+        let confirmed = BitMask::from_fn(w, h, |x, y| {
+            let l = labels[y * w + x];
+            l != UNLABELLED && site_of[l as usize].is_some()
+        });
+        let region_status = region_first_pixels(regions, region_labels, w)
+            .into_iter()
+            .map(|p| {
+                let site = site_of[labels[p] as usize];
+                RegionStatus {
+                    confirmed: site.is_some(),
+                    site,
+                }
+            })
+            .collect();
+        let (clabels, cregions) = labelled_regions(&confirmed);
+        let confirmed_regions: Vec<(Region, u32)> = cregions
+            .into_iter()
+            .map(|r| {
+                let p = first_pixel(&clabels, r.id as u32, &r.bbox, w);
+                let site = site_of[labels[p] as usize].expect("confirmed pixel has a site");
+                (r, site)
+            })
+            .collect();
+        self.record(index, &confirmed_regions);
+        Confirmation {
+            confirmed,
+            regions: region_status,
+            confirmed_regions,
+        }
+    }
+
+    /// Step 2 of the module docs, in integers: |Σnew/n_new − Σold/n_old| ≤ max_drift/10 · span
+    /// on both axes, multiplied out.
+    fn stationary(&self, s: &Sums) -> bool {
+        let c = &self.config;
+        let (j0, j1) = s.span();
+        let (n_new, n_old) = (s.new[0], s.old[0]);
+        if s.frames.count_ones() < c.min_frames || n_new.min(n_old) < c.min_pixels.max(1) as i64 {
+            return false;
+        }
+        let limit = c.max_drift_tenths as i64 * (j1 - j0) as i64 * n_new * n_old;
+        (1..3).all(|a| 10 * (s.new[a] * n_old - s.old[a] * n_new).abs() <= limit)
+    }
+
+    /// The site a newly confirmed footprint belongs to: one of this epoch whose net box it
+    /// meets (grown by the margin), else a new one.
+    fn site_for(&mut self, net_box: &[i64; 4], index: u64, first_frame: u64) -> u32 {
+        let m = self.config.site_margin as i64;
+        let grown = [
+            net_box[0] - m,
+            net_box[1] - m,
+            net_box[2] + m,
+            net_box[3] + m,
+        ];
+        if let Some(s) = self
+            .sites
+            .iter()
+            .find(|s| s.epoch == self.epoch && intersects(&s.net_box, &grown))
+        {
+            return s.id;
+        }
+        let id = self.sites.len() as u32;
+        self.sites.push(Site {
+            id,
+            first_frame,
+            last_frame: index,
+            frames_seen: 0,
+            confirmed_frame: index,
+            best_frame: index,
+            bbox: [0; 4],
+            area: 0,
+            net_position: [0, 0],
+            epoch: self.epoch,
+            net_box: *net_box,
+        });
+        id
+    }
+
+    /// Updates each site seen in this frame: frames, its box in net coordinates, its best frame.
+    fn record(&mut self, index: u64, confirmed: &[(Region, u32)]) {
+        let [ox, oy] = self.offset;
+        for site in &mut self.sites {
+            let mine: Vec<&Region> = confirmed
+                .iter()
+                .filter(|(_, s)| *s == site.id)
+                .map(|(r, _)| r)
+                .collect();
+            if mine.is_empty() {
+                continue;
+            }
+            let area: u64 = mine.iter().map(|r| r.area).sum();
+            let b = mine.iter().fold([usize::MAX, usize::MAX, 0, 0], |b, r| {
+                [
+                    b[0].min(r.bbox[0]),
+                    b[1].min(r.bbox[1]),
+                    b[2].max(r.bbox[2]),
+                    b[3].max(r.bbox[3]),
+                ]
+            });
+            let nb = [
+                b[0] as i64 - ox,
+                b[1] as i64 - oy,
+                b[2] as i64 - ox,
+                b[3] as i64 - oy,
+            ];
+            site.net_box = [
+                site.net_box[0].min(nb[0]),
+                site.net_box[1].min(nb[1]),
+                site.net_box[2].max(nb[2]),
+                site.net_box[3].max(nb[3]),
+            ];
+            site.last_frame = index;
+            site.frames_seen += 1;
+            if area > site.area {
+                site.area = area;
+                site.best_frame = index;
+                site.bbox = b;
+                site.net_position = [(nb[0] + nb[2]) / 2, (nb[1] + nb[3]) / 2];
+            }
+        }
+    }
+}
+
+/// The first pixel (raster order) of each region, as an index into a label image of width `w`.
+fn region_first_pixels(regions: &[Region], labels: &[u32], w: usize) -> Vec<usize> {
+    regions
+        .iter()
+        .map(|r| first_pixel(labels, r.id as u32, &r.bbox, w))
+        .collect()
+}
+
+fn first_pixel(labels: &[u32], id: u32, bbox: &[usize; 4], w: usize) -> usize {
+    let y = bbox[1];
+    let row = &labels[y * w + bbox[0]..=y * w + bbox[2]];
+    y * w
+        + bbox[0]
+        + row
+            .iter()
+            .position(|&l| l == id)
+            .expect("region has a pixel in its top row")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cpu::evidence::{evidence, EvidenceParams};
+
+    /// Runs the rule over damage masks drawn by `damage(frame)`, the net moving `net` px a
+    /// frame; returns the confirmed masks and the sites.
+    fn run(
+        frames: usize,
+        net: (i32, i32),
+        lost_at: &[usize],
+        damage: impl Fn(usize) -> BitMask,
+    ) -> (Vec<BitMask>, Vec<Site>) {
+        let c = ConfirmConfig::default();
+        let mut tracker = SiteTracker::new(&c);
+        let mut e: Option<Plane> = None;
+        let mut out = Vec::new();
+        for i in 0..frames {
+            let d = damage(i);
+            let motion = NetMotion {
+                dx: net.0,
+                dy: net.1,
+                confidence: 1000,
+                lost: e.is_none() || lost_at.contains(&i),
+            };
+            let prev = e.take().unwrap_or_else(|| Plane::new(d.width, d.height));
+            let p = EvidenceParams {
+                dx: motion.dx,
+                dy: motion.dy,
+                lost: motion.lost,
+                window: c.window,
+            };
+            let ev = evidence(&p, &d, &prev);
+            let (labels, regions) = labelled_regions(&d);
+            let conf = tracker.step(i as u64, motion, &ev, &regions, &labels);
+            assert_eq!(conf.regions.len(), regions.len());
+            for (r, s) in regions.iter().zip(&conf.regions) {
+                // A confirmed region lies in confirmed damage.
+                let c = r.centroid.map(|v| v as usize);
+                if s.confirmed && d.get(c[0], c[1]) {
+                    assert!(conf.confirmed.get(c[0], c[1]));
+                }
+            }
+            out.push(conf.confirmed);
+            e = Some(ev);
+        }
+        (out, tracker.sites().to_vec())
+    }
+
+    /// An ellipse-free stand-in for a thesis damage blob: a `w`×`h` box at (x, y).
+    fn blob(x: i32, y: i32, w: i32, h: i32) -> impl Fn(usize, usize) -> bool {
+        move |px, py| {
+            let (px, py) = (px as i32, py as i32);
+            px >= x && px < x + w && py >= y && py < y + h
+        }
+    }
+
+    #[test]
+    fn a_tear_moving_with_the_net_is_confirmed_within_four_frames() {
+        // The net pans (-3, 1) a frame; the tear's damage moves with it, every frame.
+        let (conf, sites) = run(12, (-3, 1), &[], |i| {
+            let i = i as i32;
+            BitMask::from_fn(200, 100, blob(120 - 3 * i, 30 + i, 40, 30))
+        });
+        let first = conf.iter().position(|m| m.count() > 0).unwrap();
+        assert!(first < 4, "confirmed at frame {first}");
+        assert!(conf[first..].iter().all(|m| m.count() >= 40 * 30));
+        assert_eq!(sites.len(), 1);
+        assert_eq!(sites[0].confirmed_frame, first as u64);
+        assert_eq!(sites[0].first_frame, 0);
+        assert_eq!(sites[0].frames_seen, (12 - first) as u64);
+    }
+
+    #[test]
+    fn fish_moving_relative_to_the_net_are_never_confirmed() {
+        // Fish-sized damage (44×14) swimming 4, 6 and 9 px a frame against, across and with
+        // the net's pan of 2 px a frame, flagged by the thesis mask in every frame.
+        for (vx, vy) in [(-4, 0), (6, 0), (0, 4), (9, 1), (4, 0), (5, 0)] {
+            let (conf, sites) = run(24, (2, 0), &[], |i| {
+                let i = i as i32;
+                BitMask::from_fn(320, 120, blob(140 + vx * i, 50 + vy * i, 44, 14))
+            });
+            assert!(
+                conf.iter().all(|m| m.count() == 0),
+                "fish at ({vx}, {vy}) confirmed"
+            );
+            assert!(sites.is_empty());
+        }
+    }
+
+    #[test]
+    fn flicker_is_tolerated_and_stays_one_site() {
+        // The thesis sees the tear in 3 of every 5 frames, and only part of it in some.
+        let seen = |i: usize| [true, false, true, true, false][i % 5];
+        let (conf, sites) = run(30, (1, -1), &[], |i| {
+            let i32_ = i as i32;
+            let w = if i % 3 == 0 { 25 } else { 36 };
+            BitMask::from_fn(160, 120, |x, y| {
+                seen(i) && blob(60 + i32_, 60 - i32_, w, 30)(x, y)
+            })
+        });
+        let first = conf.iter().position(|m| m.count() > 0).unwrap();
+        assert!(first <= 7, "confirmed at frame {first}");
+        // Confirmed in every later frame, also those the thesis missed.
+        assert!(conf[first..].iter().all(|m| m.count() > 0));
+        assert_eq!(sites.len(), 1);
+    }
+
+    #[test]
+    fn a_tear_that_leaves_and_comes_back_is_one_site_and_lost_motion_starts_anew() {
+        // In view for frames 0..10 and 22..32 (the thesis blind in between), net still.
+        let tear = |i: usize| {
+            BitMask::from_fn(100, 80, |x, y| {
+                (i < 10 || (22..32).contains(&i)) && blob(30, 20, 30, 30)(x, y)
+            })
+        };
+        let (_, sites) = run(32, (0, 0), &[], tear);
+        assert_eq!(sites.len(), 1);
+        assert_eq!(sites[0].last_frame, 31);
+        // Motion lost while it was away: net coordinates broke, a second site.
+        let (_, sites) = run(32, (0, 0), &[16], tear);
+        assert_eq!(sites.len(), 2);
+    }
+}

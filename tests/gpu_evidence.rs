@@ -1,0 +1,71 @@
+//! The evidence stage (issue 9) on the device equals its CPU mirror bit for bit: random
+//! damage sequences, motions in every direction (also past the frame and lost), every window,
+//! frame widths around the word sizes.
+
+mod common;
+
+use nettear::cpu::evidence::{evidence, EvidenceParams};
+use nettear::gpu::evidence::{build, pack_plane, run_once};
+use nettear::{BitMask, Plane};
+
+#[test]
+fn evidence_matches_the_cpu_mirror() {
+    let Some(ctx) = common::gpu() else { return };
+    let stage = build(&ctx.device).unwrap();
+    let mut rng = common::Rng(0x9e37_79b9);
+    let sizes = [
+        (1, 1),
+        (3, 2),
+        (4, 5),
+        (31, 3),
+        (32, 4),
+        (33, 7),
+        (37, 9),
+        (64, 2),
+        (70, 11),
+    ];
+    for (n, &(w, h)) in sizes.iter().enumerate() {
+        let window = 1 + (n as u32 % 8);
+        let (mut cpu, mut gpu) = (Plane::new(w, h), Plane::new(w, h));
+        for frame in 0..6 {
+            // Blobs of damage: about a third of the pixels.
+            let damage = BitMask::from_fn(w, h, |_, _| rng.next() % 3 == 0);
+            let span = (w as i32 + 3).max(4);
+            let p = EvidenceParams {
+                dx: (rng.next() % (2 * span as u32)) as i32 - span,
+                dy: (rng.next() % 9) as i32 - 4,
+                lost: frame == 0 || rng.next() % 7 == 0,
+                window,
+            };
+            let want = evidence(&p, &damage, &cpu);
+            let got = run_once(&ctx.device, &ctx.queue, &stage, &p, &damage, &gpu).unwrap();
+            assert_eq!(got, want, "{w}x{h}, frame {frame}, {p:?}");
+            // Padding bytes stay 0 on the device, as in the packed reference.
+            assert_eq!(pack_plane(&got), pack_plane(&want));
+            (cpu, gpu) = (want, got);
+        }
+    }
+}
+
+#[test]
+fn small_shifts_at_every_byte_offset() {
+    let Some(ctx) = common::gpu() else { return };
+    let stage = build(&ctx.device).unwrap();
+    let (w, h) = (45, 6);
+    let mut rng = common::Rng(12345);
+    let prev = Plane::from_vec(w, h, (0..w * h).map(|_| rng.next() as u8).collect());
+    let damage = BitMask::from_fn(w, h, |x, y| (x + 2 * y) % 5 == 0);
+    for dx in -9..=9 {
+        for dy in -2..=2 {
+            let p = EvidenceParams {
+                dx,
+                dy,
+                lost: false,
+                window: 8,
+            };
+            let want = evidence(&p, &damage, &prev);
+            let got = run_once(&ctx.device, &ctx.queue, &stage, &p, &damage, &prev).unwrap();
+            assert_eq!(got, want, "dx {dx}, dy {dy}");
+        }
+    }
+}
