@@ -77,6 +77,7 @@ fn main() {
         let motion = true_motion(&meta);
         let (mut thesis, mut confirmed_eval) = (Evaluator::new(), Evaluator::new());
         let mut sites_eval = SiteEvaluator::new();
+        let mut thesis_lag = SiteEvaluator::new();
         let mut tracker = SiteTracker::new(&c);
         let mut ev: Option<Plane> = None;
         let (mut path, mut applied) = ([0.0f64; 2], [0i64; 2]);
@@ -120,6 +121,7 @@ fn main() {
             let conf = tracker.step(i as u64, nm, &e, &regions, &labels);
             ev = Some(e);
             sites_eval.add(i as u64, &gt, &conf.confirmed).unwrap();
+            thesis_lag.add(i as u64, &gt, &damage).unwrap();
             if skip > 0 {
                 skip -= 1;
                 continue;
@@ -130,9 +132,14 @@ fn main() {
         let json = serde_json::to_string(tracker.sites()).unwrap();
         let records: Vec<SiteRecord> = serde_json::from_str(&json).unwrap();
         let s = sites_eval.report(&records);
+        if std::env::var("SITES").is_ok() {
+            for site in tracker.sites() {
+                println!("  {}", serde_json::to_string(site).unwrap());
+            }
+        }
         let (t, k) = (thesis.report(), confirmed_eval.report());
         println!(
-            "{}: false regions thesis {} confirmed {} ({} frames); recall after conf {:?}; tears {} found {} dup {} false sites {}; lag {:?}",
+            "{}: false regions thesis {} confirmed {} ({} frames); recall after conf {:?}; tears {} found {} dup {} false sites {}; lag {:?} (thesis {:?})",
             dir.display(),
             t.false_regions,
             k.false_regions,
@@ -142,7 +149,8 @@ fn main() {
             s.found,
             s.duplicate_sites,
             s.false_sites,
-            s.latency
+            s.latency,
+            thesis_lag.report(&[]).latency
         );
         tf += t.false_regions;
         cf += k.false_regions;

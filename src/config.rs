@@ -149,7 +149,7 @@ impl Default for ConfirmConfig {
             window: 8,
             min_frames: 3,
             max_drift_tenths: 10,
-            min_pixels: 30,
+            min_pixels: 400,
             site_margin: 16,
         }
     }
@@ -562,7 +562,7 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "stationary: its centre drifts at most this many tenths of a px per frame (default 10)"
         }
         ("confirm", "min_pixels") => {
-            "stationary: the drift is measured on at least this many px per frame (default 30)"
+            "stationary: the drift is measured on at least this many px per frame (default 400)"
         }
         ("confirm", "site_margin") => {
             "px a confirmed footprint may lie beside a site in net coordinates to join it (default 16)"

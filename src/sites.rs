@@ -11,13 +11,15 @@
 //!    accepted frames at the net position seen there now. A footprint is an 8-connected
 //!    component of {E_k ≠ 0}: where damage was seen lately, in net coordinates. A tear that
 //!    flickers keeps one footprint; a fish leaves a streak.
-//! 2. **Stationary.** In a footprint F let n be the number of frames of the window with any
-//!    damage in F (popcount of the OR of E over F), the newest of them j₀ frames ago and the
-//!    oldest j₁. F is stationary when n ≥ `min_frames` and the centre of its damage j₁ frames
-//!    ago lies within `max_drift_tenths`/10 px per frame (j₁ − j₀ frames) of the centre of its
-//!    damage j₀ frames ago, both in net coordinates (E is carried with the net) and both taken
-//!    over the part of F in view in all those frames (so a tear coming into view does not seem
-//!    to move), each of at least `min_pixels` pixels. A fish drifts across the net at its
+//! 2. **Stationary.** In a footprint F, the newest frame with damage j₀ frames ago, F is
+//!    stationary when for some older frame j with damage in F, `min_frames` frames with
+//!    damage from j to j₀ counted, the centre of its damage in frame j lies within
+//!    `max_drift_tenths`/10 px per frame (j − j₀ frames) of the centre in frame j₀, both in
+//!    net coordinates (E is carried with the net) and both taken over the part of F in view in
+//!    all those frames (so a tear coming into view does not seem to move), each of at least
+//!    `min_pixels` pixels; and F does not touch the frame's edge (the thesis's morphology
+//!    makes holes at the edges, fixed in the image, and what is seen only in part is not
+//!    judged; a confirmed tear stays confirmed as it leaves the view). A fish drifts across the net at its
 //!    speed relative to the net whatever its length and however long the thesis flags it; a
 //!    tear stays put up to the jitter of its outline. A per-pixel "k of the last n frames"
 //!    cannot tell them apart: a fish ℓ px long moving v px a frame covers a net point for ℓ/v
@@ -102,7 +104,7 @@ pub struct SiteTracker {
     offset: [i64; 2],
     tracks: Vec<Track>,
     sites: Vec<Site>,
-    /// The motion of the epoch's last `window` frames, newest first.
+    /// The motion of the epoch's last `window` − 1 frames, newest first.
     recent: Vec<[i64; 2]>,
 }
 
@@ -121,19 +123,11 @@ fn overlap(a: &[i64; 4], b: &[i64; 4]) -> i64 {
 struct Sums {
     /// OR of E over the footprint.
     frames: u8,
-    /// Pixels, Σx and Σy of the newest and the oldest frame's damage in the common view.
-    new: [i64; 3],
-    old: [i64; 3],
-}
-
-impl Sums {
-    /// Newest and oldest frame with damage, as E's bit numbers.
-    fn span(&self) -> (u32, u32) {
-        (
-            self.frames.trailing_zeros(),
-            7 - self.frames.leading_zeros(),
-        )
-    }
+    /// Per older frame j (E's bit j), over the footprint's pixels in view in all of the last
+    /// j frames: pixels, Σx, Σy of the newest frame's damage, then of frame j's.
+    pairs: [[i64; 6]; 8],
+    /// The footprint touches the frame's edge.
+    at_edge: bool,
 }
 
 impl SiteTracker {
@@ -174,7 +168,7 @@ impl SiteTracker {
             self.offset[0] += motion.dx as i64;
             self.offset[1] += motion.dy as i64;
             self.recent.insert(0, [motion.dx as i64, motion.dy as i64]);
-            self.recent.truncate(c.window as usize);
+            self.recent.truncate(c.window as usize - 1);
         }
         // views[j]: the pixels of this frame that were in view in each of the last j frames.
         let mut views = vec![[0i64, 0, w as i64 - 1, h as i64 - 1]];
@@ -197,24 +191,33 @@ impl SiteTracker {
                 sums[l as usize].frames |= evidence.data[i];
             }
         }
+        for (f, s) in footprints.iter().zip(sums.iter_mut()) {
+            let b = f.bbox;
+            s.at_edge = b[0] == 0 || b[1] == 0 || b[2] + 1 == w || b[3] + 1 == h;
+        }
         for (i, &l) in labels.iter().enumerate() {
             if l == UNLABELLED {
                 continue;
             }
             let s = &mut sums[l as usize];
-            let (j0, j1) = s.span();
-            // Outside the view common to the oldest frame and this one: not compared.
-            let Some(v) = views.get(j1 as usize) else {
-                continue;
-            };
-            let (x, y) = ((i % w) as i64, (i / w) as i64);
-            if x < v[0] || x > v[2] || y < v[1] || y > v[3] {
-                continue;
-            }
             let e = evidence.data[i];
-            for (j, acc) in [(j0, &mut s.new), (j1, &mut s.old)] {
+            let j0 = s.frames.trailing_zeros();
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            for (j, v) in views.iter().enumerate().skip(j0 as usize + 1) {
+                // Outside the view common to frame j and this one: not compared.
+                if x < v[0] || x > v[2] || y < v[1] || y > v[3] {
+                    break;
+                }
+                let acc = &mut s.pairs[j];
+                if e >> j0 & 1 == 1 {
+                    acc[0] += 1;
+                    acc[1] += x;
+                    acc[2] += y;
+                }
                 if e >> j & 1 == 1 {
-                    *acc = [acc[0] + 1, acc[1] + x, acc[2] + y];
+                    acc[3] += 1;
+                    acc[4] += x;
+                    acc[5] += y;
                 }
             }
         }
@@ -290,17 +293,26 @@ impl SiteTracker {
         }
     }
 
-    /// Step 2 of the module docs, in integers: |Σnew/n_new − Σold/n_old| ≤ max_drift/10 · span
-    /// on both axes, multiplied out.
+    /// Step 2 of the module docs, in integers: some older frame j, with `min_frames` frames
+    /// of damage from it to the newest j₀, has |Σnew/n_new − Σold/n_old| ≤ max_drift/10 ·
+    /// (j − j₀) on both axes (multiplied out).
     fn stationary(&self, s: &Sums) -> bool {
         let c = &self.config;
-        let (j0, j1) = s.span();
-        let (n_new, n_old) = (s.new[0], s.old[0]);
-        if s.frames.count_ones() < c.min_frames || n_new.min(n_old) < c.min_pixels.max(1) as i64 {
+        if s.at_edge {
             return false;
         }
-        let limit = c.max_drift_tenths as i64 * (j1 - j0) as i64 * n_new * n_old;
-        (1..3).all(|a| 10 * (s.new[a] * n_old - s.old[a] * n_new).abs() <= limit)
+        let j0 = s.frames.trailing_zeros();
+        let min_px = c.min_pixels.max(1) as i64;
+        (j0 + 1..8).any(|j| {
+            let [n_new, sx_new, sy_new, n_old, sx_old, sy_old] = s.pairs[j as usize];
+            let frames = (s.frames >> j0 & ((1u16 << (j - j0 + 1)) - 1) as u8).count_ones();
+            let limit = c.max_drift_tenths as i64 * (j - j0) as i64 * n_new * n_old;
+            s.frames >> j & 1 == 1
+                && frames >= c.min_frames
+                && n_new.min(n_old) >= min_px
+                && 10 * (sx_new * n_old - sx_old * n_new).abs() <= limit
+                && 10 * (sy_new * n_old - sy_old * n_new).abs() <= limit
+        })
     }
 
     /// The site a newly confirmed footprint belongs to: one of this epoch whose net box it
