@@ -3,7 +3,7 @@
 // Gaussian (gauss.wgsl) converts the pixels it reads straight from the RGB frame, so the
 // raw planes never go through memory.
 //
-// The RGB frame is uploaded with rows padded to a multiple of four pixels (3·s4 words), so
+// The RGB frame is uploaded with rows padded to a multiple of four pixels (3·plane_row_words words), so
 // the four pixels of plane word wx are exactly RGB words 3wx .. 3wx + 2.
 
 // The five planes of four pixels.
@@ -23,7 +23,8 @@ fn colour_of(r: vec4<u32>, g: vec4<u32>, b: vec4<u32>) -> Colour4 {
 }
 
 // ⌊a / d⌋ for quotients below 256, and 0 where d = 0: the largest q with q·d ≤ a, bit by
-// bit. llvmpipe has no vector division and would divide lane by lane; this stays in vectors.
+// bit. llvmpipe has no vector division and would divide lane by lane (shaders/README.md); this
+// stays in vectors.
 fn quotient8(a: vec4<u32>, d: vec4<u32>) -> vec4<u32> {
     var q = vec4<u32>(0u);
     for (var bit = 128u; bit > 0u; bit >>= 1u) {

@@ -5,7 +5,7 @@
 mod common;
 
 use nettear::cpu::evidence::{evidence, EvidenceParams};
-use nettear::gpu::evidence::{build, pack_plane, run_once};
+use nettear::gpu::stages::evidence::{build, pack_plane, run_once};
 use nettear::{BitMask, Plane};
 
 #[test]

@@ -1,31 +1,43 @@
 //! The evidence stage on the device (`shaders/evidence.wgsl`, mirrored by
 //! [`crate::cpu::evidence`]): typed uniforms, pass recording, and a one-frame runner.
 //!
-//! Not yet part of the engine's per-frame submission: until the engine's stage pattern lands
-//! the pipeline carries the evidence with the CPU mirror, and the parity tests check this
-//! stage frame by frame against it.
+//! Not yet a step of the engine's [`Plan`](crate::gpu::plan::Plan): it needs the net motion
+//! on the device (the motion stage) and the evidence map resident between frames. Until then
+//! the pipeline carries the evidence with the CPU mirror, and `tests/gpu_evidence.rs` checks
+//! this stage frame by frame against it.
 
-use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
+use crate::config::Config;
 use crate::cpu::evidence::EvidenceParams;
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane};
+use crate::gpu::shader::{no_constants, uniform, Bind, Stage, StageDef, Uniform};
 
-use super::stages::{Stage, EVIDENCE};
+pub const DEF: StageDef = StageDef {
+    name: "evidence",
+    wgsl: include_str!("../../../shaders/evidence.wgsl"),
+    includes: &[],
+    entry_points: &["main"],
+    bindings: &[Bind::Uniform, Bind::Read, Bind::Read, Bind::ReadWrite],
+    consts: &[],
+    uniforms: || vec![Params::layout()],
+    constants: no_constants,
+    zero_workgroup_memory: true,
+};
 
-/// `Params` of `shaders/evidence.wgsl`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
-pub struct Params {
-    pub width: u32,
-    pub height: u32,
-    pub s4: u32,
-    pub s32: u32,
-    pub dx: i32,
-    pub dy: i32,
-    pub lost: u32,
-    pub keep: u32,
+uniform! {
+    /// `Params` of `shaders/evidence.wgsl`.
+    pub struct Params {
+        pub width: u32,
+        pub height: u32,
+        pub s4: u32,
+        pub s32: u32,
+        pub dx: i32,
+        pub dy: i32,
+        pub lost: u32,
+        pub keep: u32,
+    }
 }
 
 /// Invocations per workgroup along x (the shader's `@workgroup_size`).
@@ -148,5 +160,5 @@ pub fn run_once(
 
 /// Compiles the stage.
 pub fn build(device: &wgpu::Device) -> Result<Stage> {
-    Stage::build(device, EVIDENCE).map_err(Error::Gpu)
+    Stage::build(device, DEF, &Config::default()).map_err(Error::Gpu)
 }
