@@ -271,29 +271,25 @@ pub struct DemoReport {
     pub gt: PathBuf,
 }
 
-/// The net's true displacement per frame at the image centre, from the clip's camera poses,
-/// as integers that follow the rounded accumulated path (no drift).
+/// The net's true displacement per frame ([`SynthClip::true_motion`]) as integers that
+/// follow the rounded accumulated path, so rounding does not drift.
 fn true_motion(clip: &SynthClip) -> Vec<NetMotion> {
-    let mut out = Vec::with_capacity(clip.len());
     let (mut path, mut applied) = ([0.0f64; 2], [0i64; 2]);
-    for i in 0..clip.len() {
-        if i > 0 {
-            let (a, b) = (clip.camera(i - 1), clip.camera(i));
-            let (du, dv) = (a.centre[0] - b.centre[0], a.centre[1] - b.centre[1]);
-            let (c, s) = (b.roll.cos(), b.roll.sin());
-            path[0] += (c * du + s * dv) * b.pixels_per_unit;
-            path[1] += (-s * du + c * dv) * b.pixels_per_unit;
-        }
-        let now = [path[0].round() as i64, path[1].round() as i64];
-        out.push(NetMotion {
-            dx: (now[0] - applied[0]) as i32,
-            dy: (now[1] - applied[1]) as i32,
-            confidence: 1000,
-            lost: i == 0,
-        });
-        applied = now;
-    }
-    out
+    (0..clip.len())
+        .map(|i| {
+            let (dx, dy) = clip.true_motion(i);
+            path = [path[0] + dx, path[1] + dy];
+            let now = [path[0].round() as i64, path[1].round() as i64];
+            let m = NetMotion {
+                dx: (now[0] - applied[0]) as i32,
+                dy: (now[1] - applied[1]) as i32,
+                confidence: 1000,
+                lost: i == 0,
+            };
+            applied = now;
+            m
+        })
+        .collect()
 }
 
 /// Generates a synthetic clip in memory, runs detect on it into `opts.dir` (ground truth into

@@ -1,0 +1,124 @@
+//! End to end: synthetic clips through the CPU reference pipeline with confirmation on (issue
+//! 9), the clip's true camera path as the net motion, scored with [`nettear::eval`]: the
+//! confirmed damage against the thesis mask, and the sites. The bounds are the targets of
+//! issue 9; a control run with the motion's sign flipped (evidence carried the wrong way)
+//! must miss them, so a broken evidence shift or rule shows up here.
+
+use nettear::cpu::CpuBackend;
+use nettear::eval::{Evaluator, SiteEvaluator, SiteRecord, SiteReport};
+use nettear::pipeline::NetMotion;
+use nettear::synth::{SynthClip, SynthParams};
+use nettear::{Config, Pipeline, Want};
+
+/// Frames of background warm-up left out of the pixel scores (as in `tests/synth_eval.rs`).
+const WARMUP: usize = 25;
+
+struct Scores {
+    thesis_false: u64,
+    confirmed_false: u64,
+    sites: SiteReport,
+}
+
+/// The true motion as integers following the rounded accumulated path; `sign` −1 flips it.
+fn motion(clip: &SynthClip, sign: i32) -> Vec<NetMotion> {
+    let (mut path, mut applied) = ([0.0f64; 2], [0i64; 2]);
+    (0..clip.len())
+        .map(|i| {
+            let (dx, dy) = clip.true_motion(i);
+            path = [path[0] + dx, path[1] + dy];
+            let now = [path[0].round() as i64, path[1].round() as i64];
+            let m = NetMotion {
+                dx: sign * (now[0] - applied[0]) as i32,
+                dy: sign * (now[1] - applied[1]) as i32,
+                confidence: 1000,
+                lost: i == 0,
+            };
+            applied = now;
+            m
+        })
+        .collect()
+}
+
+fn run(params: SynthParams, sign: i32) -> Scores {
+    let cfg = Config::default();
+    let clip = SynthClip::new(params);
+    let mut pipeline = Pipeline::new(Box::new(CpuBackend::new(&cfg)), &cfg);
+    let m = motion(&clip, sign);
+    pipeline.set_motion_oracle(Box::new(move |i| m[i as usize]));
+    let (mut thesis, mut confirmed) = (Evaluator::new(), Evaluator::new());
+    let mut sites = SiteEvaluator::new();
+    for i in 0..clip.len() {
+        let (frame, truth) = clip.frame(i);
+        let r = pipeline.process(&frame, Want::default()).unwrap();
+        if r.skipped {
+            continue;
+        }
+        let c = r
+            .confirmation
+            .as_ref()
+            .expect("confirmation is on by default");
+        assert_eq!(c.regions.len(), r.regions.len());
+        sites.add(i as u64, &truth, &c.confirmed).unwrap();
+        if i >= WARMUP {
+            thesis.add(&truth, r.damage.as_ref().unwrap()).unwrap();
+            confirmed.add(&truth, &c.confirmed).unwrap();
+        }
+    }
+    let json = serde_json::to_string(pipeline.sites()).unwrap();
+    let records: Vec<SiteRecord> = serde_json::from_str(&json).unwrap();
+    let s = Scores {
+        thesis_false: thesis.report().false_regions,
+        confirmed_false: confirmed.report().false_regions,
+        sites: sites.report(&records),
+    };
+    eprintln!(
+        "sign {sign}: false regions thesis {} confirmed {}\n{}\n{json}",
+        s.thesis_false, s.confirmed_false, s.sites
+    );
+    s
+}
+
+/// The dense net panning from the first frame (damage rests on LSPD and SD), fish in front.
+fn scene(seed: u64, tears: usize) -> SynthParams {
+    SynthParams {
+        frames: 80,
+        width: 320,
+        height: 240,
+        seed,
+        tears,
+        ..SynthParams::default()
+    }
+}
+
+#[test]
+fn a_tear_is_one_confirmed_site_and_a_wrong_motion_is_caught() {
+    let s = run(scene(2, 1), 1);
+    assert!(s.sites.tears >= 1, "the tear is visible ≥ 8 frames");
+    assert_eq!(s.sites.site_recall, Some(1.0));
+    assert_eq!((s.sites.duplicate_sites, s.sites.false_sites), (0, 0));
+    assert!(s.sites.recall_after_confirmation.unwrap() >= 0.95);
+    assert!(s
+        .sites
+        .latency
+        .iter()
+        .all(|l| matches!(l, Some(d) if *d <= 4)));
+    assert!(s.confirmed_false <= s.thesis_false);
+
+    // Evidence carried against the net's motion: the tear smears, nothing holds still.
+    let broken = run(scene(2, 1), -1);
+    let missed = broken.sites.site_recall != Some(1.0)
+        || broken.sites.recall_after_confirmation.unwrap_or(0.0) < 0.95
+        || broken
+            .sites
+            .latency
+            .iter()
+            .any(|l| !matches!(l, Some(d) if *d <= 4));
+    assert!(missed, "the flipped motion should fail the bounds");
+}
+
+#[test]
+fn a_tear_free_net_with_fish_has_no_site() {
+    let s = run(scene(4, 0), 1);
+    assert_eq!(s.sites.sites, 0);
+    assert_eq!(s.confirmed_false, 0);
+}
