@@ -138,6 +138,9 @@ pub struct ConfirmConfig {
     pub max_drift_tenths: u32,
     /// Pixels of damage the drift is measured on, at least, in each of the two frames.
     pub min_pixels: u32,
+    /// A confirmed footprint whose centre drifts faster than this (tenths of a pixel per
+    /// frame, over at least half the window) is released; 0 = never.
+    pub release_drift_tenths: u32,
     /// Pixels a newly confirmed footprint may lie beside a site's net box and still join it.
     pub site_margin: u32,
 }
@@ -150,6 +153,7 @@ impl Default for ConfirmConfig {
             min_frames: 3,
             max_drift_tenths: 10,
             min_pixels: 400,
+            release_drift_tenths: 20,
             site_margin: 16,
         }
     }
@@ -563,6 +567,9 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         }
         ("confirm", "min_pixels") => {
             "stationary: the drift is measured on at least this many px per frame (default 400)"
+        }
+        ("confirm", "release_drift_tenths") => {
+            "release a confirmed footprint drifting faster, tenths of a px per frame; 0 = never (default 20)"
         }
         ("confirm", "site_margin") => {
             "px a confirmed footprint may lie beside a site in net coordinates to join it (default 16)"

@@ -28,7 +28,9 @@
 //!    net coordinates (image position minus the accumulated motion). A track is confirmed the
 //!    first time its footprint is stationary and stays confirmed while it has a footprint
 //!    (damage at least once in the last `window` frames): that is what carries a tear through
-//!    the frames the thesis mask misses it and through a fish passing over it.
+//!    the frames the thesis mask misses it and through a fish passing over it. It is released
+//!    when, over at least half the window, its centre plainly moves across the net (more than
+//!    `release_drift_tenths`/10 px a frame): a slow fish that held still long enough once.
 //! 4. **Sites.** A confirmed track starts a site, or joins the site of the same epoch whose
 //!    net box (grown by `site_margin` px) it meets: a tear that leaves the view and comes back,
 //!    or that shows as two pieces, stays one site. Lost motion starts a new epoch (net
@@ -250,6 +252,11 @@ impl SiteTracker {
                 }
             }
             let stationary = self.stationary(s);
+            // A confirmed track that plainly moves across the net (a fish that once held
+            // still) is confirmed no longer.
+            if site.is_some() && self.drifting(s) {
+                site = None;
+            }
             if site.is_none() && stationary {
                 site = Some(self.site_for(&net_box, index, first_frame));
             }
@@ -313,6 +320,23 @@ impl SiteTracker {
                 && 10 * (sx_new * n_old - sx_old * n_new).abs() <= limit
                 && 10 * (sy_new * n_old - sy_old * n_new).abs() <= limit
         })
+    }
+
+    /// Over the longest span of the window (at least half of it), the centre moved more than
+    /// `release_drift_tenths`/10 px per frame (0: never).
+    fn drifting(&self, s: &Sums) -> bool {
+        let c = &self.config;
+        if c.release_drift_tenths == 0 {
+            return false;
+        }
+        let j0 = s.frames.trailing_zeros();
+        let j1 = 7 - s.frames.leading_zeros();
+        let [n_new, sx_new, sy_new, n_old, sx_old, sy_old] = s.pairs[j1 as usize];
+        let limit = c.release_drift_tenths as i64 * (j1 - j0) as i64 * n_new * n_old;
+        2 * (j1 - j0) >= c.window
+            && n_new.min(n_old) >= c.min_pixels.max(1) as i64
+            && (10 * (sx_new * n_old - sx_old * n_new).abs() > limit
+                || 10 * (sy_new * n_old - sy_old * n_new).abs() > limit)
     }
 
     /// The site a newly confirmed footprint belongs to: one of this epoch whose net box it
