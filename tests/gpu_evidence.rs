@@ -29,12 +29,12 @@ fn evidence_matches_the_cpu_mirror() {
         let (mut cpu, mut gpu) = (Plane::new(w, h), Plane::new(w, h));
         for frame in 0..6 {
             // Blobs of damage: about a third of the pixels.
-            let damage = BitMask::from_fn(w, h, |_, _| rng.next() % 3 == 0);
+            let damage = BitMask::from_fn(w, h, |_, _| rng.next().is_multiple_of(3));
             let span = (w as i32 + 3).max(4);
             let p = EvidenceParams {
                 dx: (rng.next() % (2 * span as u32)) as i32 - span,
                 dy: (rng.next() % 9) as i32 - 4,
-                lost: frame == 0 || rng.next() % 7 == 0,
+                lost: frame == 0 || rng.next().is_multiple_of(7),
                 window,
             };
             let want = evidence(&p, &damage, &cpu);
