@@ -174,6 +174,7 @@ fn folder_run_writes_every_output() {
 fn overlay_changes_pixels_only_in_damage_and_its_marks() {
     let frames = frame_folder("overlay", 2);
     let out = frames.parent().unwrap().join("out");
+    // The thesis's overlay (confirmation draws its own, tested in io::overlay).
     assert_ok(&nettear(&[
         "detect",
         frames.to_str().unwrap(),
@@ -181,6 +182,8 @@ fn overlay_changes_pixels_only_in_damage_and_its_marks() {
         out.to_str().unwrap(),
         "--backend",
         "cpu",
+        "--set",
+        "confirm.enabled=false",
     ]));
     let input = image::open(frames.join("frame_0.png")).unwrap().into_rgb8();
     let damage = image::open(out.join("damage/000000.png"))
@@ -657,4 +660,60 @@ fn backends_agree_and_auto_says_what_it_chose() {
         "any",
     ]);
     assert_error(&o, &["no meaning with --backend cpu"]);
+}
+
+#[test]
+fn confirmation_adds_its_outputs_and_switches_off_whole() {
+    let frames = frame_folder("confirm", 3);
+    let run = |name: &str, extra: &[&str]| {
+        let out = frames.parent().unwrap().join(name);
+        let mut args = vec![
+            "detect",
+            frames.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--save",
+            "damage,overlay,confirmed",
+        ];
+        args.extend_from_slice(extra);
+        assert_ok(&nettear(&args));
+        out
+    };
+    let on = run("on", &[]);
+    let off = run("off", &["--set", "confirm.enabled=false"]);
+    let header = |out: &std::path::Path| lines(&out.join("indicators.csv"))[0].clone();
+    assert!(header(&on).ends_with(",confirmed"), "{}", header(&on));
+    assert!(!header(&off).contains("confirmed"));
+    assert!(on.join("sites.json").is_file() && !off.join("sites.json").exists());
+    let sites: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(on.join("sites.json")).unwrap()).unwrap();
+    assert!(sites["sites"].is_array());
+    assert_eq!(on.join("confirmed").read_dir().unwrap().count(), 3);
+    assert!(!off.join("confirmed").exists());
+    for (a, b) in lines(&on.join("regions.jsonl"))
+        .iter()
+        .zip(lines(&off.join("regions.jsonl")))
+    {
+        let (a, b): (serde_json::Value, serde_json::Value) = (
+            serde_json::from_str(a).unwrap(),
+            serde_json::from_str(&b).unwrap(),
+        );
+        for (ra, rb) in a["regions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(b["regions"].as_array().unwrap())
+        {
+            assert!(ra["confirmed"].is_boolean() && ra.get("site").is_some());
+            assert!(rb.get("confirmed").is_none() && rb.get("site").is_none());
+            assert_eq!(ra["bbox"], rb["bbox"]);
+        }
+    }
+    // The thesis's damage masks do not change.
+    for f in ["000000.png", "000001.png", "000002.png"] {
+        let read = |o: &std::path::Path| std::fs::read(o.join("damage").join(f)).unwrap();
+        assert_eq!(read(&on), read(&off));
+    }
 }
