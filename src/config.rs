@@ -153,7 +153,7 @@ impl Default for ConfirmConfig {
             min_frames: 3,
             max_drift_tenths: 10,
             min_pixels: 400,
-            release_drift_tenths: 20,
+            release_drift_tenths: 30,
             site_margin: 16,
         }
     }
@@ -569,7 +569,7 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "stationary: the drift is measured on at least this many px per frame (default 400)"
         }
         ("confirm", "release_drift_tenths") => {
-            "release a confirmed footprint drifting faster, tenths of a px per frame; 0 = never (default 20)"
+            "release a confirmed footprint drifting faster, tenths of a px per frame; 0 = never (default 30)"
         }
         ("confirm", "site_margin") => {
             "px a confirmed footprint may lie beside a site in net coordinates to join it (default 16)"
