@@ -57,6 +57,17 @@ pub struct StageImages {
     pub temporal_foreground: BitMask,
 }
 
+/// Displacement of the net from accepted frame k−1 to k: a net point at (x, y) in k−1 is at
+/// (x + dx, y + dy) in k. confidence in permille (0..=1000); lost = confidence below the
+/// configured minimum (or no previous frame).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct NetMotion {
+    pub dx: i32,
+    pub dy: i32,
+    pub confidence: u16,
+    pub lost: bool,
+}
+
 /// An accepted frame as a backend returns it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Accepted {

@@ -28,10 +28,10 @@ use serde::Serialize;
 use crate::config::Config;
 use crate::contract::BackendInfo;
 use crate::error::{Error, Result};
-use crate::eval::{evaluate_dirs, EvalReport};
+use crate::eval::{evaluate_dirs, evaluate_sites, EvalReport, SiteReport};
 use crate::io::output::{remove_frame_pngs, write_mask_png};
 use crate::io::{InputFrame, OutputDir, Save, Source};
-use crate::pipeline::{FrameResult, Pipeline};
+use crate::pipeline::{FrameResult, MotionOracle, NetMotion, Pipeline};
 use crate::select::{choose_backend, BackendChoice};
 use crate::synth::{SynthClip, SynthParams};
 
@@ -103,6 +103,9 @@ pub struct Summary {
     pub frames_with_damage: u64,
     /// Damage regions over all frames.
     pub regions: u64,
+    /// Confirmed sites (`sites.json`), with `confirm.enabled`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sites: Option<u64>,
     pub config: Config,
     pub backend: BackendInfo,
     /// Why `--backend auto` runs on the CPU, when it does.
@@ -150,6 +153,16 @@ pub fn detect(
     opts: &DetectOptions,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary> {
+    detect_with(source, opts, None, progress)
+}
+
+/// [`detect`] with the net motion taken from `oracle` (e.g. a synthetic clip's true path).
+pub fn detect_with(
+    source: Source,
+    opts: &DetectOptions,
+    oracle: Option<MotionOracle>,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<Summary> {
     if let Some(input) = source.path() {
         check_no_overlap(input, &opts.out)?;
     }
@@ -159,7 +172,11 @@ pub fn detect(
     let signals = Signals::install()?;
     let started = Instant::now();
     let mut pipeline = Pipeline::new(chosen.backend, &opts.config);
-    let mut out = OutputDir::create(&opts.out, opts.save)?;
+    if let Some(oracle) = oracle {
+        pipeline.set_motion_oracle(oracle);
+    }
+    let confirm = opts.config.confirm.enabled;
+    let mut out = OutputDir::create_with(&opts.out, opts.save, confirm)?;
     let mut summary = Summary {
         input: source.description().to_string(),
         width: None,
@@ -169,6 +186,7 @@ pub fn detect(
         accepted: 0,
         frames_with_damage: 0,
         regions: 0,
+        sites: confirm.then_some(0),
         config: opts.config,
         backend: pipeline.info(),
         fallback: chosen.fallback,
@@ -270,7 +288,12 @@ pub fn detect(
     };
     summary.finished = failure.is_none();
     summary.error = failure.as_ref().map(|e| e.to_string());
-    let written = out.write_summary(&summary);
+    let mut written = Ok(());
+    if confirm {
+        summary.sites = Some(pipeline.sites().len() as u64);
+        written = out.write_sites(pipeline.sites());
+    }
+    let written = written.and(out.write_summary(&summary));
     match failure {
         Some(e) => Err(e),
         None => written.map(|_| summary),
@@ -442,8 +465,31 @@ impl DemoOptions {
 pub struct DemoReport {
     pub summary: Summary,
     pub eval: EvalReport,
+    /// `dir/confirmed` against the ground truth, and the sites (with `confirm.enabled`).
+    pub confirmed: Option<(EvalReport, SiteReport)>,
     /// Where the ground truth went (`dir/gt`).
     pub gt: PathBuf,
+}
+
+/// The net's true displacement per frame ([`SynthClip::true_motion`]) as integers that
+/// follow the rounded accumulated path, so rounding does not drift.
+fn true_motion(clip: &SynthClip) -> Vec<NetMotion> {
+    let (mut path, mut applied) = ([0.0f64; 2], [0i64; 2]);
+    (0..clip.len())
+        .map(|i| {
+            let (dx, dy) = clip.true_motion(i);
+            path = [path[0] + dx, path[1] + dy];
+            let now = [path[0].round() as i64, path[1].round() as i64];
+            let m = NetMotion {
+                dx: (now[0] - applied[0]) as i32,
+                dy: (now[1] - applied[1]) as i32,
+                confidence: 1000,
+                lost: i == 0,
+            };
+            applied = now;
+            m
+        })
+        .collect()
 }
 
 /// Generates a synthetic clip in memory, runs detect on it into `opts.dir` (ground truth into
@@ -462,6 +508,7 @@ pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Resul
     let gt_dir = gt.clone();
     let clip = SynthClip::new(p.clone());
     let total = clip.len() as u64;
+    let motion = true_motion(&clip);
     let frames = (0..clip.len()).map(move |i| {
         let (frame, truth) = clip.frame(i);
         write_mask_png(&gt_dir.join(format!("{i:06}.png")), &truth)?;
@@ -471,11 +518,31 @@ pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Resul
     let detect_opts = DetectOptions {
         backend: opts.backend,
         adapter: opts.adapter.clone(),
+        save: Save {
+            confirmed: true,
+            ..Save::default()
+        },
         ..DetectOptions::new(&opts.dir)
     };
-    let summary = detect(source, &detect_opts, progress)?;
+    // The clip's true camera path stands in for the measured net motion.
+    let oracle: MotionOracle = Box::new(move |i| motion[i as usize]);
+    let summary = detect_with(source, &detect_opts, Some(oracle), progress)?;
     let eval = evaluate_dirs(&gt, &opts.dir.join("damage"), opts.skip)?;
-    Ok(DemoReport { summary, eval, gt })
+    let confirmed = if detect_opts.config.confirm.enabled {
+        let dir = opts.dir.join("confirmed");
+        Some((
+            evaluate_dirs(&gt, &dir, opts.skip)?,
+            evaluate_sites(&gt, &dir, &opts.dir.join("sites.json"))?,
+        ))
+    } else {
+        None
+    };
+    Ok(DemoReport {
+        summary,
+        eval,
+        confirmed,
+        gt,
+    })
 }
 
 #[cfg(test)]

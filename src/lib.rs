@@ -37,6 +37,7 @@ pub mod io;
 pub mod pipeline;
 pub mod regions;
 pub mod select;
+pub mod sites;
 pub mod synth;
 
 pub use config::Config;

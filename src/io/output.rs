@@ -7,6 +7,10 @@
 //!   see accepted frames).
 //! * `summary.json`: written at the start, rewritten at the end, and on an error with `error`.
 //! * `.nettear.lock`: held while a run writes OUT ([`OutputLock`]), removed at its end.
+//! * With `confirm.enabled` ([`crate::sites`]): each region in `regions.jsonl` gains
+//!   `confirmed` and `site`, `indicators.csv` a last column `confirmed` (% of pixels), and
+//!   `sites.json` lists the confirmed sites (written at the end, also when a run stops);
+//!   `--save confirmed` writes `confirmed/NNNNNN.png` for every accepted frame.
 //! * On request ([`Save`]): `damage/NNNNNN.png`, `fg/NNNNNN.png` (0/255), `overlay/NNNNNN.png`
 //!   ([`super::overlay`]), `stages/NNNNNN_<name>.png`, NNNNNN = input frame index. Skipped
 //!   frames have no images: nothing was computed for them.
@@ -35,9 +39,10 @@ use crate::frame::{BitMask, Plane, RgbFrame, PLANE_NAMES};
 use crate::indicators::{percent, Indicator, Indicators};
 use crate::pipeline::FrameResult;
 use crate::regions::Region;
+use crate::sites::{RegionStatus, Site};
 
 use super::input::FrameSource;
-use super::overlay::overlay;
+use super::overlay::{overlay, overlay_confirmed};
 
 /// Which images a run saves per frame (`--save damage,fg,overlay,stages`, or `none`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -46,6 +51,9 @@ pub struct Save {
     pub fg: bool,
     pub overlay: bool,
     pub stages: bool,
+    /// Confirmed damage (issue 9); only with `confirm.enabled`.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub confirmed: bool,
 }
 
 impl Default for Save {
@@ -56,6 +64,7 @@ impl Default for Save {
             fg: false,
             overlay: true,
             stages: false,
+            confirmed: false,
         }
     }
 }
@@ -66,6 +75,7 @@ impl Save {
         fg: false,
         overlay: false,
         stages: false,
+        confirmed: false,
     };
 
     /// What the backend must hand back for these images.
@@ -88,9 +98,10 @@ impl FromStr for Save {
                 "fg" => save.fg = true,
                 "overlay" => save.overlay = true,
                 "stages" => save.stages = true,
+                "confirmed" => save.confirmed = true,
                 "none" => {}
                 other => {
-                    let kinds = "damage, fg, overlay, stages, none";
+                    let kinds = "damage, fg, overlay, stages, confirmed, none";
                     return Err(format!("unknown image kind {other:?}; choose from {kinds}"));
                 }
             }
@@ -100,7 +111,7 @@ impl FromStr for Save {
 }
 
 /// Sub-folders of OUT holding per-frame images.
-const IMAGE_DIRS: [&str; 4] = ["damage", "fg", "overlay", "stages"];
+const IMAGE_DIRS: [&str; 5] = ["damage", "fg", "overlay", "stages", "confirmed"];
 
 /// The lock file of an output folder.
 pub const LOCK_FILE: &str = ".nettear.lock";
@@ -237,6 +248,8 @@ pub struct OutputDir {
     indicators: Log,
     /// Last, so that it is released after everything else is closed.
     lock: OutputLock,
+    /// Confirmation is on: the extra column and `sites.json`.
+    confirm: bool,
 }
 
 impl OutputDir {
@@ -244,6 +257,11 @@ impl OutputDir {
     /// removes the files of an earlier run (only names this module writes, temporary files
     /// of a killed run included), and starts both logs.
     pub fn create(dir: &Path, save: Save) -> Result<Self> {
+        Self::create_with(dir, save, false)
+    }
+
+    /// [`OutputDir::create`]; `confirm` adds the confirmation outputs (module docs).
+    pub fn create_with(dir: &Path, save: Save, confirm: bool) -> Result<Self> {
         let mkdir = |d: &Path| {
             std::fs::create_dir_all(d)
                 .map_err(|e| Error::io(format!("cannot create folder {}", d.display()), e))
@@ -255,7 +273,13 @@ impl OutputDir {
             remove_frame_pngs(&dir.join(sub))?;
             remove_temporary_files(&dir.join(sub))?;
         }
-        let wanted = [save.damage, save.fg, save.overlay, save.stages];
+        let wanted = [
+            save.damage,
+            save.fg,
+            save.overlay,
+            save.stages,
+            save.confirmed && confirm,
+        ];
         for (sub, on) in IMAGE_DIRS.iter().zip(wanted) {
             if on {
                 mkdir(&dir.join(sub))?;
@@ -267,8 +291,16 @@ impl OutputDir {
             regions: Log::create(dir.join("regions.jsonl"))?,
             indicators: Log::create(dir.join("indicators.csv"))?,
             lock,
+            confirm,
         };
-        out.indicators.append(&csv_header())?;
+        if confirm {
+            remove_file_if_any(&dir.join("sites.json"))?;
+        }
+        let mut header = csv_header();
+        if confirm {
+            header.insert_str(header.len() - 1, ",confirmed");
+        }
+        out.indicators.append(&header)?;
         Ok(out)
     }
 
@@ -316,9 +348,18 @@ impl OutputDir {
                 image(self.dir.join("damage").join(&name), mask_png(damage))?;
             }
             if self.save.overlay {
-                let img = overlay(frame, damage, &r.regions);
+                let img = match &r.confirmation {
+                    Some(c) => overlay_confirmed(frame, damage, &r.regions, c),
+                    None => overlay(frame, damage, &r.regions),
+                };
                 image(self.dir.join("overlay").join(&name), rgb_png(&img))?;
             }
+        }
+        if let (true, Some(c)) = (self.save.confirmed, &r.confirmation) {
+            image(
+                self.dir.join("confirmed").join(&name),
+                mask_png(&c.confirmed),
+            )?;
         }
         if let (true, Some(fg)) = (self.save.fg, &r.foreground) {
             image(self.dir.join("fg").join(&name), mask_png(fg))?;
@@ -333,18 +374,45 @@ impl OutputDir {
                 image(path, bytes)?;
             }
         }
+        let status = |i: usize| r.confirmation.as_ref().map(|c| c.regions[i]);
         let line = RegionsLine {
             frame: r.index,
             source,
             skipped: r.skipped,
             k: r.k,
-            regions: &r.regions,
+            regions: r
+                .regions
+                .iter()
+                .enumerate()
+                .map(|(i, region)| RegionLine {
+                    region,
+                    status: status(i),
+                })
+                .collect(),
         };
         let mut json = serde_json::to_string(&line).expect("regions serialise");
         json.push('\n');
         self.regions.append(&json)?;
-        let row = csv_row(r, (frame.width * frame.height) as u64, source);
+        let pixels = (frame.width * frame.height) as u64;
+        let mut row = csv_row(r, pixels, source);
+        if self.confirm {
+            let cell = r.confirmation.as_ref().map_or_else(String::new, |c| {
+                format!("{:.6}", percent(c.confirmed.count(), pixels))
+            });
+            row.insert_str(row.len() - 1, &format!(",{cell}"));
+        }
         self.indicators.append(&row)
+    }
+
+    /// Rewrites `sites.json` atomically: `{"sites": [...]}` (format in [`Site`]).
+    pub fn write_sites(&self, sites: &[Site]) -> Result<()> {
+        #[derive(Serialize)]
+        struct File<'a> {
+            sites: &'a [Site],
+        }
+        let mut text = serde_json::to_string_pretty(&File { sites }).expect("sites serialise");
+        text.push('\n');
+        write_atomic(&self.dir.join("sites.json"), text.as_bytes())
     }
 
     /// Rewrites `summary.json` atomically. Where that fails (a full disk has no room for
@@ -431,7 +499,26 @@ struct RegionsLine<'a> {
     source: &'a FrameSource,
     skipped: bool,
     k: Option<u64>,
-    regions: &'a [Region],
+    regions: Vec<RegionLine<'a>>,
+}
+
+/// A region, with `confirmed` and `site` when confirmation is on.
+#[derive(Serialize)]
+struct RegionLine<'a> {
+    #[serde(flatten)]
+    region: &'a Region,
+    #[serde(flatten)]
+    status: Option<RegionStatus>,
+}
+
+fn remove_file_if_any(path: &Path) -> Result<()> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::io(
+            format!("cannot remove old {}", path.display()),
+            e,
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// An indicator column: its name and how to get it; it gives `<name>` and `<name>_mean`.
@@ -598,6 +685,8 @@ pub(crate) mod tests {
             damage: None,
             foreground: None,
             stages: None,
+            net_motion: None,
+            confirmation: None,
         }
     }
 
