@@ -13,6 +13,10 @@ const COUNT_FGT: u32 = 4u;
 const COUNT_ACCEPT: u32 = 5u;
 const COUNT_TEMPORAL: u32 = 8u;
 const COUNT_DROPPED: u32 = 13u;
+// Net motion: dx, dy (i32 bits), confidence | lost << 16.
+const COUNT_MOTION_DX: u32 = 18u;
+const COUNT_MOTION_DY: u32 = 19u;
+const COUNT_MOTION_CONFIDENCE: u32 = 20u;
 const COUNT_BZERO: u32 = 24u;
 
 // METHOD.md step 5: set if (T_L > 0 and f <= -T_L) or (T_U > 0 and f >= T_U).

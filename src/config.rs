@@ -16,6 +16,9 @@ pub const MAX_RADIUS: u32 = 127;
 pub const MAX_SMOOTHING_WINDOW: u32 = 255;
 /// Largest binary median window accepted.
 pub const MAX_MEDIAN_SIZE: u32 = 15;
+/// Largest net motion search radius, pixels at 640 wide (a 3840-wide frame then searches
+/// 240 px, 60 cells each way).
+pub const MAX_MOTION_RADIUS: u32 = 40;
 
 /// Double direct thresholding magnitudes (METHOD.md step 5): set if `f <= -lower` or
 /// `f >= upper`; a 0 switches that side off.
@@ -123,6 +126,18 @@ pub struct FrameErrorConfig {
     pub duplicate_motion_percent: u32,
 }
 
+/// Net motion between accepted frames (beyond the thesis, its 6.4; `cpu::net_motion`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionConfig {
+    pub enabled: bool,
+    pub search_radius: u32,
+    pub pool_min: u32,
+    pub tie_permille: u32,
+    pub min_texture_permille: u32,
+    pub min_confidence: u32,
+}
+
 /// The whole method's configuration. `Config::default()` is METHOD.md.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -134,6 +149,7 @@ pub struct Config {
     pub damage: DamageConfig,
     pub indicators: IndicatorConfig,
     pub frame_error: FrameErrorConfig,
+    pub motion: MotionConfig,
 }
 
 impl Default for Config {
@@ -184,6 +200,14 @@ impl Default for Config {
             },
             frame_error: FrameErrorConfig {
                 duplicate_motion_percent: 1,
+            },
+            motion: MotionConfig {
+                enabled: true,
+                search_radius: 40,
+                pool_min: 4,
+                tie_permille: 50,
+                min_texture_permille: 10,
+                min_confidence: 200,
             },
         }
     }
@@ -245,9 +269,14 @@ impl Config {
                 origin: format!("--set {set}"),
                 message: "expected key=value".into(),
             })?;
-            let value = value.trim().parse::<i64>().map_err(|_| {
-                invalid(key.trim(), value.trim(), "expected a non-negative integer")
-            })?;
+            let value = match value.trim() {
+                "true" => toml::Value::Boolean(true),
+                "false" => toml::Value::Boolean(false),
+                v => toml::Value::Integer(
+                    v.parse::<i64>()
+                        .map_err(|_| invalid(key.trim(), v, "expected a non-negative integer"))?,
+                ),
+            };
             let mut node = &mut table;
             let parts: Vec<&str> = key.trim().split('.').collect();
             for part in &parts[..parts.len() - 1] {
@@ -255,12 +284,9 @@ impl Config {
                     .entry(part.to_string())
                     .or_insert_with(|| toml::Value::Table(toml::Table::new()))
                     .as_table_mut()
-                    .ok_or_else(|| invalid(key.trim(), value, "conflicting --set keys"))?;
+                    .ok_or_else(|| invalid(key.trim(), &value, "conflicting --set keys"))?;
             }
-            node.insert(
-                parts[parts.len() - 1].to_string(),
-                toml::Value::Integer(value),
-            );
+            node.insert(parts[parts.len() - 1].to_string(), value);
         }
         self.merged(table)
     }
@@ -380,6 +406,30 @@ impl Config {
                 "the running mean needs at least 1 frame",
             ));
         }
+        let m = &self.motion;
+        if m.search_radius == 0 || m.search_radius > MAX_MOTION_RADIUS {
+            return Err(invalid(
+                "motion.search_radius",
+                m.search_radius,
+                &format!("the search radius is 1 to {MAX_MOTION_RADIUS} pixels at 640 wide"),
+            ));
+        }
+        if m.pool_min == 0 || m.pool_min > 16 {
+            return Err(invalid(
+                "motion.pool_min",
+                m.pool_min,
+                "a 4x4 cell is set when 1 to 16 of its pixels are",
+            ));
+        }
+        for (name, v) in [
+            ("motion.tie_permille", m.tie_permille),
+            ("motion.min_texture_permille", m.min_texture_permille),
+            ("motion.min_confidence", m.min_confidence),
+        ] {
+            if v > 1000 {
+                return Err(invalid(name, v, "a permille from 0 to 1000"));
+            }
+        }
         if self.frame_error.duplicate_motion_percent > 100 {
             return Err(invalid(
                 "frame_error.duplicate_motion_percent",
@@ -433,8 +483,14 @@ fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), 
         match (slot.is_table(), value) {
             (true, toml::Value::Table(t)) => merge(slot, t, &path)?,
             (true, v) => return Err(invalid(&path, v, "is a table; set one of its fields")),
-            (false, toml::Value::Integer(i)) if (0..=u32::MAX as i64).contains(&i) => {
+            (false, toml::Value::Integer(i))
+                if slot.is_integer() && (0..=u32::MAX as i64).contains(&i) =>
+            {
                 *slot = toml::Value::Integer(i)
+            }
+            (false, toml::Value::Boolean(b)) if slot.is_bool() => *slot = toml::Value::Boolean(b),
+            (false, v) if slot.is_bool() => {
+                return Err(invalid(&path, v, "expected true or false"))
             }
             (false, v) => return Err(invalid(&path, v, "expected a non-negative integer")),
         }
@@ -454,6 +510,7 @@ fn section_doc(section: &str) -> Option<&'static str> {
         "damage" => "Step 8, damage detection: binary median, close then open with a disc; damage = NOT open.",
         "indicators" => "Step 10, frame quality indicators (Eq. 3.7-3.8).",
         "frame_error" => "Step 11, frame error correction (duplicate frames).",
+        "motion" => "Beyond the thesis (6.4): net motion between accepted frames, coarse-to-fine correlation of LSPD masks.",
         _ => return None,
     })
 }
@@ -485,6 +542,18 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("frame_error", "duplicate_motion_percent") => {
             "skip a frame whose motion against the last accepted one is below this % (default 1; 0 = never)"
         }
+        ("motion", "enabled") => "estimate the net's motion per accepted frame (default true)",
+        ("motion", "search_radius") => {
+            "largest motion searched, pixels per frame each way at 640 wide, scaled with the width (default 40, the most)"
+        }
+        ("motion", "pool_min") => "a 4x4 cell of the coarse level is set when this many LSPD pixels are (default 4)",
+        ("motion", "tie_permille") => {
+            "coarse shifts within this permille of the best are near-ties; the one nearest the last motion wins (default 50)"
+        }
+        ("motion", "min_texture_permille") => {
+            "no confidence unless this permille of the coarse cells is set in the overlap (default 10)"
+        }
+        ("motion", "min_confidence") => "motion is lost below this confidence, permille (default 200)",
         _ => return None,
     })
 }

@@ -40,6 +40,27 @@ pub struct Counts {
     pub temporal_foreground: u64,
 }
 
+/// Displacement of the net from accepted frame k−1 to k: a net point at (x, y) in k−1 is at
+/// (x + dx, y + dy) in k. confidence in permille (0..=1000); lost = confidence below the
+/// configured minimum (or no previous frame, or motion off).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct NetMotion {
+    pub dx: i32,
+    pub dy: i32,
+    pub confidence: u16,
+    pub lost: bool,
+}
+
+impl NetMotion {
+    /// No motion known: the first frame, motion off, or nothing to correlate.
+    pub const LOST: NetMotion = NetMotion {
+        dx: 0,
+        dy: 0,
+        confidence: 0,
+        lost: true,
+    };
+}
+
 /// Intermediate images of one accepted frame, on request ([`Want::stages`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct StageImages {
@@ -69,6 +90,8 @@ pub struct Accepted {
     /// Whether this frame updated the background (k mod m = 0).
     pub update: bool,
     pub counts: Counts,
+    /// The net's motion since the previous accepted frame.
+    pub net_motion: NetMotion,
     pub damage: BitMask,
     pub foreground: Option<BitMask>,
     pub stages: Option<StageImages>,
@@ -116,6 +139,8 @@ pub struct FrameResult {
     /// Counts and indicators; `None` for skipped frames.
     pub counts: Option<Counts>,
     pub indicators: Option<Indicators>,
+    /// The net's motion since the previous accepted frame; `None` for skipped frames.
+    pub net_motion: Option<NetMotion>,
     pub regions: Vec<Region>,
     pub damage: Option<BitMask>,
     pub foreground: Option<BitMask>,
@@ -172,6 +197,7 @@ impl Pipeline {
                 motion,
                 counts: None,
                 indicators: None,
+                net_motion: None,
                 regions: Vec::new(),
                 damage: None,
                 foreground: None,
@@ -187,6 +213,7 @@ impl Pipeline {
                     motion: a.counts.single_difference,
                     indicators: Some(self.indicators.push(&a.counts, pixels)),
                     counts: Some(a.counts),
+                    net_motion: Some(a.net_motion),
                     regions: regions(&a.damage),
                     damage: Some(a.damage),
                     foreground: a.foreground,

@@ -57,6 +57,7 @@ fn assert_parity_of(
                         "frame {i} FG^T"
                     );
                 }
+                assert_eq!(x.net_motion, y.net_motion, "frame {i} net motion");
                 assert_eq!(x.foreground, y.foreground, "frame {i} FG");
                 assert_eq!(x.damage, y.damage, "frame {i} damage");
             }
@@ -308,4 +309,52 @@ fn inner_closings_batched_in_both_distance_layouts() {
         })
         .count();
     assert!(with_fgt > 0, "FG^T is never set");
+}
+
+/// Net motion over fast pans (every 12th frame of a synthetic clip: about 20–30 px a frame,
+/// with zoom and roll), at sizes whose masks end inside a word and whose pooled cells are
+/// partial, and over a slow pan with the smallest search radius: equal on every frame, and
+/// found (not lost, moving) on most.
+#[test]
+fn net_motion_of_fast_pans_at_awkward_sizes() {
+    let Some(ctx) = gpu() else { return };
+    for (w, h, radius, stride) in [(161, 97, 40, 12), (330, 190, 40, 12), (257, 130, 3, 1)] {
+        let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
+            frames: stride * 10,
+            width: w,
+            height: h,
+            seed: 5,
+            fish: true,
+            ..Default::default()
+        });
+        let frames: Vec<RgbFrame> = (0..clip.len())
+            .step_by(stride)
+            .map(|i| clip.frame(i).0)
+            .collect();
+        let config = Config::default()
+            .with_overrides(&[format!("motion.search_radius={radius}")])
+            .unwrap();
+        assert_parity(&ctx, &config, &frames, Want::default());
+        let mut cpu = CpuBackend::new(&config);
+        let moving = frames
+            .iter()
+            .filter_map(|f| match cpu.process(f, Want::default()).unwrap() {
+                BackendFrame::Accepted(a) => Some(a.net_motion),
+                BackendFrame::Skipped { .. } => None,
+            })
+            .filter(|m| !m.lost && (m.dx, m.dy) != (0, 0))
+            .count();
+        assert!(moving >= 6, "{w}x{h}: {moving} frames with motion");
+    }
+}
+
+/// Motion off: no motion passes, every frame lost, the rest as before.
+#[test]
+fn net_motion_off() {
+    let Some(ctx) = gpu() else { return };
+    let frames = synthetic_clip(160, 120, 12, 0.0);
+    let config = Config::default()
+        .with_overrides(&["motion.enabled=false"])
+        .unwrap();
+    assert_parity(&ctx, &config, &frames, ALL);
 }

@@ -13,6 +13,7 @@ pub mod gauss;
 pub mod lspd;
 pub mod median_smooth;
 pub mod morphology;
+pub mod net_motion;
 pub mod pixel_masks;
 pub mod single_difference;
 pub mod subtract_ddt;
@@ -21,7 +22,9 @@ pub mod tmcsu_update;
 use crate::config::Config;
 use crate::error::Result;
 use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
-use crate::pipeline::{Accepted, Backend, BackendFrame, BackendInfo, Counts, StageImages, Want};
+use crate::pipeline::{
+    Accepted, Backend, BackendFrame, BackendInfo, Counts, NetMotion, StageImages, Want,
+};
 use frame_error::is_duplicate;
 use tmcsu_update::SampleBuffer;
 
@@ -38,6 +41,10 @@ struct State {
     buffers: Vec<SampleBuffer>,
     /// FG^T_{k−1}.
     temporal_fg: BitMask,
+    /// LSPD_{k−1} and its pooled mask, for the net motion (when on).
+    motion_masks: Option<(BitMask, BitMask)>,
+    /// The last motion that was not lost ((0, 0) until one is): the next frame's prior.
+    motion_prior: (i32, i32),
 }
 
 /// The CPU reference engine.
@@ -144,9 +151,25 @@ impl Backend for CpuBackend {
             smoothed: vec![Plane::new(w, h); PLANES],
             buffers: vec![SampleBuffer::new(t.buffer_size as usize); PLANES],
             temporal_fg: BitMask::new(w, h),
+            motion_masks: None,
+            motion_prior: (0, 0),
         });
         let lspd = lspd::median_or(&masks.sharp, cfg.lspd.median_size);
         clock.lap("lspd");
+        let net_motion = if cfg.motion.enabled {
+            let p = net_motion::MotionParams::new(&cfg.motion, w, h);
+            let prev = s.motion_masks.as_ref().map(|(l, p)| (l, p));
+            let (motion, pooled) =
+                net_motion::net_motion(prev, &lspd, &p, s.motion_prior, cfg.motion.min_confidence);
+            if !motion.lost {
+                s.motion_prior = (motion.dx, motion.dy);
+            }
+            s.motion_masks = Some((lspd.clone(), pooled));
+            clock.lap("net_motion");
+            motion
+        } else {
+            NetMotion::LOST
+        };
         let blocking = (update || want.stages)
             .then(|| blocking_filter::blocking_filter(&s.temporal_fg, &sd, &lspd, t));
         clock.lap("blocking filter");
@@ -209,6 +232,7 @@ impl Backend for CpuBackend {
             k,
             update,
             counts,
+            net_motion,
             foreground: want.foreground.then_some(fg),
             damage,
             stages,

@@ -19,9 +19,12 @@ use wgpu::util::DeviceExt;
 
 use super::stages::{self, Stage};
 use crate::config::Config;
+use crate::cpu::net_motion;
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
-use crate::pipeline::{Accepted, Backend, BackendFrame, BackendInfo, Counts, StageImages, Want};
+use crate::pipeline::{
+    Accepted, Backend, BackendFrame, BackendInfo, Counts, NetMotion, StageImages, Want,
+};
 
 // Slots of the counts buffer (shaders/common.wgsl mirrors these).
 const COUNT_SD: usize = 0;
@@ -32,6 +35,9 @@ const COUNT_FGT: usize = 4;
 const COUNT_ACCEPT: usize = 5;
 const COUNT_TEMPORAL: usize = 8;
 const COUNT_DROPPED: usize = 13;
+const COUNT_MOTION_DX: usize = 18;
+const COUNT_MOTION_DY: usize = 19;
+const COUNT_MOTION_CONFIDENCE: usize = 20;
 const COUNT_BZERO: usize = 24;
 const COUNT_WORDS: usize = 32;
 /// The per-frame part of the counts, cleared before each frame (B's zero counts persist).
@@ -236,6 +242,7 @@ struct Stages {
     tmcsu_update: Stage,
     median_smooth: Stage,
     foreground: Stage,
+    net_motion: Stage,
 }
 
 /// Frame-sized device resources and the passes recorded over them.
@@ -274,7 +281,20 @@ struct Resources {
     subtract_ddt: [Pass; 2],
     foreground: Pass,
     damage: Vec<Pass>,
+    net_motion: Option<NetMotionPasses>,
 }
+
+/// The net motion's buffers and its three passes (pool, coarse, refine), when on.
+struct NetMotionPasses {
+    params: wgpu::Buffer,
+    /// Per-frame counts of the coarse shifts (cleared before each frame), then the prior.
+    scores: wgpu::Buffer,
+    score_bytes: u64,
+    passes: [Pass; 3],
+}
+
+/// Rows of the pooled masks per invocation of the coarse motion pass.
+const MOTION_BAND_ROWS: u32 = 32;
 
 /// The GPU engine, bit-exact with [`crate::cpu::CpuBackend`].
 pub struct GpuBackend {
@@ -364,6 +384,7 @@ impl GpuBackend {
             )
             .map_err(Error::Gpu)?,
             foreground: build(stages::FOREGROUND)?,
+            net_motion: build(stages::NET_MOTION)?,
         };
         Ok(Self {
             device: device.clone(),
@@ -945,6 +966,64 @@ impl GpuBackend {
             damage.extend(dilations("damage", column, &[job]));
         }
 
+        let net_motion = cfg.motion.enabled.then(|| {
+            let mp = net_motion::MotionParams::new(&cfg.motion, width, height);
+            let (pw, ph) = (
+                w.div_ceil(net_motion::CELL as u32),
+                h.div_ceil(net_motion::CELL as u32),
+            );
+            let ps32 = pw.div_ceil(32);
+            let n = (2 * mp.rc + 1) as u32;
+            let history = storage(
+                "motion history",
+                (2 * mask_words + 2 * ps32 * ph) as u64 * 4,
+                none,
+            );
+            let score_bytes = 12 * (n * n) as u64;
+            let scores = storage("motion scores", score_bytes + 8, none);
+            let params = uniform(
+                "net_motion params",
+                &[
+                    w,
+                    h,
+                    s32,
+                    at.lspd,
+                    pw,
+                    ph,
+                    ps32,
+                    mp.rc as u32,
+                    mp.pool_min,
+                    mp.tie_permille,
+                    mp.min_pixels,
+                    cfg.motion.min_confidence,
+                    0,
+                    0,
+                    MOTION_BAND_ROWS,
+                    0,
+                ],
+            );
+            let bufs = [&masks, &history, &scores, &counts];
+            let lanes = n.div_ceil(16) * n * ph.div_ceil(MOTION_BAND_ROWS);
+            let pooled = (ps32 * ph) as u64 * 4;
+            // Compulsory traffic: LSPD_k in and its copy and pooled mask out; both pooled
+            // masks in; the central quarter of both LSPD masks in.
+            let motion_pass = |entry, groups, bytes| Pass {
+                bytes,
+                ..pass("net_motion", &st.net_motion, entry, &params, &bufs, groups)
+            };
+            let passes = [
+                motion_pass("pool", [groups(ps32, 8), groups(ph, 8), 1], 2 * m + pooled),
+                motion_pass("coarse", [groups(lanes, 64), 1, 1], 2 * pooled),
+                motion_pass("refine", [1, 1, 1], m / 2),
+            ];
+            NetMotionPasses {
+                params,
+                scores,
+                score_bytes,
+                passes,
+            }
+        });
+
         Ok(Resources {
             width,
             height,
@@ -974,6 +1053,7 @@ impl GpuBackend {
             subtract_ddt,
             foreground,
             damage,
+            net_motion,
         })
     }
 }
@@ -1045,6 +1125,11 @@ impl Backend for GpuBackend {
             }
         }
         let mut indirect: Vec<&Pass> = vec![&res.lspd];
+        if let Some(nm) = &res.net_motion {
+            self.queue
+                .write_buffer(&nm.params, 48, words(&[cur as u32, has_previous as u32]));
+            indirect.extend(&nm.passes);
+        }
         if update || want.stages {
             indirect.extend(&res.blocking);
         }
@@ -1073,6 +1158,9 @@ impl Backend for GpuBackend {
 
         let mut enc = self.device.create_command_encoder(&Default::default());
         enc.clear_buffer(&res.counts, 0, Some(COUNT_CLEARED_BYTES));
+        if let Some(nm) = &res.net_motion {
+            enc.clear_buffer(&nm.scores, 0, Some(nm.score_bytes));
+        }
         let head = [
             &res.gauss[cur],
             &res.pixel_masks[subtract_early as usize][cur],
@@ -1227,6 +1315,17 @@ impl Backend for GpuBackend {
                     temporal: std::array::from_fn(|c| counts[COUNT_TEMPORAL + c] as u64),
                     dropped: std::array::from_fn(|c| counts[COUNT_DROPPED + c] == 1),
                     temporal_foreground: counts[COUNT_FGT] as u64,
+                },
+                net_motion: if res.net_motion.is_some() {
+                    let confidence = counts[COUNT_MOTION_CONFIDENCE];
+                    NetMotion {
+                        dx: counts[COUNT_MOTION_DX] as i32,
+                        dy: counts[COUNT_MOTION_DY] as i32,
+                        confidence: (confidence & 0xffff) as u16,
+                        lost: confidence >> 16 == 1,
+                    }
+                } else {
+                    NetMotion::LOST
                 },
                 damage: mask_at(at.damage),
                 foreground: want.foreground.then(|| mask_at(at.fg)),

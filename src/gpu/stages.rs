@@ -79,7 +79,14 @@ pub const FOREGROUND: StageDef = StageDef {
     bindings: &[Uniform, ReadWrite, ReadWrite],
 };
 
-/// Every stage, in METHOD.md order.
+pub const NET_MOTION: StageDef = StageDef {
+    name: "net_motion",
+    includes: &["common"],
+    entry_points: &["pool", "coarse", "refine"],
+    bindings: &[Uniform, Read, ReadWrite, ReadWrite, ReadWrite],
+};
+
+/// Every stage, in METHOD.md order (then the stages beyond it).
 pub const STAGES: &[StageDef] = &[
     GAUSS,
     PIXEL_MASKS,
@@ -89,6 +96,7 @@ pub const STAGES: &[StageDef] = &[
     TMCSU_UPDATE,
     MEDIAN_SMOOTH,
     FOREGROUND,
+    NET_MOTION,
 ];
 
 /// The WGSL text of a shader file, embedded at build time.
@@ -106,6 +114,7 @@ pub fn shader_file(name: &str) -> &'static str {
         "tmcsu_update" => include_str!("../../shaders/tmcsu_update.wgsl"),
         "median_smooth" => include_str!("../../shaders/median_smooth.wgsl"),
         "foreground" => include_str!("../../shaders/foreground.wgsl"),
+        "net_motion" => include_str!("../../shaders/net_motion.wgsl"),
         _ => panic!("no shader file {name}"),
     }
 }

@@ -255,13 +255,16 @@ fn indicator_columns() -> Vec<Column> {
     cols
 }
 
-/// `frame,skipped,k,update,` then `<indicator>,<indicator>_mean` for every indicator.
+/// `frame,skipped,k,update,` then `<indicator>,<indicator>_mean` for every indicator, then
+/// the net motion: `motion_dx,motion_dy` in pixels and `motion_confidence` in permille
+/// (empty on skipped frames).
 /// `dropped_<plane>` is 100 when overshoot exclusion dropped the plane, else 0.
 pub fn csv_header() -> String {
     let mut h = String::from("frame,skipped,k,update");
     for (name, _) in indicator_columns() {
         write!(h, ",{name},{name}_mean").unwrap();
     }
+    h.push_str(",motion_dx,motion_dy,motion_confidence");
     h.push('\n');
     h
 }
@@ -280,6 +283,10 @@ pub fn csv_row(r: &FrameResult, pixels: u64) -> String {
             None if name == "motion" => write!(row, ",{:.6},", percent(r.motion, pixels)).unwrap(),
             None => row.push_str(",,"),
         }
+    }
+    match &r.net_motion {
+        Some(m) => write!(row, ",{},{},{}", m.dx, m.dy, m.confidence).unwrap(),
+        None => row.push_str(",,,"),
     }
     row.push('\n');
     row
@@ -360,6 +367,12 @@ mod tests {
             motion: 3,
             counts: (!skipped).then(Counts::default),
             indicators: (!skipped).then(Indicators::default),
+            net_motion: (!skipped).then_some(crate::pipeline::NetMotion {
+                dx: -3,
+                dy: 7,
+                confidence: 420,
+                lost: false,
+            }),
             regions: Vec::new(),
             damage: None,
             foreground: None,
@@ -382,13 +395,14 @@ mod tests {
     #[test]
     fn csv_rows_match_the_header_and_skipped_rows_keep_motion() {
         let columns = csv_header().trim_end().split(',').count();
-        assert_eq!(columns, 4 + 2 * (3 + 3 * 5 + 1));
+        assert_eq!(columns, 4 + 2 * (3 + 3 * 5 + 1) + 3);
         let accepted = csv_row(&result(0, false), 100);
         assert_eq!(accepted.trim_end().split(',').count(), columns);
         assert!(
             accepted.starts_with("0,0,0,1,0.000000,0.000000,"),
             "{accepted}"
         );
+        assert!(accepted.ends_with(",-3,7,420\n"), "{accepted}");
         let skipped = csv_row(&result(4, true), 100);
         let cells: Vec<&str> = skipped.trim_end().split(',').collect();
         assert_eq!(cells.len(), columns);

@@ -1,0 +1,420 @@
+// Net motion (beyond the thesis, its 6.4; mirrors src/cpu/net_motion.rs): the shift that best
+// overlays LSPD_{k−1} on LSPD_k, coarse to fine, decided on the device. Three entry points,
+// one dispatch each (all indirect: a skipped frame runs none):
+//   pool:   LSPD_k copied into the history slot `cur` and pooled into cells of 4×4 pixels
+//           (set when at least pool_min are set); one invocation per pooled word.
+//   coarse: every shift of up to rc cells each way over the whole pooled masks: |A∧B|, |A|,
+//           |B| of the overlap, added into `scores` (cleared before the frame); one
+//           invocation per 16 shifts of dx, one dy and one band of rows.
+//   refine: one workgroup: the coarse pick (near-ties go to the shift nearest the prior), the
+//           shifts within ±2 pixels of it and of the prior at full resolution on the central
+//           half of the frame, the final pick, its confidence, the result in `counts` and the
+//           prior for the next frame.
+// Shifts of a row are read from three consecutive words (`shifted`), so any dx works.
+
+struct Params {
+    // Full-resolution mask: width, height, words per row; the pooled mask likewise.
+    width: u32,
+    height: u32,
+    s32: u32,
+    lspd_at: u32,
+    pw: u32,
+    ph: u32,
+    ps32: u32,
+    rc: i32,
+    pool_min: u32,
+    tie_permille: u32,
+    min_pixels: u32,
+    min_confidence: u32,
+    // Which history slot receives frame k, whether there is a k−1.
+    cur: u32,
+    has_previous: u32,
+    // Rows per band of the coarse pass.
+    band_rows: u32,
+    pad: u32,
+}
+
+@group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(1) var<storage, read> masks: array<u32>;
+// LSPD history (two frames), then the pooled history (two frames).
+@group(0) @binding(2) var<storage, read_write> history: array<u32>;
+// 3 counts per coarse shift (dy major), then the prior (dx, dy as i32 bits).
+@group(0) @binding(3) var<storage, read_write> scores: array<atomic<u32>>;
+@group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
+
+const CELL: u32 = 4u;
+const FINE_RADIUS: i32 = 2;
+const WG: u32 = 64u;
+
+fn lspd_slot(slot: u32) -> u32 {
+    return slot * p.s32 * p.height;
+}
+
+fn pooled_slot(slot: u32) -> u32 {
+    return 2u * p.s32 * p.height + slot * p.ps32 * p.ph;
+}
+
+fn n_shifts() -> u32 {
+    let n = u32(2 * p.rc + 1);
+    return n * n;
+}
+
+// Word q of row y of a mask (0 outside the row).
+fn fetch(base: u32, stride: u32, y: u32, q: i32) -> u32 {
+    if (q < 0 || u32(q) >= stride) {
+        return 0u;
+    }
+    return history[base + y * stride + u32(q)];
+}
+
+// Valid-bit mask of word q of a row of `width` pixels (0 outside the row).
+fn valid_at(q: i32, width: u32) -> u32 {
+    if (q < 0) {
+        return 0u;
+    }
+    return valid_bits(u32(q), width);
+}
+
+// Bits t..t+31 (t in 0..63) of the 96-bit run a | b << 32 | c << 64, for four t at once.
+fn shifted(a: u32, b: u32, c: u32, t: vec4<u32>) -> vec4<u32> {
+    let hi = t >= vec4<u32>(32u);
+    let lo_word = select(vec4<u32>(a), vec4<u32>(b), hi);
+    let hi_word = select(vec4<u32>(b), vec4<u32>(c), hi);
+    let s = t & vec4<u32>(31u);
+    let joined = (lo_word >> s) | (hi_word << (vec4<u32>(32u) - s));
+    return select(joined, lo_word, s == vec4<u32>(0u));
+}
+
+// num·65536/den for num ≤ den < 2^24, in two 8-bit steps (src/cpu/net_motion.rs `ratio16`).
+fn ratio16(num: u32, den: u32) -> u32 {
+    if (den == 0u) {
+        return 0u;
+    }
+    let hi = (num << 8u) / den;
+    let rem = (num << 8u) % den;
+    return (hi << 8u) | ((rem << 8u) / den);
+}
+
+fn dice(and_: u32, a: u32, b: u32) -> u32 {
+    return ratio16(and_, (a + b + 1u) / 2u);
+}
+
+// Set pixels of each 4-pixel group of a word, one count per byte for the even and the odd
+// groups.
+fn nibble_counts(x: u32) -> vec2<u32> {
+    var v = x - ((x >> 1u) & 0x55555555u);
+    v = (v & 0x33333333u) + ((v >> 2u) & 0x33333333u);
+    return vec2<u32>(v & 0x0f0f0f0fu, (v >> 4u) & 0x0f0f0f0fu);
+}
+
+@compute @workgroup_size(8, 8)
+fn pool(@builtin(global_invocation_id) id: vec3<u32>) {
+    let wx = id.x;
+    let cy = id.y;
+    if (wx >= p.ps32 || cy >= p.ph) {
+        return;
+    }
+    // The pooled word holds cells 32·wx.. : pixels 128·wx.., mask words 4·wx..4·wx + 3.
+    var word = 0u;
+    for (var j = 0u; j < 4u; j++) {
+        let q = 4u * wx + j;
+        if (q >= p.s32) {
+            break;
+        }
+        var even = vec4<u32>(0u);
+        var sum = vec2<u32>(0u);
+        for (var r = 0u; r < CELL; r++) {
+            let y = CELL * cy + r;
+            if (y >= p.height) {
+                break;
+            }
+            let m = masks[p.lspd_at + y * p.s32 + q];
+            history[lspd_slot(p.cur) + y * p.s32 + q] = m;
+            sum += nibble_counts(m);
+        }
+        // Cell 8j + 2i is byte i of sum.x, cell 8j + 2i + 1 byte i of sum.y.
+        for (var i = 0u; i < 4u; i++) {
+            let e = (sum.x >> (8u * i)) & 0xffu;
+            let o = (sum.y >> (8u * i)) & 0xffu;
+            word |= select(0u, 1u, e >= p.pool_min) << (8u * j + 2u * i);
+            word |= select(0u, 1u, o >= p.pool_min) << (8u * j + 2u * i + 1u);
+        }
+    }
+    history[pooled_slot(p.cur) + cy * p.ps32 + wx] = word & valid_bits(wx, p.pw);
+}
+
+// Accumulated counts of four shifts.
+struct Acc {
+    and_: vec4<u32>,
+    a: vec4<u32>,
+    b: vec4<u32>,
+}
+
+// Adds the prev word `pw` (word wx) against the current row's words from q0 on (a, b, c)
+// at shift offsets t, with `va`, `vb`, `vc` the valid bits of those words and `vw` of wx.
+fn acc_word(acc: Acc, pw: u32, vw: u32, a: u32, b: u32, c: u32, va: u32, vb: u32, vc: u32,
+            t: vec4<u32>, live: vec4<bool>) -> Acc {
+    let s = shifted(a, b, c, t) & vec4<u32>(vw);
+    let v = shifted(va, vb, vc, t);
+    let prev = vec4<u32>(pw);
+    var r = acc;
+    r.and_ += select(vec4<u32>(0u), countOneBits(prev & s), live);
+    r.a += select(vec4<u32>(0u), countOneBits(prev & v), live);
+    r.b += select(vec4<u32>(0u), countOneBits(s), live);
+    return r;
+}
+
+@compute @workgroup_size(64)
+fn coarse(@builtin(global_invocation_id) id: vec3<u32>) {
+    // Lanes in order of dx group, then dy, then band (neighbouring lanes share their rows).
+    let n = u32(2 * p.rc + 1);
+    let groups = (n + 15u) / 16u;
+    let group = id.x % groups;
+    let dyi = (id.x / groups) % n;
+    let band = id.x / (groups * n);
+    if (band * p.band_rows >= p.ph) {
+        return;
+    }
+    let dy = i32(dyi) - p.rc;
+    let d0 = i32(16u * group) - p.rc;
+    // Words from q0 = floor(d0 / 32) hold every shift of the group: offsets t = d0 + j − 32·q0.
+    let q0 = d0 >> 5u;
+    let t0 = vec4<u32>(u32(d0 - 32 * q0)) + vec4<u32>(0u, 1u, 2u, 3u);
+    let first = vec4<u32>(16u * group) + vec4<u32>(0u, 1u, 2u, 3u);
+    let n4 = vec4<u32>(n);
+    var acc0 = Acc(vec4<u32>(0u), vec4<u32>(0u), vec4<u32>(0u));
+    var acc1 = acc0;
+    var acc2 = acc0;
+    var acc3 = acc0;
+    let prev = pooled_slot(1u - p.cur);
+    let cur = pooled_slot(p.cur);
+    let y0 = band * p.band_rows;
+    let y1 = min(y0 + p.band_rows, p.ph);
+    for (var y = y0; y < y1; y++) {
+        let ty = i32(y) + dy;
+        if (ty < 0 || ty >= i32(p.ph)) {
+            continue;
+        }
+        var a = fetch(cur, p.ps32, u32(ty), q0);
+        var b = fetch(cur, p.ps32, u32(ty), q0 + 1);
+        var va = valid_at(q0, p.pw);
+        var vb = valid_at(q0 + 1, p.pw);
+        for (var wx = 0u; wx < p.ps32; wx++) {
+            let q = i32(wx) + q0 + 2;
+            let c = fetch(cur, p.ps32, u32(ty), q);
+            let vc = valid_at(q, p.pw);
+            let pw = history[prev + y * p.ps32 + wx];
+            let vw = valid_bits(wx, p.pw);
+            acc0 = acc_word(acc0, pw, vw, a, b, c, va, vb, vc, t0, first < n4);
+            acc1 = acc_word(acc1, pw, vw, a, b, c, va, vb, vc, t0 + 4u, first + 4u < n4);
+            acc2 = acc_word(acc2, pw, vw, a, b, c, va, vb, vc, t0 + 8u, first + 8u < n4);
+            acc3 = acc_word(acc3, pw, vw, a, b, c, va, vb, vc, t0 + 12u, first + 12u < n4);
+            a = b;
+            b = c;
+            va = vb;
+            vb = vc;
+        }
+    }
+    let accs = array<Acc, 4>(acc0, acc1, acc2, acc3);
+    for (var g = 0u; g < 4u; g++) {
+        for (var k = 0u; k < 4u; k++) {
+            let dxi = 16u * group + 4u * g + k;
+            if (dxi < n) {
+                let s = 3u * (dyi * n + dxi);
+                atomicAdd(&scores[s], accs[g].and_[k]);
+                atomicAdd(&scores[s + 1u], accs[g].a[k]);
+                atomicAdd(&scores[s + 2u], accs[g].b[k]);
+            }
+        }
+    }
+}
+
+var<workgroup> coarse_pick: vec2<i32>;
+// 3 counts for each of 25 shifts around the coarse pick, then 25 around the prior.
+var<workgroup> fine: array<atomic<u32>, 150>;
+
+fn prior_shift() -> vec2<i32> {
+    let at = 3u * n_shifts();
+    return vec2<i32>(bitcast<i32>(atomicLoad(&scores[at])), bitcast<i32>(atomicLoad(&scores[at + 1u])));
+}
+
+// The first best of the 25 shifts of `look` around `centre`, dy major: (Dice, dx, dy, where
+// its counts are in `fine`).
+fn best_around(look: u32, centre: vec2<i32>) -> vec4<i32> {
+    var best = 0u;
+    var pick = 0u;
+    for (var i = 0u; i < 25u; i++) {
+        let f = 75u * look + 3u * i;
+        let s = dice(atomicLoad(&fine[f]), atomicLoad(&fine[f + 1u]), atomicLoad(&fine[f + 2u]));
+        if (i == 0u || s > best) {
+            best = s;
+            pick = i;
+        }
+    }
+    return vec4<i32>(i32(best), centre.x + i32(pick % 5u) - FINE_RADIUS,
+                     centre.y + i32(pick / 5u) - FINE_RADIUS, i32(75u * look + 3u * pick));
+}
+
+// The central half of the frame in whole mask words (src/cpu/net_motion.rs `central_window`).
+fn window_words() -> vec2<u32> {
+    let wx0 = p.s32 / 4u;
+    return vec2<u32>(wx0, min(wx0 + max(p.s32 / 2u, 1u), p.s32));
+}
+
+fn window_rows() -> vec2<u32> {
+    let y0 = p.height / 4u;
+    return vec2<u32>(y0, y0 + max(p.height / 2u, 1u));
+}
+
+fn span(lo: u32, hi: u32, size: u32, d: i32) -> u32 {
+    return u32(max(min(i32(hi), i32(size) - d) - max(i32(lo), -d), 0));
+}
+
+// Pixels of the central window whose target under shift d lies inside the frame.
+fn overlap(d: vec2<i32>) -> u32 {
+    let wx = window_words();
+    let wy = window_rows();
+    return span(32u * wx.x, min(32u * wx.y, p.width), p.width, d.x)
+        * span(wy.x, wy.y, p.height, d.y);
+}
+
+// Confidence in permille (src/cpu/net_motion.rs `confidence`): Dice above chance.
+fn confidence(and_: u32, a: u32, b: u32, n: u32) -> u32 {
+    if (a + b < 2u * p.min_pixels || n == 0u) {
+        return 0u;
+    }
+    let d = dice(and_, a, b);
+    let ra = ratio16(a, n) >> 1u;
+    let rb = ratio16(b, n) >> 1u;
+    if (ra + rb == 0u) {
+        return 0u;
+    }
+    let c = 2u * (2u * ra * rb / (ra + rb));
+    if (d <= c || c >= 65536u) {
+        return 0u;
+    }
+    return 1000u * (d - c) / (65536u - c);
+}
+
+@compute @workgroup_size(64)
+fn refine(@builtin(local_invocation_index) lane: u32) {
+    let n = u32(2 * p.rc + 1);
+    if (lane == 0u) {
+        // The coarse pick (src/cpu/net_motion.rs `pick_coarse`), the prior in cells.
+        let prior = (prior_shift() + vec2<i32>(2)) >> vec2<u32>(2u);
+        var best = 0u;
+        var sum = 0u;
+        for (var i = 0u; i < n * n; i++) {
+            let d = dice(atomicLoad(&scores[3u * i]), atomicLoad(&scores[3u * i + 1u]),
+                         atomicLoad(&scores[3u * i + 2u]));
+            best = max(best, d);
+            sum += d;
+        }
+        let floor = best - best / 1000u * p.tie_permille;
+        var pick_dist = 0xffffffffu;
+        var pick_s = 0u;
+        var pick = 0u;
+        for (var i = 0u; i < n * n; i++) {
+            let s = dice(atomicLoad(&scores[3u * i]), atomicLoad(&scores[3u * i + 1u]),
+                         atomicLoad(&scores[3u * i + 2u]));
+            let e = vec2<i32>(i32(i % n) - p.rc, i32(i / n) - p.rc) - prior;
+            let dist = u32(e.x * e.x + e.y * e.y);
+            if (s >= floor && (dist < pick_dist || (dist == pick_dist && s > pick_s))) {
+                pick_dist = dist;
+                pick_s = s;
+                pick = i;
+            }
+        }
+        coarse_pick = i32(CELL) * vec2<i32>(i32(pick % n) - p.rc, i32(pick / n) - p.rc);
+    }
+    for (var i = lane; i < 150u; i += WG) {
+        atomicStore(&fine[i], 0u);
+    }
+    // Lanes: 2 sets (around the coarse pick, around the prior) × 5 rows of shifts × 6 bands
+    // of the central window's rows; each lane all 5 dx of its dy.
+    let picked = workgroupUniformLoad(&coarse_pick);
+    let look = lane / 30u;
+    let dyi = lane % 5u;
+    let band = (lane % 30u) / 5u;
+    let centre = select(picked, prior_shift(), look == 1u);
+    if (look < 2u) {
+        let dy = centre.y + i32(dyi) - FINE_RADIUS;
+        let d0 = centre.x - FINE_RADIUS;
+        let q0 = d0 >> 5u;
+        let t0 = u32(d0 - 32 * q0);
+        let t = vec4<u32>(t0) + vec4<u32>(0u, 1u, 2u, 3u);
+        let t4 = vec4<u32>(t0 + 4u);
+        let live4 = vec4<bool>(true, false, false, false);
+        let wx0 = window_words().x;
+        let wx1 = window_words().y;
+        let wy0 = window_rows().x;
+        let rows = window_rows().y - wy0;
+        let y0 = wy0 + band * rows / 6u;
+        let y1 = wy0 + (band + 1u) * rows / 6u;
+        var acc = Acc(vec4<u32>(0u), vec4<u32>(0u), vec4<u32>(0u));
+        var acc4 = acc;
+        let prev = lspd_slot(1u - p.cur);
+        let cur = lspd_slot(p.cur);
+        for (var y = y0; y < y1; y++) {
+            let ty = i32(y) + dy;
+            if (ty < 0 || ty >= i32(p.height)) {
+                continue;
+            }
+            let qs = i32(wx0) + q0;
+            var a = fetch(cur, p.s32, u32(ty), qs);
+            var b = fetch(cur, p.s32, u32(ty), qs + 1);
+            var va = valid_at(qs, p.width);
+            var vb = valid_at(qs + 1, p.width);
+            for (var wx = wx0; wx < wx1; wx++) {
+                let q = i32(wx) + q0 + 2;
+                let c = fetch(cur, p.s32, u32(ty), q);
+                let vc = valid_at(q, p.width);
+                let pw = history[prev + y * p.s32 + wx];
+                let vw = valid_bits(wx, p.width);
+                acc = acc_word(acc, pw, vw, a, b, c, va, vb, vc, t, vec4<bool>(true));
+                acc4 = acc_word(acc4, pw, vw, a, b, c, va, vb, vc, t4, live4);
+                a = b;
+                b = c;
+                va = vb;
+                vb = vc;
+            }
+        }
+        for (var k = 0u; k < 5u; k++) {
+            let f = 75u * look + 3u * (dyi * 5u + k);
+            var c = vec3<u32>(acc4.and_.x, acc4.a.x, acc4.b.x);
+            if (k < 4u) {
+                c = vec3<u32>(acc.and_[k], acc.a[k], acc.b[k]);
+            }
+            atomicAdd(&fine[f], c.x);
+            atomicAdd(&fine[f + 1u], c.y);
+            atomicAdd(&fine[f + 2u], c.z);
+        }
+    }
+    workgroupBarrier();
+    if (lane == 0u) {
+        // The prior's look wins near-ties.
+        let coarse = best_around(0u, picked);
+        let near = best_around(1u, prior_shift());
+        var best = coarse;
+        if (u32(near.x) >= u32(coarse.x) - u32(coarse.x) / 1000u * p.tie_permille) {
+            best = near;
+        }
+        var pick = best.yz;
+        let f = u32(best.w);
+        var conf = confidence(atomicLoad(&fine[f]), atomicLoad(&fine[f + 1u]),
+                              atomicLoad(&fine[f + 2u]), overlap(pick));
+        if (p.has_previous == 0u) {
+            pick = vec2<i32>(0);
+            conf = 0u;
+        }
+        let lost = p.has_previous == 0u || conf < p.min_confidence;
+        atomicStore(&counts[COUNT_MOTION_DX], bitcast<u32>(pick.x));
+        atomicStore(&counts[COUNT_MOTION_DY], bitcast<u32>(pick.y));
+        atomicStore(&counts[COUNT_MOTION_CONFIDENCE], conf | select(0u, 0x10000u, lost));
+        if (!lost) {
+            let at = 3u * n_shifts();
+            atomicStore(&scores[at], bitcast<u32>(pick.x));
+            atomicStore(&scores[at + 1u], bitcast<u32>(pick.y));
+        }
+    }
+}

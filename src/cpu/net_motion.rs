@@ -1,0 +1,398 @@
+//! Net motion (beyond the thesis; its section 6.4): the displacement of the net from the
+//! previous accepted frame to this one, by coarse-to-fine binary correlation of LSPD masks.
+//! Mirrors `shaders/net_motion.wgsl`, one function per entry point, inputs in binding order.
+//!
+//! The thesis proposes tracking "the motion of the whole foreground" so that a damage point
+//! can be kept only where it "appeared at the same relative position over several previous
+//! frames". LSPD_k marks the net's threads (and ropes, algae, textured fish) and ignores
+//! smooth fish, open water and flicker (it is a local contrast, not a level), so the shift
+//! that best overlays LSPD_{k−1} on LSPD_k is the net's motion.
+//!
+//! 1. [`pool`]: LSPD_k reduced to cells of [`CELL`]×[`CELL`] pixels, a cell set when at least
+//!    `pool_min` of its pixels are (popcount pooling).
+//! 2. [`coarse_scores`]: every shift of up to `rc` cells each way scored on the whole pooled
+//!    masks: the overlap's AND popcount and both masks' popcounts ([`Score`]).
+//! 3. [`refine`]: the shifts within ±[`FINE_RADIUS`] pixels of the coarse pick
+//!    ([`pick_coarse`]) and of the prior scored at full resolution on the central half of
+//!    the frame (where zoom and roll move the net least against the centre, whose
+//!    displacement is the one reported), then the final pick and its confidence.
+//!
+//! A shift is scored by Dice, 2·|A∧B| / (|A| + |B|) over the overlap, in 1/65536 ([`dice`]).
+//! The net is periodic: a shift by one mesh pitch matches almost as well as the true one, so
+//! among near-ties (within `tie_permille` of the best coarse score) the shift nearest the
+//! previous motion wins (the camera's velocity changes little from frame to frame).
+//! Confidence ([`confidence`]) is how far the final shift's Dice stands above what two
+//! unrelated masks of the same densities would score, 0 when the masks are nearly empty (no
+//! texture, view covered).
+
+use crate::frame::BitMask;
+use crate::pipeline::NetMotion;
+
+/// Pixels per coarse cell side.
+pub const CELL: usize = 4;
+/// Full-resolution refinement around the coarse pick, pixels each way (covers a cell).
+pub const FINE_RADIUS: i32 = 2;
+
+/// The per-frame-size parameters of the stage (the shader's `Params`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MotionParams {
+    /// Coarse search radius in cells.
+    pub rc: i32,
+    /// Set pixels a cell needs to be set.
+    pub pool_min: u32,
+    /// Near-tie tolerance of the coarse pick, permille of the best score.
+    pub tie_permille: u32,
+    /// Fewest set pixels (on average of both masks in the central window) for any confidence.
+    pub min_pixels: u32,
+}
+
+impl MotionParams {
+    /// From the config for a `width`-pixel-wide frame: the radius is in pixels at 640 wide
+    /// and scales with the width.
+    pub fn new(cfg: &crate::config::MotionConfig, width: usize, height: usize) -> Self {
+        let radius_px = (cfg.search_radius as usize * width).div_ceil(640);
+        let (x0, x1, y0, y1) = central_window(width, height);
+        let window = (x1 - x0) * (y1 - y0);
+        Self {
+            rc: radius_px.div_ceil(CELL) as i32,
+            pool_min: cfg.pool_min,
+            tie_permille: cfg.tie_permille,
+            min_pixels: (window as u64 * cfg.min_texture_permille as u64 / 1000) as u32,
+        }
+    }
+}
+
+/// One shift's overlap counts: |A∧B|, |A| and |B| over the overlap (A = previous, B = current).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Score {
+    pub and: u32,
+    pub a: u32,
+    pub b: u32,
+}
+
+/// `num · 65536 / den` for `num ≤ den < 2^24`, in two 8-bit steps so no intermediate passes
+/// 32 bits (the shader has no u64); 0 when `den` is 0.
+pub fn ratio16(num: u32, den: u32) -> u32 {
+    if den == 0 {
+        return 0;
+    }
+    let hi = (num << 8) / den;
+    let rem = (num << 8) % den;
+    (hi << 8) | ((rem << 8) / den)
+}
+
+/// Dice of a shift in 1/65536.
+pub fn dice(s: Score) -> u32 {
+    ratio16(s.and, (s.a + s.b).div_ceil(2))
+}
+
+/// Step 1: LSPD_k pooled into cells of CELL×CELL pixels (partial cells at the right and
+/// bottom count their pixels inside the frame).
+pub fn pool(lspd: &BitMask, pool_min: u32) -> BitMask {
+    let (w, h) = (lspd.width.div_ceil(CELL), lspd.height.div_ceil(CELL));
+    BitMask::from_fn(w, h, |cx, cy| {
+        let mut n = 0;
+        for y in CELL * cy..(CELL * cy + CELL).min(lspd.height) {
+            for x in CELL * cx..(CELL * cx + CELL).min(lspd.width) {
+                n += lspd.get(x, y) as u32;
+            }
+        }
+        n >= pool_min
+    })
+}
+
+/// The counts of shift (dx, dy) over the pixels (x, y) of `prev` in columns `x0..x1`, rows
+/// `y0..y1` whose target (x + dx, y + dy) lies inside `cur`.
+fn shift_score(
+    prev: &BitMask,
+    cur: &BitMask,
+    (dx, dy): (i32, i32),
+    (x0, x1, y0, y1): (usize, usize, usize, usize),
+) -> Score {
+    let mut s = Score::default();
+    for y in y0..y1 {
+        let ty = y as i32 + dy;
+        if ty < 0 || ty >= cur.height as i32 {
+            continue;
+        }
+        for x in x0..x1 {
+            let tx = x as i32 + dx;
+            if tx < 0 || tx >= cur.width as i32 {
+                continue;
+            }
+            let (p, c) = (prev.get(x, y), cur.get(tx as usize, ty as usize));
+            s.and += (p && c) as u32;
+            s.a += p as u32;
+            s.b += c as u32;
+        }
+    }
+    s
+}
+
+/// Step 2: the score of every coarse shift, `dy` major, each from −rc to rc.
+pub fn coarse_scores(prev: &BitMask, cur: &BitMask, rc: i32) -> Vec<Score> {
+    let all = (0, prev.width, 0, prev.height);
+    (-rc..=rc)
+        .flat_map(|dy| (-rc..=rc).map(move |dx| (dx, dy)))
+        .map(|d| shift_score(prev, cur, d, all))
+        .collect()
+}
+
+/// The coarse pick: among the shifts within `tie_permille` of the best Dice, the one nearest
+/// `prior` (in cells), then the higher score, then the first. Returns (dx, dy) in cells.
+pub fn pick_coarse(scores: &[Score], p: &MotionParams, prior: (i32, i32)) -> (i32, i32) {
+    let n = 2 * p.rc + 1;
+    let d: Vec<u32> = scores.iter().map(|&s| dice(s)).collect();
+    let best = d.iter().copied().max().unwrap_or(0);
+    let floor = best - best / 1000 * p.tie_permille;
+    let mut pick = (u32::MAX, 0, 0usize);
+    for (i, &s) in d.iter().enumerate() {
+        if s < floor {
+            continue;
+        }
+        let (dx, dy) = (i as i32 % n - p.rc, i as i32 / n - p.rc);
+        let dist = ((dx - prior.0).pow(2) + (dy - prior.1).pow(2)) as u32;
+        if dist < pick.0 || (dist == pick.0 && s > pick.1) {
+            pick = (dist, s, i);
+        }
+    }
+    let i = pick.2 as i32;
+    (i % n - p.rc, i / n - p.rc)
+}
+
+/// The central half of a frame in whole mask words: columns, rows (in pixels).
+fn central_window(width: usize, height: usize) -> (usize, usize, usize, usize) {
+    let stride = BitMask::stride_for(width);
+    let wx0 = stride / 4;
+    let wx1 = (wx0 + (stride / 2).max(1)).min(stride);
+    let y0 = height / 4;
+    let y1 = y0 + (height / 2).max(1);
+    (32 * wx0, (32 * wx1).min(width), y0, y1)
+}
+
+/// Pixels of the central window whose target under shift `d` lies inside the frame.
+fn overlap(width: usize, height: usize, d: (i32, i32)) -> u32 {
+    let (x0, x1, y0, y1) = central_window(width, height);
+    let span = |lo: usize, hi: usize, size: usize, d: i32| {
+        let lo = (lo as i32).max(-d);
+        let hi = (hi as i32).min(size as i32 - d);
+        (hi - lo).max(0) as u32
+    };
+    span(x0, x1, width, d.0) * span(y0, y1, height, d.1)
+}
+
+/// Confidence in permille of a shift's counts over `overlap` pixels: how far its Dice D
+/// stands above the Dice C two unrelated masks of the same densities would have,
+/// 1000·(D − C)/(1 − C); 0 when fewer than `min_pixels` are set in either mask on average.
+pub fn confidence(s: Score, overlap: u32, min_pixels: u32) -> u32 {
+    if s.a + s.b < 2 * min_pixels || overlap == 0 {
+        return 0;
+    }
+    let d = dice(s);
+    // Densities in 1/32768, so that their product fits 32 bits.
+    let (ra, rb) = (ratio16(s.a, overlap) >> 1, ratio16(s.b, overlap) >> 1);
+    if ra + rb == 0 {
+        return 0;
+    }
+    let c = 2 * (2 * ra * rb / (ra + rb));
+    if d <= c || c >= 65536 {
+        return 0;
+    }
+    1000 * (d - c) / (65536 - c)
+}
+
+/// Step 3: the coarse pick refined at full resolution, and the result. `prior` is the
+/// previous motion in pixels; `has_previous` is false on the first frame (then the result is
+/// lost). `min_confidence` in permille.
+pub fn refine(
+    scores: &[Score],
+    prev_lspd: &BitMask,
+    cur_lspd: &BitMask,
+    p: &MotionParams,
+    prior: (i32, i32),
+    has_previous: bool,
+    min_confidence: u32,
+) -> NetMotion {
+    if !has_previous {
+        return NetMotion::LOST;
+    }
+    let cell = CELL as i32;
+    let prior_cells = ((prior.0 + cell / 2) >> 2, (prior.1 + cell / 2) >> 2);
+    let (cx, cy) = pick_coarse(scores, p, prior_cells);
+    let (w, h) = (prev_lspd.width, prev_lspd.height);
+    let window = central_window(w, h);
+    // The best of the shifts within ±FINE_RADIUS of a centre: (Dice, dx, dy, counts), the
+    // first best in dy-major order.
+    let best_around = |(x, y): (i32, i32)| {
+        let mut pick = (0u32, 0, 0, Score::default());
+        for dy in -FINE_RADIUS..=FINE_RADIUS {
+            for dx in -FINE_RADIUS..=FINE_RADIUS {
+                let d = (x + dx, y + dy);
+                let counts = shift_score(prev_lspd, cur_lspd, d, window);
+                let s = dice(counts);
+                if (dx, dy) == (-FINE_RADIUS, -FINE_RADIUS) || s > pick.0 {
+                    pick = (s, d.0, d.1, counts);
+                }
+            }
+        }
+        pick
+    };
+    // Around the coarse pick and around the prior: the coarse level's cells see a shift
+    // that is not a whole number of cells less well than a mesh pitch's alias that is, so
+    // the prior gets its own full-resolution look and wins near-ties again.
+    let coarse = best_around((cell * cx, cell * cy));
+    let near = best_around(prior);
+    let pick = if near.0 >= coarse.0 - coarse.0 / 1000 * p.tie_permille {
+        near
+    } else {
+        coarse
+    };
+    let confidence = confidence(pick.3, overlap(w, h, (pick.1, pick.2)), p.min_pixels);
+    NetMotion {
+        dx: pick.1,
+        dy: pick.2,
+        confidence: confidence as u16,
+        lost: confidence < min_confidence,
+    }
+}
+
+/// Net motion from LSPD_{k−1} (with its pooled mask) to LSPD_k, the three steps in order.
+/// Returns the motion and LSPD_k's pooled mask (the next frame's previous one).
+pub fn net_motion(
+    prev: Option<(&BitMask, &BitMask)>,
+    cur_lspd: &BitMask,
+    p: &MotionParams,
+    prior: (i32, i32),
+    min_confidence: u32,
+) -> (NetMotion, BitMask) {
+    let cur_pooled = pool(cur_lspd, p.pool_min);
+    let motion = match prev {
+        Some((prev_lspd, prev_pooled)) => {
+            let scores = coarse_scores(prev_pooled, &cur_pooled, p.rc);
+            refine(&scores, prev_lspd, cur_lspd, p, prior, true, min_confidence)
+        }
+        None => refine(&[], cur_lspd, cur_lspd, p, prior, false, min_confidence),
+    };
+    (motion, cur_pooled)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    #[test]
+    fn ratio16_is_exact() {
+        for (n, d) in [
+            (0, 1),
+            (1, 1),
+            (1, 2),
+            (1, 3),
+            (5, 7),
+            (65535, 65536),
+            (1 << 20, (1 << 23) - 1),
+        ] {
+            assert_eq!(
+                ratio16(n, d) as u64,
+                ((n as u64) << 16) / d as u64,
+                "{n}/{d}"
+            );
+        }
+        assert_eq!(ratio16(0, 0), 0);
+    }
+
+    #[test]
+    fn pooling_counts_cells_and_partial_cells() {
+        // 10×6: cells of 4×4, the last column and row partial (2 wide, 2 tall).
+        let m = BitMask::from_fn(10, 6, |x, y| (x < 2 && y < 2) || (x >= 8 && y >= 4));
+        let pooled = pool(&m, 4);
+        assert_eq!((pooled.width, pooled.height), (3, 2));
+        let set: Vec<(usize, usize)> = (0..2)
+            .flat_map(|y| (0..3).map(move |x| (x, y)))
+            .filter(|&(x, y)| pooled.get(x, y))
+            .collect();
+        assert_eq!(set, [(0, 0), (2, 1)]);
+        assert_eq!(pool(&m, 5).count(), 0);
+    }
+
+    /// An irregular net: threads every `pitch` pixels, wavy, with knots and a few blobs,
+    /// seen from `offset` (the net moved by −offset).
+    fn net(w: usize, h: usize, pitch: i64, offset: (i64, i64)) -> BitMask {
+        BitMask::from_fn(w, h, |x, y| {
+            let (u, v) = (x as i64 + offset.0, y as i64 + offset.1);
+            let wave = ((u * 7 + v * 3).rem_euclid(41) < 9) as i64;
+            let thread = (u + wave).rem_euclid(pitch) < 3 || (v - wave).rem_euclid(pitch) < 3;
+            let blob = (u / 23 * 31 + v / 19 * 17).rem_euclid(13) == 0;
+            thread ^ blob
+        })
+    }
+
+    fn run(prev: &BitMask, cur: &BitMask, prior: (i32, i32)) -> NetMotion {
+        let cfg = Config::default();
+        let p = MotionParams::new(&cfg.motion, prev.width, prev.height);
+        let prev_pooled = pool(prev, p.pool_min);
+        net_motion(
+            Some((prev, &prev_pooled)),
+            cur,
+            &p,
+            prior,
+            cfg.motion.min_confidence,
+        )
+        .0
+    }
+
+    #[test]
+    fn shifts_of_an_irregular_net_are_found_to_the_pixel() {
+        // 640 wide: the search reaches 40 px.
+        let (w, h) = (640, 160);
+        let prev = net(w, h, 17, (0, 0));
+        for (dx, dy) in [
+            (0, 0),
+            (1, -1),
+            (5, 3),
+            (-13, 7),
+            (33, -9),
+            (-40, -38),
+            (38, 29),
+        ] {
+            let cur = net(w, h, 17, (-dx, -dy));
+            let m = run(&prev, &cur, (dx as i32, dy as i32));
+            assert_eq!((m.dx, m.dy), (dx as i32, dy as i32), "{m:?}");
+            assert!(!m.lost && m.confidence > 300, "{m:?}");
+        }
+    }
+
+    #[test]
+    fn near_ties_of_a_periodic_net_go_to_the_prior() {
+        // A perfectly periodic grid: shifts by a whole pitch match as well; the motion
+        // nearest the previous one is taken.
+        let grid = |o: (i64, i64)| {
+            BitMask::from_fn(160, 96, |x, y| {
+                (x as i64 + o.0).rem_euclid(16) < 3 || (y as i64 + o.1).rem_euclid(16) < 3
+            })
+        };
+        let (prev, cur) = (grid((0, 0)), grid((-6, 0)));
+        assert_eq!(
+            (run(&prev, &cur, (6, 0)).dx, run(&prev, &cur, (6, 0)).dy),
+            (6, 0)
+        );
+        assert_eq!(run(&prev, &cur, (-10, 0)).dx, -10);
+    }
+
+    #[test]
+    fn nothing_to_correlate_is_lost() {
+        let (w, h) = (96, 64);
+        let empty = BitMask::new(w, h);
+        let m = run(&empty, &empty, (0, 0));
+        assert!(m.lost && m.confidence == 0, "{m:?}");
+        // Too sparse to trust: a 2×2 dot is 4 of the central window's 1024 pixels, under
+        // min_texture_permille (10).
+        let dot = BitMask::from_fn(w, h, |x, y| x / 2 == 10 && y / 2 == 10);
+        assert!(run(&dot, &dot, (0, 0)).lost);
+        // The first frame has no previous one.
+        let cfg = Config::default();
+        let p = MotionParams::new(&cfg.motion, w, h);
+        let (first, _) = net_motion(None, &net(w, h, 17, (0, 0)), &p, (0, 0), 0);
+        assert_eq!(first, NetMotion::LOST);
+    }
+}
