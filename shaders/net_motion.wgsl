@@ -2,9 +2,10 @@
 // overlays LSPD_{k−1} on LSPD_k, coarse to fine, decided on the device. Three entry points,
 // one dispatch each (all indirect: a skipped frame runs none):
 //   pool:   LSPD_k copied into the history slot `cur` and pooled into cells of 4×4 pixels
-//           (set when at least pool_min are set); one invocation per pooled word.
+//           (set when at least pool_min are set), one invocation per pooled word; the
+//           coarse counts cleared.
 //   coarse: every shift of up to rc cells each way over the whole pooled masks: |A∧B|, |A|,
-//           |B| of the overlap, added into `scores` (cleared before the frame); one
+//           |B| of the overlap, added into `scores`; one
 //           invocation per 16 shifts of dx, one dy and one band of rows.
 //   refine: one workgroup: the coarse pick (near-ties go to the shift nearest the prior), the
 //           shifts within ±2 pixels of it and of the prior at full resolution on the central
@@ -13,14 +14,12 @@
 // Shifts of a row are read from three consecutive words (`shifted`), so any dx works.
 
 struct Params {
-    // Full-resolution mask: width, height, words per row; the pooled mask likewise.
-    width: u32,
-    height: u32,
-    s32: u32,
-    lspd_at: u32,
-    pw: u32,
-    ph: u32,
-    ps32: u32,
+    frame: Geometry,
+    lspd_offset: u32,
+    // The pooled masks: width, height (cells), words per row.
+    pooled_width: u32,
+    pooled_height: u32,
+    pooled_row_words: u32,
     rc: i32,
     pool_min: u32,
     tie_permille: u32,
@@ -31,7 +30,6 @@ struct Params {
     has_previous: u32,
     // Rows per band of the coarse pass.
     band_rows: u32,
-    pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -42,16 +40,15 @@ struct Params {
 @group(0) @binding(3) var<storage, read_write> scores: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 
-const CELL: u32 = 4u;
 const FINE_RADIUS: i32 = 2;
 const WG: u32 = 64u;
 
 fn lspd_slot(slot: u32) -> u32 {
-    return slot * p.s32 * p.height;
+    return slot * p.frame.mask_row_words * p.frame.height;
 }
 
 fn pooled_slot(slot: u32) -> u32 {
-    return 2u * p.s32 * p.height + slot * p.ps32 * p.ph;
+    return 2u * p.frame.mask_row_words * p.frame.height + slot * p.pooled_row_words * p.pooled_height;
 }
 
 fn n_shifts() -> u32 {
@@ -108,28 +105,34 @@ fn nibble_counts(x: u32) -> vec2<u32> {
 }
 
 @compute @workgroup_size(8, 8)
-fn pool(@builtin(global_invocation_id) id: vec3<u32>) {
+fn pool(@builtin(global_invocation_id) id: vec3<u32>,
+        @builtin(num_workgroups) groups: vec3<u32>) {
+    // This frame's coarse counts start at 0 (the prior after them stays).
+    let row = 8u * groups.x;
+    for (var i = id.y * row + id.x; i < 3u * n_shifts(); i += row * 8u * groups.y) {
+        atomicStore(&scores[i], 0u);
+    }
     let wx = id.x;
     let cy = id.y;
-    if (wx >= p.ps32 || cy >= p.ph) {
+    if (wx >= p.pooled_row_words || cy >= p.pooled_height) {
         return;
     }
     // The pooled word holds cells 32·wx.. : pixels 128·wx.., mask words 4·wx..4·wx + 3.
     var word = 0u;
     for (var j = 0u; j < 4u; j++) {
         let q = 4u * wx + j;
-        if (q >= p.s32) {
+        if (q >= p.frame.mask_row_words) {
             break;
         }
         var even = vec4<u32>(0u);
         var sum = vec2<u32>(0u);
         for (var r = 0u; r < CELL; r++) {
             let y = CELL * cy + r;
-            if (y >= p.height) {
+            if (y >= p.frame.height) {
                 break;
             }
-            let m = masks[p.lspd_at + y * p.s32 + q];
-            history[lspd_slot(p.cur) + y * p.s32 + q] = m;
+            let m = masks[p.lspd_offset + y * p.frame.mask_row_words + q];
+            history[lspd_slot(p.cur) + y * p.frame.mask_row_words + q] = m;
             sum += nibble_counts(m);
         }
         // Cell 8j + 2i is byte i of sum.x, cell 8j + 2i + 1 byte i of sum.y.
@@ -140,7 +143,7 @@ fn pool(@builtin(global_invocation_id) id: vec3<u32>) {
             word |= select(0u, 1u, o >= p.pool_min) << (8u * j + 2u * i + 1u);
         }
     }
-    history[pooled_slot(p.cur) + cy * p.ps32 + wx] = word & valid_bits(wx, p.pw);
+    history[pooled_slot(p.cur) + cy * p.pooled_row_words + wx] = word & valid_bits(wx, p.pooled_width);
 }
 
 // Accumulated counts of four shifts.
@@ -172,7 +175,7 @@ fn coarse(@builtin(global_invocation_id) id: vec3<u32>) {
     let group = id.x % groups;
     let dyi = (id.x / groups) % n;
     let band = id.x / (groups * n);
-    if (band * p.band_rows >= p.ph) {
+    if (band * p.band_rows >= p.pooled_height) {
         return;
     }
     let dy = i32(dyi) - p.rc;
@@ -189,22 +192,22 @@ fn coarse(@builtin(global_invocation_id) id: vec3<u32>) {
     let prev = pooled_slot(1u - p.cur);
     let cur = pooled_slot(p.cur);
     let y0 = band * p.band_rows;
-    let y1 = min(y0 + p.band_rows, p.ph);
+    let y1 = min(y0 + p.band_rows, p.pooled_height);
     for (var y = y0; y < y1; y++) {
         let ty = i32(y) + dy;
-        if (ty < 0 || ty >= i32(p.ph)) {
+        if (ty < 0 || ty >= i32(p.pooled_height)) {
             continue;
         }
-        var a = fetch(cur, p.ps32, u32(ty), q0);
-        var b = fetch(cur, p.ps32, u32(ty), q0 + 1);
-        var va = valid_at(q0, p.pw);
-        var vb = valid_at(q0 + 1, p.pw);
-        for (var wx = 0u; wx < p.ps32; wx++) {
+        var a = fetch(cur, p.pooled_row_words, u32(ty), q0);
+        var b = fetch(cur, p.pooled_row_words, u32(ty), q0 + 1);
+        var va = valid_at(q0, p.pooled_width);
+        var vb = valid_at(q0 + 1, p.pooled_width);
+        for (var wx = 0u; wx < p.pooled_row_words; wx++) {
             let q = i32(wx) + q0 + 2;
-            let c = fetch(cur, p.ps32, u32(ty), q);
-            let vc = valid_at(q, p.pw);
-            let pw = history[prev + y * p.ps32 + wx];
-            let vw = valid_bits(wx, p.pw);
+            let c = fetch(cur, p.pooled_row_words, u32(ty), q);
+            let vc = valid_at(q, p.pooled_width);
+            let pw = history[prev + y * p.pooled_row_words + wx];
+            let vw = valid_bits(wx, p.pooled_width);
             acc0 = acc_word(acc0, pw, vw, a, b, c, va, vb, vc, t0, first < n4);
             acc1 = acc_word(acc1, pw, vw, a, b, c, va, vb, vc, t0 + 4u, first + 4u < n4);
             acc2 = acc_word(acc2, pw, vw, a, b, c, va, vb, vc, t0 + 8u, first + 8u < n4);
@@ -257,13 +260,13 @@ fn best_around(look: u32, centre: vec2<i32>) -> vec4<i32> {
 
 // The central half of the frame in whole mask words (src/cpu/net_motion.rs `central_window`).
 fn window_words() -> vec2<u32> {
-    let wx0 = p.s32 / 4u;
-    return vec2<u32>(wx0, min(wx0 + max(p.s32 / 2u, 1u), p.s32));
+    let wx0 = p.frame.mask_row_words / 4u;
+    return vec2<u32>(wx0, min(wx0 + max(p.frame.mask_row_words / 2u, 1u), p.frame.mask_row_words));
 }
 
 fn window_rows() -> vec2<u32> {
-    let y0 = p.height / 4u;
-    return vec2<u32>(y0, y0 + max(p.height / 2u, 1u));
+    let y0 = p.frame.height / 4u;
+    return vec2<u32>(y0, y0 + max(p.frame.height / 2u, 1u));
 }
 
 fn span(lo: u32, hi: u32, size: u32, d: i32) -> u32 {
@@ -274,8 +277,8 @@ fn span(lo: u32, hi: u32, size: u32, d: i32) -> u32 {
 fn overlap(d: vec2<i32>) -> u32 {
     let wx = window_words();
     let wy = window_rows();
-    return span(32u * wx.x, min(32u * wx.y, p.width), p.width, d.x)
-        * span(wy.x, wy.y, p.height, d.y);
+    return span(32u * wx.x, min(32u * wx.y, p.frame.width), p.frame.width, d.x)
+        * span(wy.x, wy.y, p.frame.height, d.y);
 }
 
 // Confidence in permille (src/cpu/net_motion.rs `confidence`): Dice above chance.
@@ -357,20 +360,20 @@ fn refine(@builtin(local_invocation_index) lane: u32) {
         let cur = lspd_slot(p.cur);
         for (var y = y0; y < y1; y++) {
             let ty = i32(y) + dy;
-            if (ty < 0 || ty >= i32(p.height)) {
+            if (ty < 0 || ty >= i32(p.frame.height)) {
                 continue;
             }
             let qs = i32(wx0) + q0;
-            var a = fetch(cur, p.s32, u32(ty), qs);
-            var b = fetch(cur, p.s32, u32(ty), qs + 1);
-            var va = valid_at(qs, p.width);
-            var vb = valid_at(qs + 1, p.width);
+            var a = fetch(cur, p.frame.mask_row_words, u32(ty), qs);
+            var b = fetch(cur, p.frame.mask_row_words, u32(ty), qs + 1);
+            var va = valid_at(qs, p.frame.width);
+            var vb = valid_at(qs + 1, p.frame.width);
             for (var wx = wx0; wx < wx1; wx++) {
                 let q = i32(wx) + q0 + 2;
-                let c = fetch(cur, p.s32, u32(ty), q);
-                let vc = valid_at(q, p.width);
-                let pw = history[prev + y * p.s32 + wx];
-                let vw = valid_bits(wx, p.width);
+                let c = fetch(cur, p.frame.mask_row_words, u32(ty), q);
+                let vc = valid_at(q, p.frame.width);
+                let pw = history[prev + y * p.frame.mask_row_words + wx];
+                let vw = valid_bits(wx, p.frame.width);
                 acc = acc_word(acc, pw, vw, a, b, c, va, vb, vc, t, vec4<bool>(true));
                 acc4 = acc_word(acc4, pw, vw, a, b, c, va, vb, vc, t4, live4);
                 a = b;

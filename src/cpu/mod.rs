@@ -20,11 +20,11 @@ pub mod subtract_ddt;
 pub mod tmcsu_update;
 
 use crate::config::Config;
-use crate::error::Result;
-use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
-use crate::pipeline::{
+use crate::contract::{
     Accepted, Backend, BackendFrame, BackendInfo, Counts, NetMotion, StageImages, Want,
 };
+use crate::error::Result;
+use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
 use frame_error::is_duplicate;
 use tmcsu_update::SampleBuffer;
 

@@ -25,8 +25,8 @@
 //! unrelated masks of the same densities would score, 0 when the masks are nearly empty (no
 //! texture, view covered).
 
+use crate::contract::NetMotion;
 use crate::frame::BitMask;
-use crate::pipeline::NetMotion;
 
 /// Pixels per coarse cell side.
 pub const CELL: usize = 4;
