@@ -63,6 +63,12 @@ enum Command {
     /// Writes a synthetic clip with ground truth into OUT.
     Synth {
         out: PathBuf,
+        /// Named scene to start from (the flags below change it): default, hover-pan,
+        /// smooth-fish, textured-fish, fish-against, fish-across, fish-with, fish-over-tear,
+        /// fast-pan, flicker, tears-pass, many-fish, dense-pan, approach, recede, attached,
+        /// attached-intact, net-edge, defocus.
+        #[arg(long, default_value = "default", value_name = "NAME")]
+        scene: String,
         /// Number of frames.
         #[arg(long)]
         frames: Option<usize>,
@@ -87,6 +93,9 @@ enum Command {
         /// Start with the camera hovering almost still before it pans.
         #[arg(long)]
         hover: bool,
+        /// Real-texture mode: pan over this image of a real net instead of a rendered one.
+        #[arg(long, value_name = "PATH")]
+        texture: Option<PathBuf>,
     },
     /// Generates a synthetic clip in memory, detects on it into OUT and scores the result.
     Demo {
@@ -213,6 +222,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Synth {
             out,
+            scene,
             frames,
             size,
             seed,
@@ -221,8 +231,9 @@ fn run(cli: Cli) -> Result<()> {
             dup_rate,
             net,
             hover,
+            texture,
         } => {
-            let mut p = nettear::synth::SynthParams::default();
+            let mut p = nettear::synth::scene(&scene)?;
             if let Some(net) = net {
                 p.net = match net.to_lowercase().as_str() {
                     "dense" => nettear::synth::NetStyle::Dense,
@@ -230,13 +241,14 @@ fn run(cli: Cli) -> Result<()> {
                     other => anyhow::bail!("unknown --net {other:?}; choose dense or sparse"),
                 };
             }
-            p.hover = hover;
+            p.hover |= hover;
             p.frames = frames.unwrap_or(p.frames);
             (p.width, p.height) = size.unwrap_or((p.width, p.height));
             p.seed = seed.unwrap_or(p.seed);
             p.tears = tears.unwrap_or(p.tears);
-            p.fish = !no_fish;
+            p.fish &= !no_fish;
             p.dup_rate = dup_rate.unwrap_or(p.dup_rate);
+            p.texture = texture.or(p.texture);
             nettear::synth::write_clip(&p, &out)?;
             println!(
                 "wrote {} frames of {}x{} with ground truth to {}",

@@ -1,14 +1,21 @@
 //! The clip: the scene parts put together for one set of parameters, and the renderer of a
 //! frame with its ground truth.
 
+use std::f64::consts::TAU;
+
+use super::attach::{self, Attachment};
 use super::camera::Camera;
 use super::fish::{Fish, FishPose};
 use super::net::{Net, Tone};
 use super::rng::{lerp3, mix, Rng};
 use super::rope::Rope;
 use super::tear::{place_tears, Tear};
+use super::texture::Texture;
 use super::water::Water;
-use super::{CameraPose, ClipMeta, SynthParams, TearInfo, GROUND_TRUTH};
+use super::{
+    CameraPose, ClipMeta, FishInfo, FishMotion, SynthParams, TearInfo, TextureInfo, GROUND_TRUTH,
+};
+use crate::error::Result;
 use crate::frame::{BitMask, RgbFrame};
 
 /// A deterministic synthetic clip: any frame can be rendered on its own.
@@ -16,13 +23,19 @@ pub struct SynthClip {
     params: SynthParams,
     pub(super) camera: Camera,
     net: Net,
+    /// The real net image that replaces `net` and `water` (real-texture mode).
+    texture: Option<Texture>,
     water: Water,
-    rope: Option<Rope>,
+    pub(super) rope: Option<Rope>,
     pub(super) tears: Vec<Tear>,
-    fish: Vec<Fish>,
+    pub(super) fish: Vec<Fish>,
+    attachments: Vec<Attachment>,
+    /// Where the net ends, with [`SynthParams::net_edge`].
+    edge: Option<Edge>,
     /// Scene time shown by each output frame; a duplicate shows its predecessor's.
     source: Vec<usize>,
     noise_seed: u64,
+    flicker_seed: u64,
 }
 
 /// One rendered frame with its masks.
@@ -36,13 +49,28 @@ impl SynthClip {
     /// Builds the scene for `params`.
     ///
     /// # Panics
-    /// If [`SynthParams::validate`] rejects the parameters.
+    /// If [`SynthClip::try_new`] fails: the parameters are invalid or the texture cannot be
+    /// read.
     pub fn new(params: SynthParams) -> Self {
-        if let Err(e) = params.validate() {
-            panic!("{e}");
-        }
+        Self::try_new(params).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// Builds the scene for `params`, reading [`SynthParams::texture`] if set.
+    pub fn try_new(params: SynthParams) -> Result<Self> {
+        params.validate()?;
+        let texture = params.texture.as_deref().map(Texture::load).transpose()?;
         let (w, h, frames) = (params.width, params.height, params.frames);
-        let camera = Camera::new(&mut Rng::new(params.seed, 1), params.scale, params.hover);
+        // The pan speed is given in pixels for a 640 px wide frame: scale it with the width.
+        let speed = params
+            .pan_speed
+            .map(|px| px * w as f64 / 640.0 / params.scale);
+        let camera = Camera::new(
+            &mut Rng::new(params.seed, 1),
+            params.scale,
+            params.hover,
+            speed,
+            (params.approach, frames),
+        );
         let net = Net::new(&mut Rng::new(params.seed, 2), params.mesh, params.net);
         let water = Water::new(&mut Rng::new(params.seed, 3));
 
@@ -56,14 +84,60 @@ impl SynthClip {
             net.pitch,
         );
 
+        let attachments = attach::place(
+            &mut Rng::new(params.seed, 10),
+            &params,
+            &camera,
+            &tears,
+            net.pitch,
+        );
+        // The net's edge: a line across the pan, reached by the image centre at 80 % of
+        // the clip.
+        let edge = params.net_edge.then(|| {
+            let v = camera.velocity();
+            let speed = v[0].hypot(v[1]);
+            Edge {
+                point: camera.view(0.8 * frames as f64, w, h).centre,
+                normal: [v[0] / speed, v[1] / speed],
+            }
+        });
+
         let mut rng = Rng::new(params.seed, 6);
-        let fish_count = if params.fish {
-            (frames as f64 / 40.0).round().max(1.0) as usize
-        } else {
-            0
+        let fish_count = match (params.fish, params.fish_count) {
+            (false, _) => 0,
+            (true, Some(n)) => n,
+            (true, None) => (frames as f64 / 40.0).round().max(1.0) as usize,
         };
         let fish = (0..fish_count)
-            .map(|_| Fish::new(&mut rng, clean, frames, w, h, params.scale))
+            .map(|j| {
+                if params.fish_motion == FishMotion::Free {
+                    return Fish::free(
+                        &mut rng,
+                        clean,
+                        frames,
+                        (w, h),
+                        params.scale,
+                        params.fish_look,
+                    );
+                }
+                // With `fish_over_tear` the first fish is over the first tear's centre when
+                // the camera is aimed at it.
+                let meet = (j == 0 && params.fish_over_tear)
+                    .then(|| tears.first())
+                    .flatten()
+                    .map(|t| (t.info.placed_at_frame as f64, t.info.centre));
+                Fish::relative(
+                    &mut rng,
+                    &camera,
+                    (clean, frames),
+                    (w, h),
+                    params.scale,
+                    params.fish_look,
+                    params.fish_motion,
+                    params.fish_speed,
+                    meet,
+                )
+            })
             .collect();
 
         let mut rng = Rng::new(params.seed, 7);
@@ -73,8 +147,10 @@ impl SynthClip {
             source.push(if dup { source[i - 1] } else { i });
         }
 
-        Self {
+        Ok(Self {
+            texture,
             noise_seed: Rng::new(params.seed, 8).next(),
+            flicker_seed: Rng::new(params.seed, 9).next(),
             params,
             camera,
             net,
@@ -82,8 +158,10 @@ impl SynthClip {
             rope,
             tears,
             fish,
+            attachments,
+            edge,
             source,
-        }
+        })
     }
 
     pub fn params(&self) -> &SynthParams {
@@ -113,9 +191,60 @@ impl SynthClip {
         self.camera.settle_frames()
     }
 
-    /// The tears as placed on the net.
+    /// The tears as placed on the net, with the frames they are in view.
     pub fn tears(&self) -> Vec<TearInfo> {
-        self.tears.iter().map(|t| t.info.clone()).collect()
+        let (w, h) = (self.params.width, self.params.height);
+        self.tears
+            .iter()
+            .map(|tear| {
+                let (mut visible, mut full) = (Vec::new(), Vec::new());
+                let mut mask = BitMask::new(w, h);
+                for i in 0..self.len() {
+                    let view = self.camera.view(self.source[i] as f64, w, h);
+                    mask.words.fill(0);
+                    tear.rasterise(&view, &mut mask);
+                    if mask.count() > 0 {
+                        push_run(&mut visible, i);
+                    }
+                    if tear.inside(&view, w, h) {
+                        push_run(&mut full, i);
+                    }
+                }
+                TearInfo {
+                    visible,
+                    in_full_view: full,
+                    ..tear.info.clone()
+                }
+            })
+            .collect()
+    }
+
+    /// The fish, with the frames they are in view.
+    pub fn fish(&self) -> Vec<FishInfo> {
+        let (w, h) = (self.params.width, self.params.height);
+        self.fish
+            .iter()
+            .enumerate()
+            .map(|(j, f)| {
+                let mut visible = Vec::new();
+                for i in 0..self.len() {
+                    let t = self.source[i] as f64;
+                    if in_frame(&f.pose(t, &self.camera.view(t, w, h)), w, h) {
+                        push_run(&mut visible, i);
+                    }
+                }
+                let over = j == 0 && self.params.fish_over_tear && f.motion != FishMotion::Free;
+                FishInfo {
+                    look: f.look,
+                    motion: f.motion,
+                    velocity: f.velocity(self.params.scale),
+                    speed_vs_pan: f.speed_vs_pan,
+                    length: f.length(),
+                    visible,
+                    over_tear: (over && !self.tears.is_empty()).then_some(0),
+                }
+            })
+            .collect()
     }
 
     /// Where the camera looks in output frame `i` (a duplicate repeats its predecessor's pose).
@@ -148,22 +277,36 @@ impl SynthClip {
 
     /// What `meta.json` holds.
     pub fn meta(&self) -> ClipMeta {
+        let synthetic = self.texture.is_none();
         ClipMeta {
             params: self.params.clone(),
-            mesh: self.net.kind,
-            pitch: self.net.pitch,
-            thread: self.net.thread,
-            bright_threads: match self.net.tone {
+            mesh: synthetic.then_some(self.net.kind),
+            pitch: synthetic.then_some(self.net.pitch),
+            thread: synthetic.then_some(self.net.thread),
+            bright_threads: synthetic.then_some(match self.net.tone {
                 Tone::Light(_) => true,
                 Tone::Dark(c) => c[1] > 100.0,
-            },
+            }),
+            texture: self.texture.as_ref().map(|t| TextureInfo {
+                size: t.size(),
+                mean: t.mean(),
+                water: t.mean_water(),
+            }),
             tear_count: self.tears.len(),
             tear_kinds: self.tears.iter().map(|t| t.info.kind).collect(),
             tears: self.tears(),
             duplicates: self.duplicates(),
             fish_count: self.fish.len(),
+            fish: self.fish(),
+            attachments: self.attachments.iter().map(Attachment::info).collect(),
+            net_edge: self
+                .edge
+                .map(|e| [e.point[0], e.point[1], e.normal[0], e.normal[1]]),
             settle_frames: self.settle_frames(),
             camera: (0..self.len()).map(|i| self.camera(i)).collect(),
+            mesh_pitch_px: (0..self.len())
+                .map(|i| synthetic.then(|| self.net.pitch * self.camera(i).pixels_per_unit))
+                .collect(),
             motion: (0..self.len())
                 .map(|i| {
                     let (dx, dy) = self.true_motion(i);
@@ -194,6 +337,18 @@ impl SynthClip {
         (0..self.len()).map(|i| self.frame(i))
     }
 
+    /// The global illumination at scene time `t` (1 = steady): a random level per frame and
+    /// a slow swell, within 1 ± [`SynthParams::flicker`].
+    fn light(&self, t: usize) -> f64 {
+        let amp = self.params.flicker;
+        if amp == 0.0 {
+            return 1.0;
+        }
+        let jump = (mix(self.flicker_seed ^ t as u64) >> 11) as f64 / (1u64 << 53) as f64;
+        let swell = (TAU * t as f64 / 23.0).sin();
+        1.0 + amp * (0.6 * (2.0 * jump - 1.0) + 0.4 * swell)
+    }
+
     /// Renders scene time `t`.
     fn render(&self, t: usize) -> Rendered {
         let (w, h) = (self.params.width, self.params.height);
@@ -203,14 +358,11 @@ impl SynthClip {
         let fish: Vec<FishPose> = self
             .fish
             .iter()
-            .map(|f| f.pose(tf))
-            .filter(|p| {
-                p.bbox[2] >= 0.0
-                    && p.bbox[0] <= w as f64
-                    && p.bbox[3] >= 0.0
-                    && p.bbox[1] <= h as f64
-            })
+            .map(|f| f.pose(tf, &view))
+            .filter(|p| in_frame(p, w, h))
             .collect();
+        let light = self.light(t);
+        let blur = self.params.defocus * tf / self.len().saturating_sub(1).max(1) as f64;
         let noise_scale = self.params.noise / (1.0f64 / 6.0).sqrt() / 1024.0;
         let frame_seed = mix(self.noise_seed ^ (t as u64).wrapping_mul(0xD6E8_FEB8_6659_FD93));
 
@@ -234,17 +386,32 @@ impl SynthClip {
                 let mut c = [row_water[0] * k, row_water[1] * k, row_water[2] * k];
                 let p = view.to_net(xf, yf);
                 let torn = torn_mask.get(x, y);
+                // Past the net's edge there is only water: nothing there is torn.
+                let netted = self.edge.is_none_or(|e| e.has_net(p));
                 let mut cover = 0.0f64;
-                if !torn {
-                    let (cov, col) = self.net.sample(p, view.ppu, c);
+                if let Some(texture) = &self.texture {
+                    // The photograph, or the water behind it where the net is torn.
+                    let water = texture.water(p);
+                    let open = torn || !netted;
+                    c = if open { water } else { texture.sample(p) };
+                    cover = (!open && texture.is_thread(c, water)) as u8 as f64;
+                } else if !torn && netted {
+                    let (cov, col) = self.net.sample(p, view.ppu, c, blur);
                     c = lerp3(c, col, cov);
                     cover = cov;
                 }
                 let mut occluded = 0.0f64;
+                for a in &self.attachments {
+                    let (cov, col) = a.sample(p, view.ppu);
+                    if cov > 0.0 {
+                        c = lerp3(c, col, cov);
+                        occluded = occluded.max(cov);
+                    }
+                }
                 if let Some(rope) = &self.rope {
                     let (cov, col) = rope.sample(p, view.ppu);
                     c = lerp3(c, col, cov);
-                    occluded = cov;
+                    occluded = occluded.max(cov);
                 }
                 for f in &row_fish {
                     if xf + 1.0 >= f.bbox[0] && xf <= f.bbox[2] {
@@ -253,11 +420,14 @@ impl SynthClip {
                         occluded = occluded.max(cov);
                     }
                 }
-                if torn && occluded < 0.5 {
+                if torn && netted && occluded < 0.5 {
                     truth.set(x, y, true);
                 }
                 if cover.max(occluded) >= 0.5 {
                     foreground.set(x, y, true);
+                }
+                if light != 1.0 {
+                    c = [c[0] * light, c[1] * light, c[2] * light];
                 }
                 // Sensor noise: a triangular distribution per channel from one hash.
                 let i = y * w + x;
@@ -274,5 +444,33 @@ impl SynthClip {
             truth,
             foreground,
         }
+    }
+}
+
+/// Whether a fish's bounding box meets the frame.
+fn in_frame(p: &FishPose, w: usize, h: usize) -> bool {
+    p.bbox[2] >= 0.0 && p.bbox[0] <= w as f64 && p.bbox[3] >= 0.0 && p.bbox[1] <= h as f64
+}
+
+/// Adds frame `i` to inclusive runs of consecutive frames.
+fn push_run(runs: &mut Vec<[usize; 2]>, i: usize) {
+    match runs.last_mut() {
+        Some(last) if last[1] + 1 == i => last[1] = i,
+        _ => runs.push([i, i]),
+    }
+}
+
+/// The edge of the net: a line in net coordinates; the net lies on the side `normal` points
+/// away from.
+#[derive(Clone, Copy)]
+struct Edge {
+    point: [f64; 2],
+    normal: [f64; 2],
+}
+
+impl Edge {
+    #[inline]
+    fn has_net(self, p: [f64; 2]) -> bool {
+        (p[0] - self.point[0]) * self.normal[0] + (p[1] - self.point[1]) * self.normal[1] < 0.0
     }
 }
