@@ -205,7 +205,7 @@ impl Default for Config {
                 enabled: true,
                 search_radius: 40,
                 pool_min: 4,
-                tie_permille: 50,
+                tie_permille: 20,
                 min_texture_permille: 10,
                 min_confidence: 200,
             },
@@ -548,7 +548,7 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         }
         ("motion", "pool_min") => "a 4x4 cell of the coarse level is set when this many LSPD pixels are (default 4)",
         ("motion", "tie_permille") => {
-            "coarse shifts within this permille of the best are near-ties; the one nearest the last motion wins (default 50)"
+            "coarse shifts within this permille of the best are near-ties; the one nearest the last motion wins (default 20)"
         }
         ("motion", "min_texture_permille") => {
             "no confidence unless this permille of the coarse cells is set in the overlap (default 10)"
