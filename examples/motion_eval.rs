@@ -7,7 +7,8 @@
 //! stride of s moves the camera s times as far per step, with s times the zoom and roll).
 //!
 //! `cargo run --release --example motion_eval -- [WxH] [frames] [seeds] [--set k=v ...]`
-//! (`VERBOSE=1` prints every step with an error over 1.5 px.)
+//! (`SCENES=fast-pan,default:14` runs only those, `:s` a stride; `VERBOSE=1` prints every
+//! step with an error over 1.5 px.)
 
 use nettear::config::Config;
 use nettear::cpu::{filtered_planes, lspd, net_motion};
@@ -46,7 +47,10 @@ fn main() {
     let runs: Vec<(&str, usize)> = std::env::var("SCENES")
         .map(|v| {
             v.split(',')
-                .map(|s| (&*s.to_string().leak(), 1))
+                .map(|s| {
+                    let (name, stride) = s.split_once(':').unwrap_or((s, "1"));
+                    (&*name.to_string().leak(), stride.parse().unwrap())
+                })
                 .collect::<Vec<_>>()
         })
         .unwrap_or_else(|_| {

@@ -551,7 +551,7 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "coarse shifts within this permille of the best are near-ties; the one nearest the last motion wins (default 20)"
         }
         ("motion", "min_texture_permille") => {
-            "no confidence unless this permille of the coarse cells is set in the overlap (default 10)"
+            "no confidence unless this permille of the central window's pixels is set, on average of both frames (default 10)"
         }
         ("motion", "min_confidence") => "motion is lost below this confidence, permille (default 200)",
         _ => return None,

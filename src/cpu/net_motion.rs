@@ -24,6 +24,14 @@
 //! Confidence ([`confidence`]) is how far the final shift's Dice stands above what two
 //! unrelated masks of the same densities would score, 0 when the masks are nearly empty (no
 //! texture, view covered).
+//!
+//! Measured (`examples/motion_eval.rs`, 640×360, 13 scene runs × 3 seeds × 39 steps of the
+//! synthetic generator: pans, fast pans of 40 px a frame, hover then pan, flicker, smooth and
+//! textured fish against, across and with the net, many fish, zoom): error of the integer
+//! shift against the true displacement at the centre, median 0.48 px, 95th percentile
+//! 0.69 px, none lost; fails on a mesh alias when the prior is wrong (the first step of a
+//! fast pan: 19.6 px off once in 117 steps) and degrades past ±2 % zoom a frame (2.5 %: p95
+//! 2.6 px). The README has the table.
 
 use crate::contract::NetMotion;
 use crate::frame::BitMask;
@@ -32,6 +40,10 @@ use crate::frame::BitMask;
 pub const CELL: usize = 4;
 /// Full-resolution refinement around the coarse pick, pixels each way (covers a cell).
 pub const FINE_RADIUS: i32 = 2;
+/// Largest coarse search radius, cells: the device's pick walks all (2·rc + 1)² shifts twice
+/// in one invocation, within llvmpipe's loop budget (shaders/README.md). Reached only past
+/// 4032 px wide at the largest `motion.search_radius`.
+pub const MAX_RC: i32 = 63;
 
 /// The per-frame-size parameters of the stage (the shader's `Params`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -54,7 +66,7 @@ impl MotionParams {
         let (x0, x1, y0, y1) = central_window(width, height);
         let window = (x1 - x0) * (y1 - y0);
         Self {
-            rc: radius_px.div_ceil(CELL) as i32,
+            rc: (radius_px.div_ceil(CELL) as i32).min(MAX_RC),
             pool_min: cfg.pool_min,
             tie_permille: cfg.tie_permille,
             min_pixels: (window as u64 * cfg.min_texture_permille as u64 / 1000) as u32,
@@ -299,6 +311,26 @@ mod tests {
             );
         }
         assert_eq!(ratio16(0, 0), 0);
+    }
+
+    /// The refine invocation's loops (lane 0: both walks over the coarse shifts and the two
+    /// 25-shift picks; its own band of the central window at 3840×2160) stay within
+    /// llvmpipe's 65535 iterations.
+    #[test]
+    fn refine_fits_the_llvmpipe_loop_budget() {
+        let cfg = crate::config::Config::default()
+            .with_overrides(&[format!(
+                "motion.search_radius={}",
+                crate::config::MAX_MOTION_RADIUS
+            )])
+            .unwrap();
+        let p = MotionParams::new(&cfg.motion, 8000, 4500);
+        assert_eq!(p.rc, MAX_RC);
+        let n = (2 * p.rc + 1) as u32;
+        let (w, h) = (3840u32, 2160u32);
+        let (rows, words) = ((h / 2).div_ceil(6) + 1, w.div_ceil(32) / 2 + 1);
+        let iterations = 2 * (n * n + 1) + 2 * 26 + 6 + rows * (words + 1);
+        assert!(iterations < 60_000, "{iterations}");
     }
 
     #[test]
