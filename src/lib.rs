@@ -15,6 +15,9 @@
 //! 7. foreground = LSPD ∪ SD ∪ FG^T; 8. damage = NOT open(close(median(FG))) ([`cpu::damage`]);
 //! 9. damage regions ([`regions`]); 10. indicators ([`indicators`]); 11. duplicate frames skipped.
 //!
+//! Beyond the thesis (its 6.4): the net's motion between accepted frames, by coarse-to-fine
+//! binary correlation of LSPD masks ([`cpu::net_motion`]).
+//!
 //! Both engines implement the per-frame [`contract`]: [`cpu::CpuBackend`], the integer
 //! reference, and the GPU engine in [`gpu`], which must equal it bit for bit; [`select`]
 //! chooses one and [`pipeline::Pipeline`] runs it over a frame stream.
