@@ -16,6 +16,9 @@ pub const MAX_RADIUS: u32 = 127;
 pub const MAX_SMOOTHING_WINDOW: u32 = 255;
 /// Largest binary median window accepted.
 pub const MAX_MEDIAN_SIZE: u32 = 15;
+/// Largest net motion search radius, pixels at 640 wide (a 3840-wide frame then searches
+/// 240 px, 60 cells each way).
+pub const MAX_MOTION_RADIUS: u32 = 40;
 
 /// Double direct thresholding magnitudes (METHOD.md step 5): set if `f <= -lower` or
 /// `f >= upper`; a 0 switches that side off.
@@ -159,6 +162,18 @@ impl Default for ConfirmConfig {
     }
 }
 
+/// Net motion between accepted frames (beyond the thesis, its 6.4; `cpu::net_motion`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionConfig {
+    pub enabled: bool,
+    pub search_radius: u32,
+    pub pool_min: u32,
+    pub tie_permille: u32,
+    pub min_texture_permille: u32,
+    pub min_confidence: u32,
+}
+
 /// The whole method's configuration. `Config::default()` is METHOD.md.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -172,6 +187,7 @@ pub struct Config {
     pub frame_error: FrameErrorConfig,
     #[serde(default)]
     pub confirm: ConfirmConfig,
+    pub motion: MotionConfig,
 }
 
 impl Default for Config {
@@ -224,6 +240,14 @@ impl Default for Config {
                 duplicate_motion_percent: 1,
             },
             confirm: ConfirmConfig::default(),
+            motion: MotionConfig {
+                enabled: true,
+                search_radius: 40,
+                pool_min: 4,
+                tie_permille: 20,
+                min_texture_permille: 10,
+                min_confidence: 200,
+            },
         }
     }
 }
@@ -422,6 +446,30 @@ impl Config {
                 "the running mean needs at least 1 frame",
             ));
         }
+        let m = &self.motion;
+        if m.search_radius == 0 || m.search_radius > MAX_MOTION_RADIUS {
+            return Err(invalid(
+                "motion.search_radius",
+                m.search_radius,
+                &format!("the search radius is 1 to {MAX_MOTION_RADIUS} pixels at 640 wide"),
+            ));
+        }
+        if m.pool_min == 0 || m.pool_min > 16 {
+            return Err(invalid(
+                "motion.pool_min",
+                m.pool_min,
+                "a 4x4 cell is set when 1 to 16 of its pixels are",
+            ));
+        }
+        for (name, v) in [
+            ("motion.tie_permille", m.tie_permille),
+            ("motion.min_texture_permille", m.min_texture_permille),
+            ("motion.min_confidence", m.min_confidence),
+        ] {
+            if v > 1000 {
+                return Err(invalid(name, v, "a permille from 0 to 1000"));
+            }
+        }
         if self.frame_error.duplicate_motion_percent > 100 {
             return Err(invalid(
                 "frame_error.duplicate_motion_percent",
@@ -501,12 +549,14 @@ fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), 
         match (slot.is_table(), value) {
             (true, toml::Value::Table(t)) => merge(slot, t, &path)?,
             (true, v) => return Err(invalid(&path, v, "is a table; set one of its fields")),
+            (false, toml::Value::Integer(i))
+                if slot.is_integer() && (0..=u32::MAX as i64).contains(&i) =>
+            {
+                *slot = toml::Value::Integer(i)
+            }
             (false, toml::Value::Boolean(b)) if slot.is_bool() => *slot = toml::Value::Boolean(b),
             (false, v) if slot.is_bool() => {
                 return Err(invalid(&path, v, "expected true or false"))
-            }
-            (false, toml::Value::Integer(i)) if (0..=u32::MAX as i64).contains(&i) => {
-                *slot = toml::Value::Integer(i)
             }
             (false, v) => return Err(invalid(&path, v, "expected a non-negative integer")),
         }
@@ -527,6 +577,7 @@ fn section_doc(section: &str) -> Option<&'static str> {
         "indicators" => "Step 10, frame quality indicators (Eq. 3.7-3.8).",
         "frame_error" => "Step 11, frame error correction (duplicate frames).",
         "confirm" => "Beyond the thesis (6.4): damage confirmed in net coordinates, sites (README).",
+        "motion" => "Beyond the thesis (6.4): net motion between accepted frames, coarse-to-fine correlation of LSPD masks.",
         _ => return None,
     })
 }
@@ -575,6 +626,18 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("confirm", "site_margin") => {
             "px a confirmed footprint may lie beside a site in net coordinates to join it (default 16)"
         }
+        ("motion", "enabled") => "estimate the net's motion per accepted frame (default true)",
+        ("motion", "search_radius") => {
+            "largest motion searched, pixels per frame each way at 640 wide, scaled with the width (default 40, the most)"
+        }
+        ("motion", "pool_min") => "a 4x4 cell of the coarse level is set when this many LSPD pixels are (default 4)",
+        ("motion", "tie_permille") => {
+            "coarse shifts within this permille of the best are near-ties; the one nearest the last motion wins (default 20)"
+        }
+        ("motion", "min_texture_permille") => {
+            "no confidence unless this permille of the central window's pixels is set, on average of both frames (default 10)"
+        }
+        ("motion", "min_confidence") => "motion is lost below this confidence, permille (default 200)",
         _ => return None,
     })
 }

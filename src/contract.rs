@@ -36,6 +36,27 @@ pub struct Counts {
     pub temporal_foreground: u64,
 }
 
+/// Displacement of the net from accepted frame k−1 to k: a net point at (x, y) in k−1 is at
+/// (x + dx, y + dy) in k. confidence in permille (0..=1000); lost = confidence below the
+/// configured minimum (or no previous frame, or motion off).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct NetMotion {
+    pub dx: i32,
+    pub dy: i32,
+    pub confidence: u16,
+    pub lost: bool,
+}
+
+impl NetMotion {
+    /// No motion known: the first frame, motion off, or nothing to correlate.
+    pub const LOST: NetMotion = NetMotion {
+        dx: 0,
+        dy: 0,
+        confidence: 0,
+        lost: true,
+    };
+}
+
 /// Intermediate images of one accepted frame, on request ([`Want::stages`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct StageImages {
@@ -57,17 +78,6 @@ pub struct StageImages {
     pub temporal_foreground: BitMask,
 }
 
-/// Displacement of the net from accepted frame k−1 to k: a net point at (x, y) in k−1 is at
-/// (x + dx, y + dy) in k. confidence in permille (0..=1000); lost = confidence below the
-/// configured minimum (or no previous frame).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
-pub struct NetMotion {
-    pub dx: i32,
-    pub dy: i32,
-    pub confidence: u16,
-    pub lost: bool,
-}
-
 /// An accepted frame as a backend returns it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Accepted {
@@ -76,6 +86,8 @@ pub struct Accepted {
     /// Whether this frame updated the background (k mod m = 0).
     pub update: bool,
     pub counts: Counts,
+    /// The net's motion since the previous accepted frame.
+    pub net_motion: NetMotion,
     pub damage: BitMask,
     pub foreground: Option<BitMask>,
     pub stages: Option<StageImages>,

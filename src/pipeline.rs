@@ -32,12 +32,13 @@ pub struct FrameResult {
     /// Counts and indicators; `None` for skipped frames.
     pub counts: Option<Counts>,
     pub indicators: Option<Indicators>,
+    /// The net's motion since the previous accepted frame (the one confirmation used, which
+    /// is the oracle's where one is set); `None` for skipped frames.
+    pub net_motion: Option<NetMotion>,
     pub regions: Vec<Region>,
     pub damage: Option<BitMask>,
     pub foreground: Option<BitMask>,
     pub stages: Option<StageImages>,
-    /// The net motion the confirmation used; `None` on skipped frames.
-    pub net_motion: Option<NetMotion>,
     /// Confirmed damage and the regions' sites; `None` on skipped frames and when
     /// `confirm.enabled` is off.
     pub confirmation: Option<Confirmation>,
@@ -144,10 +145,11 @@ impl Pipeline {
                 let (net_motion, confirmation, regions) = match &mut self.confirm {
                     Some(c) => {
                         let (labels, regions) = labelled_regions(&a.damage);
-                        let (motion, confirmation) = c.step(index, &a.damage, &regions, &labels);
+                        let (motion, confirmation) =
+                            c.step(index, a.net_motion, &a.damage, &regions, &labels);
                         (Some(motion), Some(confirmation), regions)
                     }
-                    None => (None, None, regions(&a.damage)),
+                    None => (Some(a.net_motion), None, regions(&a.damage)),
                 };
                 FrameResult {
                     index,
@@ -178,11 +180,13 @@ impl Confirm {
         }
     }
 
-    /// Carries the evidence with the net motion and confirms this frame's regions. The
-    /// evidence update runs the CPU mirror of `shaders/evidence.wgsl` for now.
+    /// Carries the evidence with the net motion (the engine's, or the oracle's) and confirms
+    /// this frame's regions. The evidence update runs the CPU mirror of
+    /// `shaders/evidence.wgsl` for now.
     fn step(
         &mut self,
         index: u64,
+        measured: NetMotion,
         damage: &BitMask,
         regions: &[Region],
         labels: &[u32],
@@ -196,11 +200,7 @@ impl Confirm {
                 self.pending = [0, 0];
                 m
             }
-            // Until the engines measure it, no motion is known: every frame restarts.
-            None => NetMotion {
-                lost: true,
-                ..NetMotion::default()
-            },
+            None => measured,
         };
         if first {
             motion.lost = true;

@@ -15,6 +15,10 @@ pub const ACCEPT: u32 = 5;
 pub const TEMPORAL: u32 = 8;
 /// Overshoot exclusion per plane (five slots).
 pub const DROPPED: u32 = 13;
+/// The net motion's result: dx, dy (i32 bits), confidence | lost << 16.
+pub const MOTION_DX: u32 = 18;
+pub const MOTION_DY: u32 = 19;
+pub const MOTION_CONFIDENCE: u32 = 20;
 /// Per plane, pixels with B_c = 0 (five slots). Kept between frames: B changes only on
 /// update frames, where frame_error resets them and tmcsu_update recounts.
 pub const BZERO: u32 = 24;
@@ -35,6 +39,9 @@ pub const SLOTS: &[(&str, u32)] = &[
     ("ACCEPT", ACCEPT),
     ("TEMPORAL", TEMPORAL),
     ("DROPPED", DROPPED),
+    ("MOTION_DX", MOTION_DX),
+    ("MOTION_DY", MOTION_DY),
+    ("MOTION_CONFIDENCE", MOTION_CONFIDENCE),
     ("BZERO", BZERO),
 ];
 

@@ -10,7 +10,7 @@ use super::plan::{Builder, FrameCtx, Plan};
 use super::profiler::Profiler;
 use super::resources::Resources;
 use super::shader::Shaders;
-use super::stages::morphology;
+use super::stages::{morphology, net_motion};
 use super::{counts, readback};
 use crate::config::Config;
 use crate::contract::{Accepted, Backend, BackendFrame, BackendInfo, Want};
@@ -217,6 +217,7 @@ impl Backend for GpuBackend {
         self.queue.submit([enc.finish()]);
 
         let k = self.k;
+        let motion_on = self.config.motion.enabled;
         let result = readback::read(
             &self.device,
             res,
@@ -232,6 +233,7 @@ impl Backend for GpuBackend {
                     k,
                     update: ctx.update,
                     counts: counts::decode(words),
+                    net_motion: net_motion::decode(words, motion_on),
                     damage: view.mask(res.arena.damage),
                     foreground: want.foreground.then(|| view.mask(res.arena.fg)),
                     stages: want.stages.then(|| view.stage_images()),

@@ -16,7 +16,8 @@ use wgpu::util::DeviceExt;
 use super::resources::{groups, Resources};
 use super::shader::{Shaders, StageDef, Uniform};
 use super::stages::{
-    foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks, tmcsu_update,
+    foreground, frame_error, gauss, lspd, median_smooth, morphology, net_motion, pixel_masks,
+    tmcsu_update,
 };
 use crate::config::Config;
 use crate::contract::Want;
@@ -151,6 +152,7 @@ impl Plan {
             gate: frame_error::FrameError::new(b),
             gated: vec![
                 Box::new(lspd::Lspd::new(b)),
+                Box::new(net_motion::NetMotionStep::new(b)),
                 Box::new(morphology::BlockingFilter::new(b)),
                 Box::new(tmcsu_update::TmcsuUpdate::new(b)),
                 Box::new(median_smooth::MedianSmooth::new(b)),

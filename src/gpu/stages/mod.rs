@@ -11,6 +11,7 @@ pub mod gauss;
 pub mod lspd;
 pub mod median_smooth;
 pub mod morphology;
+pub mod net_motion;
 pub mod pixel_masks;
 pub mod tmcsu_update;
 
@@ -27,6 +28,7 @@ pub const STAGES: &[StageDef] = &[
     median_smooth::DEF,
     foreground::DEF,
     evidence::DEF,
+    net_motion::DEF,
 ];
 
 #[cfg(test)]

@@ -1,0 +1,159 @@
+//! Net motion on the device (beyond the thesis, its 6.4; `shaders/net_motion.wgsl`, mirrored
+//! by `cpu::net_motion`): LSPD_k pooled, every coarse shift scored against LSPD_{k−1}'s pooled
+//! mask, then one workgroup picks, refines at full resolution and writes the result into the
+//! counts (and the prior for the next frame) — three dispatches, no CPU round trip.
+
+use crate::contract::NetMotion;
+use crate::cpu::net_motion::{MotionParams, CELL};
+use crate::gpu::counts;
+use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
+use crate::gpu::resources::{groups, Geometry};
+use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
+
+pub const DEF: StageDef = StageDef {
+    name: "net_motion",
+    wgsl: include_str!("../../../shaders/net_motion.wgsl"),
+    includes: &["common"],
+    entry_points: &["pool", "coarse", "refine"],
+    bindings: &[
+        Bind::Uniform,
+        Bind::Read,
+        Bind::ReadWrite,
+        Bind::ReadWrite,
+        Bind::ReadWrite,
+    ],
+    consts: &[("CELL", CELL as u32)],
+    uniforms: || vec![Params::layout(), Geometry::layout()],
+    constants: no_constants,
+    zero_workgroup_memory: true,
+};
+
+/// Rows of the pooled masks per invocation of the coarse pass.
+const BAND_ROWS: u32 = 32;
+
+uniform! {
+    pub struct Params {
+        pub frame: Geometry,
+        /// LSPD_k in the mask arena.
+        pub lspd_offset: u32,
+        /// The pooled masks: width, height (cells), words per row.
+        pub pooled_width: u32,
+        pub pooled_height: u32,
+        pub pooled_row_words: u32,
+        /// Coarse search radius, cells.
+        pub rc: i32,
+        pub pool_min: u32,
+        pub tie_permille: u32,
+        pub min_pixels: u32,
+        pub min_confidence: u32,
+        /// Which history slot receives frame k (the other holds k − 1).
+        pub cur: u32,
+        pub has_previous: u32,
+        pub band_rows: u32,
+    }
+}
+
+/// The stage's buffers and passes (none when `motion.enabled` is false).
+pub struct NetMotionStep {
+    params: Params,
+    buffer: wgpu::Buffer,
+    passes: Vec<Pass>,
+}
+
+impl NetMotionStep {
+    pub fn new(b: &Builder) -> Self {
+        let (res, cfg) = (b.res, b.config);
+        let g = res.geometry;
+        let mp = MotionParams::new(&cfg.motion, g.width as usize, g.height as usize);
+        let cell = CELL as u32;
+        let (pw, ph) = (g.width.div_ceil(cell), g.height.div_ceil(cell));
+        let prw = pw.div_ceil(32);
+        let params = Params {
+            frame: g,
+            lspd_offset: res.arena.lspd,
+            pooled_width: pw,
+            pooled_height: ph,
+            pooled_row_words: prw,
+            rc: mp.rc,
+            pool_min: mp.pool_min,
+            tie_permille: mp.tie_permille,
+            min_pixels: mp.min_pixels,
+            min_confidence: cfg.motion.min_confidence,
+            cur: 0,
+            has_previous: 0,
+            band_rows: BAND_ROWS,
+        };
+        let buffer = b.uniform("net_motion params", &params);
+        let mut passes = Vec::new();
+        if cfg.motion.enabled {
+            let storage = |label, words: u32| {
+                b.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size: words as u64 * 4,
+                    usage: wgpu::BufferUsages::STORAGE,
+                    mapped_at_creation: false,
+                })
+            };
+            // LSPD_k and LSPD_{k−1}, then both pooled masks.
+            let history = storage("motion history", 2 * g.mask_words() + 2 * prw * ph);
+            let n = (2 * mp.rc + 1) as u32;
+            // Three counts per coarse shift, then the prior.
+            let scores = storage("motion scores", 3 * n * n + 2);
+            let bufs = [&res.masks, &history, &scores, &res.counts];
+            let mask = g.mask_traffic();
+            let pooled = (prw * ph) as u64 * 4;
+            let lanes = n.div_ceil(16) * n * ph.div_ceil(BAND_ROWS);
+            let pass = |entry, groups, bytes| {
+                b.pass("net_motion", &DEF, entry, &buffer, &bufs, groups, bytes)
+            };
+            passes = vec![
+                // LSPD_k in, its copy and pooled mask out.
+                pass(
+                    "pool",
+                    [groups(prw, 8), groups(ph, 8), 1],
+                    2 * mask + pooled,
+                ),
+                // Both pooled masks in.
+                pass("coarse", [groups(lanes, 64), 1, 1], 2 * pooled),
+                // The central quarter of both LSPD masks in, twice.
+                pass("refine", [1, 1, 1], mask),
+            ];
+        }
+        Self {
+            params,
+            buffer,
+            passes,
+        }
+    }
+}
+
+impl Step for NetMotionStep {
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.extend(&self.passes);
+    }
+
+    fn prepare(&self, queue: &wgpu::Queue, frame: &FrameCtx) {
+        if !self.passes.is_empty() {
+            let params = Params {
+                cur: frame.cur as u32,
+                has_previous: frame.has_previous as u32,
+                ..self.params
+            };
+            queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(&params));
+        }
+    }
+}
+
+/// The motion `refine` left in the counts (lost when the stage is off).
+pub fn decode(words: &[u32], enabled: bool) -> NetMotion {
+    if !enabled {
+        return NetMotion::LOST;
+    }
+    let confidence = words[counts::MOTION_CONFIDENCE as usize];
+    NetMotion {
+        dx: words[counts::MOTION_DX as usize] as i32,
+        dy: words[counts::MOTION_DY as usize] as i32,
+        confidence: (confidence & 0xffff) as u16,
+        lost: confidence >> 16 == 1,
+    }
+}
