@@ -31,7 +31,7 @@ use crate::error::{Error, Result};
 use crate::eval::{evaluate_dirs, evaluate_sites, EvalReport, SiteReport};
 use crate::io::output::{remove_frame_pngs, write_mask_png};
 use crate::io::{InputFrame, OutputDir, Save, Source};
-use crate::pipeline::{FrameResult, MotionOracle, NetMotion, Pipeline};
+use crate::pipeline::{FrameResult, Pipeline};
 use crate::select::{choose_backend, BackendChoice};
 use crate::synth::{SynthClip, SynthParams};
 
@@ -153,16 +153,6 @@ pub fn detect(
     opts: &DetectOptions,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<Summary> {
-    detect_with(source, opts, None, progress)
-}
-
-/// [`detect`] with the net motion taken from `oracle` (e.g. a synthetic clip's true path).
-pub fn detect_with(
-    source: Source,
-    opts: &DetectOptions,
-    oracle: Option<MotionOracle>,
-    progress: &mut dyn FnMut(Progress<'_>),
-) -> Result<Summary> {
     if let Some(input) = source.path() {
         check_no_overlap(input, &opts.out)?;
     }
@@ -172,9 +162,6 @@ pub fn detect_with(
     let signals = Signals::install()?;
     let started = Instant::now();
     let mut pipeline = Pipeline::new(chosen.backend, &opts.config);
-    if let Some(oracle) = oracle {
-        pipeline.set_motion_oracle(oracle);
-    }
     let confirm = opts.config.confirm.enabled;
     let mut out = OutputDir::create_with(&opts.out, opts.save, confirm)?;
     let mut summary = Summary {
@@ -471,27 +458,6 @@ pub struct DemoReport {
     pub gt: PathBuf,
 }
 
-/// The net's true displacement per frame ([`SynthClip::true_motion`]) as integers that
-/// follow the rounded accumulated path, so rounding does not drift.
-fn true_motion(clip: &SynthClip) -> Vec<NetMotion> {
-    let (mut path, mut applied) = ([0.0f64; 2], [0i64; 2]);
-    (0..clip.len())
-        .map(|i| {
-            let (dx, dy) = clip.true_motion(i);
-            path = [path[0] + dx, path[1] + dy];
-            let now = [path[0].round() as i64, path[1].round() as i64];
-            let m = NetMotion {
-                dx: (now[0] - applied[0]) as i32,
-                dy: (now[1] - applied[1]) as i32,
-                confidence: 1000,
-                lost: i == 0,
-            };
-            applied = now;
-            m
-        })
-        .collect()
-}
-
 /// Generates a synthetic clip in memory, runs detect on it into `opts.dir` (ground truth into
 /// `dir/gt/NNNNNN.png`, as `nettear synth` writes it) and scores `dir/damage` against it.
 pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Result<DemoReport> {
@@ -508,7 +474,6 @@ pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Resul
     let gt_dir = gt.clone();
     let clip = SynthClip::new(p.clone());
     let total = clip.len() as u64;
-    let motion = true_motion(&clip);
     let frames = (0..clip.len()).map(move |i| {
         let (frame, truth) = clip.frame(i);
         write_mask_png(&gt_dir.join(format!("{i:06}.png")), &truth)?;
@@ -524,9 +489,7 @@ pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Resul
         },
         ..DetectOptions::new(&opts.dir)
     };
-    // The clip's true camera path stands in for the measured net motion.
-    let oracle: MotionOracle = Box::new(move |i| motion[i as usize]);
-    let summary = detect_with(source, &detect_opts, Some(oracle), progress)?;
+    let summary = detect(source, &detect_opts, progress)?;
     let eval = evaluate_dirs(&gt, &opts.dir.join("damage"), opts.skip)?;
     let confirmed = if detect_opts.config.confirm.enabled {
         let dir = opts.dir.join("confirmed");
