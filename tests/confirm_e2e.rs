@@ -1,5 +1,6 @@
 //! End to end: synthetic clips through the CPU reference pipeline with confirmation on (issue
-//! 9), the clip's true camera path as the net motion, scored with [`nettear::eval`]: the
+//! 9), with the measured net motion (as `detect` runs) and with the clip's true camera path
+//! as the motion, scored with [`nettear::eval`]: the
 //! confirmed damage against the thesis mask, and the sites. The bounds are the targets of
 //! issue 9; a control run with the motion's sign flipped (evidence carried the wrong way)
 //! must miss them, so a broken evidence shift or rule shows up here.
@@ -39,12 +40,16 @@ fn motion(clip: &SynthClip, sign: i32) -> Vec<NetMotion> {
         .collect()
 }
 
-fn run(params: SynthParams, sign: i32) -> Scores {
+/// Runs the clip with the true motion times `sign` as the oracle, or (`None`) with the
+/// motion the engine measures.
+fn run(params: SynthParams, sign: Option<i32>) -> Scores {
     let cfg = Config::default();
     let clip = SynthClip::new(params);
     let mut pipeline = Pipeline::new(Box::new(CpuBackend::new(&cfg)), &cfg);
-    let m = motion(&clip, sign);
-    pipeline.set_motion_oracle(Box::new(move |i| m[i as usize]));
+    if let Some(sign) = sign {
+        let m = motion(&clip, sign);
+        pipeline.set_motion_oracle(Box::new(move |i| m[i as usize]));
+    }
     let (mut thesis, mut confirmed) = (Evaluator::new(), Evaluator::new());
     let mut sites = SiteEvaluator::new();
     for i in 0..clip.len() {
@@ -72,7 +77,7 @@ fn run(params: SynthParams, sign: i32) -> Scores {
         sites: sites.report(&records),
     };
     eprintln!(
-        "sign {sign}: false regions thesis {} confirmed {}\n{}\n{json}",
+        "motion {sign:?}: false regions thesis {} confirmed {}\n{}\n{json}",
         s.thesis_false, s.confirmed_false, s.sites
     );
     s
@@ -90,9 +95,8 @@ fn scene(seed: u64, tears: usize) -> SynthParams {
     }
 }
 
-#[test]
-fn a_tear_is_one_confirmed_site_and_a_wrong_motion_is_caught() {
-    let s = run(scene(2, 1), 1);
+/// The bounds of issue 9 for a clip with one tear.
+fn assert_one_confirmed_site(s: &Scores) {
     assert!(s.sites.tears >= 1, "the tear is visible ≥ 8 frames");
     assert_eq!(s.sites.site_recall, Some(1.0));
     assert_eq!((s.sites.duplicate_sites, s.sites.false_sites), (0, 0));
@@ -103,9 +107,14 @@ fn a_tear_is_one_confirmed_site_and_a_wrong_motion_is_caught() {
         .iter()
         .all(|l| matches!(l, Some(d) if *d <= 4)));
     assert!(s.confirmed_false <= s.thesis_false);
+}
+
+#[test]
+fn a_tear_is_one_confirmed_site_and_a_wrong_motion_is_caught() {
+    assert_one_confirmed_site(&run(scene(2, 1), Some(1)));
 
     // Evidence carried against the net's motion: the tear smears, nothing holds still.
-    let broken = run(scene(2, 1), -1);
+    let broken = run(scene(2, 1), Some(-1));
     let missed = broken.sites.site_recall != Some(1.0)
         || broken.sites.recall_after_confirmation.unwrap_or(0.0) < 0.95
         || broken
@@ -118,7 +127,16 @@ fn a_tear_is_one_confirmed_site_and_a_wrong_motion_is_caught() {
 
 #[test]
 fn a_tear_free_net_with_fish_has_no_site() {
-    let s = run(scene(4, 0), 1);
+    let s = run(scene(4, 0), Some(1));
+    assert_eq!(s.sites.sites, 0);
+    assert_eq!(s.confirmed_false, 0);
+}
+
+/// The same bounds with the motion the engine measures, as `detect` runs.
+#[test]
+fn measured_motion_meets_the_same_bounds() {
+    assert_one_confirmed_site(&run(scene(2, 1), None));
+    let s = run(scene(4, 0), None);
     assert_eq!(s.sites.sites, 0);
     assert_eq!(s.confirmed_false, 0);
 }
