@@ -9,25 +9,13 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
+use common::cli::{crc32, frame, have_ffmpeg, json, nettear, stderr};
 
 const W: usize = 64;
 const H: usize = 48;
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("bad_input")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn nettear(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nettear"))
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("run nettear")
+    common::cli::tmp("bad_input", name)
 }
 
 fn spawn(args: &[&str], stdin: Stdio) -> Child {
@@ -40,10 +28,6 @@ fn spawn(args: &[&str], stdin: Stdio) -> Child {
         .expect("run nettear")
 }
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
 fn assert_error(o: &Output, code: i32, needles: &[&str]) {
     let err = stderr(o);
     assert_eq!(o.status.code(), Some(code), "{err}");
@@ -51,25 +35,6 @@ fn assert_error(o: &Output, code: i32, needles: &[&str]) {
     for n in needles {
         assert!(err.contains(n), "stderr lacks {n:?}: {err}");
     }
-}
-
-/// Frame `i`: a net-like grid that shifts each frame, flat water on the right.
-fn frame(i: usize, w: usize, h: usize) -> Vec<u8> {
-    let mut data = Vec::with_capacity(3 * w * h);
-    for y in 0..h {
-        for x in 0..w {
-            let thread = (x + i).is_multiple_of(5) || (y + 2 * i).is_multiple_of(5);
-            let px = if x >= w / 2 {
-                [230, 120, 90]
-            } else if thread {
-                [20, 25, 20]
-            } else {
-                [90, 140, 120]
-            };
-            data.extend_from_slice(&px);
-        }
-    }
-    data
 }
 
 fn frame_folder(root: &Path, n: usize, w: usize, h: usize) -> PathBuf {
@@ -90,11 +55,6 @@ fn lines(path: &Path) -> Vec<String> {
         .lines()
         .map(str::to_string)
         .collect()
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    let text = std::fs::read_to_string(path).unwrap();
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}: {text}", path.display()))
 }
 
 /// OUT holds whole results for exactly the frames in regions.jsonl, numbered 0..n, each
@@ -133,20 +93,6 @@ fn assert_consistent(out: &Path) -> usize {
         "the lock is removed at the end"
     );
     regions.len()
-}
-
-fn have_ffmpeg() -> bool {
-    let ok = Command::new("ffmpeg").arg("-version").output().is_ok()
-        && Command::new("ffprobe").arg("-version").output().is_ok();
-    if !ok {
-        assert_ne!(
-            std::env::var("CI").as_deref(),
-            Ok("true"),
-            "ffmpeg/ffprobe must be installed in CI"
-        );
-        eprintln!("SKIPPED: ffmpeg/ffprobe not installed (apt-get install ffmpeg)");
-    }
-    ok
 }
 
 /// Encodes `n` frames at 10 frames/s into `path` with extra ffmpeg output options.
@@ -418,21 +364,6 @@ fn png_header(w: u32, h: u32) -> Vec<u8> {
         png.extend_from_slice(&crc32(&chunk).to_be_bytes());
     }
     png
-}
-
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= b as u32;
-        for _ in 0..8 {
-            crc = if crc & 1 == 1 {
-                (crc >> 1) ^ 0xEDB8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
 }
 
 /// Item 5: absurd sizes are refused with a message before anything is allocated: on

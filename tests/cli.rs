@@ -9,25 +9,13 @@ use std::process::{Command, Output, Stdio};
 use nettear::Config;
 
 mod common;
+use common::cli::{frame, have_ffmpeg, json, nettear, stderr};
 
 const W: usize = 64;
 const H: usize = 48;
 
-/// A fresh, empty folder under Cargo's scratch space for integration tests.
 fn tmp(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("cli")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn nettear(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nettear"))
-        .args(args)
-        .output()
-        .expect("run nettear")
+    common::cli::tmp("cli", name)
 }
 
 fn nettear_stdin(args: &[&str], input: &[u8]) -> Output {
@@ -42,10 +30,6 @@ fn nettear_stdin(args: &[&str], input: &[u8]) -> Output {
     child.wait_with_output().unwrap()
 }
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
 fn assert_ok(o: &Output) {
     assert!(o.status.success(), "nettear failed: {}", stderr(o));
 }
@@ -58,26 +42,6 @@ fn assert_error(o: &Output, needles: &[&str]) {
     for n in needles {
         assert!(err.contains(n), "stderr lacks {n:?}: {err}");
     }
-}
-
-/// Frame `i`: a net-like grid that shifts each frame on the left, flat bright water on the
-/// right (a hole in the net), so frames are never duplicates and damage can be found.
-fn frame(i: usize, w: usize, h: usize) -> Vec<u8> {
-    let mut data = Vec::with_capacity(3 * w * h);
-    for y in 0..h {
-        for x in 0..w {
-            let thread = (x + i).is_multiple_of(5) || (y + 2 * i).is_multiple_of(5);
-            let px = if x >= w / 2 {
-                [230, 120, 90]
-            } else if thread {
-                [20, 25, 20]
-            } else {
-                [90, 140, 120]
-            };
-            data.extend_from_slice(&px);
-        }
-    }
-    data
 }
 
 fn save_png(path: &Path, data: &[u8], w: usize, h: usize) {
@@ -125,10 +89,6 @@ fn without_source(path: &Path) -> Vec<String> {
             },
         )
         .collect()
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 /// Checks that OUT holds complete results for exactly `frames` input frames.
@@ -481,20 +441,6 @@ fn rerun_replaces_the_previous_results() {
         out.join("damage/notes.txt").exists(),
         "other files are left alone"
     );
-}
-
-fn have_ffmpeg() -> bool {
-    let ok = Command::new("ffmpeg").arg("-version").output().is_ok()
-        && Command::new("ffprobe").arg("-version").output().is_ok();
-    if !ok {
-        assert_ne!(
-            std::env::var("CI").as_deref(),
-            Ok("true"),
-            "ffmpeg/ffprobe must be installed in CI"
-        );
-        eprintln!("SKIPPED: ffmpeg/ffprobe not installed (apt-get install ffmpeg)");
-    }
-    ok
 }
 
 #[test]

@@ -13,6 +13,9 @@ use nettear::io::input::{MAX_PIXELS, MAX_SIDE};
 use nettear::io::{Input, Source};
 use proptest::prelude::*;
 
+mod common;
+use common::cli::crc32;
+
 /// A fresh folder per case.
 fn scratch() -> PathBuf {
     static N: AtomicUsize = AtomicUsize::new(0);
@@ -54,21 +57,6 @@ fn read_one(name: &str, bytes: &[u8]) -> Result<(), String> {
     assert!(src.next().is_none());
     let _ = std::fs::remove_dir_all(&dir);
     result
-}
-
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= b as u32;
-        for _ in 0..8 {
-            crc = if crc & 1 == 1 {
-                (crc >> 1) ^ 0xEDB8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
 }
 
 /// A PNG declaring `w`x`h` 8-bit RGB pixels, with `tail` as its image data.

@@ -2,6 +2,8 @@
 //! skip elsewhere) and small deterministic clips.
 #![allow(dead_code)] // each test binary uses its own subset
 
+pub mod cli;
+
 use nettear::gpu::GpuContext;
 use nettear::RgbFrame;
 
