@@ -110,13 +110,8 @@ fn main() {
             let prev = ev
                 .take()
                 .unwrap_or_else(|| Plane::new(damage.width, damage.height));
-            let p = EvidenceParams {
-                dx: nm.dx,
-                dy: nm.dy,
-                lost,
-                window: c.window,
-            };
-            let e = evidence(&p, &damage, &prev);
+            let p = EvidenceParams { window: c.window };
+            let e = evidence(&p, &damage, &nm, &prev);
             let (labels, regions) = labelled_regions(&damage);
             let conf = tracker.step(i as u64, nm, &e, &regions, &labels);
             ev = Some(e);

@@ -1,8 +1,9 @@
 // Damage evidence in net coordinates (issue 9; CPU mirror src/cpu/evidence.rs):
 // E_k(x, y) = ((E_(k-1)(x - dx, y - dy) << 1) | damage_k(x, y)) & keep, a source outside the
-// frame (or lost motion) giving 0. One invocation per evidence word (four pixels): the
-// source bytes come from two neighbouring words of the previous map, funnel-shifted, and the
-// four damage bits from one mask word.
+// frame (or lost motion) giving 0. The motion (dx, dy, lost) is the one net_motion left in the
+// counts this frame (lost when that stage is off). One invocation per evidence word (four
+// pixels): the source bytes come from two neighbouring words of the previous map,
+// funnel-shifted, and the four damage bits from one mask word.
 
 struct Params {
     width: u32,
@@ -10,17 +11,19 @@ struct Params {
     // Words per row of the u8 planes and of the masks.
     s4: u32,
     s32: u32,
-    dx: i32,
-    dy: i32,
-    lost: u32,
+    // damage_k in the mask arena, in words.
+    damage_offset: u32,
+    // 1 when the net_motion stage runs (else the motion is lost).
+    motion: u32,
     // 2^window - 1.
     keep: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
-@group(0) @binding(1) var<storage, read> damage: array<u32>;
-@group(0) @binding(2) var<storage, read> previous: array<u32>;
-@group(0) @binding(3) var<storage, read_write> evidence: array<u32>;
+@group(0) @binding(1) var<storage, read> masks: array<u32>;
+@group(0) @binding(2) var<storage, read> counts: array<u32>;
+@group(0) @binding(3) var<storage, read> previous: array<u32>;
+@group(0) @binding(4) var<storage, read_write> evidence: array<u32>;
 
 // Bytes i of a word where `ok` has bit i.
 fn byte_mask(ok: u32) -> u32 {
@@ -41,10 +44,14 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     // Bytes of this word inside the frame.
     let here = byte_mask(select(0xfu, (1u << (p.width - 4u * wx)) - 1u, 4u * wx + 4u > p.width));
 
+    let dx = bitcast<i32>(counts[COUNT_MOTION_DX]);
+    let dy = bitcast<i32>(counts[COUNT_MOTION_DY]);
+    let lost = p.motion == 0u || (counts[COUNT_MOTION_CONFIDENCE] >> 16u) != 0u;
+
     // Four source bytes starting at sx0 = x0 - dx in row sy.
-    let sx0 = x0 - p.dx;
-    let sy = i32(y) - p.dy;
-    let row_ok = p.lost == 0u && sy >= 0 && sy < i32(p.height);
+    let sx0 = x0 - dx;
+    let sy = i32(y) - dy;
+    let row_ok = !lost && sy >= 0 && sy < i32(p.height);
     var ok = 0u;
     for (var i = 0; i < 4; i++) {
         let sx = sx0 + i;
@@ -61,7 +68,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let old = ((a >> (8u * shift)) | hi) & byte_mask(ok);
 
     // damage_k at x0..x0+3: four bits of one mask word, spread to bytes.
-    let bits = (damage[y * p.s32 + wx / 8u] >> (4u * (wx % 8u))) & 0xfu;
+    let bits = (masks[p.damage_offset + y * p.s32 + wx / 8u] >> (4u * (wx % 8u))) & 0xfu;
     let d = (bits & 1u) | ((bits & 2u) << 7u) | ((bits & 4u) << 14u) | ((bits & 8u) << 21u);
 
     let keep = p.keep * 0x01010101u;

@@ -89,6 +89,9 @@ pub struct Accepted {
     /// The net's motion since the previous accepted frame.
     pub net_motion: NetMotion,
     pub damage: BitMask,
+    /// E_k, the damage evidence carried with the net motion (`shaders/evidence.wgsl`);
+    /// `Some` when `confirm.enabled` is on.
+    pub evidence: Option<Plane>,
     pub foreground: Option<BitMask>,
     pub stages: Option<StageImages>,
 }

@@ -48,9 +48,11 @@ pub struct FrameResult {
 /// used instead of the engines' own estimate.
 pub type MotionOracle = Box<dyn FnMut(u64) -> NetMotion>;
 
-/// Confirmation state: the evidence map E_(k−1) and the site tracker.
+/// Confirmation state: the site tracker, and with an oracle the evidence map E_(k−1) carried
+/// with the oracle's motion (the engine's own follows the measured motion).
 struct Confirm {
     window: u32,
+    /// E_(k−1) with the oracle's motion (`None` before the first accepted frame).
     evidence: Option<Plane>,
     tracker: SiteTracker,
     oracle: Option<MotionOracle>,
@@ -145,8 +147,14 @@ impl Pipeline {
                 let (net_motion, confirmation, regions) = match &mut self.confirm {
                     Some(c) => {
                         let (labels, regions) = labelled_regions(&a.damage);
-                        let (motion, confirmation) =
-                            c.step(index, a.net_motion, &a.damage, &regions, &labels);
+                        let (motion, confirmation) = c.step(
+                            index,
+                            a.net_motion,
+                            a.evidence.as_ref(),
+                            &a.damage,
+                            &regions,
+                            &labels,
+                        )?;
                         (Some(motion), Some(confirmation), regions)
                     }
                     None => (Some(a.net_motion), None, regions(&a.damage)),
@@ -180,44 +188,47 @@ impl Confirm {
         }
     }
 
-    /// Carries the evidence with the net motion (the engine's, or the oracle's) and confirms
-    /// this frame's regions. The evidence update runs the CPU mirror of
-    /// `shaders/evidence.wgsl` for now.
+    /// Confirms this frame's regions on the engine's evidence E_k (`engine`), carried with the
+    /// measured motion; with an oracle, on E_k carried with the oracle's motion instead, by
+    /// the CPU mirror of `shaders/evidence.wgsl`.
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         index: u64,
         measured: NetMotion,
+        engine: Option<&Plane>,
         damage: &BitMask,
         regions: &[Region],
         labels: &[u32],
-    ) -> (NetMotion, Confirmation) {
-        let first = self.evidence.is_none();
-        let mut motion = match &mut self.oracle {
-            Some(oracle) => {
-                let mut m = oracle(index);
-                m.dx += self.pending[0];
-                m.dy += self.pending[1];
-                self.pending = [0, 0];
-                m
-            }
-            None => measured,
+    ) -> Result<(NetMotion, Confirmation)> {
+        let Some(oracle) = &mut self.oracle else {
+            let evidence = engine.ok_or_else(|| {
+                Error::Gpu(format!(
+                    "frame {index}: the engine returned no evidence map with confirmation on"
+                ))
+            })?;
+            let confirmation = self
+                .tracker
+                .step(index, measured, evidence, regions, labels);
+            return Ok((measured, confirmation));
         };
-        if first {
-            motion.lost = true;
-        }
-        let previous = self
-            .evidence
-            .take()
-            .unwrap_or_else(|| Plane::new(damage.width, damage.height));
+        let mut motion = oracle(index);
+        motion.dx += self.pending[0];
+        motion.dy += self.pending[1];
+        self.pending = [0, 0];
+        let previous = match self.evidence.take() {
+            Some(e) => e,
+            None => {
+                motion.lost = true;
+                Plane::new(damage.width, damage.height)
+            }
+        };
         let params = crate::cpu::evidence::EvidenceParams {
-            dx: motion.dx,
-            dy: motion.dy,
-            lost: motion.lost,
             window: self.window,
         };
-        let evidence = crate::cpu::evidence::evidence(&params, damage, &previous);
+        let evidence = crate::cpu::evidence::evidence(&params, damage, &motion, &previous);
         let confirmation = self.tracker.step(index, motion, &evidence, regions, labels);
         self.evidence = Some(evidence);
-        (motion, confirmation)
+        Ok((motion, confirmation))
     }
 }

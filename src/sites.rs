@@ -463,13 +463,8 @@ mod tests {
                 lost: e.is_none() || lost_at.contains(&i),
             };
             let prev = e.take().unwrap_or_else(|| Plane::new(d.width, d.height));
-            let p = EvidenceParams {
-                dx: motion.dx,
-                dy: motion.dy,
-                lost: motion.lost,
-                window: c.window,
-            };
-            let ev = evidence(&p, &d, &prev);
+            let p = EvidenceParams { window: c.window };
+            let ev = evidence(&p, &d, &motion, &prev);
             let (labels, regions) = labelled_regions(&d);
             let conf = tracker.step(i as u64, motion, &ev, &regions, &labels);
             assert_eq!(conf.regions.len(), regions.len());

@@ -1,11 +1,13 @@
 //! The evidence stage (issue 9) on the device equals its CPU mirror bit for bit: random
 //! damage sequences, motions in every direction (also past the frame and lost), every window,
-//! frame widths around the word sizes.
+//! frame widths around the word sizes. The motion reaches the shader through the counts
+//! buffer, as the net motion stage leaves it there in the engine's plan.
 
 mod common;
 
 use nettear::cpu::evidence::{evidence, EvidenceParams};
 use nettear::gpu::stages::evidence::{build, pack_plane, run_once};
+use nettear::contract::NetMotion;
 use nettear::{BitMask, Plane};
 
 #[test]
@@ -31,15 +33,16 @@ fn evidence_matches_the_cpu_mirror() {
             // Blobs of damage: about a third of the pixels.
             let damage = BitMask::from_fn(w, h, |_, _| rng.next().is_multiple_of(3));
             let span = (w as i32 + 3).max(4);
-            let p = EvidenceParams {
+            let p = EvidenceParams { window };
+            let m = NetMotion {
                 dx: (rng.next() % (2 * span as u32)) as i32 - span,
                 dy: (rng.next() % 9) as i32 - 4,
+                confidence: (rng.next() % 1001) as u16,
                 lost: frame == 0 || rng.next().is_multiple_of(7),
-                window,
             };
-            let want = evidence(&p, &damage, &cpu);
-            let got = run_once(&ctx.device, &ctx.queue, &stage, &p, &damage, &gpu).unwrap();
-            assert_eq!(got, want, "{w}x{h}, frame {frame}, {p:?}");
+            let want = evidence(&p, &damage, &m, &cpu);
+            let got = run_once(&ctx.device, &ctx.queue, &stage, &p, &damage, &m, &gpu).unwrap();
+            assert_eq!(got, want, "{w}x{h}, frame {frame}, {p:?}, {m:?}");
             // Padding bytes stay 0 on the device, as in the packed reference.
             assert_eq!(pack_plane(&got), pack_plane(&want));
             (cpu, gpu) = (want, got);
@@ -57,14 +60,15 @@ fn small_shifts_at_every_byte_offset() {
     let damage = BitMask::from_fn(w, h, |x, y| (x + 2 * y) % 5 == 0);
     for dx in -9..=9 {
         for dy in -2..=2 {
-            let p = EvidenceParams {
+            let p = EvidenceParams { window: 8 };
+            let m = NetMotion {
                 dx,
                 dy,
+                confidence: 500,
                 lost: false,
-                window: 8,
             };
-            let want = evidence(&p, &damage, &prev);
-            let got = run_once(&ctx.device, &ctx.queue, &stage, &p, &damage, &prev).unwrap();
+            let want = evidence(&p, &damage, &m, &prev);
+            let got = run_once(&ctx.device, &ctx.queue, &stage, &p, &damage, &m, &prev).unwrap();
             assert_eq!(got, want, "dx {dx}, dy {dy}");
         }
     }

@@ -68,6 +68,7 @@ fn assert_parity_of(
                 );
                 assert_eq!(x.foreground, y.foreground, "frame {i} FG (foreground)");
                 assert_eq!(x.damage, y.damage, "frame {i} damage (morphology)");
+                assert_eq!(x.evidence, y.evidence, "frame {i} evidence (evidence)");
                 assert_eq!(
                     x.counts, y.counts,
                     "frame {i} counts ({}x{})",
@@ -83,6 +84,9 @@ fn assert_parity_of(
             );
         }
         match a {
+            BackendFrame::Accepted(x) if x.evidence.is_some() != config.confirm.enabled => {
+                panic!("frame {i}: an evidence map iff confirmation is on")
+            }
             BackendFrame::Skipped { .. } => skipped += 1,
             BackendFrame::Accepted(x) => damaged += (x.counts.damage > 0) as usize,
         }
@@ -370,4 +374,33 @@ fn net_motion_off() {
         .with_overrides(&["motion.enabled=false"])
         .unwrap();
     assert_parity(&ctx, &config, &frames, ALL);
+}
+
+/// The evidence map follows the measured motion on the device: a panning clip with tears and
+/// duplicates at a shorter window, equal every frame, some history carried across a move;
+/// with confirmation off no map at all (checked every frame by [`assert_parity_of`]).
+#[test]
+fn evidence_with_the_measured_motion_and_confirm_off() {
+    let Some(ctx) = gpu() else { return };
+    let frames = synthetic_clip(161, 97, 40, 0.1);
+    let config = Config::default()
+        .with_overrides(&["confirm.window=5", "damage.radius=6"])
+        .unwrap();
+    let (skipped, damaged) = assert_parity(&ctx, &config, &frames, Want::default());
+    assert!(skipped > 0 && damaged > 0, "skipped {skipped}, damaged {damaged}");
+    let mut cpu = CpuBackend::new(&config);
+    let carried = frames
+        .iter()
+        .filter_map(|f| match cpu.process(f, Want::default()).unwrap() {
+            BackendFrame::Accepted(a) => Some(a),
+            BackendFrame::Skipped { .. } => None,
+        })
+        .filter(|a| !a.net_motion.lost && (a.net_motion.dx, a.net_motion.dy) != (0, 0))
+        .filter(|a| a.evidence.as_ref().unwrap().data.iter().any(|&v| v > 1))
+        .count();
+    assert!(carried > 0, "no history carried across a move");
+    let off = Config::default()
+        .with_overrides(&["confirm.enabled=false"])
+        .unwrap();
+    assert_parity(&ctx, &off, &frames, ALL);
 }

@@ -12,30 +12,34 @@
 //!
 //! where a source outside the frame contributes 0 (net that just came into view has no
 //! history). When the motion is lost (no previous frame, view covered) the history restarts:
-//! E_k = damage_k. Integer-only; `shaders/evidence.wgsl` computes the same bytes.
+//! E_k = damage_k. Integer-only; `shaders/evidence.wgsl` computes the same bytes, reading the
+//! motion from the counts the net motion stage left on the device.
 //!
 //! What a region does with its evidence (the confirmation rule, tracks, sites) is per-region
 //! bookkeeping in [`crate::sites`].
 
+use crate::contract::NetMotion;
 use crate::frame::{BitMask, Plane};
 
 /// Longest evidence window: one byte per pixel.
 pub const MAX_WINDOW: u32 = 8;
 
-/// The uniforms of `shaders/evidence.wgsl`.
+/// The uniforms of `shaders/evidence.wgsl` beyond the frame's size.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct EvidenceParams {
-    /// Net motion from the previous accepted frame to this one.
-    pub dx: i32,
-    pub dy: i32,
-    /// Motion lost (or first frame): the history restarts.
-    pub lost: bool,
     /// Frames of history kept, 1..=[`MAX_WINDOW`].
     pub window: u32,
 }
 
-/// E_k from damage_k and E_(k−1), in the shader's binding order (params, damage, previous).
-pub fn evidence(p: &EvidenceParams, damage: &BitMask, previous: &Plane) -> Plane {
+/// E_k from damage_k and E_(k−1), in the shader's binding order (params, damage, the net
+/// motion from the previous accepted frame to this one — the counts on the device —,
+/// previous). Lost motion (or the first frame) restarts the history.
+pub fn evidence(
+    p: &EvidenceParams,
+    damage: &BitMask,
+    motion: &NetMotion,
+    previous: &Plane,
+) -> Plane {
     let (w, h) = (damage.width, damage.height);
     assert_eq!((previous.width, previous.height), (w, h));
     assert!((1..=MAX_WINDOW).contains(&p.window));
@@ -43,9 +47,9 @@ pub fn evidence(p: &EvidenceParams, damage: &BitMask, previous: &Plane) -> Plane
     let mut out = Plane::new(w, h);
     for y in 0..h {
         for x in 0..w {
-            let (sx, sy) = (x as i64 - p.dx as i64, y as i64 - p.dy as i64);
+            let (sx, sy) = (x as i64 - motion.dx as i64, y as i64 - motion.dy as i64);
             let inside = sx >= 0 && sy >= 0 && (sx as usize) < w && (sy as usize) < h;
-            let old = if !p.lost && inside {
+            let old = if !motion.lost && inside {
                 previous.get(sx as usize, sy as usize)
             } else {
                 0
@@ -61,13 +65,17 @@ pub fn evidence(p: &EvidenceParams, damage: &BitMask, previous: &Plane) -> Plane
 mod tests {
     use super::*;
 
-    fn params(dx: i32, dy: i32, window: u32) -> EvidenceParams {
-        EvidenceParams {
+    fn moved(dx: i32, dy: i32) -> NetMotion {
+        NetMotion {
             dx,
             dy,
+            confidence: 1000,
             lost: false,
-            window,
         }
+    }
+
+    fn params(window: u32) -> EvidenceParams {
+        EvidenceParams { window }
     }
 
     #[test]
@@ -78,7 +86,7 @@ mod tests {
         let mut e = Plane::new(w, h);
         for k in 0..3 {
             let d = BitMask::from_fn(w, h, |x, y| (x, y) == (2 + 2 * k, 1 + k));
-            e = evidence(&params(2, 1, 4), &d, &e);
+            e = evidence(&params(4), &d, &moved(2, 1), &e);
         }
         assert_eq!(e.get(6, 3), 0b111);
         assert_eq!(e.data.iter().filter(|&&v| v != 0).count(), 1);
@@ -90,18 +98,15 @@ mod tests {
         let d = BitMask::from_fn(w, h, |x, _| x == 1);
         let mut e = Plane::new(w, h);
         for _ in 0..6 {
-            e = evidence(&params(0, 0, 3), &d, &e);
+            e = evidence(&params(3), &d, &moved(0, 0), &e);
         }
         assert_eq!(e.get(1, 0), 0b111);
         let none = BitMask::new(w, h);
-        e = evidence(&params(0, 0, 3), &none, &e);
+        e = evidence(&params(3), &none, &moved(0, 0), &e);
         assert_eq!(e.get(1, 1), 0b110);
-        let lost = EvidenceParams {
-            lost: true,
-            ..params(0, 0, 3)
-        };
-        assert_eq!(evidence(&lost, &d, &e).get(1, 1), 1);
-        assert_eq!(evidence(&lost, &none, &e).data, vec![0; w * h]);
+        let lost = NetMotion::LOST;
+        assert_eq!(evidence(&params(3), &d, &lost, &e).get(1, 1), 1);
+        assert_eq!(evidence(&params(3), &none, &lost, &e).data, vec![0; w * h]);
     }
 
     #[test]
@@ -109,7 +114,7 @@ mod tests {
         let (w, h) = (6, 4);
         let full = Plane::from_vec(w, h, vec![1; w * h]);
         let none = BitMask::new(w, h);
-        let e = evidence(&params(-2, 1, 8), &none, &full);
+        let e = evidence(&params(8), &none, &moved(-2, 1), &full);
         for y in 0..h {
             for x in 0..w {
                 let seen_before = x < w - 2 && y >= 1;

@@ -46,6 +46,8 @@ struct State {
     motion_masks: Option<(BitMask, BitMask)>,
     /// The last motion that was not lost ((0, 0) until one is): the next frame's prior.
     motion_prior: (i32, i32),
+    /// E_(k−1), the damage evidence (when confirmation is on; all 0 before the first frame).
+    evidence: Option<Plane>,
 }
 
 /// The CPU reference engine.
@@ -154,6 +156,7 @@ impl Backend for CpuBackend {
             temporal_fg: BitMask::new(w, h),
             motion_masks: None,
             motion_prior: (0, 0),
+            evidence: cfg.confirm.enabled.then(|| Plane::new(w, h)),
         });
         let lspd = lspd::median_or(&masks.sharp, cfg.lspd.median_size);
         clock.lap("lspd");
@@ -206,6 +209,14 @@ impl Backend for CpuBackend {
         clock.lap("foreground");
         let damage = damage::damage(&fg, &cfg.damage);
         clock.lap("damage");
+        // E_k in place of E_(k−1), carried with this frame's net motion.
+        if let Some(previous) = &mut s.evidence {
+            let p = evidence::EvidenceParams {
+                window: cfg.confirm.window,
+            };
+            *previous = evidence::evidence(&p, &damage, &net_motion, previous);
+            clock.lap("evidence");
+        }
         let counts = Counts {
             lspd: lspd.count(),
             single_difference: sd.count(),
@@ -235,6 +246,7 @@ impl Backend for CpuBackend {
             counts,
             net_motion,
             foreground: want.foreground.then_some(fg),
+            evidence: s.evidence.clone(),
             damage,
             stages,
         })))

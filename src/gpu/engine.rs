@@ -2,7 +2,8 @@
 //!
 //! Per frame only the RGB frame goes up (one `write_buffer`) with the few per-frame uniforms,
 //! one command buffer records every pass of the [`Plan`], and only the counts, the damage
-//! mask and what the caller asked for come back ([`readback`]).
+//! mask, the evidence map (confirmation on) and what the caller asked for come back
+//! ([`readback`]).
 
 use std::sync::{Arc, Mutex};
 
@@ -235,6 +236,7 @@ impl Backend for GpuBackend {
                     counts: counts::decode(words),
                     net_motion: net_motion::decode(words, motion_on),
                     damage: view.mask(res.arena.damage),
+                    evidence: view.evidence(),
                     foreground: want.foreground.then(|| view.mask(res.arena.fg)),
                     stages: want.stages.then(|| view.stage_images()),
                 }))

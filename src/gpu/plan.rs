@@ -16,8 +16,8 @@ use wgpu::util::DeviceExt;
 use super::resources::{groups, Resources};
 use super::shader::{Shaders, StageDef, Uniform};
 use super::stages::{
-    foreground, frame_error, gauss, lspd, median_smooth, morphology, net_motion, pixel_masks,
-    tmcsu_update,
+    evidence, foreground, frame_error, gauss, lspd, median_smooth, morphology, net_motion,
+    pixel_masks, tmcsu_update,
 };
 use crate::config::Config;
 use crate::contract::Want;
@@ -159,6 +159,7 @@ impl Plan {
                 Box::new(pixel_masks::SubtractDdt::new(b)),
                 Box::new(foreground::Foreground::new(b)),
                 Box::new(morphology::Damage::new(b)),
+                Box::new(evidence::Evidence::new(b)),
             ],
         })
     }

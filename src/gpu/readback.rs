@@ -1,8 +1,10 @@
-//! What comes back from the device per frame: the counts always, the damage mask, FG_k when
-//! asked, and with [`Want::stages`] the whole mask arena and the filtered, background and
-//! smoothed planes, copied into one staging buffer and mapped once.
+//! What comes back from the device per frame: the counts always, the damage mask, the
+//! evidence map E_k when confirmation is on, FG_k when asked, and with [`Want::stages`] the
+//! whole mask arena and the filtered, background and smoothed planes, copied into one staging
+//! buffer and mapped once.
 
 use super::counts;
+use super::stages::evidence::unpack_plane;
 use super::resources::{Geometry, MaskArena, Resources};
 use crate::contract::{StageImages, Want};
 use crate::error::{Error, Result};
@@ -10,16 +12,28 @@ use crate::frame::{BitMask, Plane, PLANES};
 
 const COUNT_BYTES: u64 = counts::WORDS as u64 * 4;
 
-/// Bytes of the staging buffer: counts, the mask arena and three sets of five planes.
+/// Bytes of the staging buffer: counts, the mask arena, three sets of five planes, then the
+/// evidence map.
 pub fn staging_bytes(geometry: &Geometry, arena: &MaskArena) -> u64 {
+    evidence_at(geometry, arena) + geometry.plane_words() as u64 * 4
+}
+
+/// Where the evidence map lands in the staging buffer.
+fn evidence_at(geometry: &Geometry, arena: &MaskArena) -> u64 {
     COUNT_BYTES + arena.total_words as u64 * 4 + 3 * geometry.planes_bytes()
 }
 
-/// Records the copies of what `want` asks for; `cur` is the filtered buffer holding I_k.
+/// Records the copies of what `want` asks for; `cur` is the filtered buffer holding I_k (and
+/// the evidence map holding E_k).
 pub fn record(enc: &mut wgpu::CommandEncoder, res: &Resources, want: Want, cur: usize) {
     let arena_bytes = res.arena.total_words as u64 * 4;
     let planes_bytes = res.geometry.planes_bytes();
     enc.copy_buffer_to_buffer(&res.counts, 0, &res.staging, 0, COUNT_BYTES);
+    if let Some(maps) = &res.evidence {
+        let at = evidence_at(&res.geometry, &res.arena);
+        let bytes = res.geometry.plane_words() as u64 * 4;
+        enc.copy_buffer_to_buffer(&maps[cur], 0, &res.staging, at, bytes);
+    }
     if want.stages {
         enc.copy_buffer_to_buffer(&res.masks, 0, &res.staging, COUNT_BYTES, arena_bytes);
         let planes_at = COUNT_BYTES + arena_bytes;
@@ -72,6 +86,16 @@ impl View<'_> {
         let data: &[u32] =
             bytemuck::cast_slice(&self.bytes[start..start + geo.mask_bytes() as usize]);
         BitMask::from_words(geo.width as usize, geo.height as usize, data.to_vec())
+    }
+
+    /// E_k, when confirmation is on.
+    pub fn evidence(&self) -> Option<Plane> {
+        self.res.evidence.as_ref()?;
+        let geo = &self.res.geometry;
+        let start = evidence_at(geo, &self.res.arena) as usize;
+        let words: &[u32] =
+            bytemuck::cast_slice(&self.bytes[start..start + geo.plane_words() as usize * 4]);
+        Some(unpack_plane(words, geo.width as usize, geo.height as usize))
     }
 
     /// Plane set `i`: 0 = I_k, 1 = B, 2 = B̃.

@@ -4,8 +4,9 @@
 //! the RGB frame (rows padded to whole plane words); two sets of five filtered planes (I_k and
 //! I_{k−1}, swapped on accepted frames); B and B̃ (five planes each); one ring buffer of n
 //! samples per plane; a mask arena (SD, LSPD, sharp masks, F_k, T_c, FG, FG^T, damage,
-//! temporaries); the morphology passes' distance planes; the counts; the indirect arguments;
-//! the staging buffer readback maps.
+//! temporaries); the morphology passes' distance planes; the two evidence maps E_k and
+//! E_(k−1) when confirmation is on (one u8 plane each, swapped on accepted frames); the counts;
+//! the indirect arguments; the staging buffer readback maps.
 
 use super::shader::uniform;
 use super::{counts, plan, stages};
@@ -142,6 +143,8 @@ pub struct Resources {
     pub masks: wgpu::Buffer,
     pub dist: wgpu::Buffer,
     pub dist_words: u32,
+    /// The evidence maps, written by turns (`confirm.enabled` only).
+    pub evidence: Option<[wgpu::Buffer; 2]>,
     pub counts: wgpu::Buffer,
     pub args: wgpu::Buffer,
     pub staging: wgpu::Buffer,
@@ -188,7 +191,9 @@ impl Resources {
             }
         }
         let max_groups = limits.max_compute_workgroups_per_dimension;
-        if groups(h, 8) > max_groups || groups(geometry.plane_row_words, 8) > max_groups {
+        // The evidence pass runs one workgroup row per frame row.
+        let rows = if config.confirm.enabled { h } else { groups(h, 8) };
+        if rows > max_groups || groups(geometry.plane_row_words, 8) > max_groups {
             return Err(Error::Gpu(format!(
                 "a {width}x{height} frame needs more workgroups than this adapter allows \
                  (max_compute_workgroups_per_dimension = {max_groups})"
@@ -233,6 +238,13 @@ impl Resources {
         let masks = storage("mask arena", arena.total_words as u64 * 4, none);
         let dist_words = stages::morphology::distance_words(config, w, h);
         let dist = storage("distance planes", dist_words as u64 * 4, none);
+        let evidence = config.confirm.enabled.then(|| {
+            let bytes = geometry.plane_words() as u64 * 4;
+            [
+                storage("evidence 0", bytes, none),
+                storage("evidence 1", bytes, none),
+            ]
+        });
         let count_bytes = counts::WORDS as u64 * 4;
         let counts = storage("counts", count_bytes, none);
         let args = storage(
@@ -257,6 +269,7 @@ impl Resources {
             masks,
             dist,
             dist_words,
+            evidence,
             counts,
             args,
             staging,

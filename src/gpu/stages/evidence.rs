@@ -1,17 +1,19 @@
 //! The evidence stage on the device (`shaders/evidence.wgsl`, mirrored by
-//! [`crate::cpu::evidence`]): typed uniforms, pass recording, and a one-frame runner.
-//!
-//! Not yet a step of the engine's [`Plan`](crate::gpu::plan::Plan): it needs the net motion
-//! on the device (the motion stage) and the evidence map resident between frames. Until then
-//! the pipeline carries the evidence with the CPU mirror, and `tests/gpu_evidence.rs` checks
-//! this stage frame by frame against it.
+//! [`crate::cpu::evidence`]): after the damage mask, E_k from damage_k, the net motion that
+//! `net_motion` left in the counts and E_(k−1). The two evidence maps live in
+//! [`Resources::evidence`](crate::gpu::resources::Resources) and swap roles on accepted
+//! frames, as the filtered planes do; a skipped frame's indirect size is zero, so the history
+//! stays. No pass and no buffers when `confirm.enabled` is false.
 
 use wgpu::util::DeviceExt;
 
 use crate::config::Config;
+use crate::contract::NetMotion;
 use crate::cpu::evidence::EvidenceParams;
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane};
+use crate::gpu::counts;
+use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::shader::{no_constants, uniform, Bind, Stage, StageDef, Uniform};
 
 pub const DEF: StageDef = StageDef {
@@ -19,7 +21,13 @@ pub const DEF: StageDef = StageDef {
     wgsl: include_str!("../../../shaders/evidence.wgsl"),
     includes: &[],
     entry_points: &["main"],
-    bindings: &[Bind::Uniform, Bind::Read, Bind::Read, Bind::ReadWrite],
+    bindings: &[
+        Bind::Uniform,
+        Bind::Read,
+        Bind::Read,
+        Bind::Read,
+        Bind::ReadWrite,
+    ],
     consts: &[],
     uniforms: || vec![Params::layout()],
     constants: no_constants,
@@ -33,9 +41,8 @@ uniform! {
         pub height: u32,
         pub s4: u32,
         pub s32: u32,
-        pub dx: i32,
-        pub dy: i32,
-        pub lost: u32,
+        pub damage_offset: u32,
+        pub motion: u32,
         pub keep: u32,
     }
 }
@@ -44,15 +51,21 @@ uniform! {
 const GROUP: u32 = 64;
 
 impl Params {
-    pub fn new(width: usize, height: usize, p: &EvidenceParams) -> Self {
+    /// Damage at word `damage_offset` of its buffer; `motion`: whether net_motion runs.
+    pub fn new(
+        width: usize,
+        height: usize,
+        p: &EvidenceParams,
+        damage_offset: u32,
+        motion: bool,
+    ) -> Self {
         Self {
             width: width as u32,
             height: height as u32,
             s4: width.div_ceil(4) as u32,
             s32: BitMask::stride_for(width) as u32,
-            dx: p.dx,
-            dy: p.dy,
-            lost: p.lost as u32,
+            damage_offset,
+            motion: motion as u32,
             keep: (1u32 << p.window) - 1,
         }
     }
@@ -87,6 +100,48 @@ pub fn unpack_plane(words: &[u32], width: usize, height: usize) -> Plane {
     )
 }
 
+/// The stage's two passes, one per evidence map it writes (none when confirmation is off).
+pub struct Evidence {
+    passes: Vec<Pass>,
+}
+
+impl Evidence {
+    pub fn new(b: &Builder) -> Self {
+        let (res, cfg) = (b.res, b.config);
+        let Some(maps) = &res.evidence else {
+            return Self { passes: Vec::new() };
+        };
+        let g = res.geometry;
+        let params = Params::new(
+            g.width as usize,
+            g.height as usize,
+            &EvidenceParams {
+                window: cfg.confirm.window,
+            },
+            res.arena.damage,
+            cfg.motion.enabled,
+        );
+        let buffer = b.uniform("evidence params", &params);
+        let (x, y, z) = params.groups();
+        // damage_k in, E_(k−1) in, E_k out.
+        let bytes = g.mask_traffic() + 2 * g.plane_traffic();
+        let passes = (0..2)
+            .map(|cur| {
+                let bufs = [&res.masks, &res.counts, &maps[1 - cur], &maps[cur]];
+                b.pass("evidence", &DEF, "main", &buffer, &bufs, [x, y, z], bytes)
+            })
+            .collect();
+        Self { passes }
+    }
+}
+
+impl Step for Evidence {
+    fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        // E_k goes where the filtered I_k goes: map `cur`.
+        out.extend(self.passes.get(frame.cur));
+    }
+}
+
 /// Records one evidence pass into `pass`.
 pub fn record(pass: &mut wgpu::ComputePass<'_>, stage: &Stage, bind: &wgpu::BindGroup, p: &Params) {
     pass.set_pipeline(stage.pipeline("main"));
@@ -95,17 +150,24 @@ pub fn record(pass: &mut wgpu::ComputePass<'_>, stage: &Stage, bind: &wgpu::Bind
     pass.dispatch_workgroups(x, y, z);
 }
 
-/// Runs the stage once on the device: E_k from damage_k and E_(k−1), read back whole.
+/// Runs the stage once on the device: E_k from damage_k, the motion (written into a counts
+/// buffer as net_motion leaves it) and E_(k−1), read back whole.
 pub fn run_once(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     stage: &Stage,
     p: &EvidenceParams,
     damage: &BitMask,
+    motion: &NetMotion,
     previous: &Plane,
 ) -> Result<Plane> {
     let (w, h) = (damage.width, damage.height);
-    let params = Params::new(w, h, p);
+    let params = Params::new(w, h, p, 0, true);
+    let mut count_words = vec![0u32; counts::WORDS as usize];
+    count_words[counts::MOTION_DX as usize] = motion.dx as u32;
+    count_words[counts::MOTION_DY as usize] = motion.dy as u32;
+    count_words[counts::MOTION_CONFIDENCE as usize] =
+        motion.confidence as u32 | (motion.lost as u32) << 16;
     let init = |label: &str, contents: &[u8], usage| {
         device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(label),
@@ -120,6 +182,7 @@ pub fn run_once(
         wgpu::BufferUsages::UNIFORM,
     );
     let damage_buf = init("damage", bytemuck::cast_slice(&damage.words), storage);
+    let counts_buf = init("counts", bytemuck::cast_slice(&count_words), storage);
     let prev_buf = init(
         "previous evidence",
         bytemuck::cast_slice(&pack_plane(previous)),
@@ -138,7 +201,7 @@ pub fn run_once(
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let bind = stage.bind(device, &[&uniform, &damage_buf, &prev_buf, &out]);
+    let bind = stage.bind(device, &[&uniform, &damage_buf, &counts_buf, &prev_buf, &out]);
     let mut enc = device.create_command_encoder(&Default::default());
     {
         let mut pass = enc.begin_compute_pass(&Default::default());
