@@ -5,9 +5,9 @@
 
 mod common;
 
+use nettear::contract::NetMotion;
 use nettear::cpu::evidence::{evidence, EvidenceParams};
 use nettear::gpu::stages::evidence::{build, pack_plane, run_once};
-use nettear::contract::NetMotion;
 use nettear::{BitMask, Plane};
 
 #[test]

@@ -387,7 +387,10 @@ fn evidence_with_the_measured_motion_and_confirm_off() {
         .with_overrides(&["confirm.window=5", "damage.radius=6"])
         .unwrap();
     let (skipped, damaged) = assert_parity(&ctx, &config, &frames, Want::default());
-    assert!(skipped > 0 && damaged > 0, "skipped {skipped}, damaged {damaged}");
+    assert!(
+        skipped > 0 && damaged > 0,
+        "skipped {skipped}, damaged {damaged}"
+    );
     let mut cpu = CpuBackend::new(&config);
     let carried = frames
         .iter()

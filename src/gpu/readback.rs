@@ -4,8 +4,8 @@
 //! buffer and mapped once.
 
 use super::counts;
-use super::stages::evidence::unpack_plane;
 use super::resources::{Geometry, MaskArena, Resources};
+use super::stages::evidence::unpack_plane;
 use crate::contract::{StageImages, Want};
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, PLANES};

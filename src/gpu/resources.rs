@@ -192,7 +192,11 @@ impl Resources {
         }
         let max_groups = limits.max_compute_workgroups_per_dimension;
         // The evidence pass runs one workgroup row per frame row.
-        let rows = if config.confirm.enabled { h } else { groups(h, 8) };
+        let rows = if config.confirm.enabled {
+            h
+        } else {
+            groups(h, 8)
+        };
         if rows > max_groups || groups(geometry.plane_row_words, 8) > max_groups {
             return Err(Error::Gpu(format!(
                 "a {width}x{height} frame needs more workgroups than this adapter allows \

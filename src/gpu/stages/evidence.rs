@@ -201,7 +201,10 @@ pub fn run_once(
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let bind = stage.bind(device, &[&uniform, &damage_buf, &counts_buf, &prev_buf, &out]);
+    let bind = stage.bind(
+        device,
+        &[&uniform, &damage_buf, &counts_buf, &prev_buf, &out],
+    );
     let mut enc = device.create_command_encoder(&Default::default());
     {
         let mut pass = enc.begin_compute_pass(&Default::default());
