@@ -191,7 +191,6 @@ impl Confirm {
     /// Confirms this frame's regions on the engine's evidence E_k (`engine`), carried with the
     /// measured motion; with an oracle, on E_k carried with the oracle's motion instead, by
     /// the CPU mirror of `shaders/evidence.wgsl`.
-    #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         index: u64,
