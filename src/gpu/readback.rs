@@ -13,9 +13,14 @@ use crate::frame::{BitMask, Plane, PLANES};
 const COUNT_BYTES: u64 = counts::WORDS as u64 * 4;
 
 /// Bytes of the staging buffer: counts, the mask arena, three sets of five planes, then the
-/// evidence map.
-pub fn staging_bytes(geometry: &Geometry, arena: &MaskArena) -> u64 {
-    evidence_at(geometry, arena) + geometry.plane_words() as u64 * 4
+/// evidence map where confirmation computes one.
+pub fn staging_bytes(geometry: &Geometry, arena: &MaskArena, evidence: bool) -> u64 {
+    evidence_at(geometry, arena)
+        + if evidence {
+            geometry.plane_words() as u64 * 4
+        } else {
+            0
+        }
 }
 
 /// Where the evidence map lands in the staging buffer.

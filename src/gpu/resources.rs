@@ -258,7 +258,7 @@ impl Resources {
         );
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("staging"),
-            size: super::readback::staging_bytes(&geometry, &arena),
+            size: super::readback::staging_bytes(&geometry, &arena, evidence.is_some()),
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
