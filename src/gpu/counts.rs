@@ -21,10 +21,11 @@ pub const MOTION_DY: u32 = 19;
 pub const MOTION_CONFIDENCE: u32 = 20;
 /// Per plane, pixels with B_c = 0 (five slots). Kept between frames: B changes only on
 /// update frames, where frame_error resets them and tmcsu_update recounts.
-pub const BZERO: u32 = 24;
+pub const BZERO: u32 = 48;
 /// Size of the buffer.
-pub const WORDS: u32 = 32;
-/// The per-frame part, cleared before each frame: every slot below [`BZERO`].
+pub const WORDS: u32 = 64;
+/// The per-frame part, cleared before each frame: every slot below [`BZERO`]. Slots 21–47
+/// are free for per-frame results, 53–63 for state kept between frames.
 pub const CLEARED_BYTES: u64 = BZERO as u64 * 4;
 /// A dilation that counts nothing.
 pub const NONE: u32 = u32::MAX;
