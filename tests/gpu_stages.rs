@@ -8,13 +8,16 @@ mod common;
 
 use common::Rng;
 use nettear::config::Config;
+use nettear::contract::NetMotion;
 use nettear::cpu;
+use nettear::cpu::net_motion::MotionParams;
 use nettear::frame::{BitMask, Plane, RgbFrame, PLANES};
 use nettear::gpu::counts;
 use nettear::gpu::harness::{Harness, HarnessFrame, Planes};
 use nettear::gpu::plan::FrameCtx;
 use nettear::gpu::stages::{
-    foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks, tmcsu_update,
+    foreground, frame_error, gauss, lspd, median_smooth, morphology, net_motion, pixel_masks,
+    tmcsu_update,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
@@ -545,6 +548,90 @@ fn foreground_matches_union_and_overshoot_exclusion() {
             prop_assert_eq!(words[counts::FGT as usize] as u64, fgt.count());
             prop_assert_eq!(f.mask(at.fg).map_err(gpu_err)?, fg);
             prop_assert_eq!(f.mask(at.fgt).map_err(gpu_err)?, fgt);
+            Ok(())
+        },
+    );
+}
+
+/// A net-like LSPD mask seen through a window at (ox, oy): threads every `pitch` px both
+/// ways, with `noise` ‰ of pixels flipped (fish, algae, flicker).
+fn net_mask(
+    w: usize,
+    h: usize,
+    pitch: usize,
+    (ox, oy): (i64, i64),
+    noise: u32,
+    rng: &mut Rng,
+) -> BitMask {
+    BitMask::from_fn(w, h, |x, y| {
+        let (nx, ny) = (x as i64 - ox, y as i64 - oy);
+        let thread = nx.rem_euclid(pitch as i64) < 2 || ny.rem_euclid(pitch as i64) < 2;
+        thread != (rng.next() % 1000 < noise)
+    })
+}
+
+/// The net motion's three passes over a run of frames, with its history and prior kept on
+/// the device between them, against `cpu::net_motion` with the prior kept as the CPU engine
+/// keeps it (the last motion not lost).
+#[test]
+fn net_motion_matches_pool_coarse_refine_over_frames() {
+    let strategy = (
+        prop_oneof![1 => Just((1usize, 1usize)), 7 => (1usize..=160, 1usize..=96)],
+        any::<u32>(),
+        (1u32..=40, 1u32..=16, 0u32..=60, 0u32..=50, 0u32..=1000),
+        (4usize..=24, 0u32..=300, any::<bool>()),
+    );
+    check_stage(
+        "net_motion",
+        &Config::default(),
+        24,
+        strategy,
+        |h, (wh, seed, (radius, pool_min, tie, texture, min_conf), (pitch, noise, blank))| {
+            let mut config = Config::default();
+            config.motion.search_radius = radius;
+            config.motion.pool_min = pool_min;
+            config.motion.tie_permille = tie;
+            config.motion.min_texture_permille = texture;
+            config.motion.min_confidence = min_conf;
+            let f = frame(h, wh, &config);
+            let step = f.build(net_motion::NetMotionStep::new);
+            let p = MotionParams::new(&config.motion, wh.0, wh.1);
+            let mut rng = Rng(seed | 1);
+            let (mut ox, mut oy) = (0i64, 0i64);
+            let mut prev: Option<(BitMask, BitMask)> = None;
+            let mut prior = (0, 0);
+            for k in 0..4usize {
+                let step_px = 1 + radius as i64 * wh.0 as i64 / 640;
+                ox += (rng.next() % (2 * step_px as u32 + 1)) as i64 - step_px;
+                oy += (rng.next() % (2 * step_px as u32 + 1)) as i64 - step_px;
+                // One frame in some runs shows nothing at all: the motion is lost there.
+                let lspd = if blank && k == 2 {
+                    BitMask::new(wh.0, wh.1)
+                } else {
+                    net_mask(wh.0, wh.1, pitch, (ox, oy), noise, &mut rng)
+                };
+                f.write_mask(f.arena().lspd, &lspd);
+                f.write_counts(&[0; counts::WORDS as usize]);
+                let ctx = FrameCtx {
+                    cur: k % 2,
+                    has_previous: k > 0,
+                    ..Default::default()
+                };
+                f.run_step(&step, &ctx).map_err(gpu_err)?;
+                let got = net_motion::decode(&f.counts().map_err(gpu_err)?, true);
+                let (want, pooled): (NetMotion, BitMask) = cpu::net_motion::net_motion(
+                    prev.as_ref().map(|(l, q)| (l, q)),
+                    &lspd,
+                    &p,
+                    prior,
+                    min_conf,
+                );
+                prop_assert_eq!(got, want, "frame {}", k);
+                if !want.lost {
+                    prior = (want.dx, want.dy);
+                }
+                prev = Some((lspd, pooled));
+            }
             Ok(())
         },
     );

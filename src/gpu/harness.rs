@@ -124,14 +124,25 @@ impl HarnessFrame<'_> {
 
     /// Builds a step's passes and runs them for `frame`, as direct dispatches.
     pub fn run<S: Step>(&self, step: impl FnOnce(&Builder) -> S, frame: &FrameCtx) -> Result<()> {
+        self.run_step(&self.build(step), frame)
+    }
+
+    /// Builds a step on these buffers, to run it over several frames with [`Self::run_step`]
+    /// (a step with state of its own, such as the net motion's history, keeps it so).
+    pub fn build<S: Step>(&self, step: impl FnOnce(&Builder) -> S) -> S {
         let h = self.harness;
-        let step = step(&Builder {
+        step(&Builder {
             device: &h.device,
             config: &self.config,
             shaders: &h.shaders,
             res: &self.res,
             sweep_chunks: self.sweep_chunks,
-        });
+        })
+    }
+
+    /// Runs a built step's passes for `frame`, as direct dispatches.
+    pub fn run_step<S: Step>(&self, step: &S, frame: &FrameCtx) -> Result<()> {
+        let h = self.harness;
         step.prepare(&h.queue, frame);
         let mut passes = Vec::new();
         step.passes(frame, &mut passes);
