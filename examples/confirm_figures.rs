@@ -11,6 +11,8 @@
 //!
 //! `--per-frame` rounds each frame's true motion on its own (as an estimator that matches
 //! consecutive frames would), instead of rounding the accumulated path (no drift).
+//! `--measured` uses instead the net motion the detect run measured (its `indicators.csv`):
+//! then the replay is the detect run's own confirmation, for any `--set confirm.*`.
 
 use std::path::Path;
 
@@ -48,15 +50,64 @@ fn true_motion(meta: &serde_json::Value) -> Vec<[f64; 2]> {
     out
 }
 
+/// The motion a detect run measured, per input frame (`None`: skipped), from its
+/// `indicators.csv`; lost = confidence below `min_confidence`.
+fn measured_motion(dir: &Path, min_confidence: u32) -> Vec<Option<NetMotion>> {
+    let text = std::fs::read_to_string(dir.join("out/indicators.csv")).expect("indicators.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (dx, dy, conf) = (col("motion_dx"), col("motion_dy"), col("motion_confidence"));
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            let confidence: u16 = cells[conf].parse().ok()?;
+            Some(NetMotion {
+                dx: cells[dx].parse().ok()?,
+                dy: cells[dy].parse().ok()?,
+                confidence,
+                lost: (confidence as u32) < min_confidence,
+            })
+        })
+        .collect()
+}
+
+/// Per input frame, whether the thesis's model was up (FG^T in use in some plane: a
+/// `dropped_<plane>` column of the detect run's `indicators.csv` below 100).
+fn settled(dir: &Path) -> Vec<bool> {
+    let text = std::fs::read_to_string(dir.join("out/indicators.csv")).expect("indicators.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let cols: Vec<usize> = ["r", "g", "b", "s", "v"]
+        .iter()
+        .map(|p| {
+            let name = format!("dropped_{p}");
+            header
+                .iter()
+                .position(|h| *h == name)
+                .expect("dropped column")
+        })
+        .collect();
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            cols.iter()
+                .any(|&c| cells[c].parse::<f64>().is_ok_and(|v| v < 100.0))
+        })
+        .collect()
+}
+
 fn main() {
     let mut sets = Vec::new();
     let mut dirs = Vec::new();
     let mut per_frame = false;
+    let mut measured = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--set" => sets.push(args.next().expect("--set KEY=VALUE")),
             "--per-frame" => per_frame = true,
+            "--measured" => measured = true,
             _ => dirs.push(a),
         }
     }
@@ -64,7 +115,13 @@ fn main() {
     let c = config.confirm;
     println!(
         "{c:?}{}",
-        if per_frame { " per-frame rounding" } else { "" }
+        if measured {
+            " measured motion"
+        } else if per_frame {
+            " per-frame rounding"
+        } else {
+            ""
+        }
     );
     let (mut tf, mut cf, mut frames) = (0u64, 0u64, 0u64);
     let (mut after, mut covered) = (0u64, 0u64);
@@ -75,6 +132,8 @@ fn main() {
         let meta: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("meta.json")).unwrap()).unwrap();
         let motion = true_motion(&meta);
+        let measured_motion = measured.then(|| measured_motion(dir, config.motion.min_confidence));
+        let settled = settled(dir);
         let (mut thesis, mut confirmed_eval) = (Evaluator::new(), Evaluator::new());
         let mut sites_eval = SiteEvaluator::new();
         let mut thesis_lag = SiteEvaluator::new();
@@ -100,11 +159,14 @@ fn main() {
             };
             let gt = read_mask(&dir.join("gt").join(&name)).unwrap();
             let lost = ev.is_none();
-            let nm = NetMotion {
-                dx: pending[0],
-                dy: pending[1],
-                confidence: 1000,
-                lost,
+            let nm = match &measured_motion {
+                Some(m) => m[i].expect("an accepted frame has its motion"),
+                None => NetMotion {
+                    dx: pending[0],
+                    dy: pending[1],
+                    confidence: 1000,
+                    lost,
+                },
             };
             pending = [0, 0];
             let prev = ev
@@ -113,7 +175,7 @@ fn main() {
             let p = EvidenceParams { window: c.window };
             let e = evidence(&p, &damage, &nm, &prev);
             let (labels, regions) = labelled_regions(&damage);
-            let conf = tracker.step(i as u64, nm, &e, &regions, &labels);
+            let conf = tracker.step(i as u64, nm, settled[i], &e, &regions, &labels);
             ev = Some(e);
             sites_eval.add(i as u64, &gt, &conf.confirmed).unwrap();
             thesis_lag.add(i as u64, &gt, &damage).unwrap();

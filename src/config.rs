@@ -146,6 +146,10 @@ pub struct ConfirmConfig {
     pub release_drift_tenths: u32,
     /// Pixels a newly confirmed footprint may lie beside a site's net box and still join it.
     pub site_margin: u32,
+    /// Damage within this many px of the frame's edge is not judged (the thesis's morphology
+    /// makes holes against the edge); a footprint reaching the edge is judged on the rest
+    /// only while the net moves across the image faster than the drift allows.
+    pub edge_margin: u32,
 }
 
 impl Default for ConfirmConfig {
@@ -158,6 +162,7 @@ impl Default for ConfirmConfig {
             min_pixels: 400,
             release_drift_tenths: 30,
             site_margin: 16,
+            edge_margin: 16,
         }
     }
 }
@@ -625,6 +630,9 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         }
         ("confirm", "site_margin") => {
             "px a confirmed footprint may lie beside a site in net coordinates to join it (default 16)"
+        }
+        ("confirm", "edge_margin") => {
+            "damage this close to the frame's edge, px, is not judged; footprints reaching the edge only while the net pans (default 16)"
         }
         ("motion", "enabled") => "estimate the net's motion per accepted frame (default true)",
         ("motion", "search_radius") => {

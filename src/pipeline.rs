@@ -147,9 +147,12 @@ impl Pipeline {
                 let (net_motion, confirmation, regions) = match &mut self.confirm {
                     Some(c) => {
                         let (labels, regions) = labelled_regions(&a.damage);
+                        // The thesis's model is up once FG^T is in use in some plane.
+                        let settled = !a.counts.dropped.iter().all(|&d| d);
                         let (motion, confirmation) = c.step(
                             index,
                             a.net_motion,
+                            settled,
                             a.evidence.as_ref(),
                             &a.damage,
                             &regions,
@@ -195,6 +198,7 @@ impl Confirm {
         &mut self,
         index: u64,
         measured: NetMotion,
+        settled: bool,
         engine: Option<&Plane>,
         damage: &BitMask,
         regions: &[Region],
@@ -208,7 +212,7 @@ impl Confirm {
             })?;
             let confirmation = self
                 .tracker
-                .step(index, measured, evidence, regions, labels);
+                .step(index, measured, settled, evidence, regions, labels);
             return Ok((measured, confirmation));
         };
         let mut motion = oracle(index);
@@ -226,7 +230,9 @@ impl Confirm {
             window: self.window,
         };
         let evidence = crate::cpu::evidence::evidence(&params, damage, &motion, &previous);
-        let confirmation = self.tracker.step(index, motion, &evidence, regions, labels);
+        let confirmation = self
+            .tracker
+            .step(index, motion, settled, &evidence, regions, labels);
         self.evidence = Some(evidence);
         Ok((motion, confirmation))
     }

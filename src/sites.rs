@@ -17,9 +17,16 @@
 //!    `max_drift_tenths`/10 px per frame (j − j₀ frames) of the centre in frame j₀, both in
 //!    net coordinates (E is carried with the net) and both taken over the part of F in view in
 //!    all those frames (so a tear coming into view does not seem to move), each of at least
-//!    `min_pixels` pixels; and F does not touch the frame's edge (the thesis's morphology
-//!    makes holes at the edges, fixed in the image, and what is seen only in part is not
-//!    judged; a confirmed tear stays confirmed as it leaves the view). A fish drifts across the net at its
+//!    `min_pixels` pixels, damage within `edge_margin` px of the frame's edge left out. The
+//!    thesis's morphology makes holes against the edge, fixed in the image: a footprint that
+//!    reaches the edge is judged only over spans in which the net crossed the image faster
+//!    than 1.5× the drift allowed, and with half that drift, so that such a hole fails (cut by
+//!    the view, it drifts across the net at half the pan's speed) while a tear coming into view, often joined to the edge by such a hole for a few
+//!    frames, is judged on its part clear of the edge; while the camera hovers it is not
+//!    judged (a confirmed tear stays confirmed as it leaves the view). Likewise, before the
+//!    thesis's model is up (no plane's FG^T in use) its mask has holes fixed in the image: a
+//!    span is judged then only if the net crossed the image faster than the drift allowed.
+//!    A fish drifts across the net at its
 //!    speed relative to the net whatever its length and however long the thesis flags it; a
 //!    tear stays put up to the jitter of its outline. A per-pixel "k of the last n frames"
 //!    cannot tell them apart: a fish ℓ px long moving v px a frame covers a net point for ℓ/v
@@ -108,6 +115,8 @@ pub struct SiteTracker {
     sites: Vec<Site>,
     /// The motion of the epoch's last `window` − 1 frames, newest first.
     recent: Vec<[i64; 2]>,
+    /// Bit j: the thesis's model was up (FG^T in use) j frames ago.
+    settled: u8,
 }
 
 fn intersects(a: &[i64; 4], b: &[i64; 4]) -> bool {
@@ -141,6 +150,7 @@ impl SiteTracker {
             tracks: Vec::new(),
             sites: Vec::new(),
             recent: Vec::new(),
+            settled: 0,
         }
     }
 
@@ -150,17 +160,20 @@ impl SiteTracker {
     }
 
     /// Confirms frame `index` from its evidence map E_k (already carried with `motion`), its
-    /// damage regions and their label image ([`labelled_regions`] of damage_k).
+    /// damage regions and their label image ([`labelled_regions`] of damage_k). `settled`:
+    /// the thesis's model is up in this frame (FG^T in use in some plane, not dropped).
     pub fn step(
         &mut self,
         index: u64,
         motion: NetMotion,
+        settled: bool,
         evidence: &Plane,
         regions: &[Region],
         region_labels: &[u32],
     ) -> Confirmation {
         let c = self.config;
         let (w, h) = (evidence.width, evidence.height);
+        self.settled = self.settled << 1 | settled as u8;
         if motion.lost {
             self.epoch += 1;
             self.offset = [0, 0];
@@ -172,11 +185,15 @@ impl SiteTracker {
             self.recent.insert(0, [motion.dx as i64, motion.dy as i64]);
             self.recent.truncate(c.window as usize - 1);
         }
-        // views[j]: the pixels of this frame that were in view in each of the last j frames.
-        let mut views = vec![[0i64, 0, w as i64 - 1, h as i64 - 1]];
+        // views[j]: the pixels of this frame that were in view, `edge_margin` px clear of the
+        // edge, in each of the last j frames; shifts[j]: the net's motion from frame j to now.
+        let e = c.edge_margin as i64;
+        let mut views = vec![[e, e, w as i64 - 1 - e, h as i64 - 1 - e]];
+        let mut shifts = vec![[0i64; 2]];
         let mut shift = [0i64; 2];
         for m in &self.recent {
             shift = [shift[0] + m[0], shift[1] + m[1]];
+            shifts.push(shift);
             let v = *views.last().expect("one view");
             views.push([
                 v[0].max(shift[0]),
@@ -251,7 +268,7 @@ impl SiteTracker {
                     };
                 }
             }
-            let stationary = self.stationary(s);
+            let stationary = self.stationary(s, &shifts);
             // A confirmed track that plainly moves across the net (a fish that once held
             // still) is confirmed no longer.
             if site.is_some() && self.drifting(s) {
@@ -302,23 +319,40 @@ impl SiteTracker {
 
     /// Step 2 of the module docs, in integers: some older frame j, with `min_frames` frames
     /// of damage from it to the newest j₀, has |Σnew/n_new − Σold/n_old| ≤ max_drift/10 ·
-    /// (j − j₀) on both axes (multiplied out).
-    fn stationary(&self, s: &Sums) -> bool {
+    /// (j − j₀) on both axes (multiplied out). A footprint reaching the frame's edge is judged
+    /// only over spans in which the net crossed the image at more than 1.5× that drift, with
+    /// half the drift allowed: a hole fixed against the edge, cut by the view, seems to drift
+    /// at half the pan's speed, too fast to pass; a tear coming into view is judged on its
+    /// part clear of the edge.
+    fn stationary(&self, s: &Sums, shifts: &[[i64; 2]]) -> bool {
         let c = &self.config;
-        if s.at_edge {
-            return false;
-        }
         let j0 = s.frames.trailing_zeros();
         let min_px = c.min_pixels.max(1) as i64;
         (j0 + 1..8).any(|j| {
             let [n_new, sx_new, sy_new, n_old, sx_old, sy_old] = s.pairs[j as usize];
             let frames = (s.frames >> j0 & ((1u16 << (j - j0 + 1)) - 1) as u8).count_ones();
             let limit = c.max_drift_tenths as i64 * (j - j0) as i64 * n_new * n_old;
-            s.frames >> j & 1 == 1
+            // Tenths of a px the net crossed the image from frame j to frame j₀.
+            let moved = shifts.get(j as usize).map_or(0, |sj| {
+                let sj0 = shifts[j0 as usize];
+                10 * (sj[0] - sj0[0]).abs().max((sj[1] - sj0[1]).abs())
+            });
+            let drift = c.max_drift_tenths as i64 * (j - j0) as i64;
+            let panned = 2 * moved > 3 * drift;
+            // Before the thesis's model is up its mask has holes fixed in the image; they can
+            // be told from tears only while the net moves across the image.
+            let span = ((1u16 << (j - j0 + 1)) - 1) as u8;
+            let settled = self.settled >> j0 & span == span;
+            // Cut by the edge of the common view, a hole fixed in the image seems to drift
+            // at half the pan's speed: at the edge the drift allowed is halved.
+            let tenths = if s.at_edge { 20 } else { 10 };
+            (!s.at_edge || panned)
+                && (settled || moved > drift)
+                && s.frames >> j & 1 == 1
                 && frames >= c.min_frames
                 && n_new.min(n_old) >= min_px
-                && 10 * (sx_new * n_old - sx_old * n_new).abs() <= limit
-                && 10 * (sy_new * n_old - sy_old * n_new).abs() <= limit
+                && tenths * (sx_new * n_old - sx_old * n_new).abs() <= limit
+                && tenths * (sy_new * n_old - sy_old * n_new).abs() <= limit
         })
     }
 
@@ -450,6 +484,18 @@ mod tests {
         lost_at: &[usize],
         damage: impl Fn(usize) -> BitMask,
     ) -> (Vec<BitMask>, Vec<Site>) {
+        run_settled_from(frames, net, lost_at, 0, damage)
+    }
+
+    /// As [`run`], the thesis's model up from frame `up` on.
+    fn run_settled_from(
+        frames: usize,
+        net: (i32, i32),
+        lost_at: &[usize],
+        up: usize,
+        damage: impl Fn(usize) -> BitMask,
+    ) -> (Vec<BitMask>, Vec<Site>) {
+        let settled = |i: usize| i >= up;
         let c = ConfirmConfig::default();
         let mut tracker = SiteTracker::new(&c);
         let mut e: Option<Plane> = None;
@@ -466,7 +512,7 @@ mod tests {
             let p = EvidenceParams { window: c.window };
             let ev = evidence(&p, &d, &motion, &prev);
             let (labels, regions) = labelled_regions(&d);
-            let conf = tracker.step(i as u64, motion, &ev, &regions, &labels);
+            let conf = tracker.step(i as u64, motion, settled(i), &ev, &regions, &labels);
             assert_eq!(conf.regions.len(), regions.len());
             for (r, s) in regions.iter().zip(&conf.regions) {
                 // A confirmed region lies in confirmed damage.
@@ -503,6 +549,63 @@ mod tests {
         assert_eq!(sites[0].confirmed_frame, first as u64);
         assert_eq!(sites[0].first_frame, 0);
         assert_eq!(sites[0].frames_seen, (12 - first) as u64);
+    }
+
+    #[test]
+    fn a_tear_coming_into_view_joined_to_the_edge_is_confirmed_within_four_frames() {
+        // The net pans 2 px a frame to the left; a tear 36 px wide enters at the right and is
+        // in full view from frame 19. As the thesis does, its damage stays joined to the edge
+        // by a hole fixed in the image while the gap is under 12 px (to frame 24).
+        let (conf, sites) = run(40, (-2, 0), &[], |i| {
+            let x0 = 200 - 2 * i as i32;
+            let right = x0 + 35;
+            BitMask::from_fn(200, 100, |x, y| {
+                blob(x0, 30, 36, 30)(x, y) || (199 - right <= 12 && blob(right, 35, 200, 20)(x, y))
+            })
+        });
+        let first = conf.iter().position(|m| m.count() > 0).unwrap();
+        assert!(first <= 19 + 4, "confirmed at frame {first}");
+        assert!(conf[first..].iter().all(|m| m.count() >= 30 * 30));
+        assert_eq!(sites.len(), 1);
+    }
+
+    #[test]
+    fn holes_fixed_against_the_edge_are_never_confirmed() {
+        // The thesis's morphology makes holes against the frame's edge, fixed in the image:
+        // while the net pans they drift across it; while it is still they are not judged.
+        for net in [(-2, 0), (0, 3), (0, 0), (1, 0)] {
+            let (conf, sites) = run(24, net, &[], |_| {
+                BitMask::from_fn(200, 100, |x, y| {
+                    blob(150, 30, 50, 40)(x, y) || blob(0, 0, 60, 25)(x, y)
+                })
+            });
+            assert!(
+                conf.iter().all(|m| m.count() == 0),
+                "edge hole confirmed with the net moving {net:?}"
+            );
+            assert!(sites.is_empty());
+        }
+    }
+
+    #[test]
+    fn holes_of_the_warm_up_are_not_confirmed_while_the_camera_hovers() {
+        // Before the thesis's model is up (frame 10) its mask shows a hole for frames 2–6,
+        // fixed in the image; the camera hovers, so it is fixed on the net too.
+        let artefact = |i: usize| (2..7).contains(&i) && i < 10;
+        let (conf, sites) = run_settled_from(20, (0, 0), &[], 10, |i| {
+            BitMask::from_fn(160, 100, |x, y| artefact(i) && blob(50, 30, 40, 30)(x, y))
+        });
+        assert!(conf.iter().all(|m| m.count() == 0));
+        assert!(sites.is_empty());
+        // A tear seen from frame 0 is confirmed once the model is up (hovering), or at once
+        // while the net pans.
+        let tear = |x: i32| move |_: usize| BitMask::from_fn(160, 100, blob(x, 30, 40, 30));
+        let (conf, _) = run_settled_from(20, (0, 0), &[], 10, tear(50));
+        let first = conf.iter().position(|m| m.count() > 0).unwrap();
+        assert!((10..=12).contains(&first), "hovering: confirmed at {first}");
+        let (conf, _) = run_settled_from(20, (-2, 0), &[], 10, |i| tear(100 - 2 * i as i32)(i));
+        let first = conf.iter().position(|m| m.count() > 0).unwrap();
+        assert!(first < 4, "panning: confirmed at {first}");
     }
 
     #[test]
