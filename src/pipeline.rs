@@ -147,17 +147,7 @@ impl Pipeline {
                 let (net_motion, confirmation, regions) = match &mut self.confirm {
                     Some(c) => {
                         let (labels, regions) = labelled_regions(&a.damage);
-                        // The thesis's model is up once FG^T is in use in some plane.
-                        let settled = !a.counts.dropped.iter().all(|&d| d);
-                        let (motion, confirmation) = c.step(
-                            index,
-                            a.net_motion,
-                            settled,
-                            a.evidence.as_ref(),
-                            &a.damage,
-                            &regions,
-                            &labels,
-                        )?;
+                        let (motion, confirmation) = c.step(index, &a, &regions, &labels)?;
                         (Some(motion), Some(confirmation), regions)
                     }
                     None => (Some(a.net_motion), None, regions(&a.damage)),
@@ -197,13 +187,13 @@ impl Confirm {
     fn step(
         &mut self,
         index: u64,
-        measured: NetMotion,
-        settled: bool,
-        engine: Option<&Plane>,
-        damage: &BitMask,
+        a: &Accepted,
         regions: &[Region],
         labels: &[u32],
     ) -> Result<(NetMotion, Confirmation)> {
+        let (measured, engine, damage) = (a.net_motion, a.evidence.as_ref(), &a.damage);
+        // The thesis's model is up once FG^T is in use in some plane.
+        let settled = !a.counts.dropped.iter().all(|&d| d);
         let Some(oracle) = &mut self.oracle else {
             let evidence = engine.ok_or_else(|| {
                 Error::Gpu(format!(
