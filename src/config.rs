@@ -20,6 +20,9 @@ pub const MAX_MEDIAN_SIZE: u32 = 15;
 /// 240 px, 60 cells each way).
 pub const MAX_MOTION_RADIUS: u32 = 40;
 
+/// Longest autocorrelation lag of the mesh pitch, pixels.
+pub const MAX_PITCH_LAG: u32 = 255;
+
 /// Double direct thresholding magnitudes (METHOD.md step 5): set if `f <= -lower` or
 /// `f >= upper`; a 0 switches that side off.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -174,6 +177,29 @@ pub struct MotionConfig {
     pub min_confidence: u32,
 }
 
+/// Mesh pitch per accepted frame (beyond the thesis, its 6.2; `cpu::mesh_pitch`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PitchConfig {
+    pub enabled: bool,
+    pub max_lag: u32,
+    pub min_texture_permille: u32,
+    pub min_confidence: u32,
+    pub window: u32,
+}
+
+impl Default for PitchConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            max_lag: 96,
+            min_texture_permille: 10,
+            min_confidence: 100,
+            window: 5,
+        }
+    }
+}
+
 /// The whole method's configuration. `Config::default()` is METHOD.md.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -188,6 +214,8 @@ pub struct Config {
     #[serde(default)]
     pub confirm: ConfirmConfig,
     pub motion: MotionConfig,
+    #[serde(default)]
+    pub pitch: PitchConfig,
 }
 
 impl Default for Config {
@@ -248,6 +276,7 @@ impl Default for Config {
                 min_texture_permille: 10,
                 min_confidence: 200,
             },
+            pitch: PitchConfig::default(),
         }
     }
 }
@@ -477,7 +506,8 @@ impl Config {
                 "a percentage from 0 (never skip) to 100",
             ));
         }
-        self.confirm.validate()
+        self.confirm.validate()?;
+        self.pitch.validate()
     }
 
     /// This config as TOML, with a comment on each field saying what it is and where in
@@ -534,6 +564,38 @@ impl ConfirmConfig {
     }
 }
 
+impl PitchConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        use crate::cpu::mesh_pitch::{MAX_WINDOW, MIN_LAG};
+        if self.max_lag < MIN_LAG + 1 || self.max_lag > MAX_PITCH_LAG {
+            return Err(invalid(
+                "pitch.max_lag",
+                self.max_lag,
+                &format!(
+                    "the longest lag is {} to {MAX_PITCH_LAG} pixels",
+                    MIN_LAG + 1
+                ),
+            ));
+        }
+        for (name, v) in [
+            ("pitch.min_texture_permille", self.min_texture_permille),
+            ("pitch.min_confidence", self.min_confidence),
+        ] {
+            if v > 1000 {
+                return Err(invalid(name, v, "a permille from 0 to 1000"));
+            }
+        }
+        if self.window == 0 || self.window > MAX_WINDOW {
+            return Err(invalid(
+                "pitch.window",
+                self.window,
+                &format!("the smoothing keeps 1 to {MAX_WINDOW} frames"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Lays `over` onto `base`, key by key; every leaf of the config is a non-negative integer
 /// or a switch.
 fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), ConfigError> {
@@ -577,6 +639,7 @@ fn section_doc(section: &str) -> Option<&'static str> {
         "indicators" => "Step 10, frame quality indicators (Eq. 3.7-3.8).",
         "frame_error" => "Step 11, frame error correction (duplicate frames).",
         "confirm" => "Beyond the thesis (6.4): damage confirmed in net coordinates, sites (README).",
+        "pitch" => "Beyond the thesis (6.2): mesh pitch per frame from the autocorrelation of LSPD (README).",
         "motion" => "Beyond the thesis (6.4): net motion between accepted frames, coarse-to-fine correlation of LSPD masks.",
         _ => return None,
     })
@@ -638,6 +701,15 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "no confidence unless this permille of the central window's pixels is set, on average of both frames (default 10)"
         }
         ("motion", "min_confidence") => "motion is lost below this confidence, permille (default 200)",
+        ("pitch", "enabled") => "measure the mesh pitch per accepted frame (default false)",
+        ("pitch", "max_lag") => "longest lag of the autocorrelation, px: pitches up to about this (default 96)",
+        ("pitch", "min_texture_permille") => {
+            "no confidence unless this permille of the sampled pixels is LSPD (default 10)"
+        }
+        ("pitch", "min_confidence") => {
+            "a frame's pitch counts in the smoothing from this confidence, permille (default 100)"
+        }
+        ("pitch", "window") => "frames of the smoothing median, 1 to 16 (default 5)",
         _ => return None,
     })
 }

@@ -57,6 +57,29 @@ impl NetMotion {
     };
 }
 
+/// The period of the net pattern (beyond the thesis; `cpu::mesh_pitch`): smoothed over the
+/// last frames, and this frame's own measurement. Pitches in 1/16 px (0 = none measured),
+/// confidences in permille.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct MeshPitch {
+    pub pitch16: u32,
+    pub confidence: u16,
+    pub frame_pitch16: u32,
+    pub frame_confidence: u16,
+}
+
+impl MeshPitch {
+    /// The smoothed pitch in pixels, if one was measured.
+    pub fn pitch_px(&self) -> Option<f64> {
+        (self.pitch16 > 0).then(|| self.pitch16 as f64 / 16.0)
+    }
+
+    /// This frame's own pitch in pixels, if it has one.
+    pub fn frame_pitch_px(&self) -> Option<f64> {
+        (self.frame_pitch16 > 0).then(|| self.frame_pitch16 as f64 / 16.0)
+    }
+}
+
 /// Intermediate images of one accepted frame, on request ([`Want::stages`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct StageImages {
@@ -88,6 +111,8 @@ pub struct Accepted {
     pub counts: Counts,
     /// The net's motion since the previous accepted frame.
     pub net_motion: NetMotion,
+    /// The mesh pitch; `Some` when `pitch.enabled` is on.
+    pub mesh_pitch: Option<MeshPitch>,
     pub damage: BitMask,
     /// E_k, the damage evidence carried with the net motion (`shaders/evidence.wgsl`);
     /// `Some` when `confirm.enabled` is on.

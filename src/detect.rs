@@ -163,7 +163,8 @@ pub fn detect(
     let started = Instant::now();
     let mut pipeline = Pipeline::new(chosen.backend, &opts.config);
     let confirm = opts.config.confirm.enabled;
-    let mut out = OutputDir::create_with(&opts.out, opts.save, confirm)?;
+    let mut out =
+        OutputDir::create_columns(&opts.out, opts.save, confirm, opts.config.pitch.enabled)?;
     let mut summary = Summary {
         input: source.description().to_string(),
         width: None,

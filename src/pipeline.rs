@@ -9,7 +9,7 @@
 use crate::config::Config;
 // The contract's types lived here before src/contract.rs; their old paths keep working.
 pub use crate::contract::{
-    Accepted, Backend, BackendFrame, BackendInfo, Counts, NetMotion, StageImages, Want,
+    Accepted, Backend, BackendFrame, BackendInfo, Counts, MeshPitch, NetMotion, StageImages, Want,
 };
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame};
@@ -35,6 +35,8 @@ pub struct FrameResult {
     /// The net's motion since the previous accepted frame (the one confirmation used, which
     /// is the oracle's where one is set); `None` for skipped frames.
     pub net_motion: Option<NetMotion>,
+    /// The mesh pitch; `None` on skipped frames and when `pitch.enabled` is off.
+    pub mesh_pitch: Option<MeshPitch>,
     pub regions: Vec<Region>,
     pub damage: Option<BitMask>,
     pub foreground: Option<BitMask>,
@@ -139,6 +141,7 @@ impl Pipeline {
                     foreground: None,
                     stages: None,
                     net_motion: None,
+                    mesh_pitch: None,
                     confirmation: None,
                 }
             }
@@ -172,6 +175,7 @@ impl Pipeline {
                     foreground: a.foreground,
                     stages: a.stages,
                     net_motion,
+                    mesh_pitch: a.mesh_pitch,
                     confirmation,
                 }
             }

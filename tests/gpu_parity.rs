@@ -66,6 +66,10 @@ fn assert_parity_of(
                     x.net_motion, y.net_motion,
                     "frame {i} net motion (net_motion)"
                 );
+                assert_eq!(
+                    x.mesh_pitch, y.mesh_pitch,
+                    "frame {i} mesh pitch (mesh_pitch)"
+                );
                 assert_eq!(x.foreground, y.foreground, "frame {i} FG (foreground)");
                 assert_eq!(x.damage, y.damage, "frame {i} damage (morphology)");
                 assert_eq!(x.evidence, y.evidence, "frame {i} evidence (evidence)");
@@ -406,4 +410,44 @@ fn evidence_with_the_measured_motion_and_confirm_off() {
         .with_overrides(&["confirm.enabled=false"])
         .unwrap();
     assert_parity(&ctx, &off, &frames, ALL);
+}
+
+/// The mesh pitch over an approach (the mesh growing 2.5× over the clip) with duplicates, at
+/// an awkward size and a short smoothing window: equal every frame, the smoothed pitch known
+/// and changing; off, no pitch at all.
+#[test]
+fn mesh_pitch_over_an_approach() {
+    let Some(ctx) = gpu() else { return };
+    let params = nettear::synth::SynthParams {
+        frames: 30,
+        width: 161,
+        height: 97,
+        seed: 5,
+        dup_rate: 0.25,
+        ..nettear::synth::scene("approach").unwrap()
+    };
+    let frames: Vec<RgbFrame> = nettear::synth::SynthClip::new(params)
+        .iter()
+        .map(|(f, _)| f)
+        .collect();
+    let config = Config::default()
+        .with_overrides(&["pitch.enabled=true", "pitch.window=3"])
+        .unwrap();
+    let (skipped, _) = assert_parity(&ctx, &config, &frames, Want::default());
+    assert!(skipped > 0, "no duplicate");
+    let mut cpu = CpuBackend::new(&config);
+    let pitches: std::collections::BTreeSet<u32> = frames
+        .iter()
+        .filter_map(|f| match cpu.process(f, Want::default()).unwrap() {
+            BackendFrame::Accepted(a) => Some(a.mesh_pitch.unwrap().pitch16),
+            BackendFrame::Skipped { .. } => None,
+        })
+        .filter(|&p| p > 0)
+        .collect();
+    assert!(pitches.len() >= 3, "smoothed pitches {pitches:?}");
+    let mut off = CpuBackend::new(&Config::default());
+    match off.process(&frames[0], Want::default()).unwrap() {
+        BackendFrame::Accepted(a) => assert_eq!(a.mesh_pitch, None),
+        BackendFrame::Skipped { .. } => unreachable!("the first frame is accepted"),
+    }
 }

@@ -14,7 +14,8 @@ use nettear::gpu::counts;
 use nettear::gpu::harness::{Harness, HarnessFrame, Planes};
 use nettear::gpu::plan::FrameCtx;
 use nettear::gpu::stages::{
-    foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks, tmcsu_update,
+    foreground, frame_error, gauss, lspd, median_smooth, mesh_pitch, morphology, pixel_masks,
+    tmcsu_update,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
@@ -547,5 +548,74 @@ fn foreground_matches_union_and_overshoot_exclusion() {
             prop_assert_eq!(f.mask(at.fgt).map_err(gpu_err)?, fgt);
             Ok(())
         },
+    );
+}
+
+/// A net-like mask: a square or diamond grid of lines `thick` px wide every `pitch` px, with
+/// `noise` % of its pixels flipped (so both periodic and random masks are seen).
+fn grid_mask(
+    w: usize,
+    h: usize,
+    pitch: u32,
+    thick: u32,
+    diamond: bool,
+    noise: u32,
+    rng: &mut Rng,
+) -> BitMask {
+    BitMask::from_fn(w, h, |x, y| {
+        let (a, b) = if diamond {
+            (x + y, x + 4 * h - y)
+        } else {
+            (x, y)
+        };
+        let on = (a as u32 % pitch) < thick || (b as u32 % pitch) < thick;
+        on ^ (rng.next() % 100 < noise)
+    })
+}
+
+#[test]
+fn mesh_pitch_matches_correlate_pick_smooth() {
+    let strategy = (
+        prop_oneof![1 => Just((1usize, 1usize)), 7 => (1usize..=140, 1usize..=90)],
+        any::<u32>(),
+        4u32..=40,
+        1u32..=4,
+        any::<bool>(),
+        prop_oneof![Just(0u32), 1u32..=30, Just(100)],
+        prop_oneof![Just(4u32), 5u32..=60],
+        0u32..=300,
+    );
+    let mut config = Config::default();
+    config.pitch.enabled = true;
+    // Cases run, and cases with a pitch found (the grids must give some).
+    let found = std::cell::Cell::new((0, 0));
+    check_stage(
+        "mesh_pitch",
+        &config,
+        24,
+        strategy,
+        |h, (wh, seed, pitch, thick, diamond, noise, max_lag, min_confidence)| {
+            let mut config = config;
+            (config.pitch.max_lag, config.pitch.min_confidence) = (max_lag, min_confidence);
+            let f = frame(h, wh, &config);
+            let mut rng = Rng(seed | 1);
+            let lspd = grid_mask(wh.0, wh.1, pitch, thick, diamond, noise, &mut rng);
+            f.write_mask(f.arena().lspd, &lspd);
+            f.write_counts(&[0; counts::WORDS as usize]);
+            f.run(mesh_pitch::MeshPitchStep::new, &FrameCtx::default())
+                .map_err(gpu_err)?;
+            let p = cpu::mesh_pitch::PitchParams::new(&config.pitch, wh.0, wh.1);
+            let want = cpu::mesh_pitch::mesh_pitch(&lspd, &p, &mut Vec::new());
+            let got = mesh_pitch::decode(&f.counts().map_err(gpu_err)?, true).unwrap();
+            prop_assert_eq!(got, want);
+            let (runs, pitched) = found.get();
+            found.set((runs + 1, pitched + (want.frame_pitch16 > 0) as u32));
+            Ok(())
+        },
+    );
+    let (runs, pitched) = found.get();
+    assert!(
+        runs == 0 || pitched >= runs / 4,
+        "{pitched} of {runs} cases with a pitch"
     );
 }

@@ -13,6 +13,7 @@ pub mod frame_error;
 pub mod gauss;
 pub mod lspd;
 pub mod median_smooth;
+pub mod mesh_pitch;
 pub mod morphology;
 pub mod net_motion;
 pub mod pixel_masks;
@@ -46,6 +47,8 @@ struct State {
     motion_masks: Option<(BitMask, BitMask)>,
     /// The last motion that was not lost ((0, 0) until one is): the next frame's prior.
     motion_prior: (i32, i32),
+    /// The mesh pitch's last measurements, oldest first (when on).
+    pitch_history: Vec<(u32, u32)>,
     /// E_(k−1), the damage evidence (when confirmation is on; all 0 before the first frame).
     evidence: Option<Plane>,
 }
@@ -156,6 +159,7 @@ impl Backend for CpuBackend {
             temporal_fg: BitMask::new(w, h),
             motion_masks: None,
             motion_prior: (0, 0),
+            pitch_history: Vec::new(),
             evidence: cfg.confirm.enabled.then(|| Plane::new(w, h)),
         });
         let lspd = lspd::median_or(&masks.sharp, cfg.lspd.median_size);
@@ -174,6 +178,12 @@ impl Backend for CpuBackend {
         } else {
             NetMotion::LOST
         };
+        let mesh_pitch = cfg.pitch.enabled.then(|| {
+            let p = mesh_pitch::PitchParams::new(&cfg.pitch, w, h);
+            let pitch = mesh_pitch::mesh_pitch(&lspd, &p, &mut s.pitch_history);
+            clock.lap("mesh_pitch");
+            pitch
+        });
         let blocking = (update || want.stages)
             .then(|| blocking_filter::blocking_filter(&s.temporal_fg, &sd, &lspd, t));
         clock.lap("blocking filter");
@@ -245,6 +255,7 @@ impl Backend for CpuBackend {
             update,
             counts,
             net_motion,
+            mesh_pitch,
             foreground: want.foreground.then_some(fg),
             evidence: s.evidence.clone(),
             damage,

@@ -19,9 +19,17 @@ pub const DROPPED: u32 = 13;
 pub const MOTION_DX: u32 = 18;
 pub const MOTION_DY: u32 = 19;
 pub const MOTION_CONFIDENCE: u32 = 20;
+/// The mesh pitch of this frame's own measurement: pitch in 1/16 px, confidence (permille).
+pub const PITCH_FRAME: u32 = 21;
+pub const PITCH_FRAME_CONFIDENCE: u32 = 22;
 /// Per plane, pixels with B_c = 0 (five slots). Kept between frames: B changes only on
 /// update frames, where frame_error resets them and tmcsu_update recounts.
 pub const BZERO: u32 = 48;
+/// The smoothed mesh pitch (1/16 px, 0 = none yet) and its confidence (permille), kept
+/// between frames: what later stages read (`shaders/mesh_pitch.wgsl` writes them on every
+/// accepted frame when `pitch.enabled`; 0 otherwise).
+pub const PITCH: u32 = 53;
+pub const PITCH_CONFIDENCE: u32 = 54;
 /// Size of the buffer.
 pub const WORDS: u32 = 64;
 /// The per-frame part, cleared before each frame: every slot below [`BZERO`]. Slots 21–47
@@ -43,7 +51,11 @@ pub const SLOTS: &[(&str, u32)] = &[
     ("MOTION_DX", MOTION_DX),
     ("MOTION_DY", MOTION_DY),
     ("MOTION_CONFIDENCE", MOTION_CONFIDENCE),
+    ("PITCH_FRAME", PITCH_FRAME),
+    ("PITCH_FRAME_CONFIDENCE", PITCH_FRAME_CONFIDENCE),
     ("BZERO", BZERO),
+    ("PITCH", PITCH),
+    ("PITCH_CONFIDENCE", PITCH_CONFIDENCE),
 ];
 
 /// The contract's counts from the buffer's words.

@@ -11,7 +11,7 @@ use super::plan::{Builder, FrameCtx, Plan};
 use super::profiler::Profiler;
 use super::resources::Resources;
 use super::shader::Shaders;
-use super::stages::{morphology, net_motion};
+use super::stages::{mesh_pitch, morphology, net_motion};
 use super::{counts, readback};
 use crate::config::Config;
 use crate::contract::{Accepted, Backend, BackendFrame, BackendInfo, Want};
@@ -219,6 +219,7 @@ impl Backend for GpuBackend {
 
         let k = self.k;
         let motion_on = self.config.motion.enabled;
+        let pitch_on = self.config.pitch.enabled;
         let result = readback::read(
             &self.device,
             res,
@@ -235,6 +236,7 @@ impl Backend for GpuBackend {
                     update: ctx.update,
                     counts: counts::decode(words),
                     net_motion: net_motion::decode(words, motion_on),
+                    mesh_pitch: mesh_pitch::decode(words, pitch_on),
                     damage: view.mask(res.arena.damage),
                     evidence: view.evidence(),
                     foreground: want.foreground.then(|| view.mask(res.arena.fg)),

@@ -250,6 +250,8 @@ pub struct OutputDir {
     lock: OutputLock,
     /// Confirmation is on: the extra column and `sites.json`.
     confirm: bool,
+    /// The mesh pitch is on: its columns ([`PITCH_COLUMNS`]).
+    pitch: bool,
 }
 
 impl OutputDir {
@@ -262,6 +264,11 @@ impl OutputDir {
 
     /// [`OutputDir::create`]; `confirm` adds the confirmation outputs (module docs).
     pub fn create_with(dir: &Path, save: Save, confirm: bool) -> Result<Self> {
+        Self::create_columns(dir, save, confirm, false)
+    }
+
+    /// [`OutputDir::create_with`]; `pitch` adds the mesh pitch's columns to `indicators.csv`.
+    pub fn create_columns(dir: &Path, save: Save, confirm: bool, pitch: bool) -> Result<Self> {
         let mkdir = |d: &Path| {
             std::fs::create_dir_all(d)
                 .map_err(|e| Error::io(format!("cannot create folder {}", d.display()), e))
@@ -292,6 +299,7 @@ impl OutputDir {
             indicators: Log::create(dir.join("indicators.csv"))?,
             lock,
             confirm,
+            pitch,
         };
         if confirm {
             remove_file_if_any(&dir.join("sites.json"))?;
@@ -299,6 +307,9 @@ impl OutputDir {
         let mut header = csv_header();
         if confirm {
             header.insert_str(header.len() - 1, ",confirmed");
+        }
+        if pitch {
+            header.insert_str(header.len() - 1, PITCH_COLUMNS);
         }
         out.indicators.append(&header)?;
         Ok(out)
@@ -400,6 +411,9 @@ impl OutputDir {
                 format!("{:.6}", percent(c.confirmed.count(), pixels))
             });
             row.insert_str(row.len() - 1, &format!(",{cell}"));
+        }
+        if self.pitch {
+            row.insert_str(row.len() - 1, &pitch_cells(r));
         }
         self.indicators.append(&row)
     }
@@ -568,6 +582,26 @@ pub fn csv_header() -> String {
     h
 }
 
+/// The mesh pitch's columns (`pitch.enabled`): the smoothed pitch in pixels (empty until one
+/// is measured) and its confidence in permille, then this frame's own; empty on skipped
+/// frames.
+pub const PITCH_COLUMNS: &str = ",pitch_px,pitch_confidence,frame_pitch_px,frame_pitch_confidence";
+
+/// The cells of [`PITCH_COLUMNS`].
+fn pitch_cells(r: &FrameResult) -> String {
+    let px = |p: Option<f64>| p.map(|p| format!("{p:.4}")).unwrap_or_default();
+    match &r.mesh_pitch {
+        Some(m) => format!(
+            ",{},{},{},{}",
+            px(m.pitch_px()),
+            m.confidence,
+            px(m.frame_pitch_px()),
+            m.frame_confidence
+        ),
+        None => ",,,,".into(),
+    }
+}
+
 /// One row; percentages with six decimals.
 pub fn csv_row(r: &FrameResult, pixels: u64, source: &FrameSource) -> String {
     let k = r.k.map(|k| k.to_string()).unwrap_or_default();
@@ -694,6 +728,7 @@ pub(crate) mod tests {
                 confidence: 420,
                 lost: false,
             }),
+            mesh_pitch: None,
             regions: Vec::new(),
             damage: None,
             foreground: None,

@@ -10,6 +10,7 @@ pub mod frame_error;
 pub mod gauss;
 pub mod lspd;
 pub mod median_smooth;
+pub mod mesh_pitch;
 pub mod morphology;
 pub mod net_motion;
 pub mod pixel_masks;
@@ -29,6 +30,7 @@ pub const STAGES: &[StageDef] = &[
     foreground::DEF,
     evidence::DEF,
     net_motion::DEF,
+    mesh_pitch::DEF,
 ];
 
 #[cfg(test)]

@@ -1,0 +1,111 @@
+//! Mesh pitch on the device (beyond the thesis, its 6.2; `shaders/mesh_pitch.wgsl`, mirrored
+//! by `cpu::mesh_pitch`): LSPD_k's autocorrelation along rows, columns and diagonals, then one
+//! invocation picks the period, smooths it over the last frames and leaves it in the counts
+//! (`counts::PITCH`, kept between frames for the stages that scale with the mesh) — two
+//! dispatches, no CPU round trip.
+
+use crate::contract::MeshPitch;
+use crate::cpu::mesh_pitch::{PitchParams, DIRECTIONS, MAX_WINDOW, MIN_LAG, ROW_STEP, SUBPIXEL};
+use crate::gpu::counts;
+use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
+use crate::gpu::resources::{groups, Geometry};
+use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
+
+pub const DEF: StageDef = StageDef {
+    name: "mesh_pitch",
+    wgsl: include_str!("../../../shaders/mesh_pitch.wgsl"),
+    includes: &["common"],
+    entry_points: &["correlate", "pick"],
+    bindings: &[Bind::Uniform, Bind::Read, Bind::ReadWrite, Bind::ReadWrite],
+    consts: &[
+        ("ROW_STEP", ROW_STEP as u32),
+        ("MIN_LAG", MIN_LAG),
+        ("MAX_WINDOW", MAX_WINDOW),
+        ("SUBPIXEL", SUBPIXEL),
+    ],
+    uniforms: || vec![Params::layout(), Geometry::layout()],
+    constants: no_constants,
+    zero_workgroup_memory: true,
+};
+
+/// Sampled rows per invocation of the correlate pass.
+const BAND_ROWS: u32 = 16;
+
+uniform! {
+    pub struct Params {
+        pub frame: Geometry,
+        /// LSPD_k in the mask arena.
+        pub lspd_offset: u32,
+        pub max_lag: u32,
+        pub min_pixels: u32,
+        pub min_confidence: u32,
+        pub window: u32,
+        pub band_rows: u32,
+        pub bands: u32,
+    }
+}
+
+/// The stage's buffer and passes (none when `pitch.enabled` is false).
+pub struct MeshPitchStep {
+    passes: Vec<Pass>,
+}
+
+impl MeshPitchStep {
+    pub fn new(b: &Builder) -> Self {
+        let (res, cfg) = (b.res, b.config);
+        if !cfg.pitch.enabled {
+            return Self { passes: Vec::new() };
+        }
+        let g = res.geometry;
+        let pp = PitchParams::new(&cfg.pitch, g.width as usize, g.height as usize);
+        let sampled_rows = g.height.div_ceil(ROW_STEP as u32);
+        let bands = sampled_rows.div_ceil(BAND_ROWS);
+        let params = Params {
+            frame: g,
+            lspd_offset: res.arena.lspd,
+            max_lag: pp.max_lag,
+            min_pixels: pp.min_pixels,
+            min_confidence: pp.min_confidence,
+            window: pp.window,
+            band_rows: BAND_ROWS,
+            bands,
+        };
+        let buffer = b.uniform("mesh_pitch params", &params);
+        let entries = DIRECTIONS.len() as u32 * pp.max_lag;
+        // Three counts per (direction, lag), then the history ring, its head and fill.
+        let words = 3 * entries + 2 * MAX_WINDOW + 2;
+        let scores = b.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("mesh pitch scores"),
+            size: words as u64 * 4,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let bufs = [&res.masks, &scores, &res.counts];
+        // The sampled rows of LSPD_k, and every row once more as the shifted copy.
+        let lspd = (sampled_rows * g.mask_row_words) as u64 * 4 + g.mask_traffic();
+        let pass =
+            |entry, groups, bytes| b.pass("mesh_pitch", &DEF, entry, &buffer, &bufs, groups, bytes);
+        Self {
+            passes: vec![
+                pass("correlate", [groups(entries * bands, 64), 1, 1], lspd),
+                pass("pick", [1, 1, 1], words as u64 * 8),
+            ],
+        }
+    }
+}
+
+impl Step for MeshPitchStep {
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.extend(&self.passes);
+    }
+}
+
+/// The pitch `pick` left in the counts (`None` when the stage is off).
+pub fn decode(words: &[u32], enabled: bool) -> Option<MeshPitch> {
+    enabled.then(|| MeshPitch {
+        pitch16: words[counts::PITCH as usize],
+        confidence: words[counts::PITCH_CONFIDENCE as usize] as u16,
+        frame_pitch16: words[counts::PITCH_FRAME as usize],
+        frame_confidence: words[counts::PITCH_FRAME_CONFIDENCE as usize] as u16,
+    })
+}
