@@ -143,7 +143,7 @@ fn period(d: u32) -> vec2<u32> {
     var prominence = 0;
     for (var i = 0u; i < p.max_lag; i++) {
         let v = dice_at(d, i);
-        if (prominence == 0 && is_peak(d, i, v) && v - low > 0 && 2 * (v - low) >= top) {
+        if (prominence == 0 && is_peak(d, i, v) && v - low > 0 && 4 * (v - low) >= i32(PEAK_QUARTERS) * top) {
             at = i;
             prominence = v - low;
         }
@@ -193,7 +193,7 @@ fn pick() {
         }
         for (var d = 0u; d < 4u; d++) {
             let c = periods[d];
-            if (c.y > 0u && 2u * c.y >= top && (frame.x == 0u || c.x < frame.x)) {
+            if (c.y > 0u && 4u * c.y >= PEAK_QUARTERS * top && (frame.x == 0u || c.x < frame.x)) {
                 frame = c;
             }
         }

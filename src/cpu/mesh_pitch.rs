@@ -11,7 +11,7 @@
 //! 2. [`pick`]: per direction the Dice of each lag ([`net_motion::dice`]); the threads'
 //!    own width makes a central lobe at small lags, then the pattern repeats: the period is
 //!    the first local maximum whose prominence (its Dice above the lowest Dice at a smaller
-//!    lag) is at least half the direction's largest, refined to 1/16 lag by a parabola
+//!    lag) is at least half ([`PEAK_QUARTERS`]) the direction's largest, refined to 1/16 lag by a parabola
 //!    through it and its neighbours. A diagonal lag is √2 (181/128) pixels long. The pitch
 //!    is the shortest period among the directions whose prominence is at least half the
 //!    best one: a square mesh repeats along rows and columns every pitch and along the
@@ -41,6 +41,9 @@ pub const MIN_LAG: u32 = 3;
 pub const MAX_WINDOW: u32 = 16;
 /// Pitches are in 1/SUBPIXEL px.
 pub const SUBPIXEL: u32 = 16;
+/// A peak counts as the period when its prominence is at least PEAK_QUARTERS/4 of the
+/// largest (of the direction, and among directions).
+pub const PEAK_QUARTERS: u32 = 2;
 /// √2 in 1/128: the length of a diagonal lag.
 const SQRT2_128: u32 = 181;
 
@@ -180,7 +183,10 @@ pub fn direction_period(scores: &[Score], diagonal: bool) -> (u32, u32) {
         low = low.min(d[i]);
     }
     let top = peaks.iter().map(|&(_, p)| p).max().unwrap_or(0);
-    let Some(&(i, prominence)) = peaks.iter().find(|&&(_, p)| p > 0 && 2 * p >= top) else {
+    let Some(&(i, prominence)) = peaks
+        .iter()
+        .find(|&&(_, p)| p > 0 && 4 * p >= PEAK_QUARTERS as i32 * top)
+    else {
         return (0, 0);
     };
     // Parabola through lags i, i ± 1: its top at i + (d₊ − d₋) / (2(2d − d₋ − d₊)).
@@ -208,11 +214,14 @@ pub fn pick(scores: &[Score], p: &PitchParams) -> (u32, u32) {
     let top = periods.iter().map(|&(_, p)| p).max().unwrap_or(0);
     let mut best = (0, 0);
     for &(length, prominence) in &periods {
-        if prominence > 0 && 2 * prominence >= top && (best.0 == 0 || length < best.0) {
+        if prominence > 0
+            && 4 * prominence >= PEAK_QUARTERS * top
+            && (best.0 == 0 || length < best.0)
+        {
             best = (length, prominence);
         }
     }
-    (best.0, best.1 * 1000 >> 16)
+    (best.0, (best.1 * 1000) >> 16)
 }
 
 /// The lower median (the value at (n − 1) / 2 in ascending order); 0 of nothing.
@@ -288,7 +297,7 @@ mod tests {
                 seed = seed
                     .wrapping_mul(6364136223846793005)
                     .wrapping_add(1442695040888963407);
-                (seed >> 33) % 3 == 0
+                (seed >> 33).is_multiple_of(3)
             });
             for lag in [1, 5, 40, 80] {
                 assert_eq!(

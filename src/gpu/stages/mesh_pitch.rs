@@ -5,7 +5,9 @@
 //! dispatches, no CPU round trip.
 
 use crate::contract::MeshPitch;
-use crate::cpu::mesh_pitch::{PitchParams, DIRECTIONS, MAX_WINDOW, MIN_LAG, ROW_STEP, SUBPIXEL};
+use crate::cpu::mesh_pitch::{
+    PitchParams, DIRECTIONS, MAX_WINDOW, MIN_LAG, PEAK_QUARTERS, ROW_STEP, SUBPIXEL,
+};
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::{groups, Geometry};
@@ -22,6 +24,7 @@ pub const DEF: StageDef = StageDef {
         ("MIN_LAG", MIN_LAG),
         ("MAX_WINDOW", MAX_WINDOW),
         ("SUBPIXEL", SUBPIXEL),
+        ("PEAK_QUARTERS", PEAK_QUARTERS),
     ],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
