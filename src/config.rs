@@ -281,6 +281,19 @@ impl Default for Config {
     }
 }
 
+/// The named starting points of a configuration (`--preset NAME`, `nettear params --preset
+/// NAME`): a config file and `--set` apply over them.
+pub const PRESETS: &[(&str, &str)] = &[
+    (
+        "thesis",
+        "METHOD.md exactly: the thesis's damage/ and nothing else decides (confirmation and the stages beyond the thesis off; the net motion is measured and reported only)",
+    ),
+    (
+        "adaptive",
+        "the stages beyond the thesis that adapt to the scene (mesh pitch) and the confirmation",
+    ),
+];
+
 /// A configuration problem, naming the field.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -308,20 +321,67 @@ impl Config {
     /// Parses TOML over the defaults (missing keys keep their defaults, unknown keys and
     /// values that are not non-negative integers are errors naming the key) and validates.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        Config::default().with_toml_str(text, origin)
+    }
+
+    /// TOML laid over `self` (a preset), validated, as [`Config::from_toml_str`].
+    pub fn with_toml_str(&self, text: &str, origin: &str) -> Result<Self, ConfigError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| ConfigError::Parse {
             origin: origin.to_string(),
             message: e.to_string(),
         })?;
-        Config::default().merged(table)
+        self.merged(table)
     }
 
     /// Reads and validates a TOML config file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, ConfigError> {
+        Config::default().with_file(path)
+    }
+
+    /// A TOML config file laid over `self` (a preset), validated.
+    pub fn with_file(&self, path: &std::path::Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
             path: path.display().to_string(),
             error,
         })?;
-        Self::from_toml_str(&text, &path.display().to_string())
+        self.with_toml_str(&text, &path.display().to_string())
+    }
+
+    /// The preset `name` ([`PRESETS`]).
+    pub fn preset(name: &str) -> Result<Self, ConfigError> {
+        let d = Config::default();
+        match name {
+            "thesis" => Ok(Config {
+                confirm: ConfirmConfig {
+                    enabled: false,
+                    ..d.confirm
+                },
+                pitch: PitchConfig {
+                    enabled: false,
+                    ..d.pitch
+                },
+                ..d
+            }),
+            "adaptive" => Ok(Config {
+                confirm: ConfirmConfig {
+                    enabled: true,
+                    ..d.confirm
+                },
+                pitch: PitchConfig {
+                    enabled: true,
+                    ..d.pitch
+                },
+                ..d
+            }),
+            _ => {
+                let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+                Err(invalid(
+                    "--preset",
+                    name,
+                    &format!("no such preset (one of: {})", names.join(", ")),
+                ))
+            }
+        }
     }
 
     /// Applies `key=value` overrides (dotted keys as in the TOML file, e.g. `damage.radius=10`,
@@ -810,6 +870,48 @@ mod tests {
             err.contains("confirm.min_frames = 5: cannot be met"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn presets_are_the_thesis_and_the_adaptive_stages() {
+        let thesis = Config::preset("thesis").unwrap();
+        // METHOD.md's numbers, nothing beyond the thesis deciding.
+        assert!(!thesis.confirm.enabled && !thesis.pitch.enabled);
+        assert_eq!(
+            Config {
+                confirm: Config::default().confirm,
+                ..thesis
+            },
+            Config::default()
+        );
+        let adaptive = Config::preset("adaptive").unwrap();
+        assert!(adaptive.confirm.enabled && adaptive.pitch.enabled);
+        assert_eq!(adaptive.damage, thesis.damage);
+        // A file and --set apply over the preset.
+        let over = adaptive
+            .with_toml_str("[pitch]\nwindow = 3\n", "t")
+            .unwrap()
+            .with_overrides(&["damage.radius=9"])
+            .unwrap();
+        assert!(over.pitch.enabled && over.pitch.window == 3 && over.damage.radius == 9);
+        let err = Config::preset("fast").unwrap_err().to_string();
+        assert!(
+            err.contains("--preset = fast") && err.contains("thesis, adaptive"),
+            "{err}"
+        );
+        for (set, field) in [
+            ("pitch.window=0", "pitch.window"),
+            ("pitch.window=17", "pitch.window"),
+            ("pitch.max_lag=3", "pitch.max_lag"),
+            ("pitch.max_lag=256", "pitch.max_lag"),
+            ("pitch.min_confidence=1001", "pitch.min_confidence"),
+        ] {
+            let err = Config::default()
+                .with_overrides(&[set])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(field), "{set}: {err}");
+        }
     }
 
     #[test]

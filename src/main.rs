@@ -38,7 +38,12 @@ enum Command {
         /// Output folder: regions.jsonl, indicators.csv, summary.json and images.
         #[arg(short, long)]
         out: PathBuf,
-        /// TOML config file (see `nettear params`); missing keys take the defaults.
+        /// Start from a named preset: thesis (METHOD.md exactly) or adaptive (the stages
+        /// beyond the thesis and the confirmation); the defaults otherwise.
+        #[arg(long, value_name = "NAME")]
+        preset: Option<String>,
+        /// TOML config file (see `nettear params`); missing keys take the defaults (or the
+        /// preset's).
         #[arg(long)]
         config: Option<PathBuf>,
         /// Override one parameter, e.g. `--set damage.radius=10` (repeatable).
@@ -58,7 +63,11 @@ enum Command {
         size: Option<(usize, usize)>,
     },
     /// Prints every parameter with its default as a commented TOML config file.
-    Params,
+    Params {
+        /// Print a preset's values instead: thesis or adaptive.
+        #[arg(long, value_name = "NAME")]
+        preset: Option<String>,
+    },
     /// Lists the GPU adapters wgpu can see (names for `--adapter`).
     Adapters,
     /// Writes a synthetic clip with ground truth into OUT.
@@ -149,6 +158,9 @@ enum Command {
         /// GPU adapter to use (part of its name).
         #[arg(long, value_name = "NAME")]
         adapter: Option<String>,
+        /// Start from a named preset (thesis or adaptive; see `detect`).
+        #[arg(long, value_name = "NAME")]
+        preset: Option<String>,
         /// TOML config file; the method's defaults otherwise.
         #[arg(long)]
         config: Option<PathBuf>,
@@ -179,6 +191,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Detect {
             input,
             out,
+            preset,
             config,
             sets,
             save,
@@ -186,7 +199,7 @@ fn run(cli: Cli) -> Result<()> {
             adapter,
             size,
         } => {
-            let config = load_config(config.as_deref(), &sets)?;
+            let config = load_config(preset.as_deref(), config.as_deref(), &sets)?;
             let input = match (input.as_os_str() == "-", size) {
                 (true, Some((width, height))) => Input::Stdin { width, height },
                 (true, None) => bail!("reading raw rgb24 frames from stdin (-) needs --size WxH"),
@@ -215,7 +228,17 @@ fn run(cli: Cli) -> Result<()> {
                 opts.out.display()
             );
         }
-        Command::Params => print!("{}", Config::default().documented_toml()),
+        Command::Params { preset } => match preset {
+            Some(name) => {
+                let config = Config::preset(&name)?;
+                let about = nettear::config::PRESETS
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map_or("", |(_, about)| about);
+                print!("# Preset {name}: {about}.\n{}", config.documented_toml());
+            }
+            None => print!("{}", Config::default().documented_toml()),
+        },
         Command::Adapters => {
             let found = nettear::gpu::context::adapters();
             if found.is_empty() {
@@ -330,6 +353,7 @@ fn run(cli: Cli) -> Result<()> {
             frames,
             runs,
             adapter,
+            preset,
             config,
             sets,
             json,
@@ -343,7 +367,7 @@ fn run(cli: Cli) -> Result<()> {
                 frames,
                 runs,
                 adapter,
-                config: load_config(config.as_deref(), &sets)?,
+                config: load_config(preset.as_deref(), config.as_deref(), &sets)?,
             };
             let report = nettear::bench::run(&opts, &mut |what| eprintln!("bench: {what}"))?;
             if json {
@@ -356,11 +380,15 @@ fn run(cli: Cli) -> Result<()> {
     Ok(())
 }
 
-/// The default config, or a file, then `--set` overrides; validated.
-fn load_config(file: Option<&Path>, sets: &[String]) -> Result<Config> {
-    let base = match file {
-        Some(path) => Config::from_file(path)?,
+/// The default config or a preset, a file over it, then `--set` overrides; validated.
+fn load_config(preset: Option<&str>, file: Option<&Path>, sets: &[String]) -> Result<Config> {
+    let base = match preset {
+        Some(name) => Config::preset(name)?,
         None => Config::default(),
+    };
+    let base = match file {
+        Some(path) => base.with_file(path)?,
+        None => base,
     };
     Ok(base.with_overrides(sets)?)
 }

@@ -399,6 +399,24 @@ fn invalid_config_names_the_field() {
 }
 
 #[test]
+fn params_of_a_preset_parse_back_as_that_preset() {
+    for name in ["thesis", "adaptive"] {
+        let o = nettear(&["params", "--preset", name]);
+        assert_ok(&o);
+        let text = String::from_utf8(o.stdout).unwrap();
+        assert!(text.starts_with(&format!("# Preset {name}: ")), "{text}");
+        assert_eq!(
+            Config::from_toml_str(&text, "params").unwrap(),
+            Config::preset(name).unwrap()
+        );
+    }
+    assert_error(
+        &nettear(&["params", "--preset", "nope"]),
+        &["--preset = nope"],
+    );
+}
+
+#[test]
 fn params_parse_back_as_the_default_config() {
     let o = nettear(&["params"]);
     assert_ok(&o);
