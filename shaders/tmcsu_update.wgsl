@@ -5,6 +5,13 @@
 // median of the `len` buffered samples plus w_b copies of the old B, selected without
 // sorting by a search on counts, two bits per sweep of the ring. Zero (undefined) pixels
 // of B are counted.
+//
+// Beyond the thesis ([background], mirrors cpu::tmcsu_update::BackgroundState): with
+// motion_aware the sample ignores the blocking filter when the net's displacement since the
+// last update frame (kept in COUNT_BG_MOTION, plus this frame's motion) reaches `unblock`
+// hundredths of a pixel; with reset_after a plane whose T_c was dropped that many frames in
+// a row (COUNT_BG_PLANE) starts again from B = 0 and only this frame's sample. The `state`
+// entry point keeps those slots at the end of each accepted frame (after the foreground).
 
 struct Params {
     frame: Geometry,
@@ -15,8 +22,50 @@ struct Params {
     blocking_offset: u32,
     // n, the ring's slots per plane (tmcsu.buffer_size).
     slots: u32,
+    // background.motion_aware (0/1) and its threshold, hundredths of a pixel.
+    motion_aware: u32,
+    unblock: u32,
+    // background.reset_after (0 = never).
+    reset_after: u32,
+    // For `state`: 1 on update frames.
+    update: u32,
     pad1: u32,
     pad2: u32,
+}
+
+// Largest accumulated displacement kept, pixels each way (cpu::tmcsu_update::MAX_ACCUMULATED).
+const MAX_ACCUMULATED: i32 = 400;
+const MAX_STREAK: u32 = 0xffffu;
+
+// This frame's net motion as the accumulation counts it (lost = none).
+fn frame_motion() -> vec2<i32> {
+    let lost = (atomicLoad(&counts[COUNT_MOTION_CONFIDENCE]) >> 16u) != 0u;
+    let m = vec2<i32>(
+        bitcast<i32>(atomicLoad(&counts[COUNT_MOTION_DX])),
+        bitcast<i32>(atomicLoad(&counts[COUNT_MOTION_DY])),
+    );
+    return select(m, vec2<i32>(0), lost);
+}
+
+// The displacement since the last update frame, from its two i16 halves.
+fn accumulated() -> vec2<i32> {
+    let w = atomicLoad(&counts[COUNT_BG_MOTION]);
+    return vec2<i32>(bitcast<i32>(w << 16u) >> 16u, bitcast<i32>(w) >> 16u);
+}
+
+fn accumulate(a: vec2<i32>, m: vec2<i32>) -> vec2<i32> {
+    return clamp(a + m, vec2<i32>(-MAX_ACCUMULATED), vec2<i32>(MAX_ACCUMULATED));
+}
+
+// Whether the net moved at least `unblock` hundredths of a pixel, compared squared.
+fn moving() -> bool {
+    let d = accumulate(accumulated(), frame_motion());
+    return u32(d.x * d.x + d.y * d.y) * 10000u >= p.unblock * p.unblock;
+}
+
+fn resets(plane: u32) -> bool {
+    let streak = atomicLoad(&counts[COUNT_BG_PLANE + plane]) & 0xffffu;
+    return p.reset_after != 0u && streak >= p.reset_after;
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -40,9 +89,20 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     // This plane's ring within the group's buffer.
     let ring_at = id.z * p.slots * plane_words + idx;
     let image = filtered[at];
-    let old = background[at];
+    let reset = resets(plane);
+    // A reset plane starts from B = 0 and only this frame's sample.
+    let old = select(background[at], 0u, reset);
+    var len = p.len;
+    if (p.reset_after != 0u) {
+        len = min((atomicLoad(&counts[COUNT_BG_PLANE + plane]) >> 16u) + 1u, p.slots);
+        len = select(len, 1u, reset);
+    }
     let x0 = wx * 4u;
-    let blocked = masks[p.blocking_offset + y * p.frame.mask_row_words + (x0 >> 5u)] >> (x0 & 31u);
+    var blocked = masks[p.blocking_offset + y * p.frame.mask_row_words + (x0 >> 5u)] >> (x0 & 31u);
+    let unblocked = p.motion_aware != 0u && moving();
+    if (unblocked) {
+        blocked = 0u;
+    }
     let lanes = vec4<u32>(0u, 1u, 2u, 3u);
     let keep = ((vec4<u32>(blocked) >> lanes) & vec4<u32>(1u)) == vec4<u32>(1u);
     let b = unpack4(old);
@@ -51,7 +111,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     // The lower median of the len samples and w_b copies of the old B, four pixels at once:
     // the largest v with count(values < v) ≤ (count − 1)/2, found from the top two bits at a
     // time (three candidates per sweep), so the ring is swept four times rather than eight.
-    let wanted = vec4<u32>((p.len + p.preservation - 1u) / 2u);
+    let wanted = vec4<u32>((len + p.preservation - 1u) / 2u);
     let one = vec4<u32>(1u);
     let zero = vec4<u32>(0u);
     var median = zero;
@@ -64,13 +124,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         var n1 = select(zero, w, b < c1) + select(zero, one, sample < c1);
         var n2 = select(zero, w, b < c2) + select(zero, one, sample < c2);
         var n3 = select(zero, w, b < c3) + select(zero, one, sample < c3);
-        for (var j = 0u; j < p.len; j++) {
-            if (j != p.slot) {
-                let v = unpack4(ring[ring_at + j * plane_words]);
-                n1 += select(zero, one, v < c1);
-                n2 += select(zero, one, v < c2);
-                n3 += select(zero, one, v < c3);
-            }
+        // The len − 1 samples before this one, newest first (all of the ring once full).
+        for (var i = 1u; i < len; i++) {
+            let j = select(p.slot - i, p.slot + p.slots - i, i > p.slot);
+            let v = unpack4(ring[ring_at + j * plane_words]);
+            n1 += select(zero, one, v < c1);
+            n2 += select(zero, one, v < c2);
+            n3 += select(zero, one, v < c3);
         }
         median = select(median, c1, n1 <= wanted);
         median = select(median, c2, n2 <= wanted);
@@ -82,5 +142,38 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     background[at] = pack4(value);
     if (zeros != 0u) {
         atomicAdd(&counts[COUNT_BZERO + plane], zeros);
+    }
+    if (wx == 0u && y == 0u) {
+        if (reset) {
+            atomicOr(&counts[COUNT_BG_RESET], 1u << plane);
+        }
+        if (unblocked && plane == 0u) {
+            atomicStore(&counts[COUNT_BG_UNBLOCKED], 1u);
+        }
+    }
+}
+
+// The end of an accepted frame (one invocation, after the foreground): the displacement
+// restarts after an update frame, else adds this frame's; per plane the dropped streak counts
+// this frame (from 0 after a reset) and the buffered samples since the last reset grow by
+// this update's (1 after a reset).
+@compute @workgroup_size(1)
+fn state() {
+    var a = vec2<i32>(0);
+    if (p.update == 0u) {
+        a = accumulate(accumulated(), frame_motion());
+    }
+    atomicStore(&counts[COUNT_BG_MOTION], (bitcast<u32>(a.x) & 0xffffu) | (bitcast<u32>(a.y) << 16u));
+    for (var c = 0u; c < 5u; c++) {
+        let reset = p.update != 0u && resets(c);
+        let kept = atomicLoad(&counts[COUNT_BG_PLANE + c]);
+        let streak = select(kept & 0xffffu, 0u, reset);
+        var fill = kept >> 16u;
+        if (p.update != 0u) {
+            fill = select(min(fill + 1u, p.slots), 1u, reset);
+        }
+        let dropped = atomicLoad(&counts[COUNT_DROPPED + c]) != 0u;
+        let s = select(0u, min(streak + 1u, MAX_STREAK), dropped);
+        atomicStore(&counts[COUNT_BG_PLANE + c], s | (fill << 16u));
     }
 }

@@ -174,6 +174,47 @@ pub struct MotionConfig {
     pub min_confidence: u32,
 }
 
+/// Beyond the thesis (issue 10, thesis 6.4): the motion-aware TMCSU update and the reset of a
+/// plane's background model after persistent overshoot ([`crate::cpu::tmcsu_update`]). Off by
+/// default: the thesis's update exactly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BackgroundConfig {
+    /// On update frames, sample without the blocking filter when the net moved at least
+    /// `unblock_motion_percent` of a mesh pitch since the last update frame.
+    pub motion_aware: bool,
+    /// The net's displacement over the sampling interval that unblocks, % of a mesh pitch.
+    pub unblock_motion_percent: u32,
+    /// The mesh pitch in pixels the threshold is measured in (until a measured one is used).
+    pub fallback_pitch: u32,
+    /// Reset B_c (and its samples) on the next update frame once T_c was dropped in this many
+    /// consecutive accepted frames; 0 = never (the thesis).
+    pub reset_after: u32,
+}
+
+impl Default for BackgroundConfig {
+    fn default() -> Self {
+        Self {
+            motion_aware: false,
+            unblock_motion_percent: 50,
+            fallback_pitch: 18,
+            reset_after: 0,
+        }
+    }
+}
+
+impl BackgroundConfig {
+    /// Whether any of it is on (the device then keeps its state in the counts).
+    pub fn enabled(&self) -> bool {
+        self.motion_aware || self.reset_after > 0
+    }
+
+    /// The displacement that unblocks, hundredths of a pixel.
+    pub fn unblock_hundredths(&self) -> u32 {
+        self.unblock_motion_percent * self.fallback_pitch
+    }
+}
+
 /// The whole method's configuration. `Config::default()` is METHOD.md.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -188,6 +229,8 @@ pub struct Config {
     #[serde(default)]
     pub confirm: ConfirmConfig,
     pub motion: MotionConfig,
+    #[serde(default)]
+    pub background: BackgroundConfig,
 }
 
 impl Default for Config {
@@ -240,6 +283,7 @@ impl Default for Config {
                 duplicate_motion_percent: 1,
             },
             confirm: ConfirmConfig::default(),
+            background: BackgroundConfig::default(),
             motion: MotionConfig {
                 enabled: true,
                 search_radius: 40,
@@ -477,6 +521,7 @@ impl Config {
                 "a percentage from 0 (never skip) to 100",
             ));
         }
+        self.background.validate(&self.motion)?;
         self.confirm.validate()
     }
 
@@ -564,6 +609,41 @@ fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), 
     Ok(())
 }
 
+impl BackgroundConfig {
+    /// Refuses values the device cannot hold, and motion awareness without the motion.
+    fn validate(&self, motion: &MotionConfig) -> Result<(), ConfigError> {
+        if self.motion_aware && !motion.enabled {
+            return Err(invalid(
+                "background.motion_aware",
+                true,
+                "needs the net motion (motion.enabled = true)",
+            ));
+        }
+        if self.unblock_motion_percent == 0 || self.unblock_motion_percent > 200 {
+            return Err(invalid(
+                "background.unblock_motion_percent",
+                self.unblock_motion_percent,
+                "1 to 200 % of a mesh pitch",
+            ));
+        }
+        if self.fallback_pitch == 0 || self.fallback_pitch > 255 {
+            return Err(invalid(
+                "background.fallback_pitch",
+                self.fallback_pitch,
+                "a mesh pitch of 1 to 255 pixels",
+            ));
+        }
+        if self.reset_after > 1000 {
+            return Err(invalid(
+                "background.reset_after",
+                self.reset_after,
+                "0 (never) to 1000 frames",
+            ));
+        }
+        Ok(())
+    }
+}
+
 fn section_doc(section: &str) -> Option<&'static str> {
     Some(match section {
         "gauss" => "Step 2, noise reduction: pinned 3x3 integer Gaussian (sigma 3), weights sum to 1024.",
@@ -577,6 +657,7 @@ fn section_doc(section: &str) -> Option<&'static str> {
         "indicators" => "Step 10, frame quality indicators (Eq. 3.7-3.8).",
         "frame_error" => "Step 11, frame error correction (duplicate frames).",
         "confirm" => "Beyond the thesis (6.4): damage confirmed in net coordinates, sites (README).",
+        "background" => "Beyond the thesis (6.4): motion-aware TMCSU update, reset after persistent overshoot (README).",
         "motion" => "Beyond the thesis (6.4): net motion between accepted frames, coarse-to-fine correlation of LSPD masks.",
         _ => return None,
     })
@@ -638,6 +719,16 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "no confidence unless this permille of the central window's pixels is set, on average of both frames (default 10)"
         }
         ("motion", "min_confidence") => "motion is lost below this confidence, permille (default 200)",
+        ("background", "motion_aware") => {
+            "sample without the blocking filter when the net moved enough since the last update (default false)"
+        }
+        ("background", "unblock_motion_percent") => {
+            "net displacement over the sampling interval that unblocks, % of a mesh pitch (default 50)"
+        }
+        ("background", "fallback_pitch") => "mesh pitch in px the displacement is measured in (default 18)",
+        ("background", "reset_after") => {
+            "reset B_c after T_c was dropped this many accepted frames in a row; 0 = never (default 0)"
+        }
         _ => return None,
     })
 }

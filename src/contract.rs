@@ -34,6 +34,10 @@ pub struct Counts {
     pub dropped: [bool; PLANES],
     /// FG^T_k.
     pub temporal_foreground: u64,
+    /// This frame's update sampled without the blocking filter (`background.motion_aware`).
+    pub background_unblocked: bool,
+    /// Per plane, whether this frame's update reset B_c (`background.reset_after`).
+    pub background_reset: [bool; PLANES],
 }
 
 /// Displacement of the net from accepted frame k−1 to k: a net point at (x, y) in k−1 is at

@@ -27,7 +27,7 @@ use crate::contract::{
 use crate::error::Result;
 use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
 use frame_error::is_duplicate;
-use tmcsu_update::SampleBuffer;
+use tmcsu_update::{BackgroundState, SampleBuffer};
 
 /// Model state carried between accepted frames.
 struct State {
@@ -48,6 +48,8 @@ struct State {
     motion_prior: (i32, i32),
     /// E_(k−1), the damage evidence (when confirmation is on; all 0 before the first frame).
     evidence: Option<Plane>,
+    /// The motion-aware update's and the reset's state (used when `background` is on).
+    background_state: BackgroundState,
 }
 
 /// The CPU reference engine.
@@ -157,6 +159,7 @@ impl Backend for CpuBackend {
             motion_masks: None,
             motion_prior: (0, 0),
             evidence: cfg.confirm.enabled.then(|| Plane::new(w, h)),
+            background_state: BackgroundState::default(),
         });
         let lspd = lspd::median_or(&masks.sharp, cfg.lspd.median_size);
         clock.lap("lspd");
@@ -177,14 +180,25 @@ impl Backend for CpuBackend {
         let blocking = (update || want.stages)
             .then(|| blocking_filter::blocking_filter(&s.temporal_fg, &sd, &lspd, t));
         clock.lap("blocking filter");
+        let bg = &cfg.background;
+        let mut unblocked = false;
+        let mut reset = [false; PLANES];
         if update {
+            unblocked = bg.motion_aware
+                && s.background_state
+                    .moving(&net_motion, bg.unblock_hundredths());
+            reset = s.background_state.resets(bg);
             let blocking = blocking.as_ref().expect("computed on update frames");
             let mut changed = [false; PLANES];
             for c in 0..PLANES {
                 let before = s.background[c].clone();
+                if reset[c] {
+                    s.background[c].data.fill(0);
+                    s.buffers[c].clear();
+                }
                 tmcsu_update::tmcsu_update(
                     &filtered[c],
-                    blocking,
+                    (!unblocked).then_some(blocking),
                     &mut s.buffers[c],
                     &mut s.background[c],
                     t.preservation,
@@ -207,6 +221,10 @@ impl Backend for CpuBackend {
         let (fg, temporal_fg, dropped) =
             foreground::foreground(&lspd, &sd, &temporal, t.overshoot_limit_percent);
         clock.lap("foreground");
+        if bg.enabled() {
+            s.background_state
+                .end_frame(update, &net_motion, &dropped, &reset);
+        }
         let damage = damage::damage(&fg, &cfg.damage);
         clock.lap("damage");
         // E_k in place of E_(k−1), carried with this frame's net motion.
@@ -226,6 +244,8 @@ impl Backend for CpuBackend {
             temporal: std::array::from_fn(|c| temporal[c].count()),
             dropped,
             temporal_foreground: temporal_fg.count(),
+            background_unblocked: unblocked,
+            background_reset: reset,
         };
         let stages = want.stages.then(|| StageImages {
             filtered: filtered.clone(),

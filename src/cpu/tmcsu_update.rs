@@ -7,10 +7,29 @@
 //! they bring 0). Then every unblocked pixel takes the median of its buffered samples plus w_b
 //! copies of its old B; blocked pixels keep B. An even count takes the lower middle
 //! (**pinned**).
+//!
+//! Beyond the thesis (its 6.4; `[background]`, off by default):
+//! - **Motion-aware update.** The thesis proposes to block the update only while the ROV is
+//!   still. While the net moves across the pixels, the buffered samples see it at different
+//!   places, so their median is the water behind it without any blocking; on a dense net the
+//!   blocking filter (LSPD, SD) instead blocks almost every pixel and B never comes up. So an
+//!   update frame samples without the blocking filter when the net's measured displacement
+//!   since the last update frame ([`BackgroundState::moving`]: the sum of the accepted frames'
+//!   net motion, lost frames counting 0) is at least `unblock_motion_percent` of a mesh pitch.
+//! - **Reset after persistent overshoot.** The thesis drops an overshooting T_c; when B_c is
+//!   wrong (a scene or light change, a model built while blocked) it stays dropped for good.
+//!   Once T_c was dropped in `reset_after` consecutive accepted frames, the next update frame
+//!   resets the plane: B_c = 0 (undefined) and its buffer emptied, so it comes up again from
+//!   the samples that follow.
+//!
+//! On the device the state ([`BackgroundState`]) lives in kept counts slots, updated at the
+//! end of each accepted frame by `tmcsu_update.wgsl`'s `state` entry point.
 
 use std::collections::VecDeque;
 
-use crate::frame::{BitMask, Plane};
+use crate::config::BackgroundConfig;
+use crate::contract::NetMotion;
+use crate::frame::{BitMask, Plane, PLANES};
 
 /// The expanding FIFO buffer of one plane: grows to `capacity` samples, then drops the oldest.
 #[derive(Clone, Debug)]
@@ -45,6 +64,79 @@ impl SampleBuffer {
     pub fn samples(&self) -> impl Iterator<Item = &Plane> {
         self.samples.iter()
     }
+
+    /// Empties the buffer (a reset).
+    pub fn clear(&mut self) {
+        self.samples.clear();
+    }
+}
+
+/// Largest accumulated displacement kept, pixels each way (beyond it the net surely moved;
+/// it keeps the squared distance in a u32 and each component in an i16 on the device).
+pub const MAX_ACCUMULATED: i32 = 400;
+
+/// Most consecutive dropped frames counted (the device keeps the count in 16 bits).
+pub const MAX_STREAK: u32 = 0xffff;
+
+/// What the motion-aware update and the reset keep between accepted frames.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BackgroundState {
+    /// The net's displacement summed over the accepted frames since the last update frame.
+    pub accumulated: (i32, i32),
+    /// Per plane, the consecutive accepted frames (up to this one) T_c was dropped.
+    pub streak: [u32; PLANES],
+}
+
+/// A frame's net motion as the accumulation counts it: lost motion is no motion.
+fn counted(motion: &NetMotion) -> (i32, i32) {
+    if motion.lost {
+        (0, 0)
+    } else {
+        (motion.dx, motion.dy)
+    }
+}
+
+fn accumulate(a: (i32, i32), m: (i32, i32)) -> (i32, i32) {
+    let c = |v: i32| v.clamp(-MAX_ACCUMULATED, MAX_ACCUMULATED);
+    (c(a.0 + m.0), c(a.1 + m.1))
+}
+
+impl BackgroundState {
+    /// Whether the net moved enough since the last update frame, this frame's motion included:
+    /// |d|·100 ≥ `threshold_hundredths` (= percent · pitch), compared squared.
+    pub fn moving(&self, motion: &NetMotion, threshold_hundredths: u32) -> bool {
+        let (x, y) = accumulate(self.accumulated, counted(motion));
+        (x * x + y * y) as u32 * 10_000 >= threshold_hundredths * threshold_hundredths
+    }
+
+    /// Which planes this update frame resets.
+    pub fn resets(&self, cfg: &BackgroundConfig) -> [bool; PLANES] {
+        std::array::from_fn(|c| cfg.reset_after > 0 && self.streak[c] >= cfg.reset_after)
+    }
+
+    /// The end of an accepted frame: the displacement restarts after an update frame, else
+    /// adds this frame's; each plane's streak counts this frame's drop (from 0 after a reset).
+    pub fn end_frame(
+        &mut self,
+        update: bool,
+        motion: &NetMotion,
+        dropped: &[bool; PLANES],
+        reset: &[bool; PLANES],
+    ) {
+        self.accumulated = if update {
+            (0, 0)
+        } else {
+            accumulate(self.accumulated, counted(motion))
+        };
+        for c in 0..PLANES {
+            let before = if reset[c] { 0 } else { self.streak[c] };
+            self.streak[c] = if dropped[c] {
+                (before + 1).min(MAX_STREAK)
+            } else {
+                0
+            };
+        }
+    }
 }
 
 /// Lower median: the element at (len − 1) / 2 of the sorted values.
@@ -53,19 +145,21 @@ pub fn lower_median(values: &mut [u8]) -> u8 {
     values[(values.len() - 1) / 2]
 }
 
-/// One update of one plane's background (call only when k mod m = 0).
+/// One update of one plane's background (call only when k mod m = 0); `blocking` is `None`
+/// when the motion-aware update samples unblocked.
 pub fn tmcsu_update(
     filtered: &Plane,
-    blocking: &BitMask,
+    blocking: Option<&BitMask>,
     buffer: &mut SampleBuffer,
     background: &mut Plane,
     preservation: u32,
 ) {
     let (w, h) = (filtered.width, filtered.height);
+    let blocked = |x, y| blocking.is_some_and(|b| b.get(x, y));
     let mut sample = Plane::new(w, h);
     for y in 0..h {
         for x in 0..w {
-            let v = if blocking.get(x, y) {
+            let v = if blocked(x, y) {
                 background.get(x, y)
             } else {
                 filtered.get(x, y)
@@ -77,7 +171,7 @@ pub fn tmcsu_update(
     let mut values = Vec::with_capacity(buffer.len() + preservation as usize);
     for y in 0..h {
         for x in 0..w {
-            if blocking.get(x, y) {
+            if blocked(x, y) {
                 continue;
             }
             values.clear();
@@ -130,7 +224,7 @@ mod tests {
         let mut buf = SampleBuffer::new(10);
         let mut bg = Plane::new(2, 1);
         for expect in [0, 0, 100] {
-            tmcsu_update(&flat(100), &no_block, &mut buf, &mut bg, 2);
+            tmcsu_update(&flat(100), Some(&no_block), &mut buf, &mut bg, 2);
             assert_eq!(bg.get(0, 0), expect);
         }
     }
@@ -140,7 +234,7 @@ mod tests {
         let mut buf = SampleBuffer::new(10);
         let mut bg = flat(40);
         let block = BitMask::from_fn(2, 1, |x, _| x == 1);
-        tmcsu_update(&flat(200), &block, &mut buf, &mut bg, 0);
+        tmcsu_update(&flat(200), Some(&block), &mut buf, &mut bg, 0);
         // Unblocked pixel: median of {200} = 200. Blocked pixel kept 40 and pushed 40.
         assert_eq!(bg.data, vec![200, 40]);
         let pushed: Vec<u8> = buf.samples().next().unwrap().data.clone();
@@ -153,12 +247,12 @@ mod tests {
         let mut buf = SampleBuffer::new(10);
         let mut bg = flat(10);
         // Samples {50} + 2 × {10} → sorted {10,10,50} → 10.
-        tmcsu_update(&flat(50), &no_block, &mut buf, &mut bg, 2);
+        tmcsu_update(&flat(50), Some(&no_block), &mut buf, &mut bg, 2);
         assert_eq!(bg.get(0, 0), 10);
         // Samples {50,50} + {10,10} → lower middle 10; third 50 → {10,10,50,50,50} → 50.
-        tmcsu_update(&flat(50), &no_block, &mut buf, &mut bg, 2);
+        tmcsu_update(&flat(50), Some(&no_block), &mut buf, &mut bg, 2);
         assert_eq!(bg.get(0, 0), 10);
-        tmcsu_update(&flat(50), &no_block, &mut buf, &mut bg, 2);
+        tmcsu_update(&flat(50), Some(&no_block), &mut buf, &mut bg, 2);
         assert_eq!(bg.get(0, 0), 50);
     }
 }

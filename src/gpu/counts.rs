@@ -19,13 +19,22 @@ pub const DROPPED: u32 = 13;
 pub const MOTION_DX: u32 = 18;
 pub const MOTION_DY: u32 = 19;
 pub const MOTION_CONFIDENCE: u32 = 20;
+/// 1 when this frame's background update sampled without the blocking filter (the net moved).
+pub const BG_UNBLOCKED: u32 = 28;
+/// Bit c set when this frame's update reset plane c's background model.
+pub const BG_RESET: u32 = 29;
 /// Per plane, pixels with B_c = 0 (five slots). Kept between frames: B changes only on
 /// update frames, where frame_error resets them and tmcsu_update recounts.
 pub const BZERO: u32 = 48;
+/// The net's displacement since the last update frame (kept): dx, dy as i16 halves.
+pub const BG_MOTION: u32 = 56;
+/// Per plane (five slots, kept): consecutive accepted frames T_c was dropped (low 16 bits)
+/// and the samples buffered since the last reset (high 16 bits).
+pub const BG_PLANE: u32 = 57;
 /// Size of the buffer.
 pub const WORDS: u32 = 64;
-/// The per-frame part, cleared before each frame: every slot below [`BZERO`]. Slots 21–47
-/// are free for per-frame results, 53–63 for state kept between frames.
+/// The per-frame part, cleared before each frame: every slot below [`BZERO`]. Slots 21–27 and 30–47
+/// are free for per-frame results, 53–55 and 62–63 for state kept between frames.
 pub const CLEARED_BYTES: u64 = BZERO as u64 * 4;
 /// A dilation that counts nothing.
 pub const NONE: u32 = u32::MAX;
@@ -43,7 +52,11 @@ pub const SLOTS: &[(&str, u32)] = &[
     ("MOTION_DX", MOTION_DX),
     ("MOTION_DY", MOTION_DY),
     ("MOTION_CONFIDENCE", MOTION_CONFIDENCE),
+    ("BG_UNBLOCKED", BG_UNBLOCKED),
+    ("BG_RESET", BG_RESET),
     ("BZERO", BZERO),
+    ("BG_MOTION", BG_MOTION),
+    ("BG_PLANE", BG_PLANE),
 ];
 
 /// The contract's counts from the buffer's words.
@@ -58,6 +71,8 @@ pub fn decode(words: &[u32]) -> Counts {
         temporal: std::array::from_fn(|c| at(TEMPORAL + c as u32)),
         dropped: std::array::from_fn(|c| at(DROPPED + c as u32) == 1),
         temporal_foreground: at(FGT),
+        background_unblocked: at(BG_UNBLOCKED) == 1,
+        background_reset: std::array::from_fn(|c| at(BG_RESET) >> c & 1 == 1),
     }
 }
 
@@ -69,7 +84,7 @@ mod tests {
     /// Slot ranges do not overlap, and the kept ones lie past the cleared part.
     #[test]
     fn slots_are_disjoint_and_fit() {
-        let wide = [TEMPORAL, DROPPED, BZERO];
+        let wide = [TEMPORAL, DROPPED, BZERO, BG_PLANE];
         let mut used = vec![false; WORDS as usize];
         for &(name, slot) in SLOTS {
             let len = if wide.contains(&slot) { PLANES } else { 1 };
@@ -80,5 +95,6 @@ mod tests {
         }
         assert!(BZERO as usize + PLANES <= WORDS as usize);
         assert!(DROPPED as usize + PLANES <= BZERO as usize);
+        assert!(BG_PLANE as usize + PLANES <= WORDS as usize);
     }
 }

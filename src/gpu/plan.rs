@@ -158,6 +158,7 @@ impl Plan {
                 Box::new(median_smooth::MedianSmooth::new(b)),
                 Box::new(pixel_masks::SubtractDdt::new(b)),
                 Box::new(foreground::Foreground::new(b)),
+                Box::new(tmcsu_update::TmcsuState::new(b)),
                 Box::new(morphology::Damage::new(b)),
                 Box::new(evidence::Evidence::new(b)),
             ],

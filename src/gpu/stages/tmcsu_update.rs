@@ -2,6 +2,11 @@
 //! mirrored by `cpu::tmcsu_update`): on update frames each plane's sample goes into its ring
 //! buffer and unblocked pixels of B_c take the lower median of the samples and w_b copies of
 //! the old B_c. One pass per group of planes whose rings share a buffer.
+//!
+//! With `[background]` on ([`crate::cpu::tmcsu_update`]), the update decides on the device
+//! whether the net moved enough to sample unblocked and which planes it resets, from kept
+//! counts slots; [`TmcsuState`] (the shader's `state` entry point, one invocation after the
+//! foreground) keeps those slots.
 
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::Geometry;
@@ -11,7 +16,7 @@ pub const DEF: StageDef = StageDef {
     name: "tmcsu_update",
     wgsl: include_str!("../../../shaders/tmcsu_update.wgsl"),
     includes: &["common"],
-    entry_points: &["main"],
+    entry_points: &["main", "state"],
     bindings: &[
         Bind::Uniform,
         Bind::Read,
@@ -39,8 +44,37 @@ uniform! {
         pub blocking_offset: u32,
         /// n, the ring's slots per plane (tmcsu.buffer_size).
         pub slots: u32,
+        /// background.motion_aware (0/1).
+        pub motion_aware: u32,
+        /// The displacement that unblocks, hundredths of a pixel.
+        pub unblock: u32,
+        /// background.reset_after (0 = never).
+        pub reset_after: u32,
+        /// For the `state` pass: 1 on update frames.
+        pub update: u32,
         pub pad1: u32,
         pub pad2: u32,
+    }
+}
+
+impl Params {
+    fn new(b: &Builder, first_plane: u32) -> Self {
+        let (t, bg) = (&b.config.tmcsu, &b.config.background);
+        Self {
+            frame: b.res.geometry,
+            plane: first_plane,
+            slot: 0,
+            len: 0,
+            preservation: t.preservation,
+            blocking_offset: b.res.arena.blocking,
+            slots: t.buffer_size,
+            motion_aware: bg.motion_aware as u32,
+            unblock: bg.unblock_hundredths(),
+            reset_after: bg.reset_after,
+            update: 0,
+            pad1: 0,
+            pad2: 0,
+        }
     }
 }
 
@@ -59,17 +93,7 @@ impl TmcsuUpdate {
             .rings
             .iter()
             .map(|ring| {
-                let p = Params {
-                    frame: res.geometry,
-                    plane: ring.first_plane,
-                    slot: 0,
-                    len: 0,
-                    preservation: t.preservation,
-                    blocking_offset: res.arena.blocking,
-                    slots: t.buffer_size,
-                    pad1: 0,
-                    pad2: 0,
-                };
+                let p = Params::new(b, ring.first_plane);
                 (p, b.uniform("tmcsu_update params", &p))
             })
             .collect();
@@ -125,6 +149,55 @@ impl Step for TmcsuUpdate {
                 ..*params
             };
             queue.write_buffer(buffer, 0, bytemuck::bytes_of(&params));
+        }
+    }
+}
+
+/// The end of each accepted frame with `[background]` on: the accumulated displacement and
+/// each plane's dropped streak and buffered samples, in the kept counts slots.
+pub struct TmcsuState {
+    /// On frames that update the background, and on the others; none when it is off.
+    passes: Option<[Pass; 2]>,
+}
+
+impl TmcsuState {
+    pub fn new(b: &Builder) -> Self {
+        let res = b.res;
+        let passes = b.config.background.enabled().then(|| {
+            [1, 0].map(|update| {
+                let params = b.uniform(
+                    "tmcsu_update state params",
+                    &Params {
+                        update,
+                        ..Params::new(b, 0)
+                    },
+                );
+                let ring = &res.rings[0];
+                b.pass(
+                    "tmcsu_update",
+                    &DEF,
+                    "state",
+                    &params,
+                    &[
+                        &res.filtered[0],
+                        &res.masks,
+                        &ring.buffer,
+                        &res.background,
+                        &res.counts,
+                    ],
+                    [1, 1, 1],
+                    0,
+                )
+            })
+        });
+        Self { passes }
+    }
+}
+
+impl Step for TmcsuState {
+    fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        if let Some([update, still]) = &self.passes {
+            out.push(if frame.update { update } else { still });
         }
     }
 }
