@@ -407,3 +407,52 @@ fn evidence_with_the_measured_motion_and_confirm_off() {
         .unwrap();
     assert_parity(&ctx, &off, &frames, ALL);
 }
+
+/// The motion-aware update and the reset (`[background]`) on a clip that hovers, then pans,
+/// with duplicates: equal every frame (the unblock decision and the reset are made on the
+/// device from kept counts slots), and the clip exercises blocked and unblocked updates and
+/// resets. Then each half alone (either can be on without the other).
+#[test]
+fn motion_aware_update_and_reset() {
+    let Some(ctx) = gpu() else { return };
+    let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
+        frames: 48,
+        width: 161,
+        height: 97,
+        seed: 3,
+        hover: true,
+        pan_speed: Some(12.0),
+        dup_rate: 0.1,
+        ..Default::default()
+    });
+    let frames: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
+    let on = [
+        "background.motion_aware=true",
+        "background.fallback_pitch=4",
+        "background.reset_after=3",
+        "tmcsu.sampling=2",
+        "tmcsu.buffer_size=4",
+        "damage.radius=6",
+    ];
+    let config = Config::default().with_overrides(&on).unwrap();
+    let (skipped, _) = assert_parity(&ctx, &config, &frames, ALL);
+    assert!(skipped > 0, "no duplicate skipped");
+    let mut cpu = CpuBackend::new(&config);
+    let (mut blocked, mut unblocked, mut resets) = (0, 0, 0);
+    for f in &frames {
+        if let BackendFrame::Accepted(a) = cpu.process(f, Want::default()).unwrap() {
+            blocked += (a.update && !a.counts.background_unblocked) as usize;
+            unblocked += a.counts.background_unblocked as usize;
+            resets += a.counts.background_reset.iter().filter(|&&r| r).count();
+        }
+    }
+    assert!(
+        blocked > 0 && unblocked > 0 && resets > 0,
+        "blocked {blocked}, unblocked {unblocked}, resets {resets}"
+    );
+    for half in [&on[..2], &on[2..3]] {
+        let sets: Vec<&str> = half.iter().chain(&on[3..]).copied().collect();
+        let config = Config::default().with_overrides(&sets).unwrap();
+        assert_parity(&ctx, &config, &frames, Want::default());
+    }
+}

@@ -438,7 +438,7 @@ fn tmcsu_update_matches_over_several_updates() {
                 for c in 0..PLANES {
                     cpu::tmcsu_update::tmcsu_update(
                         &filtered[c],
-                        &blocking,
+                        Some(&blocking),
                         &mut buffers[c],
                         &mut background[c],
                         preservation,
@@ -460,6 +460,149 @@ fn tmcsu_update_matches_over_several_updates() {
                     "update {}",
                     pushes
                 );
+            }
+            Ok(())
+        },
+    );
+}
+
+/// The motion-aware update and the reset (`[background]`): random net motion (sometimes
+/// lost), accumulated displacement near the threshold and dropped streaks near `reset_after`
+/// in the counts slots; the update's unblock and reset decisions, B and its counts, then the
+/// `state` pass's kept slots after an update frame and after a frame without one.
+#[test]
+fn tmcsu_update_motion_aware_and_reset_match() {
+    let strategy = (
+        size(),
+        any::<u32>(),
+        (1u32..=6, 0u32..=3, 2usize..=6),
+        (any::<bool>(), 0u32..=3),
+    );
+    check_stage(
+        "tmcsu_update",
+        &Config::default(),
+        16,
+        strategy,
+        |h, (wh, seed, (slots, preservation, updates), (motion_aware, reset_after))| {
+            let mut config = Config::default();
+            (config.tmcsu.buffer_size, config.tmcsu.preservation) = (slots, preservation);
+            let bg = &mut config.background;
+            (bg.motion_aware, bg.reset_after, bg.fallback_pitch) = (motion_aware, reset_after, 8);
+            let bg = config.background;
+            let f = frame(h, wh, &config);
+            let mut rng = Rng(seed | 1);
+            let mut buffers = vec![cpu::tmcsu_update::SampleBuffer::new(slots as usize); PLANES];
+            let mut background = vec![Plane::new(wh.0, wh.1); PLANES];
+            f.write_planes(Planes::Background, &background);
+            let mut small = |n: u32| (rng.next() % (2 * n + 1)) as i32 - n as i32;
+            let mut motions = Vec::new();
+            for _ in 0..2 * updates {
+                let lost = small(1) == 1;
+                motions.push(nettear::contract::NetMotion {
+                    dx: small(5),
+                    dy: small(5),
+                    confidence: if lost { 0 } else { 500 },
+                    lost,
+                });
+            }
+            let mut rng = Rng(seed | 1);
+            for pushes in 0..updates as u64 {
+                let cur = pushes as usize % 2;
+                let filtered = planes(wh.0, wh.1, 60, &mut rng);
+                let blocking = mask(wh.0, wh.1, 30, &mut rng);
+                f.write_planes(Planes::Filtered(cur), &filtered);
+                f.write_mask(f.arena().blocking, &blocking);
+                let mut state = cpu::tmcsu_update::BackgroundState {
+                    accumulated: ((rng.next() % 9) as i32 - 4, (rng.next() % 9) as i32 - 4),
+                    streak: std::array::from_fn(|_| rng.next() % 5),
+                };
+                let motion = motions[2 * pushes as usize];
+                let dropped: [bool; PLANES] = std::array::from_fn(|_| rng.next() % 2 == 0);
+                let mut words = [0u32; counts::WORDS as usize];
+                let put_motion = |words: &mut [u32], m: &nettear::contract::NetMotion| {
+                    words[counts::MOTION_DX as usize] = m.dx as u32;
+                    words[counts::MOTION_DY as usize] = m.dy as u32;
+                    words[counts::MOTION_CONFIDENCE as usize] =
+                        m.confidence as u32 | (m.lost as u32) << 16;
+                };
+                put_motion(&mut words, &motion);
+                let (ax, ay) = state.accumulated;
+                words[counts::BG_MOTION as usize] = (ax as u32 & 0xffff) | (ay as u32) << 16;
+                for c in 0..PLANES {
+                    words[counts::BG_PLANE as usize + c] =
+                        state.streak[c] | (buffers[c].len() as u32) << 16;
+                    words[counts::DROPPED as usize + c] = dropped[c] as u32;
+                }
+                f.write_counts(&words);
+                let ctx = FrameCtx {
+                    cur,
+                    update: true,
+                    pushes,
+                    ..Default::default()
+                };
+                f.run(tmcsu_update::TmcsuUpdate::new, &ctx)
+                    .map_err(gpu_err)?;
+                let unblocked =
+                    bg.motion_aware && state.moving(&motion, bg.unblock_hundredths());
+                let reset = state.resets(&bg);
+                for c in 0..PLANES {
+                    if reset[c] {
+                        background[c].data.fill(0);
+                        buffers[c].clear();
+                    }
+                    cpu::tmcsu_update::tmcsu_update(
+                        &filtered[c],
+                        (!unblocked).then_some(&blocking),
+                        &mut buffers[c],
+                        &mut background[c],
+                        preservation,
+                    );
+                }
+                let got = f.counts().map_err(gpu_err)?;
+                prop_assert_eq!(got[counts::BG_UNBLOCKED as usize] == 1, unblocked);
+                let reset_bits = (0..PLANES).map(|c| (reset[c] as u32) << c).sum::<u32>();
+                prop_assert_eq!(got[counts::BG_RESET as usize], reset_bits);
+                for (c, b) in background.iter().enumerate() {
+                    prop_assert_eq!(got[counts::BZERO as usize + c] as u64, b.count_eq(0));
+                }
+                prop_assert_eq!(
+                    &f.planes(Planes::Background).map_err(gpu_err)?,
+                    &background,
+                    "update {}",
+                    pushes
+                );
+                if !bg.enabled() {
+                    continue;
+                }
+                // The end of this update frame, then of a frame without an update.
+                let kept = |state: &cpu::tmcsu_update::BackgroundState, c: usize| {
+                    state.streak[c] | (buffers[c].len() as u32) << 16
+                };
+                f.run(tmcsu_update::TmcsuState::new, &ctx).map_err(gpu_err)?;
+                state.end_frame(true, &motion, &dropped, &reset);
+                let mut got = f.counts().map_err(gpu_err)?;
+                prop_assert_eq!(got[counts::BG_MOTION as usize], 0);
+                for c in 0..PLANES {
+                    prop_assert_eq!(got[counts::BG_PLANE as usize + c], kept(&state, c));
+                }
+                let still = motions[2 * pushes as usize + 1];
+                put_motion(&mut got, &still);
+                f.write_counts(&got);
+                let ctx = FrameCtx {
+                    update: false,
+                    ..ctx
+                };
+                f.run(tmcsu_update::TmcsuState::new, &ctx).map_err(gpu_err)?;
+                state.end_frame(false, &still, &dropped, &[false; PLANES]);
+                let got = f.counts().map_err(gpu_err)?;
+                let (ax, ay) = state.accumulated;
+                prop_assert_eq!(
+                    got[counts::BG_MOTION as usize],
+                    (ax as u32 & 0xffff) | (ay as u32) << 16
+                );
+                for c in 0..PLANES {
+                    prop_assert_eq!(got[counts::BG_PLANE as usize + c], kept(&state, c));
+                }
             }
             Ok(())
         },
