@@ -11,7 +11,8 @@
 //! the % of accepted frames from 60 on whose FG^T uses all five planes / at least one
 //! (none dropped by overshoot exclusion); the % of fish body pixels (where the clip rendered
 //! without fish differs) that are in FG and in FG^T, and that are damage; tear recall and
-//! false regions per 100 frames of the damage mask; unblocked updates and resets.
+//! false regions per 100 frames of the damage mask (all frames, and from frame 60 on); unblocked updates and resets; per plane
+//! the % of frames from 60 on whose T_c was dropped.
 
 use nettear::contract::{Backend, BackendFrame, Want};
 use nettear::cpu::CpuBackend;
@@ -49,8 +50,13 @@ struct Figures {
     fish_damage: f64,
     recall: f64,
     false_regions: f64,
+    /// The same from accepted frame 60 on.
+    recall60: f64,
+    false_regions60: f64,
     unblocked: u64,
     resets: u64,
+    /// Per plane, % of the frames from 60 on whose T_c was dropped.
+    dropped: [f64; 5],
 }
 
 fn run(name: &str, seed: u64, frames: Option<usize>, config: &Config, cpu: bool) -> Figures {
@@ -78,7 +84,8 @@ fn run(name: &str, seed: u64, frames: Option<usize>, config: &Config, cpu: bool)
     let mut f = Figures::default();
     let (mut after, mut all, mut any) = (0u64, 0u64, 0u64);
     let (mut fish, mut fish_fg, mut fish_fgt, mut fish_damage) = (0u64, 0u64, 0u64, 0u64);
-    let mut eval = Evaluator::new();
+    let (mut eval, mut eval60) = (Evaluator::new(), Evaluator::new());
+    let mut dropped = [0u64; 5];
     for i in 0..clip.len() {
         let (frame, truth) = clip.frame(i);
         let BackendFrame::Accepted(a) = engine.process(&frame, want).expect("frame") else {
@@ -99,9 +106,13 @@ fn run(name: &str, seed: u64, frames: Option<usize>, config: &Config, cpu: bool)
         f.unblocked += a.counts.background_unblocked as u64;
         f.resets += a.counts.background_reset.iter().filter(|&&r| r).count() as u64;
         if a.k >= 60 {
+            eval60.add(&truth, &a.damage).expect("sizes");
             after += 1;
             all += a.counts.dropped.iter().all(|&d| !d) as u64;
             any += a.counts.dropped.iter().any(|&d| !d) as u64;
+            for (n, &d) in dropped.iter_mut().zip(&a.counts.dropped) {
+                *n += d as u64;
+            }
             let body = fish_mask(&frame, &plain.frame(i).0);
             fish += body.count();
             fish_fg += and_count(&body, a.foreground.as_ref().expect("wanted"));
@@ -113,12 +124,16 @@ fn run(name: &str, seed: u64, frames: Option<usize>, config: &Config, cpu: bool)
     let pct = |n: u64, d: u64| if d == 0 { f64::NAN } else { 100.0 * n as f64 / d as f64 };
     f.fgt_all = pct(all, after);
     f.fgt_any = pct(any, after);
+    f.dropped = dropped.map(|n| pct(n, after));
     f.fish_fg = pct(fish_fg, fish);
     f.fish_fgt = pct(fish_fgt, fish);
     f.fish_damage = pct(fish_damage, fish);
     let r = eval.report();
     f.recall = r.tear_recall.unwrap_or(f64::NAN);
     f.false_regions = r.false_regions_per_100_frames.unwrap_or(f64::NAN);
+    let r = eval60.report();
+    f.recall60 = r.tear_recall.unwrap_or(f64::NAN);
+    f.false_regions60 = r.false_regions_per_100_frames.unwrap_or(f64::NAN);
     f
 }
 
@@ -146,12 +161,12 @@ fn main() {
     let config = Config::default().with_overrides(&sets).expect("config");
     println!("scene {scene_name}, {:?}", config.background);
     println!(
-        "seed  Bdef@60  Bdef@end  FGT all5  FGT any  fish∈FG  fish∈FGT  fish dmg  recall  false/100  unblocked  resets"
+        "seed  Bdef@60  Bdef@end  FGT all5  FGT any  fish∈FG  fish∈FGT  fish dmg  recall  false/100  rec@60  f/100@60  unblocked  resets  dropped% r g b s v"
     );
     for seed in seeds {
         let f = run(&scene_name, seed, frames, &config, cpu);
         println!(
-            "{seed:>4}  {:>7.1}  {:>8.1}  {:>8.1}  {:>7.1}  {:>7.1}  {:>8.1}  {:>8.1}  {:>6.2}  {:>9.1}  {:>9}  {:>6}",
+            "{seed:>4}  {:>7.1}  {:>8.1}  {:>8.1}  {:>7.1}  {:>7.1}  {:>8.1}  {:>8.1}  {:>6.2}  {:>9.1}  {:>6.2}  {:>8.1}  {:>9}  {:>6}  {:.0?}",
             f.bdef60,
             f.bdef_end,
             f.fgt_all,
@@ -161,8 +176,11 @@ fn main() {
             f.fish_damage,
             f.recall,
             f.false_regions,
+            f.recall60,
+            f.false_regions60,
             f.unblocked,
-            f.resets
+            f.resets,
+            f.dropped
         );
     }
 }

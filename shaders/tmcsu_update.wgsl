@@ -8,8 +8,8 @@
 //
 // Beyond the thesis ([background], mirrors cpu::tmcsu_update::BackgroundState): with
 // motion_aware the sample ignores the blocking filter when the net's displacement since the
-// last update frame (kept in COUNT_BG_MOTION, plus this frame's motion) reaches `unblock`
-// hundredths of a pixel; with reset_after a plane whose T_c was dropped that many frames in
+// last update frame (kept in COUNT_BG_MOTION, plus this frame's motion) reaches
+// unblock_percent of a mesh pitch; with reset_after a plane whose T_c was dropped that many frames in
 // a row (COUNT_BG_PLANE) starts again from B = 0 and only this frame's sample. The `state`
 // entry point keeps those slots at the end of each accepted frame (after the foreground).
 
@@ -22,15 +22,16 @@ struct Params {
     blocking_offset: u32,
     // n, the ring's slots per plane (tmcsu.buffer_size).
     slots: u32,
-    // background.motion_aware (0/1) and its threshold, hundredths of a pixel.
+    // background.motion_aware (0/1) and its threshold, % of a mesh pitch.
     motion_aware: u32,
-    unblock: u32,
+    unblock_percent: u32,
     // background.reset_after (0 = never).
     reset_after: u32,
     // For `state`: 1 on update frames.
     update: u32,
-    pad1: u32,
-    pad2: u32,
+    // The mesh pitch until one is measured, 1/16 px (background.fallback_pitch).
+    fallback_pitch16: u32,
+    pad: u32,
 }
 
 // Largest accumulated displacement kept, pixels each way (cpu::tmcsu_update::MAX_ACCUMULATED).
@@ -57,10 +58,18 @@ fn accumulate(a: vec2<i32>, m: vec2<i32>) -> vec2<i32> {
     return clamp(a + m, vec2<i32>(-MAX_ACCUMULATED), vec2<i32>(MAX_ACCUMULATED));
 }
 
-// Whether the net moved at least `unblock` hundredths of a pixel, compared squared.
+// The mesh pitch the threshold is measured in, 1/16 px (the measured one takes the
+// fallback's place once the pitch stage is there).
+fn pitch16() -> u32 {
+    return p.fallback_pitch16;
+}
+
+// Whether the net moved at least unblock_percent of a pitch (cpu::tmcsu_update::
+// unblock_hundredths), compared squared in hundredths of a pixel.
 fn moving() -> bool {
     let d = accumulate(accumulated(), frame_motion());
-    return u32(d.x * d.x + d.y * d.y) * 10000u >= p.unblock * p.unblock;
+    let t = p.unblock_percent * pitch16() / 16u;
+    return u32(d.x * d.x + d.y * d.y) * 10000u >= t * t;
 }
 
 fn resets(plane: u32) -> bool {

@@ -209,9 +209,10 @@ impl BackgroundConfig {
         self.motion_aware || self.reset_after > 0
     }
 
-    /// The displacement that unblocks, hundredths of a pixel.
-    pub fn unblock_hundredths(&self) -> u32 {
-        self.unblock_motion_percent * self.fallback_pitch
+    /// The mesh pitch the threshold is measured in, 1/16 px: the fallback (the measured
+    /// pitch takes its place once the pitch stage is there).
+    pub fn pitch16(&self) -> u32 {
+        self.fallback_pitch * 16
     }
 }
 

@@ -543,7 +543,13 @@ fn tmcsu_update_motion_aware_and_reset_match() {
                 f.run(tmcsu_update::TmcsuUpdate::new, &ctx)
                     .map_err(gpu_err)?;
                 let unblocked =
-                    bg.motion_aware && state.moving(&motion, bg.unblock_hundredths());
+                    bg.motion_aware && state.moving(
+                        &motion,
+                        cpu::tmcsu_update::unblock_hundredths(
+                            bg.unblock_motion_percent,
+                            bg.pitch16(),
+                        ),
+                    );
                 let reset = state.resets(&bg);
                 for c in 0..PLANES {
                     if reset[c] {

@@ -186,7 +186,10 @@ impl Backend for CpuBackend {
         if update {
             unblocked = bg.motion_aware
                 && s.background_state
-                    .moving(&net_motion, bg.unblock_hundredths());
+                    .moving(
+                        &net_motion,
+                        tmcsu_update::unblock_hundredths(bg.unblock_motion_percent, bg.pitch16()),
+                    );
             reset = s.background_state.resets(bg);
             let blocking = blocking.as_ref().expect("computed on update frames");
             let mut changed = [false; PLANES];

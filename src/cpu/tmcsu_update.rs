@@ -78,6 +78,12 @@ pub const MAX_ACCUMULATED: i32 = 400;
 /// Most consecutive dropped frames counted (the device keeps the count in 16 bits).
 pub const MAX_STREAK: u32 = 0xffff;
 
+/// The displacement that unblocks, hundredths of a pixel: `percent` of a mesh pitch given in
+/// 1/16 px (rounded down).
+pub fn unblock_hundredths(percent: u32, pitch16: u32) -> u32 {
+    percent * pitch16 / 16
+}
+
 /// What the motion-aware update and the reset keep between accepted frames.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BackgroundState {

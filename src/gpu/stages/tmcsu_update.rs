@@ -46,14 +46,15 @@ uniform! {
         pub slots: u32,
         /// background.motion_aware (0/1).
         pub motion_aware: u32,
-        /// The displacement that unblocks, hundredths of a pixel.
-        pub unblock: u32,
+        /// background.unblock_motion_percent.
+        pub unblock_percent: u32,
         /// background.reset_after (0 = never).
         pub reset_after: u32,
         /// For the `state` pass: 1 on update frames.
         pub update: u32,
-        pub pad1: u32,
-        pub pad2: u32,
+        /// The mesh pitch the threshold is measured in until one is measured, 1/16 px.
+        pub fallback_pitch16: u32,
+        pub pad: u32,
     }
 }
 
@@ -69,11 +70,11 @@ impl Params {
             blocking_offset: b.res.arena.blocking,
             slots: t.buffer_size,
             motion_aware: bg.motion_aware as u32,
-            unblock: bg.unblock_hundredths(),
+            unblock_percent: bg.unblock_motion_percent,
             reset_after: bg.reset_after,
             update: 0,
-            pad1: 0,
-            pad2: 0,
+            fallback_pitch16: bg.pitch16(),
+            pad: 0,
         }
     }
 }
