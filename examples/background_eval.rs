@@ -121,7 +121,13 @@ fn run(name: &str, seed: u64, frames: Option<usize>, config: &Config, cpu: bool)
             fish_damage += and_count(&body, &a.damage);
         }
     }
-    let pct = |n: u64, d: u64| if d == 0 { f64::NAN } else { 100.0 * n as f64 / d as f64 };
+    let pct = |n: u64, d: u64| {
+        if d == 0 {
+            f64::NAN
+        } else {
+            100.0 * n as f64 / d as f64
+        }
+    };
     f.fgt_all = pct(all, after);
     f.fgt_any = pct(any, after);
     f.dropped = dropped.map(|n| pct(n, after));

@@ -542,8 +542,8 @@ fn tmcsu_update_motion_aware_and_reset_match() {
                 };
                 f.run(tmcsu_update::TmcsuUpdate::new, &ctx)
                     .map_err(gpu_err)?;
-                let unblocked =
-                    bg.motion_aware && state.moving(
+                let unblocked = bg.motion_aware
+                    && state.moving(
                         &motion,
                         cpu::tmcsu_update::unblock_hundredths(
                             bg.unblock_motion_percent,
@@ -584,7 +584,8 @@ fn tmcsu_update_motion_aware_and_reset_match() {
                 let kept = |state: &cpu::tmcsu_update::BackgroundState, c: usize| {
                     state.streak[c] | (buffers[c].len() as u32) << 16
                 };
-                f.run(tmcsu_update::TmcsuState::new, &ctx).map_err(gpu_err)?;
+                f.run(tmcsu_update::TmcsuState::new, &ctx)
+                    .map_err(gpu_err)?;
                 state.end_frame(true, &motion, &dropped, &reset);
                 let mut got = f.counts().map_err(gpu_err)?;
                 prop_assert_eq!(got[counts::BG_MOTION as usize], 0);
@@ -598,7 +599,8 @@ fn tmcsu_update_motion_aware_and_reset_match() {
                     update: false,
                     ..ctx
                 };
-                f.run(tmcsu_update::TmcsuState::new, &ctx).map_err(gpu_err)?;
+                f.run(tmcsu_update::TmcsuState::new, &ctx)
+                    .map_err(gpu_err)?;
                 state.end_frame(false, &still, &dropped, &[false; PLANES]);
                 let got = f.counts().map_err(gpu_err)?;
                 let (ax, ay) = state.accumulated;

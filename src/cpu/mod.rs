@@ -185,11 +185,10 @@ impl Backend for CpuBackend {
         let mut reset = [false; PLANES];
         if update {
             unblocked = bg.motion_aware
-                && s.background_state
-                    .moving(
-                        &net_motion,
-                        tmcsu_update::unblock_hundredths(bg.unblock_motion_percent, bg.pitch16()),
-                    );
+                && s.background_state.moving(
+                    &net_motion,
+                    tmcsu_update::unblock_hundredths(bg.unblock_motion_percent, bg.pitch16()),
+                );
             reset = s.background_state.resets(bg);
             let blocking = blocking.as_ref().expect("computed on update frames");
             let mut changed = [false; PLANES];
