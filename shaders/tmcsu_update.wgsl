@@ -9,8 +9,9 @@
 // Beyond the thesis ([background], mirrors cpu::tmcsu_update::BackgroundState): with
 // motion_aware the sample ignores the blocking filter when the net's displacement since the
 // last update frame (kept in COUNT_BG_MOTION, plus this frame's motion) reaches
-// unblock_percent of a mesh pitch; with reset_after a plane whose T_c was dropped that many frames in
-// a row (COUNT_BG_PLANE) starts again from B = 0 and only this frame's sample. The `state`
+// unblock_percent of a mesh pitch; with reset_after a plane whose T_c was dropped that many
+// frames in a row with a full buffer (COUNT_BG_PLANE) starts again from B = 0 and only this
+// frame's sample. The `state`
 // entry point keeps those slots at the end of each accepted frame (after the foreground).
 
 struct Params {
@@ -72,9 +73,10 @@ fn moving() -> bool {
     return u32(d.x * d.x + d.y * d.y) * 10000u >= t * t;
 }
 
+// Dropped reset_after frames in a row with a full buffer (a model still coming up is kept).
 fn resets(plane: u32) -> bool {
-    let streak = atomicLoad(&counts[COUNT_BG_PLANE + plane]) & 0xffffu;
-    return p.reset_after != 0u && streak >= p.reset_after;
+    let kept = atomicLoad(&counts[COUNT_BG_PLANE + plane]);
+    return p.reset_after != 0u && (kept & 0xffffu) >= p.reset_after && (kept >> 16u) >= p.slots;
 }
 
 @group(0) @binding(0) var<uniform> p: Params;

@@ -188,7 +188,7 @@ pub struct BackgroundConfig {
     /// The mesh pitch in pixels the threshold is measured in (until a measured one is used).
     pub fallback_pitch: u32,
     /// Reset B_c (and its samples) on the next update frame once T_c was dropped in this many
-    /// consecutive accepted frames; 0 = never (the thesis).
+    /// consecutive accepted frames with a full buffer; 0 = never (the thesis).
     pub reset_after: u32,
 }
 

@@ -410,49 +410,56 @@ fn evidence_with_the_measured_motion_and_confirm_off() {
 
 /// The motion-aware update and the reset (`[background]`) on a clip that hovers, then pans,
 /// with duplicates: equal every frame (the unblock decision and the reset are made on the
-/// device from kept counts slots), and the clip exercises blocked and unblocked updates and
-/// resets. Then each half alone (either can be on without the other).
+/// device from kept counts slots). Both on, the clip has blocked and unblocked updates; the
+/// reset alone (the background then stays blocked and keeps overshooting) resets planes;
+/// the motion-aware update alone as well.
 #[test]
 fn motion_aware_update_and_reset() {
     let Some(ctx) = gpu() else { return };
-    let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
-        frames: 48,
-        width: 161,
-        height: 97,
-        seed: 3,
-        hover: true,
-        pan_speed: Some(12.0),
-        dup_rate: 0.1,
-        ..Default::default()
-    });
-    let frames: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
-    let on = [
+    let clip = |hover| {
+        let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
+            frames: 48,
+            width: 161,
+            height: 97,
+            seed: 3,
+            hover,
+            pan_speed: Some(12.0),
+            dup_rate: 0.1,
+            ..Default::default()
+        });
+        clip.iter().map(|(f, _)| f).collect::<Vec<RgbFrame>>()
+    };
+    let (hover, pan) = (clip(true), clip(false));
+    let small = ["tmcsu.sampling=2", "tmcsu.buffer_size=4", "damage.radius=6"];
+    let aware = [
         "background.motion_aware=true",
         "background.fallback_pitch=4",
-        "background.reset_after=3",
-        "tmcsu.sampling=2",
-        "tmcsu.buffer_size=4",
-        "damage.radius=6",
     ];
-    let config = Config::default().with_overrides(&on).unwrap();
-    let (skipped, _) = assert_parity(&ctx, &config, &frames, ALL);
-    assert!(skipped > 0, "no duplicate skipped");
-    let mut cpu = CpuBackend::new(&config);
-    let (mut blocked, mut unblocked, mut resets) = (0, 0, 0);
-    for f in &frames {
-        if let BackendFrame::Accepted(a) = cpu.process(f, Want::default()).unwrap() {
-            blocked += (a.update && !a.counts.background_unblocked) as usize;
-            unblocked += a.counts.background_unblocked as usize;
-            resets += a.counts.background_reset.iter().filter(|&&r| r).count();
+    let reset = ["background.reset_after=3"];
+    // The dense net panned from the first frame keeps overshooting while blocked.
+    for (frames, sets, want_unblocked, want_resets) in [
+        (&hover, [&aware[..], &reset[..]].concat(), true, false),
+        (&pan, reset.to_vec(), false, true),
+        (&hover, aware.to_vec(), true, false),
+    ] {
+        let config = Config::default()
+            .with_overrides(&[&small[..], &sets[..]].concat())
+            .unwrap();
+        let (skipped, _) = assert_parity(&ctx, &config, frames, ALL);
+        assert!(skipped > 0, "no duplicate skipped");
+        let mut cpu = CpuBackend::new(&config);
+        let (mut blocked, mut unblocked, mut resets) = (0, 0, 0);
+        for f in frames {
+            if let BackendFrame::Accepted(a) = cpu.process(f, Want::default()).unwrap() {
+                blocked += (a.update && !a.counts.background_unblocked) as usize;
+                unblocked += a.counts.background_unblocked as usize;
+                resets += a.counts.background_reset.iter().filter(|&&r| r).count();
+            }
         }
-    }
-    assert!(
-        blocked > 0 && unblocked > 0 && resets > 0,
-        "blocked {blocked}, unblocked {unblocked}, resets {resets}"
-    );
-    for half in [&on[..2], &on[2..3]] {
-        let sets: Vec<&str> = half.iter().chain(&on[3..]).copied().collect();
-        let config = Config::default().with_overrides(&sets).unwrap();
-        assert_parity(&ctx, &config, &frames, Want::default());
+        let ok = blocked > 0 && (unblocked > 0) == want_unblocked && (!want_resets || resets > 0);
+        assert!(
+            ok,
+            "{sets:?}: blocked {blocked}, unblocked {unblocked}, resets {resets}"
+        );
     }
 }

@@ -517,7 +517,7 @@ fn tmcsu_update_motion_aware_and_reset_match() {
                     streak: std::array::from_fn(|_| rng.next() % 5),
                 };
                 let motion = motions[2 * pushes as usize];
-                let dropped: [bool; PLANES] = std::array::from_fn(|_| rng.next() % 2 == 0);
+                let dropped: [bool; PLANES] = std::array::from_fn(|_| rng.next().is_multiple_of(2));
                 let mut words = [0u32; counts::WORDS as usize];
                 let put_motion = |words: &mut [u32], m: &nettear::contract::NetMotion| {
                     words[counts::MOTION_DX as usize] = m.dx as u32;
@@ -550,7 +550,11 @@ fn tmcsu_update_motion_aware_and_reset_match() {
                             bg.pitch16(),
                         ),
                     );
-                let reset = state.resets(&bg);
+                let reset = state.resets(
+                    &bg,
+                    std::array::from_fn(|c| buffers[c].len()),
+                    slots as usize,
+                );
                 for c in 0..PLANES {
                     if reset[c] {
                         background[c].data.fill(0);

@@ -189,7 +189,11 @@ impl Backend for CpuBackend {
                     &net_motion,
                     tmcsu_update::unblock_hundredths(bg.unblock_motion_percent, bg.pitch16()),
                 );
-            reset = s.background_state.resets(bg);
+            reset = s.background_state.resets(
+                bg,
+                std::array::from_fn(|c| s.buffers[c].len()),
+                t.buffer_size as usize,
+            );
             let blocking = blocking.as_ref().expect("computed on update frames");
             let mut changed = [false; PLANES];
             for c in 0..PLANES {

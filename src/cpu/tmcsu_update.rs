@@ -18,8 +18,8 @@
 //!   net motion, lost frames counting 0) is at least `unblock_motion_percent` of a mesh pitch.
 //! - **Reset after persistent overshoot.** The thesis drops an overshooting T_c; when B_c is
 //!   wrong (a scene or light change, a model built while blocked) it stays dropped for good.
-//!   Once T_c was dropped in `reset_after` consecutive accepted frames, the next update frame
-//!   resets the plane: B_c = 0 (undefined) and its buffer emptied, so it comes up again from
+//!   Once T_c was dropped in `reset_after` consecutive accepted frames and the plane's buffer
+//!   is full (the model had its n samples), the next update frame resets the plane: B_c = 0 (undefined) and its buffer emptied, so it comes up again from
 //!   the samples that follow.
 //!
 //! On the device the state ([`BackgroundState`]) lives in kept counts slots, updated at the
@@ -115,9 +115,18 @@ impl BackgroundState {
         (x * x + y * y) as u32 * 10_000 >= threshold_hundredths * threshold_hundredths
     }
 
-    /// Which planes this update frame resets.
-    pub fn resets(&self, cfg: &BackgroundConfig) -> [bool; PLANES] {
-        std::array::from_fn(|c| cfg.reset_after > 0 && self.streak[c] >= cfg.reset_after)
+    /// Which planes this update frame resets: T_c dropped `reset_after` frames in a row
+    /// while the plane's buffer is full (`buffered` samples since its last reset, of
+    /// `capacity`), so a model that is still coming up is never reset.
+    pub fn resets(
+        &self,
+        cfg: &BackgroundConfig,
+        buffered: [usize; PLANES],
+        capacity: usize,
+    ) -> [bool; PLANES] {
+        std::array::from_fn(|c| {
+            cfg.reset_after > 0 && self.streak[c] >= cfg.reset_after && buffered[c] >= capacity
+        })
     }
 
     /// The end of an accepted frame: the displacement restarts after an update frame, else
