@@ -799,6 +799,50 @@ mod tests {
     }
 
     #[test]
+    fn background_is_off_by_default_and_refuses_what_the_device_cannot_hold() {
+        let d = Config::default().background;
+        assert!(!d.motion_aware && d.reset_after == 0 && !d.enabled());
+        // A config file without the section takes the defaults.
+        let c = Config::from_toml_str("[damage]\nradius = 9\n", "t").unwrap();
+        assert_eq!(c.background, d);
+        let on = Config::default()
+            .with_overrides(&[
+                "background.motion_aware=true",
+                "background.fallback_pitch=40",
+            ])
+            .unwrap();
+        assert_eq!(on.background.pitch16(), 640);
+        let cases = [
+            (
+                "background.unblock_motion_percent=0",
+                "background.unblock_motion_percent",
+            ),
+            (
+                "background.unblock_motion_percent=201",
+                "background.unblock_motion_percent",
+            ),
+            ("background.fallback_pitch=0", "background.fallback_pitch"),
+            ("background.fallback_pitch=256", "background.fallback_pitch"),
+            ("background.reset_after=1001", "background.reset_after"),
+        ];
+        for (set, field) in cases {
+            let err = Config::default()
+                .with_overrides(&[set])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(field), "{set}: {err}");
+        }
+        let err = Config::default()
+            .with_overrides(&["background.motion_aware=true", "motion.enabled=false"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("background.motion_aware") && err.contains("motion.enabled"),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn confirm_switch_and_impossible_rules() {
         let off = Config::default()
             .with_overrides(&["confirm.enabled=false"])

@@ -270,4 +270,64 @@ mod tests {
         tmcsu_update(&flat(50), Some(&no_block), &mut buf, &mut bg, 2);
         assert_eq!(bg.get(0, 0), 50);
     }
+
+    #[test]
+    fn moving_at_exactly_the_threshold_and_lost_motion_counts_nothing() {
+        let m = |dx, lost| NetMotion {
+            dx,
+            dy: 0,
+            confidence: 500,
+            lost,
+        };
+        // 50 % of an 18 px pitch = 9 px.
+        let t = unblock_hundredths(50, 18 * 16);
+        assert_eq!(t, 900);
+        let s = BackgroundState {
+            accumulated: (5, 0),
+            ..Default::default()
+        };
+        assert!(s.moving(&m(4, false), t));
+        assert!(!s.moving(&m(3, false), t));
+        assert!(!s.moving(&m(4, true), t));
+        // Diagonal: (6, 6) is 8.49 px, (7, 6) 9.22 px.
+        let d = |x, y| BackgroundState {
+            accumulated: (x, y),
+            ..Default::default()
+        };
+        assert!(!d(6, 6).moving(&NetMotion::LOST, t));
+        assert!(d(7, -6).moving(&NetMotion::LOST, t));
+        // The sum is clamped, not wrapped.
+        assert!(d(MAX_ACCUMULATED, 0).moving(&m(i32::MAX / 2, false), t));
+    }
+
+    #[test]
+    fn streaks_reset_and_the_displacement_restarts_after_an_update() {
+        let cfg = BackgroundConfig {
+            reset_after: 2,
+            ..Default::default()
+        };
+        let mut s = BackgroundState::default();
+        let step = NetMotion {
+            dx: 3,
+            dy: -1,
+            confidence: 500,
+            lost: false,
+        };
+        let dropped = [true, false, true, true, true];
+        s.end_frame(false, &step, &dropped, &[false; PLANES]);
+        s.end_frame(false, &step, &dropped, &[false; PLANES]);
+        assert_eq!(s.accumulated, (6, -2));
+        assert_eq!(s.streak, [2, 0, 2, 2, 2]);
+        // Only planes with a full buffer (4 of 4) are reset.
+        assert_eq!(
+            s.resets(&cfg, [4, 4, 3, 4, 4], 4),
+            [true, false, false, true, true]
+        );
+        let off = BackgroundConfig::default();
+        assert_eq!(s.resets(&off, [4; PLANES], 4), [false; PLANES]);
+        // A reset plane counts its streak from this frame.
+        s.end_frame(true, &step, &dropped, &[true, false, false, false, false]);
+        assert_eq!(s.accumulated, (0, 0));
+        assert_eq!(s.streak, [1, 0, 3, 3, 3]);
+    }
 }
