@@ -28,7 +28,7 @@ use crate::contract::{
 use crate::error::Result;
 use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
 use frame_error::is_duplicate;
-use tmcsu_update::SampleBuffer;
+use tmcsu_update::{BackgroundState, SampleBuffer};
 
 /// Model state carried between accepted frames.
 struct State {
@@ -51,6 +51,8 @@ struct State {
     pitch_history: Vec<(u32, u32)>,
     /// E_(k−1), the damage evidence (when confirmation is on; all 0 before the first frame).
     evidence: Option<Plane>,
+    /// The motion-aware update's and the reset's state (used when `background` is on).
+    background_state: BackgroundState,
 }
 
 /// The CPU reference engine.
@@ -161,6 +163,7 @@ impl Backend for CpuBackend {
             motion_prior: (0, 0),
             pitch_history: Vec::new(),
             evidence: cfg.confirm.enabled.then(|| Plane::new(w, h)),
+            background_state: BackgroundState::default(),
         });
         let lspd = lspd::median_or(&masks.sharp, cfg.lspd.median_size);
         clock.lap("lspd");
@@ -187,14 +190,31 @@ impl Backend for CpuBackend {
         let blocking = (update || want.stages)
             .then(|| blocking_filter::blocking_filter(&s.temporal_fg, &sd, &lspd, t));
         clock.lap("blocking filter");
+        let bg = &cfg.background;
+        let mut unblocked = false;
+        let mut reset = [false; PLANES];
         if update {
+            unblocked = bg.motion_aware
+                && s.background_state.moving(
+                    &net_motion,
+                    tmcsu_update::unblock_hundredths(bg.unblock_motion_percent, bg.pitch16()),
+                );
+            reset = s.background_state.resets(
+                bg,
+                std::array::from_fn(|c| s.buffers[c].len()),
+                t.buffer_size as usize,
+            );
             let blocking = blocking.as_ref().expect("computed on update frames");
             let mut changed = [false; PLANES];
             for c in 0..PLANES {
                 let before = s.background[c].clone();
+                if reset[c] {
+                    s.background[c].data.fill(0);
+                    s.buffers[c].clear();
+                }
                 tmcsu_update::tmcsu_update(
                     &filtered[c],
-                    blocking,
+                    (!unblocked).then_some(blocking),
                     &mut s.buffers[c],
                     &mut s.background[c],
                     t.preservation,
@@ -217,6 +237,10 @@ impl Backend for CpuBackend {
         let (fg, temporal_fg, dropped) =
             foreground::foreground(&lspd, &sd, &temporal, t.overshoot_limit_percent);
         clock.lap("foreground");
+        if bg.enabled() {
+            s.background_state
+                .end_frame(update, &net_motion, &dropped, &reset);
+        }
         let damage = damage::damage(&fg, &cfg.damage);
         clock.lap("damage");
         // E_k in place of E_(k−1), carried with this frame's net motion.
@@ -236,6 +260,8 @@ impl Backend for CpuBackend {
             temporal: std::array::from_fn(|c| temporal[c].count()),
             dropped,
             temporal_foreground: temporal_fg.count(),
+            background_unblocked: unblocked,
+            background_reset: reset,
         };
         let stages = want.stages.then(|| StageImages {
             filtered: filtered.clone(),
