@@ -78,7 +78,7 @@ fn correlate(@builtin(global_invocation_id) id: vec3<u32>) {
     for (var r = 0u; r < p.band_rows; r++) {
         // src/cpu/mesh_pitch.rs `sampled_row`.
         let j = band * p.band_rows + r;
-        let y = ROW_STEP * j + (((j * 2654435761u) >> 16u) & 3u);
+        let y = ROW_STEP * j + (((j * 2654435761u) >> 16u) & (ROW_STEP - 1u));
         let ty = y + u32(shift.y);
         if (ty >= p.frame.height) {
             break;

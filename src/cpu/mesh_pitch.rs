@@ -33,8 +33,8 @@ use crate::frame::BitMask;
 /// anti-diagonal.
 pub const DIRECTIONS: [(i32, i32); 4] = [(1, 0), (0, 1), (1, 1), (-1, 1)];
 /// A of the autocorrelation is one row in each block of ROW_STEP rows ([`sampled_row`]; B
-/// any row): a quarter of the work, the same period.
-pub const ROW_STEP: usize = 4;
+/// any row): an eighth of the work, the same period (a power of 2).
+pub const ROW_STEP: usize = 8;
 /// Smallest lag a period can have (below, the threads' own width dominates).
 pub const MIN_LAG: u32 = 3;
 /// Most frames the smoothing keeps.
@@ -51,7 +51,7 @@ const SQRT2_128: u32 = 181;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PitchParams {
     pub max_lag: u32,
-    /// Fewest set pixels among the sampled rows for any confidence (of about W·⌈H/4⌉).
+    /// Fewest set pixels among the sampled rows for any confidence (of about W·⌈H/8⌉).
     pub min_pixels: u32,
     pub min_confidence: u32,
     pub window: u32,
@@ -73,7 +73,7 @@ impl PitchParams {
 /// rows meet every phase of the mesh (rows at a fixed step would see only some phases of a
 /// mesh whose pitch is a multiple of the step, and bias its period).
 pub fn sampled_row(j: usize) -> usize {
-    ROW_STEP * j + (((j as u32).wrapping_mul(2654435761) >> 16) & 3) as usize
+    ROW_STEP * j + (((j as u32).wrapping_mul(2654435761) >> 16) as usize & (ROW_STEP - 1))
 }
 
 /// Bits t..t+31 (t in 0..32) of the 64-bit run a | b << 32.

@@ -32,7 +32,7 @@ pub const DEF: StageDef = StageDef {
 };
 
 /// Sampled rows per invocation of the correlate pass.
-const BAND_ROWS: u32 = 16;
+const BAND_ROWS: u32 = 8;
 
 uniform! {
     pub struct Params {
