@@ -1,6 +1,7 @@
 // Damage evidence in net coordinates (issue 9; CPU mirror src/cpu/evidence.rs):
 // E_k(x, y) = ((E_(k-1)(x - dx, y - dy) << 1) | damage_k(x, y)) & keep, a source outside the
-// frame (or lost motion) giving 0. The motion (dx, dy, lost) is the one net_motion left in the
+// frame (or lost motion) giving 0, and damage_k counting only inside the assessable area when
+// that stage runs (the gate). The motion (dx, dy, lost) is the one net_motion left in the
 // counts this frame (lost when that stage is off). One invocation per evidence word (four
 // pixels): the source bytes come from two neighbouring words of the previous map,
 // funnel-shifted, and the four damage bits from one mask word.
@@ -17,6 +18,9 @@ struct Params {
     motion: u32,
     // 2^window - 1.
     keep: u32,
+    // 1: damage counts only where the assessable mask (at gate_offset) is set (issue 13).
+    gate: u32,
+    gate_offset: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -68,7 +72,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let old = ((a >> (8u * shift)) | hi) & byte_mask(ok);
 
     // damage_k at x0..x0+3: four bits of one mask word, spread to bytes.
-    let bits = (masks[p.damage_offset + y * p.s32 + wx / 8u] >> (4u * (wx % 8u))) & 0xfu;
+    var bits = (masks[p.damage_offset + y * p.s32 + wx / 8u] >> (4u * (wx % 8u))) & 0xfu;
+    if (p.gate != 0u) {
+        bits &= masks[p.gate_offset + y * p.s32 + wx / 8u] >> (4u * (wx % 8u));
+    }
     let d = (bits & 1u) | ((bits & 2u) << 7u) | ((bits & 4u) << 14u) | ((bits & 8u) << 21u);
 
     let keep = p.keep * 0x01010101u;

@@ -162,6 +162,59 @@ impl Default for ConfirmConfig {
     }
 }
 
+/// Beyond the thesis (issue 13): the assessable-area mask, where the net is resolvable
+/// ([`crate::cpu::assessable`]); damage is confirmed only inside it. Off by default.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AssessConfig {
+    /// Off: no mask, every output as without this stage.
+    pub enabled: bool,
+    /// Radius of the tile window the net's evidence is summed over, in 16 px tiles, 1 to 4
+    /// (taken from the mesh pitch instead once a pitch stage provides one).
+    pub window: u32,
+    /// LSPD pixels the window must hold, permille of its pixels.
+    pub density_permille: u32,
+    /// A tile is occupied when this permille of its pixels is LSPD.
+    pub occupied_permille: u32,
+    /// Occupied tiles the window must hold, % of its tiles.
+    pub occupied_percent: u32,
+    /// Largest hole enclosed by net on all four sides that stays assessable, px across
+    /// (0: none; at most 1024).
+    pub max_hole: u32,
+}
+
+impl Default for AssessConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            window: 2,
+            density_permille: 60,
+            occupied_permille: 30,
+            occupied_percent: 60,
+            max_hole: 256,
+        }
+    }
+}
+
+impl AssessConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        use crate::cpu::assessable::{MAX_HOLE, MAX_WINDOW};
+        let checks = [
+            ("assess.window", self.window, 1, MAX_WINDOW, "tiles"),
+            ("assess.density_permille", self.density_permille, 0, 1000, "permille"),
+            ("assess.occupied_permille", self.occupied_permille, 0, 1000, "permille"),
+            ("assess.occupied_percent", self.occupied_percent, 0, 100, "%"),
+            ("assess.max_hole", self.max_hole, 0, MAX_HOLE, "px"),
+        ];
+        for (field, v, lo, hi, unit) in checks {
+            if v < lo || v > hi {
+                return Err(invalid(field, v, &format!("from {lo} to {hi} {unit}")));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Net motion between accepted frames (beyond the thesis, its 6.4; `cpu::net_motion`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -188,6 +241,8 @@ pub struct Config {
     #[serde(default)]
     pub confirm: ConfirmConfig,
     pub motion: MotionConfig,
+    #[serde(default)]
+    pub assess: AssessConfig,
 }
 
 impl Default for Config {
@@ -248,6 +303,7 @@ impl Default for Config {
                 min_texture_permille: 10,
                 min_confidence: 200,
             },
+            assess: AssessConfig::default(),
         }
     }
 }
@@ -477,7 +533,8 @@ impl Config {
                 "a percentage from 0 (never skip) to 100",
             ));
         }
-        self.confirm.validate()
+        self.confirm.validate()?;
+        self.assess.validate()
     }
 
     /// This config as TOML, with a comment on each field saying what it is and where in
@@ -578,6 +635,7 @@ fn section_doc(section: &str) -> Option<&'static str> {
         "frame_error" => "Step 11, frame error correction (duplicate frames).",
         "confirm" => "Beyond the thesis (6.4): damage confirmed in net coordinates, sites (README).",
         "motion" => "Beyond the thesis (6.4): net motion between accepted frames, coarse-to-fine correlation of LSPD masks.",
+        "assess" => "Beyond the thesis (issue 13): the assessable area, where the net is resolvable; damage confirmed only inside it (README).",
         _ => return None,
     })
 }
@@ -625,6 +683,14 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         }
         ("confirm", "site_margin") => {
             "px a confirmed footprint may lie beside a site in net coordinates to join it (default 16)"
+        }
+        ("assess", "enabled") => "compute the assessable-area mask and gate confirmation with it (default false)",
+        ("assess", "window") => "radius of the window of 16 px tiles the net's LSPD is summed over, 1 to 4 (default 2)",
+        ("assess", "density_permille") => "the window holds at least this permille of LSPD pixels (default 60)",
+        ("assess", "occupied_permille") => "a tile is occupied when this permille of it is LSPD (default 30)",
+        ("assess", "occupied_percent") => "the window holds at least this % of occupied tiles (default 60)",
+        ("assess", "max_hole") => {
+            "a hole enclosed by net on all four sides up to this many px across stays assessable; 0 = none (default 256)"
         }
         ("motion", "enabled") => "estimate the net's motion per accepted frame (default true)",
         ("motion", "search_radius") => {

@@ -92,6 +92,8 @@ pub struct Accepted {
     /// E_k, the damage evidence carried with the net motion (`shaders/evidence.wgsl`);
     /// `Some` when `confirm.enabled` is on.
     pub evidence: Option<Plane>,
+    /// The assessable area (`shaders/assessable.wgsl`); `Some` when `assess.enabled` is on.
+    pub assessable: Option<BitMask>,
     pub foreground: Option<BitMask>,
     pub stages: Option<StageImages>,
 }

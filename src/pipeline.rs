@@ -37,6 +37,8 @@ pub struct FrameResult {
     pub net_motion: Option<NetMotion>,
     pub regions: Vec<Region>,
     pub damage: Option<BitMask>,
+    /// The assessable area (`assess.enabled`; `None` on skipped frames).
+    pub assessable: Option<BitMask>,
     pub foreground: Option<BitMask>,
     pub stages: Option<StageImages>,
     /// Confirmed damage and the regions' sites; `None` on skipped frames and when
@@ -136,6 +138,7 @@ impl Pipeline {
                     indicators: None,
                     regions: Vec::new(),
                     damage: None,
+                    assessable: None,
                     foreground: None,
                     stages: None,
                     net_motion: None,
@@ -152,6 +155,7 @@ impl Pipeline {
                             a.net_motion,
                             a.evidence.as_ref(),
                             &a.damage,
+                            a.assessable.as_ref(),
                             &regions,
                             &labels,
                         )?;
@@ -169,6 +173,7 @@ impl Pipeline {
                     counts: Some(a.counts),
                     regions,
                     damage: Some(a.damage),
+                    assessable: a.assessable,
                     foreground: a.foreground,
                     stages: a.stages,
                     net_motion,
@@ -197,6 +202,7 @@ impl Confirm {
         measured: NetMotion,
         engine: Option<&Plane>,
         damage: &BitMask,
+        gate: Option<&BitMask>,
         regions: &[Region],
         labels: &[u32],
     ) -> Result<(NetMotion, Confirmation)> {
@@ -208,7 +214,7 @@ impl Confirm {
             })?;
             let confirmation = self
                 .tracker
-                .step(index, measured, evidence, regions, labels);
+                .step(index, measured, evidence, gate, regions, labels);
             return Ok((measured, confirmation));
         };
         let mut motion = oracle(index);
@@ -225,8 +231,10 @@ impl Confirm {
         let params = crate::cpu::evidence::EvidenceParams {
             window: self.window,
         };
-        let evidence = crate::cpu::evidence::evidence(&params, damage, &motion, &previous);
-        let confirmation = self.tracker.step(index, motion, &evidence, regions, labels);
+        let evidence = crate::cpu::evidence::evidence(&params, damage, gate, &motion, &previous);
+        let confirmation = self
+            .tracker
+            .step(index, motion, &evidence, gate, regions, labels);
         self.evidence = Some(evidence);
         Ok((motion, confirmation))
     }

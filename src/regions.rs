@@ -23,6 +23,32 @@ pub struct Region {
 /// Label of pixels outside every region in [`labelled_regions`].
 pub const UNLABELLED: u32 = u32::MAX;
 
+/// Per label of a label image with `count` labels: (whether a pixel of it lies outside `area`
+/// or next to a pixel outside it, 4-connected within the frame; whether a pixel of it lies
+/// inside `area`). The assessable area's border (issue 13): a region touching it is
+/// `"edge"`, one with no pixel inside it was not assessed.
+pub fn area_border(labels: &[u32], count: usize, area: &BitMask) -> Vec<(bool, bool)> {
+    let (w, h) = (area.width, area.height);
+    let mut out = vec![(false, false); count];
+    for y in 0..h {
+        for x in 0..w {
+            let l = labels[y * w + x];
+            if l == UNLABELLED {
+                continue;
+            }
+            let o = &mut out[l as usize];
+            let inside = area.get(x, y);
+            o.1 |= inside;
+            o.0 |= !inside
+                || (x > 0 && !area.get(x - 1, y))
+                || (x + 1 < w && !area.get(x + 1, y))
+                || (y > 0 && !area.get(x, y - 1))
+                || (y + 1 < h && !area.get(x, y + 1));
+        }
+    }
+    out
+}
+
 /// 8-connected components of `mask`, in raster order of their first pixel.
 pub fn regions(mask: &BitMask) -> Vec<Region> {
     labelled_regions(mask).1

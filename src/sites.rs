@@ -43,7 +43,7 @@ use serde::Serialize;
 use crate::config::ConfirmConfig;
 use crate::frame::{BitMask, Plane};
 use crate::pipeline::NetMotion;
-use crate::regions::{labelled_regions, Region, UNLABELLED};
+use crate::regions::{area_border, labelled_regions, Region, UNLABELLED};
 
 /// One confirmed site, as `sites.json` lists it. Frames are input indices.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -64,6 +64,10 @@ pub struct Site {
     /// Centre of its box in `best_frame`, in net coordinates (pixels of the first frame of the
     /// epoch, following the measured motion).
     pub net_position: [i64; 2],
+    /// With `assess.enabled`: its confirmed damage touched the border of the assessable area
+    /// in some frame (issue 13).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub edge: Option<bool>,
     #[serde(skip)]
     epoch: u32,
     #[serde(skip)]
@@ -149,13 +153,16 @@ impl SiteTracker {
         &self.sites
     }
 
-    /// Confirms frame `index` from its evidence map E_k (already carried with `motion`), its
-    /// damage regions and their label image ([`labelled_regions`] of damage_k).
+    /// Confirms frame `index` from its evidence map E_k (already carried with `motion`), the
+    /// assessable area where that stage runs (a footprint touching its border is not judged,
+    /// like one at the frame's edge), its damage regions and their label image
+    /// ([`labelled_regions`] of damage_k).
     pub fn step(
         &mut self,
         index: u64,
         motion: NetMotion,
         evidence: &Plane,
+        assessable: Option<&BitMask>,
         regions: &[Region],
         region_labels: &[u32],
     ) -> Confirmation {
@@ -196,6 +203,12 @@ impl SiteTracker {
         for (f, s) in footprints.iter().zip(sums.iter_mut()) {
             let b = f.bbox;
             s.at_edge = b[0] == 0 || b[1] == 0 || b[2] + 1 == w || b[3] + 1 == h;
+        }
+        if let Some(area) = assessable {
+            let border = area_border(&labels, footprints.len(), area);
+            for (s, (edge, _)) in sums.iter_mut().zip(border) {
+                s.at_edge |= edge;
+            }
         }
         for (i, &l) in labels.iter().enumerate() {
             if l == UNLABELLED {
@@ -292,7 +305,11 @@ impl SiteTracker {
                 (r, site)
             })
             .collect();
-        self.record(index, &confirmed_regions);
+        let edges = assessable.map(|area| {
+            let border = area_border(&clabels, confirmed_regions.len(), area);
+            border.into_iter().map(|(edge, _)| edge).collect::<Vec<_>>()
+        });
+        self.record(index, &confirmed_regions, edges.as_deref());
         Confirmation {
             confirmed,
             regions: region_status,
@@ -367,6 +384,7 @@ impl SiteTracker {
             bbox: [0; 4],
             area: 0,
             net_position: [0, 0],
+            edge: None,
             epoch: self.epoch,
             net_box: *net_box,
         });
@@ -374,7 +392,8 @@ impl SiteTracker {
     }
 
     /// Updates each site seen in this frame: frames, its box in net coordinates, its best frame.
-    fn record(&mut self, index: u64, confirmed: &[(Region, u32)]) {
+    /// `edges`: per confirmed region, whether it touches the assessable area's border.
+    fn record(&mut self, index: u64, confirmed: &[(Region, u32)], edges: Option<&[bool]>) {
         let [ox, oy] = self.offset;
         for site in &mut self.sites {
             let mine: Vec<&Region> = confirmed
@@ -382,6 +401,13 @@ impl SiteTracker {
                 .filter(|(_, s)| *s == site.id)
                 .map(|(r, _)| r)
                 .collect();
+            if let Some(edges) = edges {
+                let touched = confirmed
+                    .iter()
+                    .zip(edges)
+                    .any(|((_, s), &e)| *s == site.id && e);
+                site.edge = Some(site.edge.unwrap_or(false) || touched);
+            }
             if mine.is_empty() {
                 continue;
             }
@@ -464,9 +490,9 @@ mod tests {
             };
             let prev = e.take().unwrap_or_else(|| Plane::new(d.width, d.height));
             let p = EvidenceParams { window: c.window };
-            let ev = evidence(&p, &d, &motion, &prev);
+            let ev = evidence(&p, &d, None, &motion, &prev);
             let (labels, regions) = labelled_regions(&d);
-            let conf = tracker.step(i as u64, motion, &ev, &regions, &labels);
+            let conf = tracker.step(i as u64, motion, &ev, None, &regions, &labels);
             assert_eq!(conf.regions.len(), regions.len());
             for (r, s) in regions.iter().zip(&conf.regions) {
                 // A confirmed region lies in confirmed damage.

@@ -40,9 +40,28 @@ fn evidence_matches_the_cpu_mirror() {
                 confidence: (rng.next() % 1001) as u16,
                 lost: frame == 0 || rng.next().is_multiple_of(7),
             };
-            let want = evidence(&p, &damage, &m, &cpu);
-            let got = run_once(&ctx.device, &ctx.queue, &stage, &p, &damage, &m, &gpu).unwrap();
+            // Every other frame gated by an assessable mask (issue 13) in runs.
+            let gate = (frame % 2 == 1).then(|| {
+                let cut = (rng.next() % (w as u32 + 1)) as usize;
+                BitMask::from_fn(w, h, |x, y| (x + y) % 7 < 4 || x < cut)
+            });
+            let want = evidence(&p, &damage, gate.as_ref(), &m, &cpu);
+            let got = run_once(
+                &ctx.device,
+                &ctx.queue,
+                &stage,
+                &p,
+                &damage,
+                gate.as_ref(),
+                &m,
+                &gpu,
+            )
+            .unwrap();
             assert_eq!(got, want, "{w}x{h}, frame {frame}, {p:?}, {m:?}");
+            if let Some(g) = &gate {
+                // Nothing new outside the gate.
+                assert!((0..w * h).all(|i| got.data[i] & 1 == 0 || g.get(i % w, i / w)));
+            }
             // Padding bytes stay 0 on the device, as in the packed reference.
             assert_eq!(pack_plane(&got), pack_plane(&want));
             (cpu, gpu) = (want, got);
@@ -67,8 +86,18 @@ fn small_shifts_at_every_byte_offset() {
                 confidence: 500,
                 lost: false,
             };
-            let want = evidence(&p, &damage, &m, &prev);
-            let got = run_once(&ctx.device, &ctx.queue, &stage, &p, &damage, &m, &prev).unwrap();
+            let want = evidence(&p, &damage, None, &m, &prev);
+            let got = run_once(
+                &ctx.device,
+                &ctx.queue,
+                &stage,
+                &p,
+                &damage,
+                None,
+                &m,
+                &prev,
+            )
+            .unwrap();
             assert_eq!(got, want, "dx {dx}, dy {dy}");
         }
     }

@@ -14,7 +14,7 @@ use nettear::gpu::counts;
 use nettear::gpu::harness::{Harness, HarnessFrame, Planes};
 use nettear::gpu::plan::FrameCtx;
 use nettear::gpu::stages::{
-    foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks, tmcsu_update,
+    assessable, foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks, tmcsu_update,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
@@ -309,6 +309,62 @@ fn lspd_matches_median_or() {
                 want.count()
             );
             prop_assert_eq!(f.mask(at.lspd).map_err(gpu_err)?, want);
+            Ok(())
+        },
+    );
+}
+
+/// A net-like LSPD mask: thread edges every `pitch` px, holes (rectangles without net) and
+/// sparse noise, so every rule of the assessable stage is met somewhere and missed elsewhere.
+fn net_mask(w: usize, h: usize, pitch: usize, holes: u32, rng: &mut Rng) -> BitMask {
+    let boxes: Vec<[usize; 4]> = (0..holes)
+        .map(|_| {
+            let (x, y) = (rng.next() as usize % w, rng.next() as usize % h);
+            let (bw, bh) = (rng.next() as usize % 120, rng.next() as usize % 90);
+            [x, y, x + bw, y + bh]
+        })
+        .collect();
+    BitMask::from_fn(w, h, |x, y| {
+        let hole = boxes.iter().any(|b| x >= b[0] && x < b[2] && y >= b[1] && y < b[3]);
+        let net = x % pitch < 2 || y % pitch < 2;
+        (!hole && net) || rng.next().is_multiple_of(61)
+    })
+}
+
+#[test]
+fn assessable_matches_its_tile_rules() {
+    let size = prop_oneof![1 => Just((1, 1)), 2 => (1usize..=100, 1usize..=40), 5 => (60usize..=260, 30usize..=150)];
+    let rules = (1u32..=4, 0u32..=250, 0u32..=120, 0u32..=100, 0u32..=400);
+    let pitch = prop_oneof![Just(None), (0u32..=90).prop_map(Some)];
+    let strategy = (size, any::<u32>(), 4usize..=40, 0u32..=5, rules, pitch);
+    check_stage(
+        "assessable",
+        &Config::default(),
+        40,
+        strategy,
+        |h, (wh, seed, net_pitch, holes, rules, pitch)| {
+            let mut config = Config::default();
+            config.assess.enabled = true;
+            let a = &mut config.assess;
+            (a.window, a.density_permille, a.occupied_permille) = (rules.0, rules.1, rules.2);
+            (a.occupied_percent, a.max_hole) = (rules.3, rules.4);
+            let f = frame(h, wh, &config);
+            let lspd = net_mask(wh.0, wh.1, net_pitch, holes, &mut Rng(seed | 1));
+            let at = f.arena();
+            f.write_mask(at.lspd, &lspd);
+            // The pitch in a count slot as a pitch stage would leave it (slot 21 stands in).
+            let mut words = [0; counts::WORDS as usize];
+            words[21] = pitch.unwrap_or(0);
+            f.write_counts(&words);
+            let slot = pitch.map(|_| 21);
+            f.run(
+                |b| assessable::Assessable::with_pitch_slot(b, slot),
+                &FrameCtx::default(),
+            )
+            .map_err(gpu_err)?;
+            let p = cpu::assessable::AssessParams::new(&config.assess);
+            let want = cpu::assessable::assessable(&p, &lspd, pitch);
+            prop_assert_eq!(f.mask(at.assessable).map_err(gpu_err)?, want);
             Ok(())
         },
     );

@@ -31,12 +31,14 @@ pub struct EvidenceParams {
     pub window: u32,
 }
 
-/// E_k from damage_k and E_(k−1), in the shader's binding order (params, damage, the net
-/// motion from the previous accepted frame to this one — the counts on the device —,
-/// previous). Lost motion (or the first frame) restarts the history.
+/// E_k from damage_k and E_(k−1), in the shader's binding order (params, damage and the gate
+/// — masks on the device —, the net motion from the previous accepted frame to this one —
+/// the counts —, previous). Damage counts only where the gate (the assessable area, issue
+/// 13) is set, when there is one. Lost motion (or the first frame) restarts the history.
 pub fn evidence(
     p: &EvidenceParams,
     damage: &BitMask,
+    gate: Option<&BitMask>,
     motion: &NetMotion,
     previous: &Plane,
 ) -> Plane {
@@ -54,7 +56,8 @@ pub fn evidence(
             } else {
                 0
             };
-            let v = ((old << 1) | damage.get(x, y) as u8) & keep;
+            let d = damage.get(x, y) && gate.is_none_or(|g| g.get(x, y));
+            let v = ((old << 1) | d as u8) & keep;
             out.set(x, y, v);
         }
     }
@@ -86,7 +89,7 @@ mod tests {
         let mut e = Plane::new(w, h);
         for k in 0..3 {
             let d = BitMask::from_fn(w, h, |x, y| (x, y) == (2 + 2 * k, 1 + k));
-            e = evidence(&params(4), &d, &moved(2, 1), &e);
+            e = evidence(&params(4), &d, None, &moved(2, 1), &e);
         }
         assert_eq!(e.get(6, 3), 0b111);
         assert_eq!(e.data.iter().filter(|&&v| v != 0).count(), 1);
@@ -98,15 +101,15 @@ mod tests {
         let d = BitMask::from_fn(w, h, |x, _| x == 1);
         let mut e = Plane::new(w, h);
         for _ in 0..6 {
-            e = evidence(&params(3), &d, &moved(0, 0), &e);
+            e = evidence(&params(3), &d, None, &moved(0, 0), &e);
         }
         assert_eq!(e.get(1, 0), 0b111);
         let none = BitMask::new(w, h);
-        e = evidence(&params(3), &none, &moved(0, 0), &e);
+        e = evidence(&params(3), &none, None, &moved(0, 0), &e);
         assert_eq!(e.get(1, 1), 0b110);
         let lost = NetMotion::LOST;
-        assert_eq!(evidence(&params(3), &d, &lost, &e).get(1, 1), 1);
-        assert_eq!(evidence(&params(3), &none, &lost, &e).data, vec![0; w * h]);
+        assert_eq!(evidence(&params(3), &d, None, &lost, &e).get(1, 1), 1);
+        assert_eq!(evidence(&params(3), &none, None, &lost, &e).data, vec![0; w * h]);
     }
 
     #[test]
@@ -114,7 +117,7 @@ mod tests {
         let (w, h) = (6, 4);
         let full = Plane::from_vec(w, h, vec![1; w * h]);
         let none = BitMask::new(w, h);
-        let e = evidence(&params(8), &none, &moved(-2, 1), &full);
+        let e = evidence(&params(8), &none, None, &moved(-2, 1), &full);
         for y in 0..h {
             for x in 0..w {
                 let seen_before = x < w - 2 && y >= 1;

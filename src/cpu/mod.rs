@@ -3,6 +3,7 @@
 //! inputs in the shader's binding order. [`CpuBackend`] runs them in METHOD.md's order and
 //! keeps the state between frames; it is the oracle the GPU engine is checked against.
 
+pub mod assessable;
 pub mod blocking_filter;
 pub mod colour;
 pub mod damage;
@@ -160,6 +161,12 @@ impl Backend for CpuBackend {
         });
         let lspd = lspd::median_or(&masks.sharp, cfg.lspd.median_size);
         clock.lap("lspd");
+        let assessable = cfg.assess.enabled.then(|| {
+            let p = assessable::AssessParams::new(&cfg.assess);
+            let mask = assessable::assessable(&p, &lspd, None);
+            clock.lap("assessable");
+            mask
+        });
         let net_motion = if cfg.motion.enabled {
             let p = net_motion::MotionParams::new(&cfg.motion, w, h);
             let prev = s.motion_masks.as_ref().map(|(l, p)| (l, p));
@@ -214,7 +221,7 @@ impl Backend for CpuBackend {
             let p = evidence::EvidenceParams {
                 window: cfg.confirm.window,
             };
-            *previous = evidence::evidence(&p, &damage, &net_motion, previous);
+            *previous = evidence::evidence(&p, &damage, assessable.as_ref(), &net_motion, previous);
             clock.lap("evidence");
         }
         let counts = Counts {
@@ -247,6 +254,7 @@ impl Backend for CpuBackend {
             net_motion,
             foreground: want.foreground.then_some(fg),
             evidence: s.evidence.clone(),
+            assessable,
             damage,
             stages,
         })))

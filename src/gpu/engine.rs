@@ -237,6 +237,10 @@ impl Backend for GpuBackend {
                     net_motion: net_motion::decode(words, motion_on),
                     damage: view.mask(res.arena.damage),
                     evidence: view.evidence(),
+                    assessable: res
+                        .assess_tiles
+                        .is_some()
+                        .then(|| view.mask(res.arena.assessable)),
                     foreground: want.foreground.then(|| view.mask(res.arena.fg)),
                     stages: want.stages.then(|| view.stage_images()),
                 }))

@@ -16,7 +16,7 @@ use wgpu::util::DeviceExt;
 use super::resources::{groups, Resources};
 use super::shader::{Shaders, StageDef, Uniform};
 use super::stages::{
-    evidence, foreground, frame_error, gauss, lspd, median_smooth, morphology, net_motion,
+    assessable, evidence, foreground, frame_error, gauss, lspd, median_smooth, morphology, net_motion,
     pixel_masks, tmcsu_update,
 };
 use crate::config::Config;
@@ -152,6 +152,7 @@ impl Plan {
             gate: frame_error::FrameError::new(b),
             gated: vec![
                 Box::new(lspd::Lspd::new(b)),
+                Box::new(assessable::Assessable::new(b)),
                 Box::new(net_motion::NetMotionStep::new(b)),
                 Box::new(morphology::BlockingFilter::new(b)),
                 Box::new(tmcsu_update::TmcsuUpdate::new(b)),

@@ -67,6 +67,9 @@ pub fn record(enc: &mut wgpu::CommandEncoder, res: &Resources, want: Want, cur: 
             );
         };
         copy(res.arena.damage);
+        if res.assess_tiles.is_some() {
+            copy(res.arena.assessable);
+        }
         if want.foreground {
             copy(res.arena.fg);
         }

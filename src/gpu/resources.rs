@@ -5,7 +5,8 @@
 //! I_{k−1}, swapped on accepted frames); B and B̃ (five planes each); one ring buffer of n
 //! samples per plane; a mask arena (SD, LSPD, sharp masks, F_k, T_c, FG, FG^T, damage,
 //! temporaries); the morphology passes' distance planes; the two evidence maps E_k and
-//! E_(k−1) when confirmation is on (one u8 plane each, swapped on accepted frames); the counts;
+//! E_(k−1) when confirmation is on (one u8 plane each, swapped on accepted frames); the
+//! assessable stage's tiles when it is on; the counts;
 //! the indirect arguments; the staging buffer readback maps.
 
 use super::shader::uniform;
@@ -87,6 +88,8 @@ pub struct MaskArena {
     pub fg: u32,
     pub fgt: u32,
     pub damage: u32,
+    /// The assessable area (written only with `assess.enabled`).
+    pub assessable: u32,
     pub tmp_a: u32,
     pub tmp_b: u32,
     pub tmp_m: u32,
@@ -112,6 +115,7 @@ impl MaskArena {
             fg: take(1),
             fgt: take(1),
             damage: take(1),
+            assessable: take(1),
             tmp_a: take(1),
             tmp_b: take(1),
             tmp_m: take(1),
@@ -145,6 +149,8 @@ pub struct Resources {
     pub dist_words: u32,
     /// The evidence maps, written by turns (`confirm.enabled` only).
     pub evidence: Option<[wgpu::Buffer; 2]>,
+    /// The assessable stage's tiles (`assess.enabled` only).
+    pub assess_tiles: Option<wgpu::Buffer>,
     pub counts: wgpu::Buffer,
     pub args: wgpu::Buffer,
     pub staging: wgpu::Buffer,
@@ -249,6 +255,10 @@ impl Resources {
                 storage("evidence 1", bytes, none),
             ]
         });
+        let assess_tiles = config.assess.enabled.then(|| {
+            let words = stages::assessable::tile_words(width, height);
+            storage("assessable tiles", words as u64 * 4, none)
+        });
         let count_bytes = counts::WORDS as u64 * 4;
         let counts = storage("counts", count_bytes, none);
         let args = storage(
@@ -274,6 +284,7 @@ impl Resources {
             dist,
             dist_words,
             evidence,
+            assess_tiles,
             counts,
             args,
             staging,

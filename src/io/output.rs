@@ -696,6 +696,7 @@ pub(crate) mod tests {
             }),
             regions: Vec::new(),
             damage: None,
+            assessable: None,
             foreground: None,
             stages: None,
             confirmation: None,
@@ -752,6 +753,7 @@ pub(crate) mod tests {
         FrameResult {
             regions: crate::regions::regions(&damage),
             damage: Some(damage),
+            assessable: None,
             foreground: Some(BitMask::from_fn(40, 30, |x, _| x == 3)),
             ..result(index, false)
         }

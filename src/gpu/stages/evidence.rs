@@ -44,6 +44,8 @@ uniform! {
         pub damage_offset: u32,
         pub motion: u32,
         pub keep: u32,
+        pub gate: u32,
+        pub gate_offset: u32,
     }
 }
 
@@ -51,12 +53,14 @@ uniform! {
 const GROUP: u32 = 64;
 
 impl Params {
-    /// Damage at word `damage_offset` of its buffer; `motion`: whether net_motion runs.
+    /// Damage at word `damage_offset` of its buffer, the gate (the assessable mask) at
+    /// `gate_offset` where given; `motion`: whether net_motion runs.
     pub fn new(
         width: usize,
         height: usize,
         p: &EvidenceParams,
         damage_offset: u32,
+        gate_offset: Option<u32>,
         motion: bool,
     ) -> Self {
         Self {
@@ -67,6 +71,8 @@ impl Params {
             damage_offset,
             motion: motion as u32,
             keep: (1u32 << p.window) - 1,
+            gate: gate_offset.is_some() as u32,
+            gate_offset: gate_offset.unwrap_or(0),
         }
     }
 
@@ -119,6 +125,7 @@ impl Evidence {
                 window: cfg.confirm.window,
             },
             res.arena.damage,
+            cfg.assess.enabled.then_some(res.arena.assessable),
             cfg.motion.enabled,
         );
         let buffer = b.uniform("evidence params", &params);
@@ -150,19 +157,23 @@ pub fn record(pass: &mut wgpu::ComputePass<'_>, stage: &Stage, bind: &wgpu::Bind
     pass.dispatch_workgroups(x, y, z);
 }
 
-/// Runs the stage once on the device: E_k from damage_k, the motion (written into a counts
-/// buffer as net_motion leaves it) and E_(k−1), read back whole.
+/// Runs the stage once on the device: E_k from damage_k (gated by `gate` where given), the
+/// motion (written into a counts buffer as net_motion leaves it) and E_(k−1), read back whole.
+#[allow(clippy::too_many_arguments)]
 pub fn run_once(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     stage: &Stage,
     p: &EvidenceParams,
     damage: &BitMask,
+    gate: Option<&BitMask>,
     motion: &NetMotion,
     previous: &Plane,
 ) -> Result<Plane> {
     let (w, h) = (damage.width, damage.height);
-    let params = Params::new(w, h, p, 0, true);
+    // The gate follows damage_k in the masks buffer.
+    let gate_offset = gate.map(|_| damage.words.len() as u32);
+    let params = Params::new(w, h, p, 0, gate_offset, true);
     let mut count_words = vec![0u32; counts::WORDS as usize];
     count_words[counts::MOTION_DX as usize] = motion.dx as u32;
     count_words[counts::MOTION_DY as usize] = motion.dy as u32;
@@ -181,7 +192,11 @@ pub fn run_once(
         bytemuck::bytes_of(&params),
         wgpu::BufferUsages::UNIFORM,
     );
-    let damage_buf = init("damage", bytemuck::cast_slice(&damage.words), storage);
+    let mut mask_words = damage.words.clone();
+    if let Some(g) = gate {
+        mask_words.extend_from_slice(&g.words);
+    }
+    let damage_buf = init("damage", bytemuck::cast_slice(&mask_words), storage);
     let counts_buf = init("counts", bytemuck::cast_slice(&count_words), storage);
     let prev_buf = init(
         "previous evidence",

@@ -4,6 +4,7 @@
 //! Each has the stem of its shader (`shaders/<stage>.wgsl`) and CPU mirror
 //! (`src/cpu/<stage>.rs`).
 
+pub mod assessable;
 pub mod evidence;
 pub mod foreground;
 pub mod frame_error;
@@ -23,6 +24,7 @@ pub const STAGES: &[StageDef] = &[
     pixel_masks::DEF,
     frame_error::DEF,
     lspd::DEF,
+    assessable::DEF,
     morphology::DEF,
     tmcsu_update::DEF,
     median_smooth::DEF,

@@ -1,0 +1,146 @@
+// The assessable area (issue 13; CPU mirror src/cpu/assessable.rs, which states the rule):
+// per 16x16 tile the LSPD pixels (`count`), the seed rule over the window of tiles
+// (`seed`), the enclosed-hole rule (`fill`), then the mask, every pixel of an assessable tile
+// (`expand`). The tile buffer holds three arrays of tiles_w * tiles_h words one after another:
+// counts, seeds, assessable tiles. A tile is half a mask word wide, so its row of pixels is 16
+// bits of one word.
+
+struct Params {
+    frame: Geometry,
+    tiles_w: u32,
+    tiles_h: u32,
+    // LSPD_k and the assessable mask in the arena, in words.
+    lspd_offset: u32,
+    out_offset: u32,
+    window: u32,
+    density_permille: u32,
+    occupied_permille: u32,
+    occupied_percent: u32,
+    fill: u32,
+    // The count slot holding the measured mesh pitch in px (0 = not known), or 0xffffffff when
+    // no pitch stage runs.
+    pitch_slot: u32,
+}
+
+@group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(1) var<storage, read_write> masks: array<u32>;
+@group(0) @binding(2) var<storage, read> counts: array<u32>;
+@group(0) @binding(3) var<storage, read_write> tiles: array<u32>;
+
+const SIDE: u32 = 16u;
+const MAX_RADIUS: u32 = 4u;
+
+fn tile_count() -> u32 {
+    return p.tiles_w * p.tiles_h;
+}
+
+// Pixels of tile (tx, ty) inside the frame.
+fn tile_area(tx: u32, ty: u32) -> u32 {
+    return min(SIDE, p.frame.width - SIDE * tx) * min(SIDE, p.frame.height - SIDE * ty);
+}
+
+// Window radius: about three mesh pitches when the pitch is known, else the configured one.
+fn radius() -> u32 {
+    if (p.pitch_slot != 0xffffffffu) {
+        let pitch = counts[p.pitch_slot];
+        if (pitch > 0u) {
+            let three = 3u * pitch;
+            let r = (select(0u, three - 16u, three > 16u) + 31u) / 32u;
+            return clamp(r, 1u, MAX_RADIUS);
+        }
+    }
+    return p.window;
+}
+
+@compute @workgroup_size(64)
+fn count(@builtin(global_invocation_id) id: vec3<u32>) {
+    let t = id.x;
+    if (t >= tile_count()) {
+        return;
+    }
+    let tx = t % p.tiles_w;
+    let ty = t / p.tiles_w;
+    let shift = 16u * (tx % 2u);
+    let y1 = min(SIDE * ty + SIDE, p.frame.height);
+    var c = 0u;
+    for (var y = SIDE * ty; y < y1; y++) {
+        let word = masks[p.lspd_offset + y * p.frame.mask_row_words + tx / 2u];
+        c += countOneBits((word >> shift) & 0xffffu);
+    }
+    tiles[t] = c;
+}
+
+@compute @workgroup_size(64)
+fn seed(@builtin(global_invocation_id) id: vec3<u32>) {
+    let t = id.x;
+    let n = tile_count();
+    if (t >= n) {
+        return;
+    }
+    let tx = t % p.tiles_w;
+    let ty = t / p.tiles_w;
+    let a = radius();
+    let x0 = select(0u, tx - a, tx >= a);
+    let y0 = select(0u, ty - a, ty >= a);
+    let x1 = min(tx + a + 1u, p.tiles_w);
+    let y1 = min(ty + a + 1u, p.tiles_h);
+    var sum = 0u;
+    var pixels = 0u;
+    var occupied = 0u;
+    for (var uy = y0; uy < y1; uy++) {
+        for (var ux = x0; ux < x1; ux++) {
+            let c = tiles[uy * p.tiles_w + ux];
+            let area = tile_area(ux, uy);
+            sum += c;
+            pixels += area;
+            occupied += select(0u, 1u, 1000u * c >= p.occupied_permille * area);
+        }
+    }
+    let window_tiles = (x1 - x0) * (y1 - y0);
+    let ok = 1000u * sum >= p.density_permille * pixels
+        && 100u * occupied >= p.occupied_percent * window_tiles;
+    tiles[n + t] = select(0u, 1u, ok);
+}
+
+fn is_seed(tx: u32, ty: u32) -> bool {
+    return tiles[tile_count() + ty * p.tiles_w + tx] != 0u;
+}
+
+@compute @workgroup_size(64)
+fn fill(@builtin(global_invocation_id) id: vec3<u32>) {
+    let t = id.x;
+    let n = tile_count();
+    if (t >= n) {
+        return;
+    }
+    let tx = t % p.tiles_w;
+    let ty = t / p.tiles_w;
+    var left = false;
+    var right = false;
+    var up = false;
+    var down = false;
+    for (var k = 1u; k <= p.fill; k++) {
+        left = left || (k <= tx && is_seed(tx - k, ty));
+        right = right || (tx + k < p.tiles_w && is_seed(tx + k, ty));
+        up = up || (k <= ty && is_seed(tx, ty - k));
+        down = down || (ty + k < p.tiles_h && is_seed(tx, ty + k));
+    }
+    let ok = is_seed(tx, ty) || (left && right && up && down);
+    tiles[2u * n + t] = select(0u, 1u, ok);
+}
+
+@compute @workgroup_size(8, 8)
+fn expand(@builtin(global_invocation_id) id: vec3<u32>) {
+    let wx = id.x;
+    let y = id.y;
+    if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
+        return;
+    }
+    let row = 2u * tile_count() + (y / SIDE) * p.tiles_w;
+    let tx = 2u * wx;
+    var word = select(0u, 0xffffu, tiles[row + tx] != 0u);
+    if (tx + 1u < p.tiles_w && tiles[row + tx + 1u] != 0u) {
+        word |= 0xffff0000u;
+    }
+    masks[p.out_offset + y * p.frame.mask_row_words + wx] = word & valid_bits(wx, p.frame.width);
+}

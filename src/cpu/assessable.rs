@@ -1,0 +1,205 @@
+//! The assessable area (issue 13, beyond the thesis): the pixels of a frame where the net can
+//! be seen, so that damage counts only there. The thesis calls any large area without
+//! foreground damage and excludes frames without a resolvable net by hand (1.5, Fig. 1.4a);
+//! here it is decided per frame, from the net's own evidence, the LSPD pixels (step 3).
+//!
+//! The frame is cut into tiles of [`TILE`]×[`TILE`] px (tiles at the right and bottom edges
+//! are cut by the frame). With c(t) the LSPD pixels of tile t and a(t) its pixels:
+//!
+//! 1. **Seed.** Over the window of tiles within Chebyshev distance `window` of t (those in
+//!    the frame): t is a seed when the window's LSPD pixels are at least `density_permille`
+//!    of its pixels *and* at least `occupied_percent` % of its tiles are occupied (c(u) ≥
+//!    `occupied_permille` of a(u)). A mesh spreads its edges evenly over the window; one sharp
+//!    object (a fish's outline, a plate) fills a few tiles only, blurred or dark water and an
+//!    out-of-focus net none. The window (80 px by default) is a few mesh pitches wide; with a
+//!    measured pitch p the window is ⌈(3p − 16)/32⌉ tiles (1..=[`MAX_WINDOW`]) instead, about
+//!    three pitches ([`window_for_pitch`]).
+//! 2. **Enclosed holes.** t is assessable when it is a seed, or when there is a seed within
+//!    `fill` tiles of it in each of the four directions (left, right, up, down, in its row and
+//!    column): a tear is a hole *surrounded by* net, so it stays assessable, while a net-free
+//!    area at the frame's side or beyond the net's edge has no net on its far side and is not.
+//!    `fill` = ⌈`max_hole`/32⌉ tiles: holes up to `max_hole` px across.
+//! 3. The mask: every pixel of an assessable tile.
+//!
+//! Integer-only; `shaders/assessable.wgsl` computes the same tiles and mask on the device.
+
+use crate::config::AssessConfig;
+use crate::frame::BitMask;
+
+/// Tile side, px (half a mask word).
+pub const TILE: usize = 16;
+/// Largest window radius, tiles.
+pub const MAX_WINDOW: u32 = 4;
+/// Largest `max_hole`, px.
+pub const MAX_HOLE: u32 = 1024;
+
+/// The uniforms of `shaders/assessable.wgsl` beyond the frame's size.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AssessParams {
+    /// Window radius in tiles, when no pitch is known.
+    pub window: u32,
+    pub density_permille: u32,
+    pub occupied_permille: u32,
+    pub occupied_percent: u32,
+    /// Reach of the hole rule in tiles.
+    pub fill: u32,
+}
+
+impl AssessParams {
+    pub fn new(c: &AssessConfig) -> Self {
+        Self {
+            window: c.window,
+            density_permille: c.density_permille,
+            occupied_permille: c.occupied_permille,
+            occupied_percent: c.occupied_percent,
+            fill: c.max_hole.div_ceil(32),
+        }
+    }
+}
+
+/// The window radius: about three mesh pitches wide when the pitch (px) is known, else the
+/// configured one.
+pub fn window_for_pitch(p: &AssessParams, pitch: Option<u32>) -> u32 {
+    match pitch {
+        Some(pitch) if pitch > 0 => (3 * pitch).saturating_sub(16).div_ceil(32).clamp(1, MAX_WINDOW),
+        _ => p.window,
+    }
+}
+
+/// The tile grid of one frame: counts, seeds and the assessable tiles, row-major.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Tiles {
+    pub width: usize,
+    pub height: usize,
+    pub counts: Vec<u32>,
+    pub seed: Vec<bool>,
+    pub assessable: Vec<bool>,
+}
+
+/// Tiles across and down a `w`×`h` frame.
+pub fn grid(w: usize, h: usize) -> (usize, usize) {
+    (w.div_ceil(TILE), h.div_ceil(TILE))
+}
+
+/// Steps 1–2 from LSPD_k, in the shader's binding order (params, the LSPD mask, the pitch
+/// from the counts on the device — `None` until a pitch stage provides one).
+pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {
+    let (w, h) = (lspd.width, lspd.height);
+    let (tw, th) = grid(w, h);
+    let area = |tx: usize, ty: usize| ((w - TILE * tx).min(TILE) * (h - TILE * ty).min(TILE)) as u32;
+    let mut counts = vec![0u32; tw * th];
+    for y in 0..h {
+        for x in 0..w {
+            counts[(y / TILE) * tw + x / TILE] += lspd.get(x, y) as u32;
+        }
+    }
+    let a = window_for_pitch(p, pitch) as usize;
+    let mut seed = vec![false; tw * th];
+    for ty in 0..th {
+        for tx in 0..tw {
+            let (mut sum, mut pixels, mut tiles, mut occupied) = (0u32, 0u32, 0u32, 0u32);
+            for uy in ty.saturating_sub(a)..(ty + a + 1).min(th) {
+                for ux in tx.saturating_sub(a)..(tx + a + 1).min(tw) {
+                    let (c, n) = (counts[uy * tw + ux], area(ux, uy));
+                    sum += c;
+                    pixels += n;
+                    tiles += 1;
+                    occupied += (1000 * c >= p.occupied_permille * n) as u32;
+                }
+            }
+            seed[ty * tw + tx] = 1000 * sum >= p.density_permille * pixels
+                && 100 * occupied >= p.occupied_percent * tiles;
+        }
+    }
+    let r = p.fill as usize;
+    let s = |x: usize, y: usize| seed[y * tw + x];
+    let assessable = (0..tw * th)
+        .map(|i| {
+            let (tx, ty) = (i % tw, i / tw);
+            s(tx, ty)
+                || ((1..=r.min(tx)).any(|k| s(tx - k, ty))
+                    && (1..=r).take_while(|k| tx + k < tw).any(|k| s(tx + k, ty))
+                    && (1..=r.min(ty)).any(|k| s(tx, ty - k))
+                    && (1..=r).take_while(|k| ty + k < th).any(|k| s(tx, ty + k)))
+        })
+        .collect();
+    Tiles {
+        width: tw,
+        height: th,
+        counts,
+        seed,
+        assessable,
+    }
+}
+
+/// The assessable mask of a frame from its LSPD_k (step 3 of the module docs).
+pub fn assessable(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> BitMask {
+    let t = tiles(p, lspd, pitch);
+    BitMask::from_fn(lspd.width, lspd.height, |x, y| {
+        t.assessable[(y / TILE) * t.width + x / TILE]
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> AssessParams {
+        AssessParams::new(&AssessConfig::default())
+    }
+
+    /// Threads every `pitch` px, 3 px thick, and their edges only (as LSPD marks a thread).
+    fn net_lspd(w: usize, h: usize, pitch: usize, keep: impl Fn(usize, usize) -> bool) -> BitMask {
+        BitMask::from_fn(w, h, |x, y| {
+            let edge = |v: usize| matches!(v % pitch, 0 | 2);
+            keep(x, y) && (edge(x) || edge(y))
+        })
+    }
+
+    #[test]
+    fn empty_and_full_frames() {
+        let p = params();
+        assert_eq!(assessable(&p, &BitMask::new(100, 60), None).count(), 0);
+        let net = net_lspd(100, 60, 18, |_, _| true);
+        assert_eq!(assessable(&p, &net, None).count(), 6000);
+        assert_eq!(assessable(&p, &BitMask::new(1, 1), None).count(), 0);
+    }
+
+    #[test]
+    fn an_enclosed_tear_stays_and_a_net_free_side_does_not() {
+        let p = params();
+        let (w, h) = (320, 192);
+        // A 64×64 px hole in the middle: net on every side of it.
+        let tear = net_lspd(w, h, 18, |x, y| !((128..192).contains(&x) && (64..128).contains(&y)));
+        let m = assessable(&p, &tear, None);
+        assert_eq!(m.count(), (w * h) as u64, "the tear is enclosed");
+        // Net on the left 160 px only: the right half has no net beyond it.
+        let side = net_lspd(w, h, 18, |x, _| x < 160);
+        let m = assessable(&p, &side, None);
+        assert!(m.get(10, 10) && m.get(140, 100));
+        assert!((190..w).all(|x| !m.get(x, 100)), "the net-free side is not assessable");
+        // Without the hole rule the tear's middle is not assessable.
+        let p0 = AssessParams { fill: 0, ..p };
+        assert!(!assessable(&p0, &tear, None).get(160, 96));
+    }
+
+    #[test]
+    fn one_sharp_object_is_not_a_net() {
+        // A textured blob of 40×40 px in open water: dense, but in few tiles of its windows.
+        let blob = BitMask::from_fn(200, 120, |x, y| {
+            (80..120).contains(&x) && (40..80).contains(&y) && (x + y) % 3 == 0
+        });
+        assert_eq!(assessable(&params(), &blob, None).count(), 0);
+    }
+
+    #[test]
+    fn the_window_follows_the_pitch() {
+        let p = params();
+        assert_eq!(window_for_pitch(&p, None), 2);
+        assert_eq!(window_for_pitch(&p, Some(0)), 2);
+        assert_eq!(window_for_pitch(&p, Some(18)), 2);
+        assert_eq!(window_for_pitch(&p, Some(4)), 1);
+        assert_eq!(window_for_pitch(&p, Some(40)), 4);
+        assert_eq!(window_for_pitch(&p, Some(500)), MAX_WINDOW);
+    }
+}

@@ -1,0 +1,141 @@
+//! The assessable area on the device (`shaders/assessable.wgsl`, mirrored by
+//! [`crate::cpu::assessable`]): after LSPD, four passes over 16×16 tiles — LSPD per tile, the
+//! seed rule, the enclosed-hole rule, the mask into the arena
+//! ([`MaskArena::assessable`](crate::gpu::resources::MaskArena)) — which the evidence stage
+//! then reads as its gate. No pass when `assess.enabled` is false.
+
+use crate::cpu::assessable::{grid, AssessParams};
+use crate::gpu::counts;
+use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
+use crate::gpu::resources::{groups, Geometry};
+use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
+
+pub const DEF: StageDef = StageDef {
+    name: "assessable",
+    wgsl: include_str!("../../../shaders/assessable.wgsl"),
+    includes: &["common"],
+    entry_points: &["count", "seed", "fill", "expand"],
+    bindings: &[Bind::Uniform, Bind::ReadWrite, Bind::Read, Bind::ReadWrite],
+    consts: &[],
+    uniforms: || vec![Params::layout(), Geometry::layout()],
+    constants: no_constants,
+    zero_workgroup_memory: true,
+};
+
+uniform! {
+    /// `Params` of `shaders/assessable.wgsl`.
+    pub struct Params {
+        pub frame: Geometry,
+        pub tiles_w: u32,
+        pub tiles_h: u32,
+        pub lspd_offset: u32,
+        pub out_offset: u32,
+        pub window: u32,
+        pub density_permille: u32,
+        pub occupied_permille: u32,
+        pub occupied_percent: u32,
+        pub fill: u32,
+        pub pitch_slot: u32,
+    }
+}
+
+/// The count slot a pitch stage leaves the measured mesh pitch in (px, 0 = not known), read
+/// by the seed rule to size its window: `None` until such a stage exists.
+pub const PITCH_SLOT: Option<u32> = None;
+
+/// Words of the tile buffer for a `width`×`height` frame: counts, seeds, assessable tiles.
+pub fn tile_words(width: usize, height: usize) -> u32 {
+    let (tw, th) = grid(width, height);
+    3 * (tw * th) as u32
+}
+
+/// The stage's four passes (none when `assess.enabled` is off).
+pub struct Assessable {
+    passes: Vec<Pass>,
+}
+
+impl Assessable {
+    pub fn new(b: &Builder) -> Self {
+        Self::with_pitch_slot(b, PITCH_SLOT)
+    }
+
+    /// The passes, the window sized by the pitch in count slot `pitch` where given.
+    pub fn with_pitch_slot(b: &Builder, pitch: Option<u32>) -> Self {
+        let res = b.res;
+        let Some(tiles) = &res.assess_tiles else {
+            return Self { passes: Vec::new() };
+        };
+        let g = res.geometry;
+        let (tw, th) = grid(g.width as usize, g.height as usize);
+        let a = AssessParams::new(&b.config.assess);
+        let params = b.uniform(
+            "assessable params",
+            &Params {
+                frame: g,
+                tiles_w: tw as u32,
+                tiles_h: th as u32,
+                lspd_offset: res.arena.lspd,
+                out_offset: res.arena.assessable,
+                window: a.window,
+                density_permille: a.density_permille,
+                occupied_permille: a.occupied_permille,
+                occupied_percent: a.occupied_percent,
+                fill: a.fill,
+                pitch_slot: pitch.unwrap_or(counts::NONE),
+            },
+        );
+        let n = (tw * th) as u32;
+        let tile_groups = [groups(n, 64), 1, 1];
+        let bufs = [&res.masks, &res.counts, tiles];
+        let w = (2 * a.window as u64 + 1).pow(2);
+        let passes = vec![
+            // LSPD in, a count per tile out.
+            b.pass(
+                "assessable",
+                &DEF,
+                "count",
+                &params,
+                &bufs,
+                tile_groups,
+                g.mask_traffic() + 4 * n as u64,
+            ),
+            // The window's counts in, a seed per tile out.
+            b.pass(
+                "assessable",
+                &DEF,
+                "seed",
+                &params,
+                &bufs,
+                tile_groups,
+                4 * n as u64 * (w + 1),
+            ),
+            // Up to 4·fill seeds in, one word out, per tile.
+            b.pass(
+                "assessable",
+                &DEF,
+                "fill",
+                &params,
+                &bufs,
+                tile_groups,
+                4 * n as u64 * (4 * a.fill as u64 + 2),
+            ),
+            // A tile word per mask word in, the mask out.
+            b.pass(
+                "assessable",
+                &DEF,
+                "expand",
+                &params,
+                &bufs,
+                b.mask_groups(1),
+                2 * g.mask_traffic(),
+            ),
+        ];
+        Self { passes }
+    }
+}
+
+impl Step for Assessable {
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.extend(&self.passes);
+    }
+}
