@@ -66,6 +66,10 @@ fn assert_parity_of(
                     x.net_motion, y.net_motion,
                     "frame {i} net motion (net_motion)"
                 );
+                assert_eq!(
+                    x.assessable, y.assessable,
+                    "frame {i} assessable (assessable)"
+                );
                 assert_eq!(x.foreground, y.foreground, "frame {i} FG (foreground)");
                 assert_eq!(x.damage, y.damage, "frame {i} damage (morphology)");
                 assert_eq!(x.evidence, y.evidence, "frame {i} evidence (evidence)");
@@ -86,6 +90,9 @@ fn assert_parity_of(
         match a {
             BackendFrame::Accepted(x) if x.evidence.is_some() != config.confirm.enabled => {
                 panic!("frame {i}: an evidence map iff confirmation is on")
+            }
+            BackendFrame::Accepted(x) if x.assessable.is_some() != config.assess.enabled => {
+                panic!("frame {i}: an assessable mask iff assess.enabled is on")
             }
             BackendFrame::Skipped { .. } => skipped += 1,
             BackendFrame::Accepted(x) => damaged += (x.counts.damage > 0) as usize,
@@ -406,4 +413,39 @@ fn evidence_with_the_measured_motion_and_confirm_off() {
         .with_overrides(&["confirm.enabled=false"])
         .unwrap();
     assert_parity(&ctx, &off, &frames, ALL);
+}
+
+/// The assessable stage (issue 13) on an oblique wall (net on one side only) and through a
+/// defocus ramp: both engines' masks and gated evidence equal every frame; the mask is
+/// partial on the wall, the gate keeps damage outside it out of the evidence, and with the
+/// stage off everything is as before (no mask).
+#[test]
+fn assessable_area_and_gated_evidence() {
+    let Some(ctx) = gpu() else { return };
+    let config = Config::default()
+        .with_overrides(&["assess.enabled=true", "damage.radius=6"])
+        .unwrap();
+    for (scene, seed) in [("oblique", 3), ("defocus", 5)] {
+        let mut params = nettear::synth::scene(scene).unwrap();
+        (params.width, params.height, params.frames, params.seed) = (161, 97, 24, seed);
+        let clip = nettear::synth::SynthClip::new(params);
+        let frames: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
+        assert_parity(&ctx, &config, &frames, ALL);
+        let mut cpu = CpuBackend::new(&config);
+        let (mut partial, mut gated) = (0, 0);
+        for f in &frames {
+            if let BackendFrame::Accepted(a) = cpu.process(f, Want::default()).unwrap() {
+                let m = a.assessable.unwrap();
+                let n = m.count();
+                partial += (n > 0 && n < (f.width * f.height) as u64) as usize;
+                let e = a.evidence.unwrap();
+                let w = f.width;
+                let outside_damage = (0..w * f.height)
+                    .any(|i| a.damage.get(i % w, i / w) && !m.get(i % w, i / w));
+                assert!((0..w * f.height).all(|i| e.data[i] & 1 == 0 || m.get(i % w, i / w)));
+                gated += outside_damage as usize;
+            }
+        }
+        assert!(partial > 0 && gated > 0, "{scene}: partial {partial}, gated {gated}");
+    }
 }
