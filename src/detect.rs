@@ -27,6 +27,7 @@ use serde::Serialize;
 
 use crate::config::Config;
 use crate::contract::BackendInfo;
+use crate::coverage::CoverageSummary;
 use crate::error::{Error, Result};
 use crate::eval::{evaluate_dirs, evaluate_sites, EvalReport, SiteReport};
 use crate::io::output::{remove_frame_pngs, write_mask_png};
@@ -106,6 +107,9 @@ pub struct Summary {
     /// Confirmed sites (`sites.json`), with `confirm.enabled`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sites: Option<u64>,
+    /// The pass's coverage of the net (`coverage.png`), with `assess.enabled`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coverage: Option<CoverageSummary>,
     pub config: Config,
     pub backend: BackendInfo,
     /// Why `--backend auto` runs on the CPU, when it does.
@@ -163,7 +167,8 @@ pub fn detect(
     let started = Instant::now();
     let mut pipeline = Pipeline::new(chosen.backend, &opts.config);
     let confirm = opts.config.confirm.enabled;
-    let mut out = OutputDir::create_with(&opts.out, opts.save, confirm)?;
+    let assess = opts.config.assess.enabled;
+    let mut out = OutputDir::create_with(&opts.out, opts.save, confirm, assess)?;
     let mut summary = Summary {
         input: source.description().to_string(),
         width: None,
@@ -174,6 +179,7 @@ pub fn detect(
         frames_with_damage: 0,
         regions: 0,
         sites: confirm.then_some(0),
+        coverage: None,
         config: opts.config,
         backend: pipeline.info(),
         fallback: chosen.fallback,
@@ -279,6 +285,11 @@ pub fn detect(
     if confirm {
         summary.sites = Some(pipeline.sites().len() as u64);
         written = out.write_sites(pipeline.sites());
+    }
+    if let Some(cov) = pipeline.coverage() {
+        // The mesh pitch is not measured yet: no openings (issue 10 adds it).
+        summary.coverage = Some(cov.summary(None));
+        written = written.and(out.write_coverage(&cov.map(pipeline.sites())));
     }
     let written = written.and(out.write_summary(&summary));
     match failure {

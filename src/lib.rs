@@ -16,7 +16,8 @@
 //! 9. damage regions ([`regions`]); 10. indicators ([`indicators`]); 11. duplicate frames skipped.
 //!
 //! Beyond the thesis (its 6.4): the net's motion between accepted frames, by coarse-to-fine
-//! binary correlation of LSPD masks ([`cpu::net_motion`]).
+//! binary correlation of LSPD masks ([`cpu::net_motion`]); the assessable area, where the net
+//! can be seen ([`cpu::assessable`]), and the pass's [`coverage`] of the net.
 //!
 //! Both engines implement the per-frame [`contract`]: [`cpu::CpuBackend`], the integer
 //! reference, and the GPU engine in [`gpu`], which must equal it bit for bit; [`select`]
@@ -28,6 +29,7 @@
 pub mod bench;
 pub mod config;
 pub mod contract;
+pub mod coverage;
 pub mod cpu;
 pub mod detect;
 pub mod disc;

@@ -14,7 +14,8 @@ pub use crate::contract::{
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame};
 use crate::indicators::{IndicatorState, Indicators};
-use crate::regions::{labelled_regions, regions, Region};
+use crate::coverage::Coverage;
+use crate::regions::{area_border, labelled_regions, regions, Region, RegionAssess};
 use crate::sites::{Confirmation, Site, SiteTracker};
 
 /// The result of one input frame.
@@ -39,6 +40,8 @@ pub struct FrameResult {
     pub damage: Option<BitMask>,
     /// The assessable area (`assess.enabled`; `None` on skipped frames).
     pub assessable: Option<BitMask>,
+    /// Per region, where it lies against the assessable area (with it).
+    pub region_assess: Option<Vec<RegionAssess>>,
     pub foreground: Option<BitMask>,
     pub stages: Option<StageImages>,
     /// Confirmed damage and the regions' sites; `None` on skipped frames and when
@@ -69,6 +72,8 @@ pub struct Pipeline {
     next_index: u64,
     size: Option<(usize, usize)>,
     confirm: Option<Confirm>,
+    /// The pass's coverage of the net (`assess.enabled`).
+    coverage: Option<Coverage>,
 }
 
 impl Pipeline {
@@ -85,7 +90,13 @@ impl Pipeline {
                 oracle: None,
                 pending: [0, 0],
             }),
+            coverage: config.assess.enabled.then(Coverage::new),
         }
+    }
+
+    /// The coverage of the pass so far (`assess.enabled`).
+    pub fn coverage(&self) -> Option<&Coverage> {
+        self.coverage.as_ref()
     }
 
     /// Takes the net motion from `oracle` (by input frame index) instead of the engine.
@@ -139,6 +150,7 @@ impl Pipeline {
                     regions: Vec::new(),
                     damage: None,
                     assessable: None,
+                    region_assess: None,
                     foreground: None,
                     stages: None,
                     net_motion: None,
@@ -163,6 +175,18 @@ impl Pipeline {
                     }
                     None => (Some(a.net_motion), None, regions(&a.damage)),
                 };
+                let region_assess = a.assessable.as_ref().map(|area| {
+                    let (labels, found) = labelled_regions(&a.damage);
+                    area_border(&labels, found.len(), area)
+                        .into_iter()
+                        .map(|(edge, assessed)| RegionAssess { edge, assessed })
+                        .collect()
+                });
+                if let (Some(cov), Some(area), Some(m)) =
+                    (&mut self.coverage, &a.assessable, &net_motion)
+                {
+                    cov.push(index, m, area);
+                }
                 FrameResult {
                     index,
                     skipped: false,
@@ -174,6 +198,7 @@ impl Pipeline {
                     regions,
                     damage: Some(a.damage),
                     assessable: a.assessable,
+                    region_assess,
                     foreground: a.foreground,
                     stages: a.stages,
                     net_motion,

@@ -20,6 +20,15 @@ pub struct Region {
     pub bbox: [usize; 4],
 }
 
+/// Where a damage region lies against the assessable area (issue 13), in `regions.jsonl`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct RegionAssess {
+    /// It touches the area's border (or lies outside it in part).
+    pub edge: bool,
+    /// Some pixel of it lies inside the area.
+    pub assessed: bool,
+}
+
 /// Label of pixels outside every region in [`labelled_regions`].
 pub const UNLABELLED: u32 = u32::MAX;
 

@@ -74,6 +74,19 @@ pub struct Site {
     net_box: [i64; 4],
 }
 
+impl Site {
+    /// The epoch (net coordinates) it belongs to: 1 for the first frame's, one more after
+    /// each lost motion ([`crate::coverage`] numbers its segments so).
+    pub fn epoch(&self) -> u32 {
+        self.epoch
+    }
+
+    /// Its box in net coordinates of its epoch, `[x0, y0, x1, y1]` inclusive.
+    pub fn net_box(&self) -> [i64; 4] {
+        self.net_box
+    }
+}
+
 /// How one thesis damage region of a frame came out.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct RegionStatus {

@@ -11,6 +11,12 @@
 //!   `confirmed` and `site`, `indicators.csv` a last column `confirmed` (% of pixels), and
 //!   `sites.json` lists the confirmed sites (written at the end, also when a run stops);
 //!   `--save confirmed` writes `confirmed/NNNNNN.png` for every accepted frame.
+//! * With `assess.enabled` (issue 13, [`crate::cpu::assessable`]): each region in
+//!   `regions.jsonl` gains `edge` (it touches the assessable area's border) and `assessed`
+//!   (some pixel of it is inside), `indicators.csv` a last column `assessable` (% of pixels),
+//!   the overlay shades what was not assessed, `coverage.png` maps the pass's coverage of the
+//!   net ([`crate::coverage`], written at the end), `--save assessable` writes
+//!   `assessable/NNNNNN.png`.
 //! * On request ([`Save`]): `damage/NNNNNN.png`, `fg/NNNNNN.png` (0/255), `overlay/NNNNNN.png`
 //!   ([`super::overlay`]), `stages/NNNNNN_<name>.png`, NNNNNN = input frame index. Skipped
 //!   frames have no images: nothing was computed for them.
@@ -38,11 +44,11 @@ use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame, PLANE_NAMES};
 use crate::indicators::{percent, Indicator, Indicators};
 use crate::pipeline::FrameResult;
-use crate::regions::Region;
+use crate::regions::{Region, RegionAssess};
 use crate::sites::{RegionStatus, Site};
 
 use super::input::FrameSource;
-use super::overlay::{overlay, overlay_confirmed};
+use super::overlay::{overlay, overlay_confirmed, shade_unassessed};
 
 /// Which images a run saves per frame (`--save damage,fg,overlay,stages`, or `none`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -54,6 +60,9 @@ pub struct Save {
     /// Confirmed damage (issue 9); only with `confirm.enabled`.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub confirmed: bool,
+    /// The assessable area (issue 13); only with `assess.enabled`.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub assessable: bool,
 }
 
 impl Default for Save {
@@ -65,6 +74,7 @@ impl Default for Save {
             overlay: true,
             stages: false,
             confirmed: false,
+            assessable: false,
         }
     }
 }
@@ -76,6 +86,7 @@ impl Save {
         overlay: false,
         stages: false,
         confirmed: false,
+        assessable: false,
     };
 
     /// What the backend must hand back for these images.
@@ -99,9 +110,10 @@ impl FromStr for Save {
                 "overlay" => save.overlay = true,
                 "stages" => save.stages = true,
                 "confirmed" => save.confirmed = true,
+                "assessable" => save.assessable = true,
                 "none" => {}
                 other => {
-                    let kinds = "damage, fg, overlay, stages, confirmed, none";
+                    let kinds = "damage, fg, overlay, stages, confirmed, assessable, none";
                     return Err(format!("unknown image kind {other:?}; choose from {kinds}"));
                 }
             }
@@ -111,7 +123,14 @@ impl FromStr for Save {
 }
 
 /// Sub-folders of OUT holding per-frame images.
-const IMAGE_DIRS: [&str; 5] = ["damage", "fg", "overlay", "stages", "confirmed"];
+const IMAGE_DIRS: [&str; 6] = [
+    "damage",
+    "fg",
+    "overlay",
+    "stages",
+    "confirmed",
+    "assessable",
+];
 
 /// The lock file of an output folder.
 pub const LOCK_FILE: &str = ".nettear.lock";
@@ -250,6 +269,8 @@ pub struct OutputDir {
     lock: OutputLock,
     /// Confirmation is on: the extra column and `sites.json`.
     confirm: bool,
+    /// The assessable stage is on: its column, region marks, `coverage.png`.
+    assess: bool,
 }
 
 impl OutputDir {
@@ -257,11 +278,12 @@ impl OutputDir {
     /// removes the files of an earlier run (only names this module writes, temporary files
     /// of a killed run included), and starts both logs.
     pub fn create(dir: &Path, save: Save) -> Result<Self> {
-        Self::create_with(dir, save, false)
+        Self::create_with(dir, save, false, false)
     }
 
-    /// [`OutputDir::create`]; `confirm` adds the confirmation outputs (module docs).
-    pub fn create_with(dir: &Path, save: Save, confirm: bool) -> Result<Self> {
+    /// [`OutputDir::create`]; `confirm` adds the confirmation outputs, `assess` those of the
+    /// assessable area (module docs).
+    pub fn create_with(dir: &Path, save: Save, confirm: bool, assess: bool) -> Result<Self> {
         let mkdir = |d: &Path| {
             std::fs::create_dir_all(d)
                 .map_err(|e| Error::io(format!("cannot create folder {}", d.display()), e))
@@ -279,6 +301,7 @@ impl OutputDir {
             save.overlay,
             save.stages,
             save.confirmed && confirm,
+            save.assessable && assess,
         ];
         for (sub, on) in IMAGE_DIRS.iter().zip(wanted) {
             if on {
@@ -292,13 +315,20 @@ impl OutputDir {
             indicators: Log::create(dir.join("indicators.csv"))?,
             lock,
             confirm,
+            assess,
         };
         if confirm {
             remove_file_if_any(&dir.join("sites.json"))?;
         }
+        if assess {
+            remove_file_if_any(&dir.join("coverage.png"))?;
+        }
         let mut header = csv_header();
         if confirm {
             header.insert_str(header.len() - 1, ",confirmed");
+        }
+        if assess {
+            header.insert_str(header.len() - 1, ",assessable");
         }
         out.indicators.append(&header)?;
         Ok(out)
@@ -348,10 +378,13 @@ impl OutputDir {
                 image(self.dir.join("damage").join(&name), mask_png(damage))?;
             }
             if self.save.overlay {
-                let img = match &r.confirmation {
+                let mut img = match &r.confirmation {
                     Some(c) => overlay_confirmed(frame, damage, &r.regions, c),
                     None => overlay(frame, damage, &r.regions),
                 };
+                if let Some(area) = &r.assessable {
+                    shade_unassessed(&mut img, area);
+                }
                 image(self.dir.join("overlay").join(&name), rgb_png(&img))?;
             }
         }
@@ -360,6 +393,9 @@ impl OutputDir {
                 self.dir.join("confirmed").join(&name),
                 mask_png(&c.confirmed),
             )?;
+        }
+        if let (true, Some(area)) = (self.save.assessable, &r.assessable) {
+            image(self.dir.join("assessable").join(&name), mask_png(area))?;
         }
         if let (true, Some(fg)) = (self.save.fg, &r.foreground) {
             image(self.dir.join("fg").join(&name), mask_png(fg))?;
@@ -375,6 +411,7 @@ impl OutputDir {
             }
         }
         let status = |i: usize| r.confirmation.as_ref().map(|c| c.regions[i]);
+        let assess = |i: usize| r.region_assess.as_ref().map(|a| a[i]);
         let line = RegionsLine {
             frame: r.index,
             source,
@@ -387,6 +424,7 @@ impl OutputDir {
                 .map(|(i, region)| RegionLine {
                     region,
                     status: status(i),
+                    assess: assess(i),
                 })
                 .collect(),
         };
@@ -398,6 +436,12 @@ impl OutputDir {
         if self.confirm {
             let cell = r.confirmation.as_ref().map_or_else(String::new, |c| {
                 format!("{:.6}", percent(c.confirmed.count(), pixels))
+            });
+            row.insert_str(row.len() - 1, &format!(",{cell}"));
+        }
+        if self.assess {
+            let cell = r.assessable.as_ref().map_or_else(String::new, |a| {
+                format!("{:.6}", percent(a.count(), pixels))
             });
             row.insert_str(row.len() - 1, &format!(",{cell}"));
         }
@@ -413,6 +457,11 @@ impl OutputDir {
         let mut text = serde_json::to_string_pretty(&File { sites }).expect("sites serialise");
         text.push('\n');
         write_atomic(&self.dir.join("sites.json"), text.as_bytes())
+    }
+
+    /// Rewrites `coverage.png`, the pass's coverage map ([`crate::coverage`]).
+    pub fn write_coverage(&self, map: &RgbFrame) -> Result<()> {
+        write_atomic(&self.dir.join("coverage.png"), &rgb_png(map))
     }
 
     /// Rewrites `summary.json` atomically. Where that fails (a full disk has no room for
@@ -509,6 +558,9 @@ struct RegionLine<'a> {
     region: &'a Region,
     #[serde(flatten)]
     status: Option<RegionStatus>,
+    /// `edge` and `assessed`, with the assessable area.
+    #[serde(flatten)]
+    assess: Option<RegionAssess>,
 }
 
 fn remove_file_if_any(path: &Path) -> Result<()> {
@@ -697,6 +749,7 @@ pub(crate) mod tests {
             regions: Vec::new(),
             damage: None,
             assessable: None,
+            region_assess: None,
             foreground: None,
             stages: None,
             confirmation: None,
@@ -754,6 +807,7 @@ pub(crate) mod tests {
             regions: crate::regions::regions(&damage),
             damage: Some(damage),
             assessable: None,
+            region_assess: None,
             foreground: Some(BitMask::from_fn(40, 30, |x, _| x == 3)),
             ..result(index, false)
         }

@@ -30,6 +30,20 @@ const DIGITS: [[u8; 5]; 10] = [
     [7, 5, 7, 1, 7],
 ];
 
+/// What was not assessed (issue 13) is shown darkened to a third and tinted blue, so damage
+/// drawn there still shows but plainly outside the net that could be judged.
+pub fn shade_unassessed(img: &mut RgbFrame, assessable: &BitMask) {
+    assert_eq!((img.width, img.height), (assessable.width, assessable.height));
+    let w = img.width;
+    for (i, px) in img.data.chunks_exact_mut(3).enumerate() {
+        if !assessable.get(i % w, i / w) {
+            px[0] /= 3;
+            px[1] /= 3;
+            px[2] = px[2] / 3 + 60;
+        }
+    }
+}
+
 /// Pixels of `mask` with a 4-neighbour outside it (or the frame).
 fn is_edge(mask: &BitMask, x: usize, y: usize) -> bool {
     let (w, h) = (mask.width as isize, mask.height as isize);
