@@ -44,7 +44,7 @@ enum Command {
         /// Override one parameter, e.g. `--set damage.radius=10` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
-        /// Images to save per frame: any of damage, fg, overlay, stages, confirmed, or none.
+        /// Images to save per frame: any of damage, fg, overlay, stages, confirmed, assessable, or none.
         #[arg(long, default_value = "damage,overlay", value_name = "LIST")]
         save: Save,
         /// Engine: auto (GPU if usable, else CPU), gpu or cpu.

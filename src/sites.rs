@@ -302,7 +302,11 @@ impl SiteTracker {
         let region_status = region_first_pixels(regions, region_labels, w)
             .into_iter()
             .map(|p| {
-                let site = site_of[labels[p] as usize];
+                // A region outside the gate (the assessable area) left no evidence.
+                let site = match labels[p] {
+                    UNLABELLED => None,
+                    l => site_of[l as usize],
+                };
                 RegionStatus {
                     confirmed: site.is_some(),
                     site,

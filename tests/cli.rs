@@ -693,3 +693,59 @@ fn confirmation_adds_its_outputs_and_switches_off_whole() {
         assert_eq!(read(&on), read(&off));
     }
 }
+
+#[test]
+fn the_assessable_area_adds_its_outputs_and_switches_off_whole() {
+    let frames = frame_folder("assess", 3);
+    let run = |name: &str, extra: &[&str]| {
+        let out = frames.parent().unwrap().join(name);
+        let mut args = vec![
+            "detect",
+            frames.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--save",
+            "damage,overlay,assessable",
+        ];
+        args.extend_from_slice(extra);
+        assert_ok(&nettear(&args));
+        out
+    };
+    let on = run("on", &["--set", "assess.enabled=true"]);
+    let alone = run(
+        "alone",
+        &["--set", "assess.enabled=true", "--set", "confirm.enabled=false"],
+    );
+    let off = run("off", &[]);
+    let header = |out: &std::path::Path| lines(&out.join("indicators.csv"))[0].clone();
+    assert!(header(&on).ends_with(",confirmed,assessable"), "{}", header(&on));
+    assert!(header(&alone).ends_with(",assessable"));
+    assert!(!header(&off).contains("assessable"));
+    for out in [&on, &alone] {
+        assert_eq!(out.join("assessable").read_dir().unwrap().count(), 3);
+        assert!(out.join("coverage.png").is_file());
+        let s = json(&out.join("summary.json"));
+        let cov = &s["coverage"];
+        assert!(cov["assessed_px"].is_u64() && cov["segments"].is_array(), "{s}");
+        assert_eq!(s["save"]["assessable"], true);
+        for line in lines(&out.join("regions.jsonl")) {
+            let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+            for r in v["regions"].as_array().unwrap() {
+                assert!(r["edge"].is_boolean() && r["assessed"].is_boolean(), "{r}");
+            }
+        }
+    }
+    assert!(!off.join("assessable").exists() && !off.join("coverage.png").exists());
+    let s = json(&off.join("summary.json"));
+    assert!(s.get("coverage").is_none() && s["save"].get("assessable").is_none());
+    for line in lines(&off.join("regions.jsonl")) {
+        assert!(!line.contains("\"edge\"") && !line.contains("\"assessed\""));
+    }
+    // The thesis's damage masks do not change.
+    for f in ["000000.png", "000001.png", "000002.png"] {
+        let read = |o: &std::path::Path| std::fs::read(o.join("damage").join(f)).unwrap();
+        assert_eq!(read(&on), read(&off));
+    }
+}
