@@ -201,9 +201,27 @@ impl AssessConfig {
         use crate::cpu::assessable::{MAX_HOLE, MAX_WINDOW};
         let checks = [
             ("assess.window", self.window, 1, MAX_WINDOW, "tiles"),
-            ("assess.density_permille", self.density_permille, 0, 1000, "permille"),
-            ("assess.occupied_permille", self.occupied_permille, 0, 1000, "permille"),
-            ("assess.occupied_percent", self.occupied_percent, 0, 100, "%"),
+            (
+                "assess.density_permille",
+                self.density_permille,
+                0,
+                1000,
+                "permille",
+            ),
+            (
+                "assess.occupied_permille",
+                self.occupied_permille,
+                0,
+                1000,
+                "permille",
+            ),
+            (
+                "assess.occupied_percent",
+                self.occupied_percent,
+                0,
+                100,
+                "%",
+            ),
             ("assess.max_hole", self.max_hole, 0, MAX_HOLE, "px"),
         ];
         for (field, v, lo, hi, unit) in checks {

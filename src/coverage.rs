@@ -254,7 +254,10 @@ mod tests {
         let s = cov.summary(Some(8.0));
         assert_eq!(s.assessed_px, ((w + 16) * h) as u64);
         assert_eq!(s.assessed_openings, Some(((w + 16) * h) as f64 / 64.0));
-        assert_eq!(s.segments[0].net_box, Some([0, 0, w as i64 + 15, h as i64 - 1]));
+        assert_eq!(
+            s.segments[0].net_box,
+            Some([0, 0, w as i64 + 15, h as i64 - 1])
+        );
         // Lost: a second segment, counted on its own.
         let half = BitMask::from_fn(w, h, |x, _| x < 32);
         cov.push(3, &NetMotion::LOST, &half);

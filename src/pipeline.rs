@@ -11,10 +11,10 @@ use crate::config::Config;
 pub use crate::contract::{
     Accepted, Backend, BackendFrame, BackendInfo, Counts, NetMotion, StageImages, Want,
 };
+use crate::coverage::Coverage;
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame};
 use crate::indicators::{IndicatorState, Indicators};
-use crate::coverage::Coverage;
 use crate::regions::{area_border, labelled_regions, regions, Region, RegionAssess};
 use crate::sites::{Confirmation, Site, SiteTracker};
 

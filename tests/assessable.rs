@@ -31,7 +31,12 @@ fn run(frames: &[RgbFrame]) -> (Vec<u64>, Pipeline) {
         let area = r.assessable.expect("a mask with assess.enabled");
         shares.push(1000 * area.count() / (f.width * f.height) as u64);
         let c = r.confirmation.expect("confirmation is on");
-        assert_eq!(c.confirmed.count(), 0, "frame {}: confirmed damage", r.index);
+        assert_eq!(
+            c.confirmed.count(),
+            0,
+            "frame {}: confirmed damage",
+            r.index
+        );
         for a in r.region_assess.expect("region marks") {
             assert!(!a.assessed, "frame {}: a region inside the area", r.index);
         }
@@ -45,7 +50,11 @@ fn assert_nothing_assessed(what: &str, frames: &[RgbFrame]) {
     assert!(shares.iter().all(|&s| s == 0), "{what}: {shares:?}");
     assert!(p.sites().is_empty(), "{what}: sites");
     let cov = p.coverage().unwrap().summary(None);
-    assert_eq!((cov.assessed_px, cov.assessable_percent), (0, 0.0), "{what}");
+    assert_eq!(
+        (cov.assessed_px, cov.assessable_percent),
+        (0, 0.0),
+        "{what}"
+    );
 }
 
 /// Synthetic net frames (a clip with fish, and `tears` tears).
@@ -115,7 +124,10 @@ fn plain_water_black_and_blurred_frames_are_not_assessed() {
 #[test]
 fn an_intact_net_with_fish_is_assessable_everywhere() {
     let (shares, p) = run_net(&net_clip(12, 4, 0));
-    assert!(shares.iter().all(|&s| s >= 950), "assessable permille: {shares:?}");
+    assert!(
+        shares.iter().all(|&s| s >= 950),
+        "assessable permille: {shares:?}"
+    );
     // The pass pans: more net assessed than one frame shows.
     let cov = p.coverage().unwrap().summary(None);
     assert!(cov.assessed_px > 160 * 96, "{cov:?}");

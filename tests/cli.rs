@@ -716,11 +716,20 @@ fn the_assessable_area_adds_its_outputs_and_switches_off_whole() {
     let on = run("on", &["--set", "assess.enabled=true"]);
     let alone = run(
         "alone",
-        &["--set", "assess.enabled=true", "--set", "confirm.enabled=false"],
+        &[
+            "--set",
+            "assess.enabled=true",
+            "--set",
+            "confirm.enabled=false",
+        ],
     );
     let off = run("off", &[]);
     let header = |out: &std::path::Path| lines(&out.join("indicators.csv"))[0].clone();
-    assert!(header(&on).ends_with(",confirmed,assessable"), "{}", header(&on));
+    assert!(
+        header(&on).ends_with(",confirmed,assessable"),
+        "{}",
+        header(&on)
+    );
     assert!(header(&alone).ends_with(",assessable"));
     assert!(!header(&off).contains("assessable"));
     for out in [&on, &alone] {
@@ -728,7 +737,10 @@ fn the_assessable_area_adds_its_outputs_and_switches_off_whole() {
         assert!(out.join("coverage.png").is_file());
         let s = json(&out.join("summary.json"));
         let cov = &s["coverage"];
-        assert!(cov["assessed_px"].is_u64() && cov["segments"].is_array(), "{s}");
+        assert!(
+            cov["assessed_px"].is_u64() && cov["segments"].is_array(),
+            "{s}"
+        );
         assert_eq!(s["save"]["assessable"], true);
         for line in lines(&out.join("regions.jsonl")) {
             let v: serde_json::Value = serde_json::from_str(&line).unwrap();

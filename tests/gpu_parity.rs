@@ -440,12 +440,15 @@ fn assessable_area_and_gated_evidence() {
                 partial += (n > 0 && n < (f.width * f.height) as u64) as usize;
                 let e = a.evidence.unwrap();
                 let w = f.width;
-                let outside_damage = (0..w * f.height)
-                    .any(|i| a.damage.get(i % w, i / w) && !m.get(i % w, i / w));
+                let outside_damage =
+                    (0..w * f.height).any(|i| a.damage.get(i % w, i / w) && !m.get(i % w, i / w));
                 assert!((0..w * f.height).all(|i| e.data[i] & 1 == 0 || m.get(i % w, i / w)));
                 gated += outside_damage as usize;
             }
         }
-        assert!(partial > 0 && gated > 0, "{scene}: partial {partial}, gated {gated}");
+        assert!(
+            partial > 0 && gated > 0,
+            "{scene}: partial {partial}, gated {gated}"
+        );
     }
 }

@@ -14,7 +14,8 @@ use nettear::gpu::counts;
 use nettear::gpu::harness::{Harness, HarnessFrame, Planes};
 use nettear::gpu::plan::FrameCtx;
 use nettear::gpu::stages::{
-    assessable, foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks, tmcsu_update,
+    assessable, foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks,
+    tmcsu_update,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
@@ -325,7 +326,9 @@ fn net_mask(w: usize, h: usize, pitch: usize, holes: u32, rng: &mut Rng) -> BitM
         })
         .collect();
     BitMask::from_fn(w, h, |x, y| {
-        let hole = boxes.iter().any(|b| x >= b[0] && x < b[2] && y >= b[1] && y < b[3]);
+        let hole = boxes
+            .iter()
+            .any(|b| x >= b[0] && x < b[2] && y >= b[1] && y < b[3]);
         let net = x % pitch < 2 || y % pitch < 2;
         (!hole && net) || rng.next().is_multiple_of(61)
     })

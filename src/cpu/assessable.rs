@@ -16,8 +16,10 @@
 //!    three pitches ([`window_for_pitch`]).
 //! 2. **Enclosed holes.** t is assessable when it is a seed, or when there is a seed within
 //!    `fill` tiles of it in each of the four directions (left, right, up, down, in its row and
-//!    column): a tear is a hole *surrounded by* net, so it stays assessable, while a net-free
-//!    area at the frame's side or beyond the net's edge has no net on its far side and is not.
+//!    column) — or in three of them with the frame's edge within `fill` tiles in the fourth
+//!    (a tear entering or leaving the view): a tear is a hole *surrounded by* net, so it stays
+//!    assessable, while a net-free area at the frame's side or beyond the net's edge has no
+//!    net on its far side and reaches the frame's edge in two directions, so it is not.
 //!    `fill` = ⌈`max_hole`/32⌉ tiles: holes up to `max_hole` px across.
 //! 3. The mask: every pixel of an assessable tile.
 //!
@@ -61,7 +63,10 @@ impl AssessParams {
 /// configured one.
 pub fn window_for_pitch(p: &AssessParams, pitch: Option<u32>) -> u32 {
     match pitch {
-        Some(pitch) if pitch > 0 => (3 * pitch).saturating_sub(16).div_ceil(32).clamp(1, MAX_WINDOW),
+        Some(pitch) if pitch > 0 => (3 * pitch)
+            .saturating_sub(16)
+            .div_ceil(32)
+            .clamp(1, MAX_WINDOW),
         _ => p.window,
     }
 }
@@ -86,7 +91,8 @@ pub fn grid(w: usize, h: usize) -> (usize, usize) {
 pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {
     let (w, h) = (lspd.width, lspd.height);
     let (tw, th) = grid(w, h);
-    let area = |tx: usize, ty: usize| ((w - TILE * tx).min(TILE) * (h - TILE * ty).min(TILE)) as u32;
+    let area =
+        |tx: usize, ty: usize| ((w - TILE * tx).min(TILE) * (h - TILE * ty).min(TILE)) as u32;
     let mut counts = vec![0u32; tw * th];
     for y in 0..h {
         for x in 0..w {
@@ -116,11 +122,22 @@ pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {
     let assessable = (0..tw * th)
         .map(|i| {
             let (tx, ty) = (i % tw, i / tw);
-            s(tx, ty)
-                || ((1..=r.min(tx)).any(|k| s(tx - k, ty))
-                    && (1..=r).take_while(|k| tx + k < tw).any(|k| s(tx + k, ty))
-                    && (1..=r.min(ty)).any(|k| s(tx, ty - k))
-                    && (1..=r).take_while(|k| ty + k < th).any(|k| s(tx, ty + k)))
+            // Per direction: a seed within reach, and whether the frame's edge is.
+            let sides = [
+                ((1..=r.min(tx)).any(|k| s(tx - k, ty)), tx < r),
+                (
+                    (1..=r).take_while(|k| tx + k < tw).any(|k| s(tx + k, ty)),
+                    tw - tx <= r,
+                ),
+                ((1..=r.min(ty)).any(|k| s(tx, ty - k)), ty < r),
+                (
+                    (1..=r).take_while(|k| ty + k < th).any(|k| s(tx, ty + k)),
+                    th - ty <= r,
+                ),
+            ];
+            let net = sides.iter().filter(|(seed, _)| *seed).count();
+            let edge = sides.iter().any(|&(seed, edge)| !seed && edge);
+            s(tx, ty) || net == 4 || (net == 3 && edge)
         })
         .collect();
     Tiles {
@@ -170,17 +187,28 @@ mod tests {
         let p = params();
         let (w, h) = (320, 192);
         // A 64×64 px hole in the middle: net on every side of it.
-        let tear = net_lspd(w, h, 18, |x, y| !((128..192).contains(&x) && (64..128).contains(&y)));
+        let tear = net_lspd(w, h, 18, |x, y| {
+            !((128..192).contains(&x) && (64..128).contains(&y))
+        });
         let m = assessable(&p, &tear, None);
         assert_eq!(m.count(), (w * h) as u64, "the tear is enclosed");
         // Net on the left 160 px only: the right half has no net beyond it.
         let side = net_lspd(w, h, 18, |x, _| x < 160);
         let m = assessable(&p, &side, None);
         assert!(m.get(10, 10) && m.get(140, 100));
-        assert!((190..w).all(|x| !m.get(x, 100)), "the net-free side is not assessable");
+        assert!(
+            (190..w).all(|x| !m.get(x, 100)),
+            "the net-free side is not assessable"
+        );
         // Without the hole rule the tear's middle is not assessable.
         let p0 = AssessParams { fill: 0, ..p };
         assert!(!assessable(&p0, &tear, None).get(160, 96));
+        // A tear at the frame's left edge, net on its three other sides, stays; one in the
+        // corner (two sides open) does not.
+        let at_edge = net_lspd(w, h, 18, |x, y| !(x < 64 && (64..128).contains(&y)));
+        assert_eq!(assessable(&p, &at_edge, None).count(), (w * h) as u64);
+        let corner = net_lspd(w, h, 18, |x, y| !(x < 64 && y < 64));
+        assert!(!assessable(&p, &corner, None).get(8, 8));
     }
 
     #[test]

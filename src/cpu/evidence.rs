@@ -109,7 +109,10 @@ mod tests {
         assert_eq!(e.get(1, 1), 0b110);
         let lost = NetMotion::LOST;
         assert_eq!(evidence(&params(3), &d, None, &lost, &e).get(1, 1), 1);
-        assert_eq!(evidence(&params(3), &none, None, &lost, &e).data, vec![0; w * h]);
+        assert_eq!(
+            evidence(&params(3), &none, None, &lost, &e).data,
+            vec![0; w * h]
+        );
     }
 
     #[test]

@@ -33,7 +33,10 @@ const DIGITS: [[u8; 5]; 10] = [
 /// What was not assessed (issue 13) is shown darkened to a third and tinted blue, so damage
 /// drawn there still shows but plainly outside the net that could be judged.
 pub fn shade_unassessed(img: &mut RgbFrame, assessable: &BitMask) {
-    assert_eq!((img.width, img.height), (assessable.width, assessable.height));
+    assert_eq!(
+        (img.width, img.height),
+        (assessable.width, assessable.height)
+    );
     let w = img.width;
     for (i, px) in img.data.chunks_exact_mut(3).enumerate() {
         if !assessable.get(i % w, i / w) {
