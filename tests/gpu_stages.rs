@@ -321,7 +321,7 @@ fn net_mask(w: usize, h: usize, pitch: usize, holes: u32, rng: &mut Rng) -> BitM
     let boxes: Vec<[usize; 4]> = (0..holes)
         .map(|_| {
             let (x, y) = (rng.next() as usize % w, rng.next() as usize % h);
-            let (bw, bh) = (rng.next() as usize % 120, rng.next() as usize % 90);
+            let (bw, bh) = (rng.next() as usize % 160, rng.next() as usize % 120);
             [x, y, x + bw, y + bh]
         })
         .collect();
@@ -336,14 +336,20 @@ fn net_mask(w: usize, h: usize, pitch: usize, holes: u32, rng: &mut Rng) -> BitM
 
 #[test]
 fn assessable_matches_its_tile_rules() {
-    let size = prop_oneof![1 => Just((1, 1)), 2 => (1usize..=100, 1usize..=40), 5 => (60usize..=260, 30usize..=150)];
-    let rules = (1u32..=4, 0u32..=250, 0u32..=120, 0u32..=100, 0u32..=400);
+    // Frames of up to 22×15 tiles, so that holes lie both within and beyond the hole rule's
+    // reach of the frame's edges.
+    let size = prop_oneof![
+        1 => Just((1, 1)),
+        2 => (1usize..=100, 1usize..=40),
+        5 => (60usize..=360, 30usize..=240)
+    ];
+    let rules = (1u32..=4, 0u32..=120, 0u32..=80, 0u32..=100, 0u32..=200);
     let pitch = prop_oneof![Just(None), (0u32..=90).prop_map(Some)];
-    let strategy = (size, any::<u32>(), 4usize..=40, 0u32..=5, rules, pitch);
+    let strategy = (size, any::<u32>(), 4usize..=40, 0u32..=6, rules, pitch);
     check_stage(
         "assessable",
         &Config::default(),
-        40,
+        48,
         strategy,
         |h, (wh, seed, net_pitch, holes, rules, pitch)| {
             let mut config = Config::default();
