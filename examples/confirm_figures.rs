@@ -111,9 +111,9 @@ fn main() {
                 .take()
                 .unwrap_or_else(|| Plane::new(damage.width, damage.height));
             let p = EvidenceParams { window: c.window };
-            let e = evidence(&p, &damage, &nm, &prev);
+            let e = evidence(&p, &damage, None, &nm, &prev);
             let (labels, regions) = labelled_regions(&damage);
-            let conf = tracker.step(i as u64, nm, &e, &regions, &labels);
+            let conf = tracker.step(i as u64, nm, &e, None, &regions, &labels);
             ev = Some(e);
             sites_eval.add(i as u64, &gt, &conf.confirmed).unwrap();
             thesis_lag.add(i as u64, &gt, &damage).unwrap();

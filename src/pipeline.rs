@@ -162,15 +162,7 @@ impl Pipeline {
                 let (net_motion, confirmation, regions) = match &mut self.confirm {
                     Some(c) => {
                         let (labels, regions) = labelled_regions(&a.damage);
-                        let (motion, confirmation) = c.step(
-                            index,
-                            a.net_motion,
-                            a.evidence.as_ref(),
-                            &a.damage,
-                            a.assessable.as_ref(),
-                            &regions,
-                            &labels,
-                        )?;
+                        let (motion, confirmation) = c.step(index, &a, &regions, &labels)?;
                         (Some(motion), Some(confirmation), regions)
                     }
                     None => (Some(a.net_motion), None, regions(&a.damage)),
@@ -218,19 +210,18 @@ impl Confirm {
         }
     }
 
-    /// Confirms this frame's regions on the engine's evidence E_k (`engine`), carried with the
-    /// measured motion; with an oracle, on E_k carried with the oracle's motion instead, by
-    /// the CPU mirror of `shaders/evidence.wgsl`.
+    /// Confirms this frame's regions on the engine's evidence E_k, carried with the measured
+    /// motion; with an oracle, on E_k carried with the oracle's motion instead, by the CPU
+    /// mirror of `shaders/evidence.wgsl` (gated by the assessable area, where it is on).
     fn step(
         &mut self,
         index: u64,
-        measured: NetMotion,
-        engine: Option<&Plane>,
-        damage: &BitMask,
-        gate: Option<&BitMask>,
+        a: &Accepted,
         regions: &[Region],
         labels: &[u32],
     ) -> Result<(NetMotion, Confirmation)> {
+        let (measured, engine, damage) = (a.net_motion, a.evidence.as_ref(), &a.damage);
+        let gate = a.assessable.as_ref();
         let Some(oracle) = &mut self.oracle else {
             let evidence = engine.ok_or_else(|| {
                 Error::Gpu(format!(
