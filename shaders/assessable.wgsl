@@ -1,7 +1,6 @@
 // The assessable area (issue 13; CPU mirror src/cpu/assessable.rs, which states the rule):
 // per 16x16 tile the LSPD pixels (`count`), the seed rule over the window of tiles
-// (`seed`), the enclosed-hole rule (`fill`: net on four sides, or on three and the frame's
-// edge on the fourth), then the mask, every pixel of an assessable tile
+// (`seed`), the enclosed-hole rule (`fill`: net within reach on three sides or four), then the mask, every pixel of an assessable tile
 // (`expand`). The tile buffer holds three arrays of tiles_w * tiles_h words one after another:
 // counts, seeds, assessable tiles. A tile is half a mask word wide, so its row of pixels is 16
 // bits of one word.
@@ -126,11 +125,9 @@ fn fill(@builtin(global_invocation_id) id: vec3<u32>) {
         up = up || (k <= ty && is_seed(tx, ty - k));
         down = down || (ty + k < p.tiles_h && is_seed(tx, ty + k));
     }
-    // Net on all four sides, or on three with the frame's edge within reach on the fourth.
+    // Net within reach on at least three sides.
     let net = u32(left) + u32(right) + u32(up) + u32(down);
-    let edge = (!left && tx < p.fill) || (!right && p.tiles_w - tx <= p.fill)
-        || (!up && ty < p.fill) || (!down && p.tiles_h - ty <= p.fill);
-    let ok = is_seed(tx, ty) || net == 4u || (net == 3u && edge);
+    let ok = is_seed(tx, ty) || net >= 3u;
     tiles[2u * n + t] = select(0u, 1u, ok);
 }
 

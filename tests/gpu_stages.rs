@@ -337,7 +337,7 @@ fn net_mask(w: usize, h: usize, pitch: usize, holes: u32, rng: &mut Rng) -> BitM
 #[test]
 fn assessable_matches_its_tile_rules() {
     // Frames of up to 22×15 tiles, so that holes lie both within and beyond the hole rule's
-    // reach of the frame's edges.
+    // reach of the frame's edges and of each other.
     let size = prop_oneof![
         1 => Just((1, 1)),
         2 => (1usize..=100, 1usize..=40),

@@ -15,12 +15,13 @@
 //!    measured pitch p the window is ⌈(3p − 16)/32⌉ tiles (1..=[`MAX_WINDOW`]) instead, about
 //!    three pitches ([`window_for_pitch`]).
 //! 2. **Enclosed holes.** t is assessable when it is a seed, or when there is a seed within
-//!    `fill` tiles of it in each of the four directions (left, right, up, down, in its row and
-//!    column) — or in three of them with the frame's edge within `fill` tiles in the fourth
-//!    (a tear entering or leaving the view): a tear is a hole *surrounded by* net, so it stays
-//!    assessable, while a net-free area at the frame's side or beyond the net's edge has no
-//!    net on its far side and reaches the frame's edge in two directions, so it is not.
-//!    `fill` = ⌈`max_hole`/32⌉ tiles: holes up to `max_hole` px across.
+//!    `fill` tiles of it in at least three of the four directions (left, right, up, down, in
+//!    its row and column): a tear is a hole *surrounded by* net, so it stays assessable — also
+//!    when it enters the view at the frame's edge or lies against the fading far side of an
+//!    oblique wall (net on three sides) — while a net-free band at the frame's side or beyond
+//!    the net's edge has net on one side only, and a net-free corner on two, so they are not.
+//!    `fill` = ⌈`max_hole`/32⌉ tiles: holes up to `max_hole` px across. (Where the damage
+//!    there touches the area's border, confirmation does not judge it: [`crate::sites`].)
 //! 3. The mask: every pixel of an assessable tile.
 //!
 //! Integer-only; `shaders/assessable.wgsl` computes the same tiles and mask on the device.
@@ -122,22 +123,14 @@ pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {
     let assessable = (0..tw * th)
         .map(|i| {
             let (tx, ty) = (i % tw, i / tw);
-            // Per direction: a seed within reach, and whether the frame's edge is.
+            // Sides with a seed within reach.
             let sides = [
-                ((1..=r.min(tx)).any(|k| s(tx - k, ty)), tx < r),
-                (
-                    (1..=r).take_while(|k| tx + k < tw).any(|k| s(tx + k, ty)),
-                    tw - tx <= r,
-                ),
-                ((1..=r.min(ty)).any(|k| s(tx, ty - k)), ty < r),
-                (
-                    (1..=r).take_while(|k| ty + k < th).any(|k| s(tx, ty + k)),
-                    th - ty <= r,
-                ),
+                (1..=r.min(tx)).any(|k| s(tx - k, ty)),
+                (1..=r).take_while(|k| tx + k < tw).any(|k| s(tx + k, ty)),
+                (1..=r.min(ty)).any(|k| s(tx, ty - k)),
+                (1..=r).take_while(|k| ty + k < th).any(|k| s(tx, ty + k)),
             ];
-            let net = sides.iter().filter(|(seed, _)| *seed).count();
-            let edge = sides.iter().any(|&(seed, edge)| !seed && edge);
-            s(tx, ty) || net == 4 || (net == 3 && edge)
+            s(tx, ty) || sides.iter().filter(|&&seed| seed).count() >= 3
         })
         .collect();
     Tiles {
@@ -209,6 +202,13 @@ mod tests {
         assert_eq!(assessable(&p, &at_edge, None).count(), (w * h) as u64);
         let corner = net_lspd(w, h, 18, |x, y| !(x < 64 && y < 64));
         assert!(!assessable(&p, &corner, None).get(8, 8));
+        // A tear against a net-free side (net above, below and left of it) stays; the side
+        // does not.
+        let bay = net_lspd(w, h, 18, |x, y| {
+            x < 208 && !((144..208).contains(&x) && (64..128).contains(&y))
+        });
+        let m = assessable(&p, &bay, None);
+        assert!(m.get(170, 96) && !m.get(260, 96) && !m.get(260, 10));
     }
 
     #[test]
