@@ -178,8 +178,8 @@ pub struct AssessConfig {
     pub occupied_permille: u32,
     /// Occupied tiles the window must hold, % of its tiles.
     pub occupied_percent: u32,
-    /// Largest hole enclosed by net on all four sides that stays assessable, px across
-    /// (0: none; at most 1024).
+    /// Largest hole with net on three or four sides that stays assessable, px across (0:
+    /// none; at most 1024).
     pub max_hole: u32,
 }
 
@@ -708,7 +708,7 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("assess", "occupied_permille") => "a tile is occupied when this permille of it is LSPD (default 30)",
         ("assess", "occupied_percent") => "the window holds at least this % of occupied tiles (default 60)",
         ("assess", "max_hole") => {
-            "a hole enclosed by net on all four sides up to this many px across stays assessable; 0 = none (default 256)"
+            "a hole with net on three or four sides up to this many px across stays assessable; 0 = none (default 256)"
         }
         ("motion", "enabled") => "estimate the net's motion per accepted frame (default true)",
         ("motion", "search_radius") => {
@@ -788,6 +788,36 @@ mod tests {
                 .to_string();
             assert!(err.contains(field), "{set}: {err}");
         }
+    }
+
+    #[test]
+    fn assess_is_off_by_default_and_its_fields_are_checked() {
+        assert!(!Config::default().assess.enabled);
+        let on = Config::default()
+            .with_overrides(&["assess.enabled=true", "assess.max_hole=0"])
+            .unwrap();
+        assert!(on.assess.enabled && on.assess.max_hole == 0);
+        for (set, field) in [
+            ("assess.window=0", "assess.window"),
+            ("assess.window=5", "assess.window"),
+            ("assess.density_permille=1001", "assess.density_permille"),
+            ("assess.occupied_permille=1001", "assess.occupied_permille"),
+            ("assess.occupied_percent=101", "assess.occupied_percent"),
+            ("assess.max_hole=1025", "assess.max_hole"),
+        ] {
+            let err = Config::default()
+                .with_overrides(&[set])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(field), "{set}: {err}");
+        }
+        // A file without [assess] (every earlier config) still loads.
+        let text = Config::default().documented_toml();
+        let old = text.split("\n[assess]").next().unwrap();
+        assert_eq!(
+            Config::from_toml_str(old, "old").unwrap(),
+            Config::default()
+        );
     }
 
     #[test]
