@@ -21,6 +21,8 @@ use crate::sites::Site;
 
 /// Side of a coverage cell, px at the reference scale.
 pub const CELL: usize = 8;
+/// Pixels of `coverage.png` per cell side.
+pub const MAP_SCALE: usize = 2;
 
 /// One stretch of the pass with continuous net motion.
 #[derive(Clone, Debug, Default)]
@@ -160,7 +162,7 @@ impl Coverage {
     }
 
     /// The coverage map: each segment's assessed cells (green) and the rest of its box (dark),
-    /// one pixel per cell, side by side in rows at most 1024 px wide, with the sites of the
+    /// [`MAP_SCALE`]² pixels per cell, side by side in rows at most 1024 px wide, with the sites of the
     /// segment outlined in red.
     pub fn map(&self, sites: &[Site]) -> RgbFrame {
         const GAP: usize = 4;
@@ -176,7 +178,8 @@ impl Coverage {
         for (i, s) in self.segments.iter().enumerate() {
             let Some(b) = s.net_box() else { continue };
             let cb = [b[0] / c, b[1] / c, b[2] / c, b[3] / c];
-            let (sw, sh) = ((cb[2] - cb[0] + 1) as usize, (cb[3] - cb[1] + 1) as usize);
+            let sw = (cb[2] - cb[0] + 1) as usize * MAP_SCALE;
+            let sh = (cb[3] - cb[1] + 1) as usize * MAP_SCALE;
             if x > GAP && x + sw + GAP > ROW {
                 (x, y) = (GAP, y + row_h + GAP);
                 row_h = 0;
@@ -203,15 +206,21 @@ impl Coverage {
                     } else {
                         NOT
                     };
-                    put(px + (cx - cb[0]) as usize, py + (cy - cb[1]) as usize, col);
+                    let (x, y) = ((cx - cb[0]) as usize, (cy - cb[1]) as usize);
+                    for (dx, dy) in
+                        (0..MAP_SCALE * MAP_SCALE).map(|i| (i % MAP_SCALE, i / MAP_SCALE))
+                    {
+                        put(px + MAP_SCALE * x + dx, py + MAP_SCALE * y + dy, col);
+                    }
                 }
             }
             // Sites of this segment (epoch i + 1: the first frame starts epoch 1).
             for site in sites.iter().filter(|s| s.epoch() == i as u32 + 1) {
                 let nb = site.net_box();
-                let to = |v: i64, lo: i64| (v.div_euclid(c) - lo).max(0) as usize;
+                let to = |v: i64, lo: i64| MAP_SCALE * (v.div_euclid(c) - lo).max(0) as usize;
                 let (x0, y0) = (px + to(nb[0], cb[0]), py + to(nb[1], cb[1]));
-                let (x1, y1) = (px + to(nb[2], cb[0]), py + to(nb[3], cb[1]));
+                let last = MAP_SCALE - 1;
+                let (x1, y1) = (px + to(nb[2], cb[0]) + last, py + to(nb[3], cb[1]) + last);
                 for x in x0.saturating_sub(1)..=x1 + 1 {
                     put(x, y0.saturating_sub(1), SITE);
                     put(x, y1 + 1, SITE);
@@ -267,7 +276,10 @@ mod tests {
         assert_eq!(s.assessed_px, ((w + 16) * h + 32 * h) as u64);
         assert_eq!(s.assessable_percent, 100.0 * (3.5 / 4.0));
         let map = cov.map(&[]);
-        assert!(map.width >= (w + 16) / CELL + 32 / CELL);
+        assert!(map.width >= MAP_SCALE * ((w + 16) / CELL + 32 / CELL));
+        // The first segment's top-left cell is assessed (green), drawn at the first gap.
+        let green = map.pixel(4, 4);
+        assert!(green[1] > green[0] && green[1] > green[2], "{green:?}");
     }
 
     #[test]
