@@ -17,8 +17,8 @@ struct Params {
     occupied_permille: u32,
     occupied_percent: u32,
     fill: u32,
-    // The count slot holding the measured mesh pitch in px (0 = not known), or 0xffffffff when
-    // no pitch stage runs.
+    // The count slot holding the smoothed mesh pitch in 1/16 px (0 = none yet), or 0xffffffff
+    // when the pitch stage does not run.
     pitch_slot: u32,
 }
 
@@ -42,10 +42,10 @@ fn tile_area(tx: u32, ty: u32) -> u32 {
 // Window radius: about three mesh pitches when the pitch is known, else the configured one.
 fn radius() -> u32 {
     if (p.pitch_slot != 0xffffffffu) {
-        let pitch = counts[p.pitch_slot];
-        if (pitch > 0u) {
-            let three = 3u * pitch;
-            let r = (select(0u, three - 16u, three > 16u) + 31u) / 32u;
+        let pitch16 = counts[p.pitch_slot];
+        if (pitch16 > 0u) {
+            let three = 3u * pitch16;
+            let r = (select(0u, three - 256u, three > 256u) + 511u) / 512u;
             return clamp(r, 1u, MAX_RADIUS);
         }
     }

@@ -20,6 +20,9 @@ pub const MAX_MEDIAN_SIZE: u32 = 15;
 /// 240 px, 60 cells each way).
 pub const MAX_MOTION_RADIUS: u32 = 40;
 
+/// Longest autocorrelation lag of the mesh pitch, pixels.
+pub const MAX_PITCH_LAG: u32 = 255;
+
 /// Double direct thresholding magnitudes (METHOD.md step 5): set if `f <= -lower` or
 /// `f >= upper`; a 0 switches that side off.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -146,6 +149,10 @@ pub struct ConfirmConfig {
     pub release_drift_tenths: u32,
     /// Pixels a newly confirmed footprint may lie beside a site's net box and still join it.
     pub site_margin: u32,
+    /// Damage within this many px of the frame's edge is not judged (the thesis's morphology
+    /// makes holes against the edge); a footprint reaching the edge is judged on the rest
+    /// only while the net moves across the image faster than the drift allows.
+    pub edge_margin: u32,
 }
 
 impl Default for ConfirmConfig {
@@ -158,6 +165,7 @@ impl Default for ConfirmConfig {
             min_pixels: 400,
             release_drift_tenths: 30,
             site_margin: 16,
+            edge_margin: 16,
         }
     }
 }
@@ -245,6 +253,29 @@ pub struct MotionConfig {
     pub min_confidence: u32,
 }
 
+/// Mesh pitch per accepted frame (beyond the thesis, its 6.2; `cpu::mesh_pitch`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PitchConfig {
+    pub enabled: bool,
+    pub max_lag: u32,
+    pub min_texture_permille: u32,
+    pub min_confidence: u32,
+    pub window: u32,
+}
+
+impl Default for PitchConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            max_lag: 96,
+            min_texture_permille: 10,
+            min_confidence: 100,
+            window: 5,
+        }
+    }
+}
+
 /// The whole method's configuration. `Config::default()` is METHOD.md.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -259,6 +290,8 @@ pub struct Config {
     #[serde(default)]
     pub confirm: ConfirmConfig,
     pub motion: MotionConfig,
+    #[serde(default)]
+    pub pitch: PitchConfig,
     #[serde(default)]
     pub assess: AssessConfig,
 }
@@ -321,10 +354,24 @@ impl Default for Config {
                 min_texture_permille: 10,
                 min_confidence: 200,
             },
+            pitch: PitchConfig::default(),
             assess: AssessConfig::default(),
         }
     }
 }
+
+/// The named starting points of a configuration (`--preset NAME`, `nettear params --preset
+/// NAME`): a config file and `--set` apply over them.
+pub const PRESETS: &[(&str, &str)] = &[
+    (
+        "thesis",
+        "METHOD.md exactly: the thesis's damage/ and nothing else decides (confirmation and the stages beyond the thesis off; the net motion is measured and reported only)",
+    ),
+    (
+        "adaptive",
+        "the stages beyond the thesis that adapt to the scene (mesh pitch) and the confirmation",
+    ),
+];
 
 /// A configuration problem, naming the field.
 #[derive(Debug, thiserror::Error)]
@@ -353,20 +400,67 @@ impl Config {
     /// Parses TOML over the defaults (missing keys keep their defaults, unknown keys and
     /// values that are not non-negative integers are errors naming the key) and validates.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        Config::default().with_toml_str(text, origin)
+    }
+
+    /// TOML laid over `self` (a preset), validated, as [`Config::from_toml_str`].
+    pub fn with_toml_str(&self, text: &str, origin: &str) -> Result<Self, ConfigError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| ConfigError::Parse {
             origin: origin.to_string(),
             message: e.to_string(),
         })?;
-        Config::default().merged(table)
+        self.merged(table)
     }
 
     /// Reads and validates a TOML config file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, ConfigError> {
+        Config::default().with_file(path)
+    }
+
+    /// A TOML config file laid over `self` (a preset), validated.
+    pub fn with_file(&self, path: &std::path::Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
             path: path.display().to_string(),
             error,
         })?;
-        Self::from_toml_str(&text, &path.display().to_string())
+        self.with_toml_str(&text, &path.display().to_string())
+    }
+
+    /// The preset `name` ([`PRESETS`]).
+    pub fn preset(name: &str) -> Result<Self, ConfigError> {
+        let d = Config::default();
+        match name {
+            "thesis" => Ok(Config {
+                confirm: ConfirmConfig {
+                    enabled: false,
+                    ..d.confirm
+                },
+                pitch: PitchConfig {
+                    enabled: false,
+                    ..d.pitch
+                },
+                ..d
+            }),
+            "adaptive" => Ok(Config {
+                confirm: ConfirmConfig {
+                    enabled: true,
+                    ..d.confirm
+                },
+                pitch: PitchConfig {
+                    enabled: true,
+                    ..d.pitch
+                },
+                ..d
+            }),
+            _ => {
+                let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+                Err(invalid(
+                    "--preset",
+                    name,
+                    &format!("no such preset (one of: {})", names.join(", ")),
+                ))
+            }
+        }
     }
 
     /// Applies `key=value` overrides (dotted keys as in the TOML file, e.g. `damage.radius=10`,
@@ -552,6 +646,7 @@ impl Config {
             ));
         }
         self.confirm.validate()?;
+        self.pitch.validate()?;
         self.assess.validate()
     }
 
@@ -609,6 +704,38 @@ impl ConfirmConfig {
     }
 }
 
+impl PitchConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        use crate::cpu::mesh_pitch::{MAX_WINDOW, MIN_LAG};
+        if self.max_lag < MIN_LAG + 1 || self.max_lag > MAX_PITCH_LAG {
+            return Err(invalid(
+                "pitch.max_lag",
+                self.max_lag,
+                &format!(
+                    "the longest lag is {} to {MAX_PITCH_LAG} pixels",
+                    MIN_LAG + 1
+                ),
+            ));
+        }
+        for (name, v) in [
+            ("pitch.min_texture_permille", self.min_texture_permille),
+            ("pitch.min_confidence", self.min_confidence),
+        ] {
+            if v > 1000 {
+                return Err(invalid(name, v, "a permille from 0 to 1000"));
+            }
+        }
+        if self.window == 0 || self.window > MAX_WINDOW {
+            return Err(invalid(
+                "pitch.window",
+                self.window,
+                &format!("the smoothing keeps 1 to {MAX_WINDOW} frames"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Lays `over` onto `base`, key by key; every leaf of the config is a non-negative integer
 /// or a switch.
 fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), ConfigError> {
@@ -652,6 +779,7 @@ fn section_doc(section: &str) -> Option<&'static str> {
         "indicators" => "Step 10, frame quality indicators (Eq. 3.7-3.8).",
         "frame_error" => "Step 11, frame error correction (duplicate frames).",
         "confirm" => "Beyond the thesis (6.4): damage confirmed in net coordinates, sites (README).",
+        "pitch" => "Beyond the thesis (6.2): mesh pitch per frame from the autocorrelation of LSPD (README).",
         "motion" => "Beyond the thesis (6.4): net motion between accepted frames, coarse-to-fine correlation of LSPD masks.",
         "assess" => "Beyond the thesis (issue 13): the assessable area, where the net is resolvable; damage confirmed only inside it (README).",
         _ => return None,
@@ -702,6 +830,9 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("confirm", "site_margin") => {
             "px a confirmed footprint may lie beside a site in net coordinates to join it (default 16)"
         }
+        ("confirm", "edge_margin") => {
+            "damage this close to the frame's edge, px, is not judged; footprints reaching the edge only while the net pans (default 16)"
+        }
         ("assess", "enabled") => "compute the assessable-area mask and gate confirmation with it (default false)",
         ("assess", "window") => "radius of the window of 16 px tiles the net's LSPD is summed over, 1 to 4 (default 2)",
         ("assess", "density_permille") => "the window holds at least this permille of LSPD pixels (default 60)",
@@ -722,6 +853,15 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "no confidence unless this permille of the central window's pixels is set, on average of both frames (default 10)"
         }
         ("motion", "min_confidence") => "motion is lost below this confidence, permille (default 200)",
+        ("pitch", "enabled") => "measure the mesh pitch per accepted frame (default false)",
+        ("pitch", "max_lag") => "longest lag of the autocorrelation, px: pitches up to about this (default 96)",
+        ("pitch", "min_texture_permille") => {
+            "no confidence unless this permille of the sampled pixels is LSPD (default 10)"
+        }
+        ("pitch", "min_confidence") => {
+            "a frame's pitch counts in the smoothing from this confidence, permille (default 100)"
+        }
+        ("pitch", "window") => "frames of the smoothing median, 1 to 16 (default 5)",
         _ => return None,
     })
 }
@@ -852,6 +992,48 @@ mod tests {
             err.contains("confirm.min_frames = 5: cannot be met"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn presets_are_the_thesis_and_the_adaptive_stages() {
+        let thesis = Config::preset("thesis").unwrap();
+        // METHOD.md's numbers, nothing beyond the thesis deciding.
+        assert!(!thesis.confirm.enabled && !thesis.pitch.enabled);
+        assert_eq!(
+            Config {
+                confirm: Config::default().confirm,
+                ..thesis
+            },
+            Config::default()
+        );
+        let adaptive = Config::preset("adaptive").unwrap();
+        assert!(adaptive.confirm.enabled && adaptive.pitch.enabled);
+        assert_eq!(adaptive.damage, thesis.damage);
+        // A file and --set apply over the preset.
+        let over = adaptive
+            .with_toml_str("[pitch]\nwindow = 3\n", "t")
+            .unwrap()
+            .with_overrides(&["damage.radius=9"])
+            .unwrap();
+        assert!(over.pitch.enabled && over.pitch.window == 3 && over.damage.radius == 9);
+        let err = Config::preset("fast").unwrap_err().to_string();
+        assert!(
+            err.contains("--preset = fast") && err.contains("thesis, adaptive"),
+            "{err}"
+        );
+        for (set, field) in [
+            ("pitch.window=0", "pitch.window"),
+            ("pitch.window=17", "pitch.window"),
+            ("pitch.max_lag=3", "pitch.max_lag"),
+            ("pitch.max_lag=256", "pitch.max_lag"),
+            ("pitch.min_confidence=1001", "pitch.min_confidence"),
+        ] {
+            let err = Config::default()
+                .with_overrides(&[set])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(field), "{set}: {err}");
+        }
     }
 
     #[test]

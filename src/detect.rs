@@ -168,7 +168,13 @@ pub fn detect(
     let mut pipeline = Pipeline::new(chosen.backend, &opts.config);
     let confirm = opts.config.confirm.enabled;
     let assess = opts.config.assess.enabled;
-    let mut out = OutputDir::create_with(&opts.out, opts.save, confirm, assess)?;
+    let mut out = OutputDir::create_columns(
+        &opts.out,
+        opts.save,
+        confirm,
+        opts.config.pitch.enabled,
+        assess,
+    )?;
     let mut summary = Summary {
         input: source.description().to_string(),
         width: None,

@@ -9,7 +9,7 @@
 use crate::config::Config;
 // The contract's types lived here before src/contract.rs; their old paths keep working.
 pub use crate::contract::{
-    Accepted, Backend, BackendFrame, BackendInfo, Counts, NetMotion, StageImages, Want,
+    Accepted, Backend, BackendFrame, BackendInfo, Counts, MeshPitch, NetMotion, StageImages, Want,
 };
 use crate::coverage::Coverage;
 use crate::error::{Error, Result};
@@ -36,6 +36,8 @@ pub struct FrameResult {
     /// The net's motion since the previous accepted frame (the one confirmation used, which
     /// is the oracle's where one is set); `None` for skipped frames.
     pub net_motion: Option<NetMotion>,
+    /// The mesh pitch; `None` on skipped frames and when `pitch.enabled` is off.
+    pub mesh_pitch: Option<MeshPitch>,
     pub regions: Vec<Region>,
     pub damage: Option<BitMask>,
     /// The assessable area (`assess.enabled`; `None` on skipped frames).
@@ -154,6 +156,7 @@ impl Pipeline {
                     foreground: None,
                     stages: None,
                     net_motion: None,
+                    mesh_pitch: None,
                     confirmation: None,
                 }
             }
@@ -194,6 +197,7 @@ impl Pipeline {
                     foreground: a.foreground,
                     stages: a.stages,
                     net_motion,
+                    mesh_pitch: a.mesh_pitch,
                     confirmation,
                 }
             }
@@ -221,6 +225,10 @@ impl Confirm {
         labels: &[u32],
     ) -> Result<(NetMotion, Confirmation)> {
         let (measured, engine, damage) = (a.net_motion, a.evidence.as_ref(), &a.damage);
+        // The thesis's model is up once FG^T is in use in some plane.
+        let settled = !a.counts.dropped.iter().all(|&d| d);
+        // The assessable area gates this frame's judgement (where that stage runs).
+        self.tracker.set_assessable(a.assessable.clone());
         let gate = a.assessable.as_ref();
         let Some(oracle) = &mut self.oracle else {
             let evidence = engine.ok_or_else(|| {
@@ -230,7 +238,7 @@ impl Confirm {
             })?;
             let confirmation = self
                 .tracker
-                .step(index, measured, evidence, gate, regions, labels);
+                .step(index, measured, settled, evidence, regions, labels);
             return Ok((measured, confirmation));
         };
         let mut motion = oracle(index);
@@ -250,7 +258,7 @@ impl Confirm {
         let evidence = crate::cpu::evidence::evidence(&params, damage, gate, &motion, &previous);
         let confirmation = self
             .tracker
-            .step(index, motion, &evidence, gate, regions, labels);
+            .step(index, motion, settled, &evidence, regions, labels);
         self.evidence = Some(evidence);
         Ok((motion, confirmation))
     }

@@ -70,6 +70,10 @@ fn assert_parity_of(
                     x.assessable, y.assessable,
                     "frame {i} assessable (assessable)"
                 );
+                assert_eq!(
+                    x.mesh_pitch, y.mesh_pitch,
+                    "frame {i} mesh pitch (mesh_pitch)"
+                );
                 assert_eq!(x.foreground, y.foreground, "frame {i} FG (foreground)");
                 assert_eq!(x.damage, y.damage, "frame {i} damage (morphology)");
                 assert_eq!(x.evidence, y.evidence, "frame {i} evidence (evidence)");
@@ -417,15 +421,21 @@ fn evidence_with_the_measured_motion_and_confirm_off() {
 
 /// The assessable stage (issue 13) on an oblique wall (net on one side only) and through a
 /// defocus ramp: both engines' masks and gated evidence equal every frame; the mask is
-/// partial on the wall, the gate keeps damage outside it out of the evidence, and with the
-/// stage off everything is as before (no mask).
+/// partial on the wall and the gate keeps damage outside it out of the evidence.
 #[test]
 fn assessable_area_and_gated_evidence() {
     let Some(ctx) = gpu() else { return };
-    let config = Config::default()
-        .with_overrides(&["assess.enabled=true", "damage.radius=6"])
-        .unwrap();
-    for (scene, seed) in [("oblique", 3), ("defocus", 5)] {
+    // The oblique wall also with the mesh pitch on: the window then follows its pitch.
+    for (scene, seed, pitch) in [
+        ("oblique", 3, false),
+        ("defocus", 5, false),
+        ("oblique", 4, true),
+    ] {
+        let config = Config::default()
+            .with_overrides(&["assess.enabled=true", "damage.radius=6"])
+            .unwrap()
+            .with_overrides(&[format!("pitch.enabled={pitch}")])
+            .unwrap();
         let mut params = nettear::synth::scene(scene).unwrap();
         (params.width, params.height, params.frames, params.seed) = (161, 97, 24, seed);
         let clip = nettear::synth::SynthClip::new(params);
@@ -450,5 +460,45 @@ fn assessable_area_and_gated_evidence() {
             partial > 0 && gated > 0,
             "{scene}: partial {partial}, gated {gated}"
         );
+    }
+}
+
+/// The mesh pitch over an approach (the mesh growing 2.5× over the clip) with duplicates, at
+/// an awkward size and a short smoothing window: equal every frame, the smoothed pitch known
+/// and changing; off, no pitch at all.
+#[test]
+fn mesh_pitch_over_an_approach() {
+    let Some(ctx) = gpu() else { return };
+    let params = nettear::synth::SynthParams {
+        frames: 30,
+        width: 161,
+        height: 97,
+        seed: 5,
+        dup_rate: 0.25,
+        ..nettear::synth::scene("approach").unwrap()
+    };
+    let frames: Vec<RgbFrame> = nettear::synth::SynthClip::new(params)
+        .iter()
+        .map(|(f, _)| f)
+        .collect();
+    let config = Config::default()
+        .with_overrides(&["pitch.enabled=true", "pitch.window=3"])
+        .unwrap();
+    let (skipped, _) = assert_parity(&ctx, &config, &frames, Want::default());
+    assert!(skipped > 0, "no duplicate");
+    let mut cpu = CpuBackend::new(&config);
+    let pitches: std::collections::BTreeSet<u32> = frames
+        .iter()
+        .filter_map(|f| match cpu.process(f, Want::default()).unwrap() {
+            BackendFrame::Accepted(a) => Some(a.mesh_pitch.unwrap().pitch16),
+            BackendFrame::Skipped { .. } => None,
+        })
+        .filter(|&p| p > 0)
+        .collect();
+    assert!(pitches.len() >= 3, "smoothed pitches {pitches:?}");
+    let mut off = CpuBackend::new(&Config::default());
+    match off.process(&frames[0], Want::default()).unwrap() {
+        BackendFrame::Accepted(a) => assert_eq!(a.mesh_pitch, None),
+        BackendFrame::Skipped { .. } => unreachable!("the first frame is accepted"),
     }
 }

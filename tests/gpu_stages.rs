@@ -8,14 +8,16 @@ mod common;
 
 use common::Rng;
 use nettear::config::Config;
+use nettear::contract::NetMotion;
 use nettear::cpu;
+use nettear::cpu::net_motion::MotionParams;
 use nettear::frame::{BitMask, Plane, RgbFrame, PLANES};
 use nettear::gpu::counts;
 use nettear::gpu::harness::{Harness, HarnessFrame, Planes};
 use nettear::gpu::plan::FrameCtx;
 use nettear::gpu::stages::{
-    assessable, foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks,
-    tmcsu_update,
+    assessable, foreground, frame_error, gauss, lspd, median_smooth, mesh_pitch, morphology,
+    net_motion, pixel_masks, tmcsu_update,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
@@ -317,7 +319,7 @@ fn lspd_matches_median_or() {
 
 /// A net-like LSPD mask: thread edges every `pitch` px, holes (rectangles without net) and
 /// sparse noise, so every rule of the assessable stage is met somewhere and missed elsewhere.
-fn net_mask(w: usize, h: usize, pitch: usize, holes: u32, rng: &mut Rng) -> BitMask {
+fn holed_net_mask(w: usize, h: usize, pitch: usize, holes: u32, rng: &mut Rng) -> BitMask {
     let boxes: Vec<[usize; 4]> = (0..holes)
         .map(|_| {
             let (x, y) = (rng.next() as usize % w, rng.next() as usize % h);
@@ -344,7 +346,7 @@ fn assessable_matches_its_tile_rules() {
         5 => (60usize..=360, 30usize..=240)
     ];
     let rules = (1u32..=4, 0u32..=120, 0u32..=80, 0u32..=100, 0u32..=200);
-    let pitch = prop_oneof![Just(None), (0u32..=90).prop_map(Some)];
+    let pitch = prop_oneof![Just(None), (0u32..=90 * 16).prop_map(Some)];
     let strategy = (size, any::<u32>(), 4usize..=40, 0u32..=6, rules, pitch);
     check_stage(
         "assessable",
@@ -358,14 +360,14 @@ fn assessable_matches_its_tile_rules() {
             (a.window, a.density_permille, a.occupied_permille) = (rules.0, rules.1, rules.2);
             (a.occupied_percent, a.max_hole) = (rules.3, rules.4);
             let f = frame(h, wh, &config);
-            let lspd = net_mask(wh.0, wh.1, net_pitch, holes, &mut Rng(seed | 1));
+            let lspd = holed_net_mask(wh.0, wh.1, net_pitch, holes, &mut Rng(seed | 1));
             let at = f.arena();
             f.write_mask(at.lspd, &lspd);
-            // The pitch in a count slot as a pitch stage would leave it (slot 21 stands in).
+            // The smoothed pitch (1/16 px) in its count slot, as the pitch stage leaves it.
             let mut words = [0; counts::WORDS as usize];
-            words[21] = pitch.unwrap_or(0);
+            words[counts::PITCH as usize] = pitch.unwrap_or(0);
             f.write_counts(&words);
-            let slot = pitch.map(|_| 21);
+            let slot = pitch.map(|_| counts::PITCH);
             f.run(
                 |b| assessable::Assessable::with_pitch_slot(b, slot),
                 &FrameCtx::default(),
@@ -612,5 +614,158 @@ fn foreground_matches_union_and_overshoot_exclusion() {
             prop_assert_eq!(f.mask(at.fgt).map_err(gpu_err)?, fgt);
             Ok(())
         },
+    );
+}
+
+/// A net-like LSPD mask seen through a window at (ox, oy): threads every `pitch` px both
+/// ways, with `noise` ‰ of pixels flipped (fish, algae, flicker).
+fn net_mask(
+    w: usize,
+    h: usize,
+    pitch: usize,
+    (ox, oy): (i64, i64),
+    noise: u32,
+    rng: &mut Rng,
+) -> BitMask {
+    BitMask::from_fn(w, h, |x, y| {
+        let (nx, ny) = (x as i64 - ox, y as i64 - oy);
+        let thread = nx.rem_euclid(pitch as i64) < 2 || ny.rem_euclid(pitch as i64) < 2;
+        thread != (rng.next() % 1000 < noise)
+    })
+}
+
+/// The net motion's three passes over a run of frames, with its history and prior kept on
+/// the device between them, against `cpu::net_motion` with the prior kept as the CPU engine
+/// keeps it (the last motion not lost).
+#[test]
+fn net_motion_matches_pool_coarse_refine_over_frames() {
+    let strategy = (
+        prop_oneof![1 => Just((1usize, 1usize)), 7 => (1usize..=160, 1usize..=96)],
+        any::<u32>(),
+        (1u32..=40, 1u32..=16, 0u32..=60, 0u32..=50, 0u32..=1000),
+        (4usize..=24, 0u32..=300, any::<bool>()),
+    );
+    check_stage(
+        "net_motion",
+        &Config::default(),
+        24,
+        strategy,
+        |h, (wh, seed, (radius, pool_min, tie, texture, min_conf), (pitch, noise, blank))| {
+            let mut config = Config::default();
+            config.motion.search_radius = radius;
+            config.motion.pool_min = pool_min;
+            config.motion.tie_permille = tie;
+            config.motion.min_texture_permille = texture;
+            config.motion.min_confidence = min_conf;
+            let f = frame(h, wh, &config);
+            let step = f.build(net_motion::NetMotionStep::new);
+            let p = MotionParams::new(&config.motion, wh.0, wh.1);
+            let mut rng = Rng(seed | 1);
+            let (mut ox, mut oy) = (0i64, 0i64);
+            let mut prev: Option<(BitMask, BitMask)> = None;
+            let mut prior = (0, 0);
+            for k in 0..4usize {
+                let step_px = 1 + radius as i64 * wh.0 as i64 / 640;
+                ox += (rng.next() % (2 * step_px as u32 + 1)) as i64 - step_px;
+                oy += (rng.next() % (2 * step_px as u32 + 1)) as i64 - step_px;
+                // One frame in some runs shows nothing at all: the motion is lost there.
+                let lspd = if blank && k == 2 {
+                    BitMask::new(wh.0, wh.1)
+                } else {
+                    net_mask(wh.0, wh.1, pitch, (ox, oy), noise, &mut rng)
+                };
+                f.write_mask(f.arena().lspd, &lspd);
+                f.write_counts(&[0; counts::WORDS as usize]);
+                let ctx = FrameCtx {
+                    cur: k % 2,
+                    has_previous: k > 0,
+                    ..Default::default()
+                };
+                f.run_step(&step, &ctx).map_err(gpu_err)?;
+                let got = net_motion::decode(&f.counts().map_err(gpu_err)?, true);
+                let (want, pooled): (NetMotion, BitMask) = cpu::net_motion::net_motion(
+                    prev.as_ref().map(|(l, q)| (l, q)),
+                    &lspd,
+                    &p,
+                    prior,
+                    min_conf,
+                );
+                prop_assert_eq!(got, want, "frame {}", k);
+                if !want.lost {
+                    prior = (want.dx, want.dy);
+                }
+                prev = Some((lspd, pooled));
+            }
+            Ok(())
+        },
+    );
+}
+
+/// A net-like mask: a square or diamond grid of lines `thick` px wide every `pitch` px, with
+/// `noise` % of its pixels flipped (so both periodic and random masks are seen).
+fn grid_mask(
+    w: usize,
+    h: usize,
+    pitch: u32,
+    thick: u32,
+    diamond: bool,
+    noise: u32,
+    rng: &mut Rng,
+) -> BitMask {
+    BitMask::from_fn(w, h, |x, y| {
+        let (a, b) = if diamond {
+            (x + y, x + 4 * h - y)
+        } else {
+            (x, y)
+        };
+        let on = (a as u32 % pitch) < thick || (b as u32 % pitch) < thick;
+        on ^ (rng.next() % 100 < noise)
+    })
+}
+
+#[test]
+fn mesh_pitch_matches_correlate_pick_smooth() {
+    let strategy = (
+        prop_oneof![1 => Just((1usize, 1usize)), 7 => (1usize..=140, 1usize..=90)],
+        any::<u32>(),
+        4u32..=40,
+        1u32..=4,
+        any::<bool>(),
+        prop_oneof![Just(0u32), 1u32..=30, Just(100)],
+        prop_oneof![Just(4u32), 5u32..=60],
+        0u32..=300,
+    );
+    let mut config = Config::default();
+    config.pitch.enabled = true;
+    // Cases run, and cases with a pitch found (the grids must give some).
+    let found = std::cell::Cell::new((0, 0));
+    check_stage(
+        "mesh_pitch",
+        &config,
+        24,
+        strategy,
+        |h, (wh, seed, pitch, thick, diamond, noise, max_lag, min_confidence)| {
+            let mut config = config;
+            (config.pitch.max_lag, config.pitch.min_confidence) = (max_lag, min_confidence);
+            let f = frame(h, wh, &config);
+            let mut rng = Rng(seed | 1);
+            let lspd = grid_mask(wh.0, wh.1, pitch, thick, diamond, noise, &mut rng);
+            f.write_mask(f.arena().lspd, &lspd);
+            f.write_counts(&[0; counts::WORDS as usize]);
+            f.run(mesh_pitch::MeshPitchStep::new, &FrameCtx::default())
+                .map_err(gpu_err)?;
+            let p = cpu::mesh_pitch::PitchParams::new(&config.pitch, wh.0, wh.1);
+            let want = cpu::mesh_pitch::mesh_pitch(&lspd, &p, &mut Vec::new());
+            let got = mesh_pitch::decode(&f.counts().map_err(gpu_err)?, true).unwrap();
+            prop_assert_eq!(got, want);
+            let (runs, pitched) = found.get();
+            found.set((runs + 1, pitched + (want.frame_pitch16 > 0) as u32));
+            Ok(())
+        },
+    );
+    let (runs, pitched) = found.get();
+    assert!(
+        runs == 0 || pitched >= runs / 4,
+        "{pitched} of {runs} cases with a pitch"
     );
 }

@@ -13,7 +13,8 @@
 //!    object (a fish's outline, a plate) fills a few tiles only, blurred or dark water and an
 //!    out-of-focus net none. The window (80 px by default) is a few mesh pitches wide; with a
 //!    measured pitch p the window is ⌈(3p − 16)/32⌉ tiles (1..=[`MAX_WINDOW`]) instead, about
-//!    three pitches ([`window_for_pitch`]).
+//!    three pitches ([`window_for_pitch`]; the smoothed pitch of `shaders/mesh_pitch.wgsl`,
+//!    when `pitch.enabled`).
 //! 2. **Enclosed holes.** t is assessable when it is a seed, or when there is a seed within
 //!    `fill` tiles of it in at least three of the four directions (left, right, up, down, in
 //!    its row and column): a tear is a hole *surrounded by* net, so it stays assessable — also
@@ -60,13 +61,13 @@ impl AssessParams {
     }
 }
 
-/// The window radius: about three mesh pitches wide when the pitch (px) is known, else the
-/// configured one.
-pub fn window_for_pitch(p: &AssessParams, pitch: Option<u32>) -> u32 {
-    match pitch {
-        Some(pitch) if pitch > 0 => (3 * pitch)
-            .saturating_sub(16)
-            .div_ceil(32)
+/// The window radius: about three mesh pitches wide, ⌈(3p − 16)/32⌉ tiles, when the pitch p
+/// is known (`pitch16`: p in 1/16 px, as the pitch stage leaves it), else the configured one.
+pub fn window_for_pitch(p: &AssessParams, pitch16: Option<u32>) -> u32 {
+    match pitch16 {
+        Some(p16) if p16 > 0 => (3 * p16)
+            .saturating_sub(256)
+            .div_ceil(512)
             .clamp(1, MAX_WINDOW),
         _ => p.window,
     }
@@ -87,8 +88,9 @@ pub fn grid(w: usize, h: usize) -> (usize, usize) {
     (w.div_ceil(TILE), h.div_ceil(TILE))
 }
 
-/// Steps 1–2 from LSPD_k, in the shader's binding order (params, the LSPD mask, the pitch
-/// from the counts on the device — `None` until a pitch stage provides one).
+/// Steps 1–2 from LSPD_k, in the shader's binding order (params, the LSPD mask, the smoothed
+/// mesh pitch in 1/16 px from the counts on the device — `None` without the pitch stage or
+/// before it has one).
 pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {
     let (w, h) = (lspd.width, lspd.height);
     let (tw, th) = grid(w, h);
@@ -225,9 +227,11 @@ mod tests {
         let p = params();
         assert_eq!(window_for_pitch(&p, None), 2);
         assert_eq!(window_for_pitch(&p, Some(0)), 2);
-        assert_eq!(window_for_pitch(&p, Some(18)), 2);
-        assert_eq!(window_for_pitch(&p, Some(4)), 1);
-        assert_eq!(window_for_pitch(&p, Some(40)), 4);
-        assert_eq!(window_for_pitch(&p, Some(500)), MAX_WINDOW);
+        assert_eq!(window_for_pitch(&p, Some(18 * 16)), 2);
+        assert_eq!(window_for_pitch(&p, Some(4 * 16)), 1);
+        assert_eq!(window_for_pitch(&p, Some(16 * 16)), 1);
+        assert_eq!(window_for_pitch(&p, Some(16 * 16 + 1)), 2);
+        assert_eq!(window_for_pitch(&p, Some(40 * 16)), 4);
+        assert_eq!(window_for_pitch(&p, Some(500 * 16)), MAX_WINDOW);
     }
 }

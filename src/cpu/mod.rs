@@ -14,6 +14,7 @@ pub mod frame_error;
 pub mod gauss;
 pub mod lspd;
 pub mod median_smooth;
+pub mod mesh_pitch;
 pub mod morphology;
 pub mod net_motion;
 pub mod pixel_masks;
@@ -47,6 +48,8 @@ struct State {
     motion_masks: Option<(BitMask, BitMask)>,
     /// The last motion that was not lost ((0, 0) until one is): the next frame's prior.
     motion_prior: (i32, i32),
+    /// The mesh pitch's last measurements, oldest first (when on).
+    pitch_history: Vec<(u32, u32)>,
     /// E_(k−1), the damage evidence (when confirmation is on; all 0 before the first frame).
     evidence: Option<Plane>,
 }
@@ -157,16 +160,11 @@ impl Backend for CpuBackend {
             temporal_fg: BitMask::new(w, h),
             motion_masks: None,
             motion_prior: (0, 0),
+            pitch_history: Vec::new(),
             evidence: cfg.confirm.enabled.then(|| Plane::new(w, h)),
         });
         let lspd = lspd::median_or(&masks.sharp, cfg.lspd.median_size);
         clock.lap("lspd");
-        let assessable = cfg.assess.enabled.then(|| {
-            let p = assessable::AssessParams::new(&cfg.assess);
-            let mask = assessable::assessable(&p, &lspd, None);
-            clock.lap("assessable");
-            mask
-        });
         let net_motion = if cfg.motion.enabled {
             let p = net_motion::MotionParams::new(&cfg.motion, w, h);
             let prev = s.motion_masks.as_ref().map(|(l, p)| (l, p));
@@ -181,6 +179,20 @@ impl Backend for CpuBackend {
         } else {
             NetMotion::LOST
         };
+        let mesh_pitch = cfg.pitch.enabled.then(|| {
+            let p = mesh_pitch::PitchParams::new(&cfg.pitch, w, h);
+            let pitch = mesh_pitch::mesh_pitch(&lspd, &p, &mut s.pitch_history);
+            clock.lap("mesh_pitch");
+            pitch
+        });
+        // The assessable area, its window sized by the smoothed pitch once there is one.
+        let assessable = cfg.assess.enabled.then(|| {
+            let p = assessable::AssessParams::new(&cfg.assess);
+            let pitch16 = mesh_pitch.as_ref().map(|m| m.pitch16).filter(|&p| p > 0);
+            let mask = assessable::assessable(&p, &lspd, pitch16);
+            clock.lap("assessable");
+            mask
+        });
         let blocking = (update || want.stages)
             .then(|| blocking_filter::blocking_filter(&s.temporal_fg, &sd, &lspd, t));
         clock.lap("blocking filter");
@@ -252,6 +264,7 @@ impl Backend for CpuBackend {
             update,
             counts,
             net_motion,
+            mesh_pitch,
             foreground: want.foreground.then_some(fg),
             evidence: s.evidence.clone(),
             assessable,

@@ -269,6 +269,8 @@ pub struct OutputDir {
     lock: OutputLock,
     /// Confirmation is on: the extra column and `sites.json`.
     confirm: bool,
+    /// The mesh pitch is on: its columns ([`PITCH_COLUMNS`]).
+    pitch: bool,
     /// The assessable stage is on: its column, region marks, `coverage.png`.
     assess: bool,
 }
@@ -278,12 +280,23 @@ impl OutputDir {
     /// removes the files of an earlier run (only names this module writes, temporary files
     /// of a killed run included), and starts both logs.
     pub fn create(dir: &Path, save: Save) -> Result<Self> {
-        Self::create_with(dir, save, false, false)
+        Self::create_with(dir, save, false)
     }
 
-    /// [`OutputDir::create`]; `confirm` adds the confirmation outputs, `assess` those of the
-    /// assessable area (module docs).
-    pub fn create_with(dir: &Path, save: Save, confirm: bool, assess: bool) -> Result<Self> {
+    /// [`OutputDir::create`]; `confirm` adds the confirmation outputs (module docs).
+    pub fn create_with(dir: &Path, save: Save, confirm: bool) -> Result<Self> {
+        Self::create_columns(dir, save, confirm, false, false)
+    }
+
+    /// [`OutputDir::create_with`]; `pitch` adds the mesh pitch's columns to `indicators.csv`,
+    /// `assess` the outputs of the assessable area (module docs).
+    pub fn create_columns(
+        dir: &Path,
+        save: Save,
+        confirm: bool,
+        pitch: bool,
+        assess: bool,
+    ) -> Result<Self> {
         let mkdir = |d: &Path| {
             std::fs::create_dir_all(d)
                 .map_err(|e| Error::io(format!("cannot create folder {}", d.display()), e))
@@ -315,6 +328,7 @@ impl OutputDir {
             indicators: Log::create(dir.join("indicators.csv"))?,
             lock,
             confirm,
+            pitch,
             assess,
         };
         if confirm {
@@ -326,6 +340,9 @@ impl OutputDir {
         let mut header = csv_header();
         if confirm {
             header.insert_str(header.len() - 1, ",confirmed");
+        }
+        if pitch {
+            header.insert_str(header.len() - 1, PITCH_COLUMNS);
         }
         if assess {
             header.insert_str(header.len() - 1, ",assessable");
@@ -438,6 +455,9 @@ impl OutputDir {
                 format!("{:.6}", percent(c.confirmed.count(), pixels))
             });
             row.insert_str(row.len() - 1, &format!(",{cell}"));
+        }
+        if self.pitch {
+            row.insert_str(row.len() - 1, &pitch_cells(r));
         }
         if self.assess {
             let cell = r.assessable.as_ref().map_or_else(String::new, |a| {
@@ -620,6 +640,26 @@ pub fn csv_header() -> String {
     h
 }
 
+/// The mesh pitch's columns (`pitch.enabled`): the smoothed pitch in pixels (empty until one
+/// is measured) and its confidence in permille, then this frame's own; empty on skipped
+/// frames.
+pub const PITCH_COLUMNS: &str = ",pitch_px,pitch_confidence,frame_pitch_px,frame_pitch_confidence";
+
+/// The cells of [`PITCH_COLUMNS`].
+fn pitch_cells(r: &FrameResult) -> String {
+    let px = |p: Option<f64>| p.map(|p| format!("{p:.4}")).unwrap_or_default();
+    match &r.mesh_pitch {
+        Some(m) => format!(
+            ",{},{},{},{}",
+            px(m.pitch_px()),
+            m.confidence,
+            px(m.frame_pitch_px()),
+            m.frame_confidence
+        ),
+        None => ",,,,".into(),
+    }
+}
+
 /// One row; percentages with six decimals.
 pub fn csv_row(r: &FrameResult, pixels: u64, source: &FrameSource) -> String {
     let k = r.k.map(|k| k.to_string()).unwrap_or_default();
@@ -746,6 +786,7 @@ pub(crate) mod tests {
                 confidence: 420,
                 lost: false,
             }),
+            mesh_pitch: None,
             regions: Vec::new(),
             damage: None,
             assessable: None,

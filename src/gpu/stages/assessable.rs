@@ -39,10 +39,6 @@ uniform! {
     }
 }
 
-/// The count slot a pitch stage leaves the measured mesh pitch in (px, 0 = not known), read
-/// by the seed rule to size its window: `None` until such a stage exists.
-pub const PITCH_SLOT: Option<u32> = None;
-
 /// Words of the tile buffer for a `width`×`height` frame: counts, seeds, assessable tiles.
 pub fn tile_words(width: usize, height: usize) -> u32 {
     let (tw, th) = grid(width, height);
@@ -55,11 +51,13 @@ pub struct Assessable {
 }
 
 impl Assessable {
+    /// The window follows the smoothed mesh pitch ([`counts::PITCH`]) when the pitch stage
+    /// runs.
     pub fn new(b: &Builder) -> Self {
-        Self::with_pitch_slot(b, PITCH_SLOT)
+        Self::with_pitch_slot(b, b.config.pitch.enabled.then_some(counts::PITCH))
     }
 
-    /// The passes, the window sized by the pitch in count slot `pitch` where given.
+    /// The passes, the window sized by the pitch (1/16 px) in count slot `pitch` where given.
     pub fn with_pitch_slot(b: &Builder, pitch: Option<u32>) -> Self {
         let res = b.res;
         let Some(tiles) = &res.assess_tiles else {
