@@ -769,7 +769,8 @@ fn the_assessable_area_adds_its_outputs_and_switches_off_whole() {
     }
     assert!(!off.join("assessable").exists() && !off.join("coverage.png").exists());
     let s = json(&off.join("summary.json"));
-    assert!(s.get("coverage").is_none() && s["save"].get("assessable").is_none());
+    // Asked for, but nothing to save with the stage off.
+    assert!(s.get("coverage").is_none() && s["save"]["assessable"] == true);
     for line in lines(&off.join("regions.jsonl")) {
         assert!(!line.contains("\"edge\"") && !line.contains("\"assessed\""));
     }
