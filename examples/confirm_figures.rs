@@ -173,7 +173,7 @@ fn main() {
                 .take()
                 .unwrap_or_else(|| Plane::new(damage.width, damage.height));
             let p = EvidenceParams { window: c.window };
-            let e = evidence(&p, &damage, &nm, &prev);
+            let e = evidence(&p, &damage, None, &nm, &prev);
             let (labels, regions) = labelled_regions(&damage);
             let conf = tracker.step(i as u64, nm, settled[i], &e, &regions, &labels);
             ev = Some(e);

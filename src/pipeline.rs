@@ -11,10 +11,11 @@ use crate::config::Config;
 pub use crate::contract::{
     Accepted, Backend, BackendFrame, BackendInfo, Counts, MeshPitch, NetMotion, StageImages, Want,
 };
+use crate::coverage::Coverage;
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame};
 use crate::indicators::{IndicatorState, Indicators};
-use crate::regions::{labelled_regions, regions, Region};
+use crate::regions::{area_border, labelled_regions, regions, Region, RegionAssess};
 use crate::sites::{Confirmation, Site, SiteTracker};
 
 /// The result of one input frame.
@@ -39,6 +40,10 @@ pub struct FrameResult {
     pub mesh_pitch: Option<MeshPitch>,
     pub regions: Vec<Region>,
     pub damage: Option<BitMask>,
+    /// The assessable area (`assess.enabled`; `None` on skipped frames).
+    pub assessable: Option<BitMask>,
+    /// Per region, where it lies against the assessable area (with it).
+    pub region_assess: Option<Vec<RegionAssess>>,
     pub foreground: Option<BitMask>,
     pub stages: Option<StageImages>,
     /// Confirmed damage and the regions' sites; `None` on skipped frames and when
@@ -69,6 +74,8 @@ pub struct Pipeline {
     next_index: u64,
     size: Option<(usize, usize)>,
     confirm: Option<Confirm>,
+    /// The pass's coverage of the net (`assess.enabled`).
+    coverage: Option<Coverage>,
 }
 
 impl Pipeline {
@@ -85,7 +92,13 @@ impl Pipeline {
                 oracle: None,
                 pending: [0, 0],
             }),
+            coverage: config.assess.enabled.then(Coverage::new),
         }
+    }
+
+    /// The coverage of the pass so far (`assess.enabled`).
+    pub fn coverage(&self) -> Option<&Coverage> {
+        self.coverage.as_ref()
     }
 
     /// Takes the net motion from `oracle` (by input frame index) instead of the engine.
@@ -138,6 +151,8 @@ impl Pipeline {
                     indicators: None,
                     regions: Vec::new(),
                     damage: None,
+                    assessable: None,
+                    region_assess: None,
                     foreground: None,
                     stages: None,
                     net_motion: None,
@@ -155,6 +170,18 @@ impl Pipeline {
                     }
                     None => (Some(a.net_motion), None, regions(&a.damage)),
                 };
+                let region_assess = a.assessable.as_ref().map(|area| {
+                    let (labels, found) = labelled_regions(&a.damage);
+                    area_border(&labels, found.len(), area)
+                        .into_iter()
+                        .map(|(edge, assessed)| RegionAssess { edge, assessed })
+                        .collect()
+                });
+                if let (Some(cov), Some(area), Some(m)) =
+                    (&mut self.coverage, &a.assessable, &net_motion)
+                {
+                    cov.push(index, m, area);
+                }
                 FrameResult {
                     index,
                     skipped: false,
@@ -165,6 +192,8 @@ impl Pipeline {
                     counts: Some(a.counts),
                     regions,
                     damage: Some(a.damage),
+                    assessable: a.assessable,
+                    region_assess,
                     foreground: a.foreground,
                     stages: a.stages,
                     net_motion,
@@ -185,9 +214,9 @@ impl Confirm {
         }
     }
 
-    /// Confirms this frame's regions on the engine's evidence E_k (`engine`), carried with the
-    /// measured motion; with an oracle, on E_k carried with the oracle's motion instead, by
-    /// the CPU mirror of `shaders/evidence.wgsl`.
+    /// Confirms this frame's regions on the engine's evidence E_k, carried with the measured
+    /// motion; with an oracle, on E_k carried with the oracle's motion instead, by the CPU
+    /// mirror of `shaders/evidence.wgsl` (gated by the assessable area, where it is on).
     fn step(
         &mut self,
         index: u64,
@@ -198,6 +227,9 @@ impl Confirm {
         let (measured, engine, damage) = (a.net_motion, a.evidence.as_ref(), &a.damage);
         // The thesis's model is up once FG^T is in use in some plane.
         let settled = !a.counts.dropped.iter().all(|&d| d);
+        // The assessable area gates this frame's judgement (where that stage runs).
+        self.tracker.set_assessable(a.assessable.clone());
+        let gate = a.assessable.as_ref();
         let Some(oracle) = &mut self.oracle else {
             let evidence = engine.ok_or_else(|| {
                 Error::Gpu(format!(
@@ -223,7 +255,7 @@ impl Confirm {
         let params = crate::cpu::evidence::EvidenceParams {
             window: self.window,
         };
-        let evidence = crate::cpu::evidence::evidence(&params, damage, &motion, &previous);
+        let evidence = crate::cpu::evidence::evidence(&params, damage, gate, &motion, &previous);
         let confirmation = self
             .tracker
             .step(index, motion, settled, &evidence, regions, labels);

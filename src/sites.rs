@@ -50,7 +50,7 @@ use serde::Serialize;
 use crate::config::ConfirmConfig;
 use crate::frame::{BitMask, Plane};
 use crate::pipeline::NetMotion;
-use crate::regions::{labelled_regions, Region, UNLABELLED};
+use crate::regions::{area_border, labelled_regions, Region, UNLABELLED};
 
 /// One confirmed site, as `sites.json` lists it. Frames are input indices.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -71,10 +71,27 @@ pub struct Site {
     /// Centre of its box in `best_frame`, in net coordinates (pixels of the first frame of the
     /// epoch, following the measured motion).
     pub net_position: [i64; 2],
+    /// With `assess.enabled`: its confirmed damage touched the border of the assessable area
+    /// in some frame (issue 13).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub edge: Option<bool>,
     #[serde(skip)]
     epoch: u32,
     #[serde(skip)]
     net_box: [i64; 4],
+}
+
+impl Site {
+    /// The epoch (net coordinates) it belongs to: 1 for the first frame's, one more after
+    /// each lost motion ([`crate::coverage`] numbers its segments so).
+    pub fn epoch(&self) -> u32 {
+        self.epoch
+    }
+
+    /// Its box in net coordinates of its epoch, `[x0, y0, x1, y1]` inclusive.
+    pub fn net_box(&self) -> [i64; 4] {
+        self.net_box
+    }
 }
 
 /// How one thesis damage region of a frame came out.
@@ -117,6 +134,8 @@ pub struct SiteTracker {
     recent: Vec<[i64; 2]>,
     /// Bit j: the thesis's model was up (FG^T in use) j frames ago.
     settled: u8,
+    /// The next frame's assessable area ([`SiteTracker::set_assessable`]).
+    assessable: Option<BitMask>,
 }
 
 fn intersects(a: &[i64; 4], b: &[i64; 4]) -> bool {
@@ -139,6 +158,8 @@ struct Sums {
     pairs: [[i64; 6]; 8],
     /// The footprint touches the frame's edge.
     at_edge: bool,
+    /// It touches the border of the assessable area: not judged.
+    at_border: bool,
 }
 
 impl SiteTracker {
@@ -151,7 +172,13 @@ impl SiteTracker {
             sites: Vec::new(),
             recent: Vec::new(),
             settled: 0,
+            assessable: None,
         }
+    }
+
+    /// The assessable area of the next frame ([`SiteTracker::step`]); `None`: no such stage.
+    pub fn set_assessable(&mut self, area: Option<BitMask>) {
+        self.assessable = area;
     }
 
     /// The confirmed sites so far, by id.
@@ -162,6 +189,8 @@ impl SiteTracker {
     /// Confirms frame `index` from its evidence map E_k (already carried with `motion`), its
     /// damage regions and their label image ([`labelled_regions`] of damage_k). `settled`:
     /// the thesis's model is up in this frame (FG^T in use in some plane, not dropped).
+    /// Where the assessable stage runs, the next [`SiteTracker::step`] judges with the
+    /// frame's assessable area: a footprint touching its border is not judged.
     pub fn step(
         &mut self,
         index: u64,
@@ -172,6 +201,8 @@ impl SiteTracker {
         region_labels: &[u32],
     ) -> Confirmation {
         let c = self.config;
+        let gate = self.assessable.take();
+        let assessable = gate.as_ref();
         let (w, h) = (evidence.width, evidence.height);
         self.settled = self.settled << 1 | settled as u8;
         if motion.lost {
@@ -213,6 +244,12 @@ impl SiteTracker {
         for (f, s) in footprints.iter().zip(sums.iter_mut()) {
             let b = f.bbox;
             s.at_edge = b[0] == 0 || b[1] == 0 || b[2] + 1 == w || b[3] + 1 == h;
+        }
+        if let Some(area) = assessable {
+            let border = area_border(&labels, footprints.len(), area);
+            for (s, (edge, _)) in sums.iter_mut().zip(border) {
+                s.at_border = edge;
+            }
         }
         for (i, &l) in labels.iter().enumerate() {
             if l == UNLABELLED {
@@ -293,7 +330,11 @@ impl SiteTracker {
         let region_status = region_first_pixels(regions, region_labels, w)
             .into_iter()
             .map(|p| {
-                let site = site_of[labels[p] as usize];
+                // A region outside the gate (the assessable area) left no evidence.
+                let site = match labels[p] {
+                    UNLABELLED => None,
+                    l => site_of[l as usize],
+                };
                 RegionStatus {
                     confirmed: site.is_some(),
                     site,
@@ -309,7 +350,11 @@ impl SiteTracker {
                 (r, site)
             })
             .collect();
-        self.record(index, &confirmed_regions);
+        let edges = assessable.map(|area| {
+            let border = area_border(&clabels, confirmed_regions.len(), area);
+            border.into_iter().map(|(edge, _)| edge).collect::<Vec<_>>()
+        });
+        self.record(index, &confirmed_regions, edges.as_deref());
         Confirmation {
             confirmed,
             regions: region_status,
@@ -326,6 +371,9 @@ impl SiteTracker {
     /// part clear of the edge.
     fn stationary(&self, s: &Sums, shifts: &[[i64; 2]]) -> bool {
         let c = &self.config;
+        if s.at_border {
+            return false;
+        }
         let j0 = s.frames.trailing_zeros();
         let min_px = c.min_pixels.max(1) as i64;
         (j0 + 1..8).any(|j| {
@@ -401,6 +449,7 @@ impl SiteTracker {
             bbox: [0; 4],
             area: 0,
             net_position: [0, 0],
+            edge: None,
             epoch: self.epoch,
             net_box: *net_box,
         });
@@ -408,7 +457,8 @@ impl SiteTracker {
     }
 
     /// Updates each site seen in this frame: frames, its box in net coordinates, its best frame.
-    fn record(&mut self, index: u64, confirmed: &[(Region, u32)]) {
+    /// `edges`: per confirmed region, whether it touches the assessable area's border.
+    fn record(&mut self, index: u64, confirmed: &[(Region, u32)], edges: Option<&[bool]>) {
         let [ox, oy] = self.offset;
         for site in &mut self.sites {
             let mine: Vec<&Region> = confirmed
@@ -416,6 +466,13 @@ impl SiteTracker {
                 .filter(|(_, s)| *s == site.id)
                 .map(|(r, _)| r)
                 .collect();
+            if let Some(edges) = edges {
+                let touched = confirmed
+                    .iter()
+                    .zip(edges)
+                    .any(|((_, s), &e)| *s == site.id && e);
+                site.edge = Some(site.edge.unwrap_or(false) || touched);
+            }
             if mine.is_empty() {
                 continue;
             }
@@ -510,7 +567,7 @@ mod tests {
             };
             let prev = e.take().unwrap_or_else(|| Plane::new(d.width, d.height));
             let p = EvidenceParams { window: c.window };
-            let ev = evidence(&p, &d, &motion, &prev);
+            let ev = evidence(&p, &d, None, &motion, &prev);
             let (labels, regions) = labelled_regions(&d);
             let conf = tracker.step(i as u64, motion, settled(i), &ev, &regions, &labels);
             assert_eq!(conf.regions.len(), regions.len());

@@ -67,6 +67,10 @@ fn assert_parity_of(
                     "frame {i} net motion (net_motion)"
                 );
                 assert_eq!(
+                    x.assessable, y.assessable,
+                    "frame {i} assessable (assessable)"
+                );
+                assert_eq!(
                     x.mesh_pitch, y.mesh_pitch,
                     "frame {i} mesh pitch (mesh_pitch)"
                 );
@@ -90,6 +94,9 @@ fn assert_parity_of(
         match a {
             BackendFrame::Accepted(x) if x.evidence.is_some() != config.confirm.enabled => {
                 panic!("frame {i}: an evidence map iff confirmation is on")
+            }
+            BackendFrame::Accepted(x) if x.assessable.is_some() != config.assess.enabled => {
+                panic!("frame {i}: an assessable mask iff assess.enabled is on")
             }
             BackendFrame::Skipped { .. } => skipped += 1,
             BackendFrame::Accepted(x) => damaged += (x.counts.damage > 0) as usize,
@@ -410,6 +417,50 @@ fn evidence_with_the_measured_motion_and_confirm_off() {
         .with_overrides(&["confirm.enabled=false"])
         .unwrap();
     assert_parity(&ctx, &off, &frames, ALL);
+}
+
+/// The assessable stage (issue 13) on an oblique wall (net on one side only) and through a
+/// defocus ramp: both engines' masks and gated evidence equal every frame; the mask is
+/// partial on the wall and the gate keeps damage outside it out of the evidence.
+#[test]
+fn assessable_area_and_gated_evidence() {
+    let Some(ctx) = gpu() else { return };
+    // The oblique wall also with the mesh pitch on: the window then follows its pitch.
+    for (scene, seed, pitch) in [
+        ("oblique", 3, false),
+        ("defocus", 5, false),
+        ("oblique", 4, true),
+    ] {
+        let config = Config::default()
+            .with_overrides(&["assess.enabled=true", "damage.radius=6"])
+            .unwrap()
+            .with_overrides(&[format!("pitch.enabled={pitch}")])
+            .unwrap();
+        let mut params = nettear::synth::scene(scene).unwrap();
+        (params.width, params.height, params.frames, params.seed) = (161, 97, 24, seed);
+        let clip = nettear::synth::SynthClip::new(params);
+        let frames: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
+        assert_parity(&ctx, &config, &frames, ALL);
+        let mut cpu = CpuBackend::new(&config);
+        let (mut partial, mut gated) = (0, 0);
+        for f in &frames {
+            if let BackendFrame::Accepted(a) = cpu.process(f, Want::default()).unwrap() {
+                let m = a.assessable.unwrap();
+                let n = m.count();
+                partial += (n > 0 && n < (f.width * f.height) as u64) as usize;
+                let e = a.evidence.unwrap();
+                let w = f.width;
+                let outside_damage =
+                    (0..w * f.height).any(|i| a.damage.get(i % w, i / w) && !m.get(i % w, i / w));
+                assert!((0..w * f.height).all(|i| e.data[i] & 1 == 0 || m.get(i % w, i / w)));
+                gated += outside_damage as usize;
+            }
+        }
+        assert!(
+            partial > 0 && gated > 0,
+            "{scene}: partial {partial}, gated {gated}"
+        );
+    }
 }
 
 /// The mesh pitch over an approach (the mesh growing 2.5× over the clip) with duplicates, at

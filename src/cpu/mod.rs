@@ -3,6 +3,7 @@
 //! inputs in the shader's binding order. [`CpuBackend`] runs them in METHOD.md's order and
 //! keeps the state between frames; it is the oracle the GPU engine is checked against.
 
+pub mod assessable;
 pub mod blocking_filter;
 pub mod colour;
 pub mod damage;
@@ -187,6 +188,14 @@ impl Backend for CpuBackend {
             clock.lap("mesh_pitch");
             pitch
         });
+        // The assessable area, its window sized by the smoothed pitch once there is one.
+        let assessable = cfg.assess.enabled.then(|| {
+            let p = assessable::AssessParams::new(&cfg.assess);
+            let pitch16 = mesh_pitch.as_ref().map(|m| m.pitch16).filter(|&p| p > 0);
+            let mask = assessable::assessable(&p, &lspd, pitch16);
+            clock.lap("assessable");
+            mask
+        });
         let blocking = (update || want.stages)
             .then(|| blocking_filter::blocking_filter(&s.temporal_fg, &sd, &lspd, t));
         clock.lap("blocking filter");
@@ -248,7 +257,7 @@ impl Backend for CpuBackend {
             let p = evidence::EvidenceParams {
                 window: cfg.confirm.window,
             };
-            *previous = evidence::evidence(&p, &damage, &net_motion, previous);
+            *previous = evidence::evidence(&p, &damage, assessable.as_ref(), &net_motion, previous);
             clock.lap("evidence");
         }
         let counts = Counts {
@@ -284,6 +293,7 @@ impl Backend for CpuBackend {
             mesh_pitch,
             foreground: want.foreground.then_some(fg),
             evidence: s.evidence.clone(),
+            assessable,
             damage,
             stages,
         })))
