@@ -1,7 +1,8 @@
 // Damage evidence in net coordinates (issue 9; CPU mirror src/cpu/evidence.rs):
 // E_k(x, y) = ((E_(k-1)(x - dx, y - dy) << 1) | damage_k(x, y)) & keep, a source outside the
 // frame (or lost motion) giving 0. The motion (dx, dy, lost) is the one net_motion left in the
-// counts this frame (lost when that stage is off). One invocation per evidence word (four
+// counts this frame (lost when that stage is off); damage_k is ANDed with the appearance
+// check's gate when that stage runs. One invocation per evidence word (four
 // pixels): the source bytes come from two neighbouring words of the previous map,
 // funnel-shifted, and the four damage bits from one mask word.
 
@@ -17,6 +18,9 @@ struct Params {
     motion: u32,
     // 2^window - 1.
     keep: u32,
+    // 1: count damage_k only where the appearance check's gate_k (at gate_offset) is set.
+    gated: u32,
+    gate_offset: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -68,7 +72,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let old = ((a >> (8u * shift)) | hi) & byte_mask(ok);
 
     // damage_k at x0..x0+3: four bits of one mask word, spread to bytes.
-    let bits = (masks[p.damage_offset + y * p.s32 + wx / 8u] >> (4u * (wx % 8u))) & 0xfu;
+    let m = y * p.s32 + wx / 8u;
+    var damage = masks[p.damage_offset + m];
+    if (p.gated != 0u) {
+        damage &= masks[p.gate_offset + m];
+    }
+    let bits = (damage >> (4u * (wx % 8u))) & 0xfu;
     let d = (bits & 1u) | ((bits & 2u) << 7u) | ((bits & 4u) << 14u) | ((bits & 8u) << 21u);
 
     let keep = p.keep * 0x01010101u;

@@ -162,6 +162,32 @@ impl Default for ConfirmConfig {
     }
 }
 
+/// The appearance check (issue 10, part 3; `cpu::appearance`): damage whose colour is not
+/// the water seen through the mesh around it gives no confirmation evidence.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AppearanceConfig {
+    /// Needs `confirm.enabled` (it gates the confirmation's evidence).
+    pub enabled: bool,
+    /// Largest difference of the mean R, G or B of the candidates from the water's, 0 to 255.
+    pub tolerance: u32,
+    /// Tiles each way the water around a tile is gathered from, 1 to `MAX_REACH`.
+    pub reach: u32,
+    /// Water pixels the reference needs, at least; fewer: no water seen, rejected.
+    pub min_reference: u32,
+}
+
+impl Default for AppearanceConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            tolerance: 24,
+            reach: 2,
+            min_reference: 64,
+        }
+    }
+}
+
 /// Net motion between accepted frames (beyond the thesis, its 6.4; `cpu::net_motion`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -188,6 +214,8 @@ pub struct Config {
     #[serde(default)]
     pub confirm: ConfirmConfig,
     pub motion: MotionConfig,
+    #[serde(default)]
+    pub appearance: AppearanceConfig,
 }
 
 impl Default for Config {
@@ -248,6 +276,7 @@ impl Default for Config {
                 min_texture_permille: 10,
                 min_confidence: 200,
             },
+            appearance: AppearanceConfig::default(),
         }
     }
 }
@@ -477,7 +506,46 @@ impl Config {
                 "a percentage from 0 (never skip) to 100",
             ));
         }
-        self.confirm.validate()
+        self.confirm.validate()?;
+        self.validate_appearance()
+    }
+
+    fn validate_appearance(&self) -> Result<(), ConfigError> {
+        use crate::cpu::appearance::{MAX_REACH, TILE};
+        let a = &self.appearance;
+        if a.enabled && !self.confirm.enabled {
+            return Err(invalid(
+                "appearance.enabled",
+                a.enabled,
+                "needs confirm.enabled = true: the check gates the confirmation's evidence",
+            ));
+        }
+        if a.tolerance > 255 {
+            return Err(invalid(
+                "appearance.tolerance",
+                a.tolerance,
+                "a difference of 8-bit means, 0 to 255",
+            ));
+        }
+        if a.reach == 0 || a.reach > MAX_REACH {
+            return Err(invalid(
+                "appearance.reach",
+                a.reach,
+                &format!("1 to {MAX_REACH} tiles of {TILE} px each way"),
+            ));
+        }
+        let most = (2 * a.reach + 1).pow(2) * (TILE * TILE) as u32;
+        if a.min_reference == 0 || a.min_reference > most {
+            return Err(invalid(
+                "appearance.min_reference",
+                a.min_reference,
+                &format!(
+                    "cannot be met: 1 to {most} pixels (the tiles within appearance.reach = {})",
+                    a.reach
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// This config as TOML, with a comment on each field saying what it is and where in
@@ -577,6 +645,7 @@ fn section_doc(section: &str) -> Option<&'static str> {
         "indicators" => "Step 10, frame quality indicators (Eq. 3.7-3.8).",
         "frame_error" => "Step 11, frame error correction (duplicate frames).",
         "confirm" => "Beyond the thesis (6.4): damage confirmed in net coordinates, sites (README).",
+        "appearance" => "Beyond the thesis (issue 10): damage that does not look like the water seen through the mesh around it gives no confirmation evidence (README).",
         "motion" => "Beyond the thesis (6.4): net motion between accepted frames, coarse-to-fine correlation of LSPD masks.",
         _ => return None,
     })
@@ -625,6 +694,14 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         }
         ("confirm", "site_margin") => {
             "px a confirmed footprint may lie beside a site in net coordinates to join it (default 16)"
+        }
+        ("appearance", "enabled") => "reject candidates unlike the water around them before confirmation; needs confirm.enabled (default false)",
+        ("appearance", "tolerance") => {
+            "largest difference of the candidates' mean R, G or B from the water's around them (default 24)"
+        }
+        ("appearance", "reach") => "tiles of 16 px each way the water around a tile is taken from, 1 to 4 (default 2)",
+        ("appearance", "min_reference") => {
+            "water pixels the reference needs; fewer (no water seen) rejects the candidates (default 64)"
         }
         ("motion", "enabled") => "estimate the net's motion per accepted frame (default true)",
         ("motion", "search_radius") => {

@@ -170,6 +170,14 @@ impl BitMask {
         }
     }
 
+    /// Pixel-wise AND into `self`.
+    pub fn and_assign(&mut self, other: &BitMask) {
+        assert_eq!((self.width, self.height), (other.width, other.height));
+        for (a, b) in self.words.iter_mut().zip(&other.words) {
+            *a &= b;
+        }
+    }
+
     /// Pixel-wise complement (padding stays 0).
     pub fn not(&self) -> BitMask {
         let mut out = self.clone();

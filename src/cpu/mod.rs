@@ -3,6 +3,7 @@
 //! inputs in the shader's binding order. [`CpuBackend`] runs them in METHOD.md's order and
 //! keeps the state between frames; it is the oracle the GPU engine is checked against.
 
+pub mod appearance;
 pub mod blocking_filter;
 pub mod colour;
 pub mod damage;
@@ -214,7 +215,20 @@ impl Backend for CpuBackend {
             let p = evidence::EvidenceParams {
                 window: cfg.confirm.window,
             };
-            *previous = evidence::evidence(&p, &damage, &net_motion, previous);
+            // The evidence counts damage_k where the appearance check lets it.
+            let gated;
+            let counted = if cfg.appearance.enabled {
+                gated = {
+                    let mut gate = appearance::appearance(&cfg.appearance, &filtered, &fg, &damage);
+                    gate.and_assign(&damage);
+                    gate
+                };
+                clock.lap("appearance");
+                &gated
+            } else {
+                &damage
+            };
+            *previous = evidence::evidence(&p, counted, &net_motion, previous);
             clock.lap("evidence");
         }
         let counts = Counts {

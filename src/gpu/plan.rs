@@ -16,7 +16,7 @@ use wgpu::util::DeviceExt;
 use super::resources::{groups, Resources};
 use super::shader::{Shaders, StageDef, Uniform};
 use super::stages::{
-    evidence, foreground, frame_error, gauss, lspd, median_smooth, morphology, net_motion,
+    appearance, evidence, foreground, frame_error, gauss, lspd, median_smooth, morphology, net_motion,
     pixel_masks, tmcsu_update,
 };
 use crate::config::Config;
@@ -159,6 +159,7 @@ impl Plan {
                 Box::new(pixel_masks::SubtractDdt::new(b)),
                 Box::new(foreground::Foreground::new(b)),
                 Box::new(morphology::Damage::new(b)),
+                Box::new(appearance::Appearance::new(b)),
                 Box::new(evidence::Evidence::new(b)),
             ],
         })

@@ -92,6 +92,8 @@ pub struct MaskArena {
     pub tmp_m: u32,
     pub tmp_sd: u32,
     pub tmp_lspd: u32,
+    /// gate_k of the appearance check.
+    pub appearance: u32,
     pub total_words: u32,
 }
 
@@ -117,6 +119,7 @@ impl MaskArena {
             tmp_m: take(1),
             tmp_sd: take(1),
             tmp_lspd: take(1),
+            appearance: take(1),
             total_words: 0,
         };
         arena.total_words = next;
@@ -145,6 +148,8 @@ pub struct Resources {
     pub dist_words: u32,
     /// The evidence maps, written by turns (`confirm.enabled` only).
     pub evidence: Option<[wgpu::Buffer; 2]>,
+    /// The appearance check's tile sums (appearance on).
+    pub appearance_tiles: Option<wgpu::Buffer>,
     pub counts: wgpu::Buffer,
     pub args: wgpu::Buffer,
     pub staging: wgpu::Buffer,
@@ -249,6 +254,10 @@ impl Resources {
                 storage("evidence 1", bytes, none),
             ]
         });
+        let appearance_tiles = config.appearance.enabled.then(|| {
+            let words = stages::appearance::tile_words(w as usize, h as usize);
+            storage("appearance tiles", words * 4, none)
+        });
         let count_bytes = counts::WORDS as u64 * 4;
         let counts = storage("counts", count_bytes, none);
         let args = storage(
@@ -274,6 +283,7 @@ impl Resources {
             dist,
             dist_words,
             evidence,
+            appearance_tiles,
             counts,
             args,
             staging,

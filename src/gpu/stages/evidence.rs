@@ -44,6 +44,8 @@ uniform! {
         pub damage_offset: u32,
         pub motion: u32,
         pub keep: u32,
+        pub gated: u32,
+        pub gate_offset: u32,
     }
 }
 
@@ -51,13 +53,15 @@ uniform! {
 const GROUP: u32 = 64;
 
 impl Params {
-    /// Damage at word `damage_offset` of its buffer; `motion`: whether net_motion runs.
+    /// Damage at word `damage_offset` of its buffer; `motion`: whether net_motion runs;
+    /// `gate`: the appearance check's gate_k in the same buffer, when that stage runs.
     pub fn new(
         width: usize,
         height: usize,
         p: &EvidenceParams,
         damage_offset: u32,
         motion: bool,
+        gate: Option<u32>,
     ) -> Self {
         Self {
             width: width as u32,
@@ -67,6 +71,8 @@ impl Params {
             damage_offset,
             motion: motion as u32,
             keep: (1u32 << p.window) - 1,
+            gated: gate.is_some() as u32,
+            gate_offset: gate.unwrap_or(0),
         }
     }
 
@@ -120,11 +126,13 @@ impl Evidence {
             },
             res.arena.damage,
             cfg.motion.enabled,
+            cfg.appearance.enabled.then_some(res.arena.appearance),
         );
         let buffer = b.uniform("evidence params", &params);
         let (x, y, z) = params.groups();
-        // damage_k in, E_(k−1) in, E_k out.
-        let bytes = g.mask_traffic() + 2 * g.plane_traffic();
+        // damage_k (and gate_k) in, E_(k−1) in, E_k out.
+        let masks_in = 1 + cfg.appearance.enabled as u64;
+        let bytes = masks_in * g.mask_traffic() + 2 * g.plane_traffic();
         let passes = (0..2)
             .map(|cur| {
                 let bufs = [&res.masks, &res.counts, &maps[1 - cur], &maps[cur]];
@@ -162,7 +170,7 @@ pub fn run_once(
     previous: &Plane,
 ) -> Result<Plane> {
     let (w, h) = (damage.width, damage.height);
-    let params = Params::new(w, h, p, 0, true);
+    let params = Params::new(w, h, p, 0, true, None);
     let mut count_words = vec![0u32; counts::WORDS as usize];
     count_words[counts::MOTION_DX as usize] = motion.dx as u32;
     count_words[counts::MOTION_DY as usize] = motion.dy as u32;

@@ -4,6 +4,7 @@
 //! Each has the stem of its shader (`shaders/<stage>.wgsl`) and CPU mirror
 //! (`src/cpu/<stage>.rs`).
 
+pub mod appearance;
 pub mod evidence;
 pub mod foreground;
 pub mod frame_error;
@@ -27,6 +28,7 @@ pub const STAGES: &[StageDef] = &[
     tmcsu_update::DEF,
     median_smooth::DEF,
     foreground::DEF,
+    appearance::DEF,
     evidence::DEF,
     net_motion::DEF,
 ];

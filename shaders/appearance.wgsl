@@ -1,0 +1,124 @@
+// The appearance check (issue 10, part 3; CPU mirror src/cpu/appearance.rs): gate_k, the
+// damage that looks like the water seen through the mesh around it.
+//
+// `tiles`: one workgroup per 16×16 tile, one invocation per plane word of it (4 pixels × 16
+// rows), summing count, R, G, B of the candidates (damage ∧ ¬FG) and of the water
+// (¬damage ∧ ¬FG) in workgroup atomics (integer sums: any order gives the same).
+// `gate`: one invocation per mask word column and tile row: the word's two tiles judged from
+// the sums around them, their 16 rows of gate_k written.
+
+struct Params {
+    frame: Geometry,
+    tiles_x: u32,
+    tiles_y: u32,
+    // Words of one u8 plane (R, G, B follow one another in the filtered buffer).
+    plane_words: u32,
+    fg_offset: u32,
+    damage_offset: u32,
+    gate_offset: u32,
+    tolerance: u32,
+    reach: u32,
+    min_reference: u32,
+}
+
+@group(0) @binding(0) var<uniform> p: Params;
+@group(0) @binding(1) var<storage, read> planes: array<u32>;
+@group(0) @binding(2) var<storage, read_write> masks: array<u32>;
+// Per tile: candidates' count, ΣR, ΣG, ΣB, then the water's.
+@group(0) @binding(3) var<storage, read_write> tile_sums: array<u32>;
+
+const TILE: u32 = 16u;
+
+var<workgroup> sums: array<atomic<u32>, 8>;
+
+@compute @workgroup_size(64)
+fn tiles(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    if (li < 8u) {
+        atomicStore(&sums[li], 0u);
+    }
+    workgroupBarrier();
+    let y = wg.y * TILE + li / 4u;
+    let x0 = wg.x * TILE + 4u * (li % 4u);
+    if (y < p.frame.height && x0 < p.frame.width) {
+        let inside = select(0xfu, (1u << (p.frame.width - x0)) - 1u, x0 + 4u > p.frame.width);
+        let m = y * p.frame.mask_row_words + x0 / 32u;
+        let shift = x0 % 32u;
+        let fg = (masks[p.fg_offset + m] >> shift) & 0xfu;
+        let damage = (masks[p.damage_offset + m] >> shift) & 0xfu;
+        let cand = damage & ~fg & inside;
+        let water = ~damage & ~fg & inside;
+        let at = y * p.frame.plane_row_words + x0 / 4u;
+        var c = vec4<u32>(countOneBits(cand), 0u, 0u, 0u);
+        var w = vec4<u32>(countOneBits(water), 0u, 0u, 0u);
+        for (var ch = 0u; ch < 3u; ch++) {
+            let word = planes[ch * p.plane_words + at];
+            for (var i = 0u; i < 4u; i++) {
+                let v = byte_of(word, i);
+                c[ch + 1u] += select(0u, v, ((cand >> i) & 1u) != 0u);
+                w[ch + 1u] += select(0u, v, ((water >> i) & 1u) != 0u);
+            }
+        }
+        for (var k = 0u; k < 4u; k++) {
+            atomicAdd(&sums[k], c[k]);
+            atomicAdd(&sums[4u + k], w[k]);
+        }
+    }
+    workgroupBarrier();
+    if (li < 8u) {
+        tile_sums[(wg.y * p.tiles_x + wg.x) * 8u + li] = atomicLoad(&sums[li]);
+    }
+}
+
+// Whether the candidates around tile (tx, ty) look like the water around it.
+fn looks_like_water(tx: u32, ty: u32) -> bool {
+    var c = vec4<u32>(0u);
+    for (var y = max(ty, 1u) - 1u; y <= min(ty + 1u, p.tiles_y - 1u); y++) {
+        for (var x = max(tx, 1u) - 1u; x <= min(tx + 1u, p.tiles_x - 1u); x++) {
+            let t = (y * p.tiles_x + x) * 8u;
+            c += vec4<u32>(tile_sums[t], tile_sums[t + 1u], tile_sums[t + 2u], tile_sums[t + 3u]);
+        }
+    }
+    if (c.x == 0u) {
+        return true;
+    }
+    var w = vec4<u32>(0u);
+    for (var y = max(ty, p.reach) - p.reach; y <= min(ty + p.reach, p.tiles_y - 1u); y++) {
+        for (var x = max(tx, p.reach) - p.reach; x <= min(tx + p.reach, p.tiles_x - 1u); x++) {
+            let t = (y * p.tiles_x + x) * 8u + 4u;
+            w += vec4<u32>(tile_sums[t], tile_sums[t + 1u], tile_sums[t + 2u], tile_sums[t + 3u]);
+        }
+    }
+    if (w.x < p.min_reference) {
+        return false;
+    }
+    var ok = true;
+    for (var i = 1u; i < 4u; i++) {
+        let a = c[i] / c.x;
+        let b = w[i] / w.x;
+        ok = ok && max(a, b) - min(a, b) <= p.tolerance;
+    }
+    return ok;
+}
+
+@compute @workgroup_size(8, 8)
+fn gate(@builtin(global_invocation_id) id: vec3<u32>) {
+    let wx = id.x;
+    let ty = id.y;
+    if (wx >= p.frame.mask_row_words || ty >= p.tiles_y) {
+        return;
+    }
+    let t0 = 2u * wx;
+    var bits = select(0u, 0xffffu, looks_like_water(t0, ty));
+    if (t0 + 1u < p.tiles_x && looks_like_water(t0 + 1u, ty)) {
+        bits |= 0xffff0000u;
+    }
+    // Padding bits past the frame's width stay 0.
+    let rest = p.frame.width - 32u * wx;
+    bits &= select(0xffffffffu, (1u << rest) - 1u, rest < 32u);
+    for (var y = ty * TILE; y < min(ty * TILE + TILE, p.frame.height); y++) {
+        masks[p.gate_offset + y * p.frame.mask_row_words + wx] = bits;
+    }
+}
