@@ -818,6 +818,45 @@ mod tests {
     }
 
     #[test]
+    fn appearance_off_by_default_and_impossible_values_name_the_field() {
+        assert!(!Config::default().appearance.enabled);
+        let on = Config::default()
+            .with_overrides(&["appearance.enabled=true", "appearance.reach=4"])
+            .unwrap();
+        assert!(on.appearance.enabled);
+        let cases: [(&[&str], &str); 5] = [
+            (&["appearance.tolerance=256"], "appearance.tolerance = 256"),
+            (&["appearance.reach=0"], "appearance.reach = 0"),
+            (&["appearance.reach=5"], "appearance.reach = 5"),
+            (&["appearance.min_reference=0"], "appearance.min_reference = 0"),
+            // 3×3 tiles of 16×16 px at reach 1 hold 2304 pixels.
+            (
+                &["appearance.reach=1", "appearance.min_reference=2305"],
+                "appearance.min_reference = 2305: cannot be met",
+            ),
+        ];
+        for (sets, want) in cases {
+            let err = Config::default()
+                .with_overrides(sets)
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(want), "{sets:?}: {err}");
+        }
+        let err = Config::default()
+            .with_overrides(&["confirm.enabled=false", "appearance.enabled=true"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("appearance.enabled") && err.contains("confirm.enabled"),
+            "{err}"
+        );
+        // A file section too.
+        let c = Config::from_toml_str("[appearance]\nenabled = true\ntolerance = 30\n", "f.toml")
+            .unwrap();
+        assert_eq!((c.appearance.enabled, c.appearance.tolerance), (true, 30));
+    }
+
+    #[test]
     fn unknown_file_keys_are_errors() {
         let err = Config::from_toml_str("[damage]\nradios = 3\n", "f.toml")
             .unwrap_err()

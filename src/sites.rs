@@ -273,16 +273,22 @@ impl SiteTracker {
             let l = labels[y * w + x];
             l != UNLABELLED && site_of[l as usize].is_some()
         });
-        let region_status = region_first_pixels(regions, region_labels, w)
-            .into_iter()
-            .map(|p| {
-                let site = site_of[labels[p] as usize];
-                RegionStatus {
-                    confirmed: site.is_some(),
-                    site,
-                }
-            })
-            .collect();
+        // A region's site: that of its first pixel (raster order) in a confirmed footprint.
+        // Without a gate on the evidence every damage pixel lies in the one footprint that
+        // holds its whole region; a gate (the appearance check) can leave a region outside
+        // every footprint, or split it.
+        let mut region_status = vec![RegionStatus::default(); regions.len()];
+        for (&r, &l) in region_labels.iter().zip(&labels) {
+            if r == UNLABELLED || l == UNLABELLED || region_status[r as usize].confirmed {
+                continue;
+            }
+            if let Some(site) = site_of[l as usize] {
+                region_status[r as usize] = RegionStatus {
+                    confirmed: true,
+                    site: Some(site),
+                };
+            }
+        }
         let (clabels, cregions) = labelled_regions(&confirmed);
         let confirmed_regions: Vec<(Region, u32)> = cregions
             .into_iter()
@@ -416,14 +422,6 @@ impl SiteTracker {
             }
         }
     }
-}
-
-/// The first pixel (raster order) of each region, as an index into a label image of width `w`.
-fn region_first_pixels(regions: &[Region], labels: &[u32], w: usize) -> Vec<usize> {
-    regions
-        .iter()
-        .map(|r| first_pixel(labels, r.id as u32, &r.bbox, w))
-        .collect()
 }
 
 fn first_pixel(labels: &[u32], id: u32, bbox: &[usize; 4], w: usize) -> usize {

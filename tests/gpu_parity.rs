@@ -407,3 +407,35 @@ fn evidence_with_the_measured_motion_and_confirm_off() {
         .unwrap();
     assert_parity(&ctx, &off, &frames, ALL);
 }
+
+/// The appearance check on (issue 10): plates, buoys and a tether on the net at a size that
+/// is no multiple of a tile or a mask word, equal every frame; and the gate mattered (some
+/// frame's evidence differs from the one with the check off).
+#[test]
+fn appearance_check_on_an_attached_clip() {
+    let Some(ctx) = gpu() else { return };
+    let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
+        frames: 30,
+        width: 173,
+        height: 101,
+        seed: 3,
+        ..nettear::synth::scene("attached").unwrap()
+    });
+    let frames: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
+    let sets = ["damage.radius=8", "appearance.enabled=true"];
+    let on = Config::default().with_overrides(&sets).unwrap();
+    let (_, damaged) = assert_parity(&ctx, &on, &frames, Want::default());
+    assert!(damaged > 0);
+    let off = Config::default().with_overrides(&sets[..1]).unwrap();
+    let evidence = |config: &Config| -> Vec<_> {
+        let mut cpu = CpuBackend::new(config);
+        frames
+            .iter()
+            .filter_map(|f| match cpu.process(f, Want::default()).unwrap() {
+                BackendFrame::Accepted(a) => a.evidence,
+                BackendFrame::Skipped { .. } => None,
+            })
+            .collect()
+    };
+    assert_ne!(evidence(&on), evidence(&off), "the gate never rejected");
+}

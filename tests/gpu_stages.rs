@@ -14,7 +14,7 @@ use nettear::gpu::counts;
 use nettear::gpu::harness::{Harness, HarnessFrame, Planes};
 use nettear::gpu::plan::FrameCtx;
 use nettear::gpu::stages::{
-    foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks, tmcsu_update,
+    appearance, foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks, tmcsu_update,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
@@ -545,6 +545,51 @@ fn foreground_matches_union_and_overshoot_exclusion() {
             prop_assert_eq!(words[counts::FGT as usize] as u64, fgt.count());
             prop_assert_eq!(f.mask(at.fg).map_err(gpu_err)?, fg);
             prop_assert_eq!(f.mask(at.fgt).map_err(gpu_err)?, fgt);
+            Ok(())
+        },
+    );
+}
+
+#[test]
+fn appearance_matches_the_tile_rule() {
+    // Sizes past a few tiles too, so that the reach and the frame's edges both matter.
+    let sizes = prop_oneof![3 => size(), 1 => (90usize..=200, 40usize..=120)];
+    let strategy = (
+        sizes,
+        any::<u32>(),
+        [0u32..=100, 0u32..=100],
+        prop_oneof![Just(0u32), 1u32..=40, Just(255u32)],
+        1u32..=4,
+        prop_oneof![Just(1u32), 1u32..=600],
+        0usize..2,
+    );
+    let mut on = Config::default();
+    on.appearance.enabled = true;
+    check_stage(
+        "appearance",
+        &on,
+        24,
+        strategy,
+        |h, (wh, seed, percent, tolerance, reach, min_reference, cur)| {
+            let mut config = on;
+            let a = &mut config.appearance;
+            (a.tolerance, a.reach, a.min_reference) = (tolerance, reach, min_reference);
+            let f = frame(h, wh, &config);
+            let mut rng = Rng(seed | 1);
+            let planes = planes(wh.0, wh.1, 60, &mut rng);
+            let fg = mask(wh.0, wh.1, percent[0], &mut rng);
+            let damage = mask(wh.0, wh.1, percent[1], &mut rng);
+            let at = f.arena();
+            f.write_planes(Planes::Filtered(cur), &planes);
+            f.write_mask(at.fg, &fg);
+            f.write_mask(at.damage, &damage);
+            let ctx = FrameCtx {
+                cur,
+                ..FrameCtx::default()
+            };
+            f.run(appearance::Appearance::new, &ctx).map_err(gpu_err)?;
+            let want = cpu::appearance::appearance(&config.appearance, &planes, &fg, &damage);
+            prop_assert_eq!(f.mask(at.appearance).map_err(gpu_err)?, want);
             Ok(())
         },
     );
