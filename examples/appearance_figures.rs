@@ -13,10 +13,10 @@
 //! (they are drawn from their own random stream, so nothing else changes). A region is "on an
 //! object" when at least a quarter of its pixels are.
 
+use nettear::cpu::CpuBackend;
 use nettear::eval::{Evaluator, SiteEvaluator, SiteRecord};
 use nettear::regions::labelled_regions;
 use nettear::synth::{scene, SynthClip};
-use nettear::cpu::CpuBackend;
 use nettear::{BitMask, Config, Pipeline, Want};
 
 /// Frames of background warm-up left out of the scores (as in `tests/synth_eval.rs`).

@@ -828,7 +828,10 @@ mod tests {
             (&["appearance.tolerance=256"], "appearance.tolerance = 256"),
             (&["appearance.reach=0"], "appearance.reach = 0"),
             (&["appearance.reach=5"], "appearance.reach = 5"),
-            (&["appearance.min_reference=0"], "appearance.min_reference = 0"),
+            (
+                &["appearance.min_reference=0"],
+                "appearance.min_reference = 0",
+            ),
             // 3×3 tiles of 16×16 px at reach 1 hold 2304 pixels.
             (
                 &["appearance.reach=1", "appearance.min_reference=2305"],

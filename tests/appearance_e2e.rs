@@ -99,7 +99,10 @@ fn an_intact_net_with_objects_has_no_site() {
     let p = params("attached-intact", 1, 60);
     let objects = objects(&p);
     let (alone, _, s) = run(&p, &objects, false);
-    assert!(alone > 0 && s.sites > 0, "confirmation alone confirms no object here");
+    assert!(
+        alone > 0 && s.sites > 0,
+        "confirmation alone confirms no object here"
+    );
     let (regions, pixels, s) = run(&p, &objects, true);
     assert_eq!((regions, pixels, s.sites), (0, 0, 0));
 }

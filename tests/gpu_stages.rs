@@ -14,7 +14,8 @@ use nettear::gpu::counts;
 use nettear::gpu::harness::{Harness, HarnessFrame, Planes};
 use nettear::gpu::plan::FrameCtx;
 use nettear::gpu::stages::{
-    appearance, foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks, tmcsu_update,
+    appearance, foreground, frame_error, gauss, lspd, median_smooth, morphology, pixel_masks,
+    tmcsu_update,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};

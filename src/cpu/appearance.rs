@@ -201,7 +201,10 @@ mod tests {
         assert_eq!(gate.count(), (w * h) as u64);
         let mut c = cfg();
         c.min_reference = 20 * 40 + 1;
-        assert_eq!(appearance(&c, &planes, &BitMask::new(w, h), &part).count(), 0);
+        assert_eq!(
+            appearance(&c, &planes, &BitMask::new(w, h), &part).count(),
+            0
+        );
     }
 
     #[test]

@@ -16,8 +16,8 @@ use wgpu::util::DeviceExt;
 use super::resources::{groups, Resources};
 use super::shader::{Shaders, StageDef, Uniform};
 use super::stages::{
-    appearance, evidence, foreground, frame_error, gauss, lspd, median_smooth, morphology, net_motion,
-    pixel_masks, tmcsu_update,
+    appearance, evidence, foreground, frame_error, gauss, lspd, median_smooth, morphology,
+    net_motion, pixel_masks, tmcsu_update,
 };
 use crate::config::Config;
 use crate::contract::Want;
