@@ -5,13 +5,17 @@
 # (pixel scores after a 20-frame warm-up; site scores over the whole clip) and prints one
 # line per clip and the totals.
 #
-#   scripts/confirm_table.sh [NETTEAR] [WORKDIR] [-- detect options, e.g. --set confirm.window=6]
+#   scripts/confirm_table.sh [NETTEAR] [WORKDIR] [-- detect options, e.g. --preset adaptive]
+#
+# Each clip's results go to WORKDIR/CLIP/$OUT (default `out`), so runs with different options
+# can share the clips.
 set -euo pipefail
 bin=${1:-target/release/nettear}
 work=${2:-/tmp/confirm_table}
 shift $(( $# < 2 ? $# : 2 ))
 [ "${1:-}" = "--" ] && shift
 extra=("$@")
+out=${OUT:-out}
 mkdir -p "$work"
 clips=()
 add() { # name, synth options...
@@ -32,22 +36,23 @@ add many-fish-s2 --scene many-fish --seed 2
 add fish-against-s2 --scene fish-against --seed 2
 for c in "${clips[@]}"; do
     d="$work/$c"
-    rm -rf "$d/out"
-    "$bin" detect "$d/frames" -o "$d/out" --save damage,confirmed "${extra[@]}" >/dev/null
-    "$bin" eval --gt "$d/gt" --pred "$d/out/damage" --skip 20 --json > "$d/thesis.json"
-    "$bin" eval --gt "$d/gt" --pred "$d/out/confirmed" --skip 20 --json > "$d/confirmed_px.json"
-    "$bin" eval --gt "$d/gt" --pred "$d/out/confirmed" --sites "$d/out/sites.json" --json > "$d/confirmed.json"
+    o="$d/$out"
+    rm -rf "$o"
+    "$bin" detect "$d/frames" -o "$o" --save damage,confirmed "${extra[@]}" >/dev/null 2>"$o.log"
+    "$bin" eval --gt "$d/gt" --pred "$o/damage" --skip 20 --json > "$o/thesis.json"
+    "$bin" eval --gt "$d/gt" --pred "$o/confirmed" --skip 20 --json > "$o/confirmed_px.json"
+    "$bin" eval --gt "$d/gt" --pred "$o/confirmed" --sites "$o/sites.json" --json > "$o/confirmed.json"
 done
-python3 - "$work" "${clips[@]}" <<'PY'
+python3 - "$work" "$out" "${clips[@]}" <<'PY'
 import json, sys
-work, clips = sys.argv[1], sys.argv[2:]
+work, out, clips = sys.argv[1], sys.argv[2], sys.argv[3:]
 T = dict(frames=0, tf=0, cf=0, after=0, covered=0, tears=0, found=0, dup=0, fs=0)
 lags = []
 for c in clips:
-    t = json.load(open(f"{work}/{c}/thesis.json"))
-    k = json.load(open(f"{work}/{c}/confirmed_px.json"))
-    s = json.load(open(f"{work}/{c}/confirmed.json"))["sites"]
-    print(c, "false thesis", t["false_regions"], "confirmed", k["false_regions"], "frames", t["frames"],
+    t = json.load(open(f"{work}/{c}/{out}/thesis.json"))
+    k = json.load(open(f"{work}/{c}/{out}/confirmed_px.json"))
+    s = json.load(open(f"{work}/{c}/{out}/confirmed.json"))["sites"]
+    print(c, "false damage/", t["false_regions"], "confirmed", k["false_regions"], "frames", t["frames"],
           "| tears", s["tears"], "found", s["found"], "dup", s["duplicate_sites"], "false sites", s["false_sites"],
           "recall after", s.get("recall_after_confirmation"), "lag", s["latency"])
     T["frames"] += t["frames"]; T["tf"] += t["false_regions"]; T["cf"] += k["false_regions"]
@@ -55,7 +60,7 @@ for c in clips:
     T["tears"] += s["tears"]; T["found"] += s["found"]; T["dup"] += s["duplicate_sites"]; T["fs"] += s["false_sites"]
     lags += s["latency"]
 f = T["frames"]
-print(f"TOTAL {len(clips)} clips, {f} frames scored (after each warm-up): false regions/100 thesis {100*T['tf']/f:.2f} confirmed {100*T['cf']/f:.2f} "
+print(f"TOTAL {len(clips)} clips, {f} frames scored (after each warm-up): false regions/100 damage/ {100*T['tf']/f:.2f} confirmed {100*T['cf']/f:.2f} "
       f"(x{T['tf']/max(T['cf'],1):.1f} fewer); recall after conf {T['covered']/max(T['after'],1):.3f}; "
       f"tears {T['tears']} one site {T['found']} dup {T['dup']}; false sites {T['fs']}; "
       f"lag<=4 {sum(1 for l in lags if l is not None and l <= 4)}/{len(lags)} lags {lags}")

@@ -59,10 +59,11 @@ fn accumulate(a: vec2<i32>, m: vec2<i32>) -> vec2<i32> {
     return clamp(a + m, vec2<i32>(-MAX_ACCUMULATED), vec2<i32>(MAX_ACCUMULATED));
 }
 
-// The mesh pitch the threshold is measured in, 1/16 px (the measured one takes the
-// fallback's place once the pitch stage is there).
+// The mesh pitch the threshold is measured in, 1/16 px: the smoothed measured pitch once
+// mesh_pitch has one (0 while none, or with that stage off), else the fallback.
 fn pitch16() -> u32 {
-    return p.fallback_pitch16;
+    let measured = atomicLoad(&counts[COUNT_PITCH]);
+    return select(p.fallback_pitch16, measured, measured != 0u);
 }
 
 // Whether the net moved at least unblock_percent of a pitch (cpu::tmcsu_update::

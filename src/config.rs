@@ -204,6 +204,32 @@ impl Default for AssessConfig {
     }
 }
 
+/// The appearance check (issue 10, part 3; `cpu::appearance`): damage whose colour is not
+/// the water seen through the mesh around it gives no confirmation evidence.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AppearanceConfig {
+    /// Needs `confirm.enabled` (it gates the confirmation's evidence).
+    pub enabled: bool,
+    /// Largest difference of the mean R, G or B of the candidates from the water's, 0 to 255.
+    pub tolerance: u32,
+    /// Tiles each way the water around a tile is gathered from, 1 to `MAX_REACH`.
+    pub reach: u32,
+    /// Water pixels the reference needs, at least; fewer: no water seen, rejected.
+    pub min_reference: u32,
+}
+
+impl Default for AppearanceConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            tolerance: 24,
+            reach: 2,
+            min_reference: 64,
+        }
+    }
+}
+
 impl AssessConfig {
     fn validate(&self) -> Result<(), ConfigError> {
         use crate::cpu::assessable::{MAX_HOLE, MAX_WINDOW};
@@ -287,7 +313,8 @@ pub struct BackgroundConfig {
     pub motion_aware: bool,
     /// The net's displacement over the sampling interval that unblocks, % of a mesh pitch.
     pub unblock_motion_percent: u32,
-    /// The mesh pitch in pixels the threshold is measured in (until a measured one is used).
+    /// The mesh pitch in pixels the threshold is measured in while no measured one is known
+    /// (`pitch.enabled` off, or no confident pitch yet).
     pub fallback_pitch: u32,
     /// Reset B_c (and its samples) on the next update frame once T_c was dropped in this many
     /// consecutive accepted frames with a full buffer; 0 = never (the thesis).
@@ -311,8 +338,8 @@ impl BackgroundConfig {
         self.motion_aware || self.reset_after > 0
     }
 
-    /// The mesh pitch the threshold is measured in, 1/16 px: the fallback (the measured
-    /// pitch takes its place once the pitch stage is there).
+    /// The fallback mesh pitch the threshold is measured in, 1/16 px (the smoothed measured
+    /// pitch takes its place while `pitch.enabled` has one).
     pub fn pitch16(&self) -> u32 {
         self.fallback_pitch * 16
     }
@@ -337,6 +364,7 @@ pub struct Config {
     pub background: BackgroundConfig,
     #[serde(default)]
     pub assess: AssessConfig,
+    pub appearance: AppearanceConfig,
 }
 
 impl Default for Config {
@@ -400,6 +428,7 @@ impl Default for Config {
             },
             pitch: PitchConfig::default(),
             assess: AssessConfig::default(),
+            appearance: AppearanceConfig::default(),
         }
     }
 }
@@ -413,7 +442,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ),
     (
         "adaptive",
-        "the stages beyond the thesis that adapt to the scene (mesh pitch) and the confirmation",
+        "the stages beyond the thesis that adapt to the scene: mesh pitch, motion-aware background update (with w_b = 0), appearance check, assessable area, and the confirmation",
     ),
 ];
 
@@ -493,6 +522,24 @@ impl Config {
                 pitch: PitchConfig {
                     enabled: true,
                     ..d.pitch
+                },
+                background: BackgroundConfig {
+                    motion_aware: true,
+                    ..d.background
+                },
+                // The thesis's w_b = 2 copies of the old B hold back a background that comes
+                // up while the net moves (README, "Background on a moving ROV").
+                tmcsu: TmcsuConfig {
+                    preservation: 0,
+                    ..d.tmcsu
+                },
+                appearance: AppearanceConfig {
+                    enabled: true,
+                    ..d.appearance
+                },
+                assess: AssessConfig {
+                    enabled: true,
+                    ..d.assess
                 },
                 ..d
             }),
@@ -692,7 +739,46 @@ impl Config {
         self.background.validate(&self.motion)?;
         self.confirm.validate()?;
         self.pitch.validate()?;
-        self.assess.validate()
+        self.assess.validate()?;
+        self.validate_appearance()
+    }
+
+    fn validate_appearance(&self) -> Result<(), ConfigError> {
+        use crate::cpu::appearance::{MAX_REACH, TILE};
+        let a = &self.appearance;
+        if a.enabled && !self.confirm.enabled {
+            return Err(invalid(
+                "appearance.enabled",
+                a.enabled,
+                "needs confirm.enabled = true: the check gates the confirmation's evidence",
+            ));
+        }
+        if a.tolerance > 255 {
+            return Err(invalid(
+                "appearance.tolerance",
+                a.tolerance,
+                "a difference of 8-bit means, 0 to 255",
+            ));
+        }
+        if a.reach == 0 || a.reach > MAX_REACH {
+            return Err(invalid(
+                "appearance.reach",
+                a.reach,
+                &format!("1 to {MAX_REACH} tiles of {TILE} px each way"),
+            ));
+        }
+        let most = (2 * a.reach + 1).pow(2) * (TILE * TILE) as u32;
+        if a.min_reference == 0 || a.min_reference > most {
+            return Err(invalid(
+                "appearance.min_reference",
+                a.min_reference,
+                &format!(
+                    "cannot be met: 1 to {most} pixels (the tiles within appearance.reach = {})",
+                    a.reach
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// This config as TOML, with a comment on each field saying what it is and where in
@@ -861,6 +947,7 @@ fn section_doc(section: &str) -> Option<&'static str> {
         "confirm" => "Beyond the thesis (6.4): damage confirmed in net coordinates, sites (README).",
         "pitch" => "Beyond the thesis (6.2): mesh pitch per frame from the autocorrelation of LSPD (README).",
         "background" => "Beyond the thesis (6.4): motion-aware TMCSU update, reset after persistent overshoot (README).",
+        "appearance" => "Beyond the thesis (issue 10): damage that does not look like the water seen through the mesh around it gives no confirmation evidence (README).",
         "motion" => "Beyond the thesis (6.4): net motion between accepted frames, coarse-to-fine correlation of LSPD masks.",
         "assess" => "Beyond the thesis (issue 13): the assessable area, where the net is resolvable; damage confirmed only inside it (README).",
         _ => return None,
@@ -921,6 +1008,14 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("assess", "occupied_percent") => "the window holds at least this % of occupied tiles (default 60)",
         ("assess", "max_hole") => {
             "a hole with net on three or four sides up to this many px across stays assessable; 0 = none (default 256)"
+        }
+        ("appearance", "enabled") => "reject candidates unlike the water around them before confirmation; needs confirm.enabled (default false)",
+        ("appearance", "tolerance") => {
+            "largest difference of the candidates' mean R, G or B from the water's around them (default 24)"
+        }
+        ("appearance", "reach") => "tiles of 16 px each way the water around a tile is taken from, 1 to 4 (default 2)",
+        ("appearance", "min_reference") => {
+            "water pixels the reference needs; fewer (no water seen) rejects the candidates (default 64)"
         }
         ("motion", "enabled") => "estimate the net's motion per accepted frame (default true)",
         ("motion", "search_radius") => {
@@ -1141,8 +1236,13 @@ mod tests {
             },
             Config::default()
         );
+        assert!(
+            !thesis.background.enabled() && !thesis.appearance.enabled && !thesis.assess.enabled
+        );
         let adaptive = Config::preset("adaptive").unwrap();
         assert!(adaptive.confirm.enabled && adaptive.pitch.enabled);
+        assert!(adaptive.background.motion_aware && adaptive.tmcsu.preservation == 0);
+        assert!(adaptive.appearance.enabled && adaptive.assess.enabled);
         assert_eq!(adaptive.damage, thesis.damage);
         // A file and --set apply over the preset.
         let over = adaptive
@@ -1169,6 +1269,48 @@ mod tests {
                 .to_string();
             assert!(err.contains(field), "{set}: {err}");
         }
+    }
+
+    #[test]
+    fn appearance_off_by_default_and_impossible_values_name_the_field() {
+        assert!(!Config::default().appearance.enabled);
+        let on = Config::default()
+            .with_overrides(&["appearance.enabled=true", "appearance.reach=4"])
+            .unwrap();
+        assert!(on.appearance.enabled);
+        let cases: [(&[&str], &str); 5] = [
+            (&["appearance.tolerance=256"], "appearance.tolerance = 256"),
+            (&["appearance.reach=0"], "appearance.reach = 0"),
+            (&["appearance.reach=5"], "appearance.reach = 5"),
+            (
+                &["appearance.min_reference=0"],
+                "appearance.min_reference = 0",
+            ),
+            // 3×3 tiles of 16×16 px at reach 1 hold 2304 pixels.
+            (
+                &["appearance.reach=1", "appearance.min_reference=2305"],
+                "appearance.min_reference = 2305: cannot be met",
+            ),
+        ];
+        for (sets, want) in cases {
+            let err = Config::default()
+                .with_overrides(sets)
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(want), "{sets:?}: {err}");
+        }
+        let err = Config::default()
+            .with_overrides(&["confirm.enabled=false", "appearance.enabled=true"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("appearance.enabled") && err.contains("confirm.enabled"),
+            "{err}"
+        );
+        // A file section too.
+        let c = Config::from_toml_str("[appearance]\nenabled = true\ntolerance = 30\n", "f.toml")
+            .unwrap();
+        assert_eq!((c.appearance.enabled, c.appearance.tolerance), (true, 30));
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //! inputs in the shader's binding order. [`CpuBackend`] runs them in METHOD.md's order and
 //! keeps the state between frames; it is the oracle the GPU engine is checked against.
 
+pub mod appearance;
 pub mod assessable;
 pub mod blocking_filter;
 pub mod colour;
@@ -206,7 +207,16 @@ impl Backend for CpuBackend {
             unblocked = bg.motion_aware
                 && s.background_state.moving(
                     &net_motion,
-                    tmcsu_update::unblock_hundredths(bg.unblock_motion_percent, bg.pitch16()),
+                    tmcsu_update::unblock_hundredths(
+                        bg.unblock_motion_percent,
+                        // The smoothed measured pitch once there is one (as the shader's
+                        // pitch16()), else the fallback.
+                        mesh_pitch
+                            .as_ref()
+                            .map(|m| m.pitch16)
+                            .filter(|&p| p > 0)
+                            .unwrap_or(bg.pitch16()),
+                    ),
                 );
             reset = s.background_state.resets(
                 bg,
@@ -257,7 +267,21 @@ impl Backend for CpuBackend {
             let p = evidence::EvidenceParams {
                 window: cfg.confirm.window,
             };
-            *previous = evidence::evidence(&p, &damage, assessable.as_ref(), &net_motion, previous);
+            // The evidence counts damage_k where the appearance check lets it (and inside
+            // the assessable area).
+            let gated;
+            let counted = if cfg.appearance.enabled {
+                gated = {
+                    let mut gate = appearance::appearance(&cfg.appearance, &filtered, &fg, &damage);
+                    gate.and_assign(&damage);
+                    gate
+                };
+                clock.lap("appearance");
+                &gated
+            } else {
+                &damage
+            };
+            *previous = evidence::evidence(&p, counted, assessable.as_ref(), &net_motion, previous);
             clock.lap("evidence");
         }
         let counts = Counts {

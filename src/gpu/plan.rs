@@ -16,8 +16,8 @@ use wgpu::util::DeviceExt;
 use super::resources::{groups, Resources};
 use super::shader::{Shaders, StageDef, Uniform};
 use super::stages::{
-    assessable, evidence, foreground, frame_error, gauss, lspd, median_smooth, mesh_pitch,
-    morphology, net_motion, pixel_masks, tmcsu_update,
+    appearance, assessable, evidence, foreground, frame_error, gauss, lspd, median_smooth,
+    mesh_pitch, morphology, net_motion, pixel_masks, tmcsu_update,
 };
 use crate::config::Config;
 use crate::contract::Want;
@@ -162,6 +162,7 @@ impl Plan {
                 Box::new(foreground::Foreground::new(b)),
                 Box::new(tmcsu_update::TmcsuState::new(b)),
                 Box::new(morphology::Damage::new(b)),
+                Box::new(appearance::Appearance::new(b)),
                 Box::new(evidence::Evidence::new(b)),
             ],
         })

@@ -95,6 +95,8 @@ pub struct MaskArena {
     pub tmp_m: u32,
     pub tmp_sd: u32,
     pub tmp_lspd: u32,
+    /// gate_k of the appearance check.
+    pub appearance: u32,
     pub total_words: u32,
 }
 
@@ -121,6 +123,7 @@ impl MaskArena {
             tmp_m: take(1),
             tmp_sd: take(1),
             tmp_lspd: take(1),
+            appearance: take(1),
             total_words: 0,
         };
         arena.total_words = next;
@@ -151,6 +154,8 @@ pub struct Resources {
     pub evidence: Option<[wgpu::Buffer; 2]>,
     /// The assessable stage's tiles (`assess.enabled` only).
     pub assess_tiles: Option<wgpu::Buffer>,
+    /// The appearance check's tile sums (appearance on).
+    pub appearance_tiles: Option<wgpu::Buffer>,
     pub counts: wgpu::Buffer,
     pub args: wgpu::Buffer,
     pub staging: wgpu::Buffer,
@@ -259,6 +264,10 @@ impl Resources {
             let words = stages::assessable::tile_words(width, height);
             storage("assessable tiles", words as u64 * 4, none)
         });
+        let appearance_tiles = config.appearance.enabled.then(|| {
+            let words = stages::appearance::tile_words(w as usize, h as usize);
+            storage("appearance tiles", words * 4, none)
+        });
         let count_bytes = counts::WORDS as u64 * 4;
         let counts = storage("counts", count_bytes, none);
         let args = storage(
@@ -285,6 +294,7 @@ impl Resources {
             dist_words,
             evidence,
             assess_tiles,
+            appearance_tiles,
             counts,
             args,
             staging,

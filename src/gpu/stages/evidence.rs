@@ -44,8 +44,11 @@ uniform! {
         pub damage_offset: u32,
         pub motion: u32,
         pub keep: u32,
+        /// Bit 0: the assessable mask gates damage_k (at `gate_offset`); bit 1: the
+        /// appearance check's gate_k does (at `appearance_offset`).
         pub gate: u32,
         pub gate_offset: u32,
+        pub appearance_offset: u32,
     }
 }
 
@@ -53,14 +56,16 @@ uniform! {
 const GROUP: u32 = 64;
 
 impl Params {
-    /// Damage at word `damage_offset` of its buffer, the gate (the assessable mask) at
-    /// `gate_offset` where given; `motion`: whether net_motion runs.
+    /// Damage at word `damage_offset` of its buffer; the gates in the same buffer where
+    /// given: the assessable mask at `gate_offset`, the appearance check's gate_k at
+    /// `appearance_offset`; `motion`: whether net_motion runs.
     pub fn new(
         width: usize,
         height: usize,
         p: &EvidenceParams,
         damage_offset: u32,
         gate_offset: Option<u32>,
+        appearance_offset: Option<u32>,
         motion: bool,
     ) -> Self {
         Self {
@@ -71,8 +76,9 @@ impl Params {
             damage_offset,
             motion: motion as u32,
             keep: (1u32 << p.window) - 1,
-            gate: gate_offset.is_some() as u32,
+            gate: gate_offset.is_some() as u32 | (appearance_offset.is_some() as u32) << 1,
             gate_offset: gate_offset.unwrap_or(0),
+            appearance_offset: appearance_offset.unwrap_or(0),
         }
     }
 
@@ -126,12 +132,14 @@ impl Evidence {
             },
             res.arena.damage,
             cfg.assess.enabled.then_some(res.arena.assessable),
+            cfg.appearance.enabled.then_some(res.arena.appearance),
             cfg.motion.enabled,
         );
         let buffer = b.uniform("evidence params", &params);
         let (x, y, z) = params.groups();
-        // damage_k in, E_(k−1) in, E_k out.
-        let bytes = g.mask_traffic() + 2 * g.plane_traffic();
+        // damage_k (and the gates) in, E_(k−1) in, E_k out.
+        let masks_in = 1 + cfg.assess.enabled as u64 + cfg.appearance.enabled as u64;
+        let bytes = masks_in * g.mask_traffic() + 2 * g.plane_traffic();
         let passes = (0..2)
             .map(|cur| {
                 let bufs = [&res.masks, &res.counts, &maps[1 - cur], &maps[cur]];
@@ -173,7 +181,7 @@ pub fn run_once(
     let (w, h) = (damage.width, damage.height);
     // The gate follows damage_k in the masks buffer.
     let gate_offset = gate.map(|_| damage.words.len() as u32);
-    let params = Params::new(w, h, p, 0, gate_offset, true);
+    let params = Params::new(w, h, p, 0, gate_offset, None, true);
     let mut count_words = vec![0u32; counts::WORDS as usize];
     count_words[counts::MOTION_DX as usize] = motion.dx as u32;
     count_words[counts::MOTION_DY as usize] = motion.dy as u32;
