@@ -590,3 +590,46 @@ fn appearance_check_on_an_attached_clip() {
     };
     assert_ne!(evidence(&on), evidence(&off), "the gate never rejected");
 }
+
+/// `--preset adaptive` (every stage beyond the thesis at once: mesh pitch, motion-aware
+/// update with w_b = 0, assessable area and appearance check both gating the evidence) on a
+/// clip with objects on the net and duplicates, at an awkward size: equal every stage of
+/// every frame; and the gates acted (the evidence differs with both off).
+#[test]
+fn adaptive_preset_every_stage() {
+    let Some(ctx) = gpu() else { return };
+    let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
+        frames: 30,
+        width: 173,
+        height: 101,
+        seed: 3,
+        dup_rate: 0.1,
+        ..nettear::synth::scene("attached").unwrap()
+    });
+    let frames: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
+    let small = ["damage.radius=8", "tmcsu.sampling=2", "tmcsu.buffer_size=4"];
+    let adaptive = |more: &[&str]| {
+        Config::preset("adaptive")
+            .unwrap()
+            .with_overrides(&[&small[..], more].concat())
+            .unwrap()
+    };
+    let on = adaptive(&[]);
+    let (skipped, damaged) = assert_parity(&ctx, &on, &frames, ALL);
+    assert!(
+        skipped > 0 && damaged > 0,
+        "skipped {skipped}, damaged {damaged}"
+    );
+    let evidence = |config: &Config| -> Vec<_> {
+        let mut cpu = CpuBackend::new(config);
+        frames
+            .iter()
+            .filter_map(|f| match cpu.process(f, Want::default()).unwrap() {
+                BackendFrame::Accepted(a) => a.evidence,
+                BackendFrame::Skipped { .. } => None,
+            })
+            .collect()
+    };
+    let ungated = adaptive(&["appearance.enabled=false", "assess.enabled=false"]);
+    assert!(evidence(&on) != evidence(&ungated), "the gates never acted");
+}
