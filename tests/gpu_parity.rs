@@ -578,17 +578,10 @@ fn appearance_check_on_an_attached_clip() {
     let (_, damaged) = assert_parity(&ctx, &on, &frames, Want::default());
     assert!(damaged > 0);
     let off = Config::default().with_overrides(&sets[..1]).unwrap();
-    let evidence = |config: &Config| -> Vec<_> {
-        let mut cpu = CpuBackend::new(config);
-        frames
-            .iter()
-            .filter_map(|f| match cpu.process(f, Want::default()).unwrap() {
-                BackendFrame::Accepted(a) => a.evidence,
-                BackendFrame::Skipped { .. } => None,
-            })
-            .collect()
-    };
-    assert_ne!(evidence(&on), evidence(&off), "the gate never rejected");
+    assert!(
+        cpu_evidence(&on, &frames) != cpu_evidence(&off, &frames),
+        "the gate never rejected"
+    );
 }
 
 /// `--preset adaptive` (every stage beyond the thesis at once: mesh pitch, motion-aware
@@ -620,16 +613,21 @@ fn adaptive_preset_every_stage() {
         skipped > 0 && damaged > 0,
         "skipped {skipped}, damaged {damaged}"
     );
-    let evidence = |config: &Config| -> Vec<_> {
-        let mut cpu = CpuBackend::new(config);
-        frames
-            .iter()
-            .filter_map(|f| match cpu.process(f, Want::default()).unwrap() {
-                BackendFrame::Accepted(a) => a.evidence,
-                BackendFrame::Skipped { .. } => None,
-            })
-            .collect()
-    };
     let ungated = adaptive(&["appearance.enabled=false", "assess.enabled=false"]);
-    assert!(evidence(&on) != evidence(&ungated), "the gates never acted");
+    assert!(
+        cpu_evidence(&on, &frames) != cpu_evidence(&ungated, &frames),
+        "the gates never acted"
+    );
+}
+
+/// The CPU engine's evidence maps E_k of the accepted frames of a clip.
+fn cpu_evidence(config: &Config, frames: &[RgbFrame]) -> Vec<nettear::frame::Plane> {
+    let mut cpu = CpuBackend::new(config);
+    frames
+        .iter()
+        .filter_map(|f| match cpu.process(f, Want::default()).unwrap() {
+            BackendFrame::Accepted(a) => a.evidence,
+            BackendFrame::Skipped { .. } => None,
+        })
+        .collect()
 }
