@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The confirmation table of the README ("Confirmed damage and sites") with the *measured* net
-# motion: generates the 34 synthetic clips, runs `nettear detect` on each (thesis damage,
+# motion: generates the 34 synthetic clips (SUITE=adapt: the 16 clips of the scenes of
+# "Beyond the thesis, 2" and the assessable area instead), runs `nettear detect` on each (thesis damage,
 # confirmed damage and sites as the product computes them), scores them with `nettear eval`
 # (pixel scores after a 20-frame warm-up; site scores over the whole clip) and prints one
 # line per clip and the totals.
@@ -23,17 +24,26 @@ add() { # name, synth options...
     [ -f "$work/$name/meta.json" ] || "$bin" synth "$work/$name" "$@" >/dev/null
     clips+=("$name")
 }
-for s in 1 2 3 4 5 6; do
-    add "hover-s$s" --seed $s --net sparse --hover
-    add "dense-s$s" --seed $s
-    add "hover-notear-s$s" --seed $s --net sparse --hover --tears 0
-    add "dense3-s$s" --seed $s --tears 3 --frames 160
-done
-for scene in smooth-fish fish-against fish-across fish-with fish-over-tear flicker fast-pan many-fish; do
-    add "$scene-s1" --scene $scene --seed 1
-done
-add many-fish-s2 --scene many-fish --seed 2
-add fish-against-s2 --scene fish-against --seed 2
+if [ "${SUITE:-confirm}" = adapt ]; then
+    # The scenes of "Beyond the thesis, 2" and of the assessable area, two seeds each.
+    for s in 1 2; do
+        for scene in attached attached-intact dense-pan approach recede oblique net-edge defocus; do
+            add "$scene-s$s" --scene $scene --seed $s
+        done
+    done
+else
+    for s in 1 2 3 4 5 6; do
+        add "hover-s$s" --seed $s --net sparse --hover
+        add "dense-s$s" --seed $s
+        add "hover-notear-s$s" --seed $s --net sparse --hover --tears 0
+        add "dense3-s$s" --seed $s --tears 3 --frames 160
+    done
+    for scene in smooth-fish fish-against fish-across fish-with fish-over-tear flicker fast-pan many-fish; do
+        add "$scene-s1" --scene $scene --seed 1
+    done
+    add many-fish-s2 --scene many-fish --seed 2
+    add fish-against-s2 --scene fish-against --seed 2
+fi
 for c in "${clips[@]}"; do
     d="$work/$c"
     o="$d/$out"

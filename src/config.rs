@@ -325,7 +325,7 @@ impl Default for BackgroundConfig {
     fn default() -> Self {
         Self {
             motion_aware: false,
-            unblock_motion_percent: 50,
+            unblock_motion_percent: 25,
             fallback_pitch: 18,
             reset_after: 0,
         }
@@ -1042,7 +1042,7 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "sample without the blocking filter when the net moved enough since the last update (default false)"
         }
         ("background", "unblock_motion_percent") => {
-            "net displacement over the sampling interval that unblocks, % of a mesh pitch (default 50)"
+            "net displacement over the sampling interval that unblocks, % of a mesh pitch (default 25)"
         }
         ("background", "fallback_pitch") => "mesh pitch in px the displacement is measured in (default 18)",
         ("background", "reset_after") => {

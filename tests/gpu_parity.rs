@@ -529,6 +529,7 @@ fn motion_aware_update_and_reset() {
     let aware = [
         "background.motion_aware=true",
         "background.fallback_pitch=4",
+        "background.unblock_motion_percent=50",
     ];
     let reset = ["background.reset_after=3"];
     // The dense net panned from the first frame keeps overshooting while blocked.
