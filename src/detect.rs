@@ -130,6 +130,10 @@ pub struct Summary {
     /// The signal that interrupted the run (`"SIGINT"`, `"SIGTERM"`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub signal: Option<String>,
+    /// The smoothed mesh pitches of the accepted frames that had one (1/16 px): the
+    /// coverage's openings are counted at their median.
+    #[serde(skip)]
+    pitches: Vec<u32>,
 }
 
 impl Summary {
@@ -146,6 +150,16 @@ impl Summary {
             self.frames_with_damage += 1;
         }
         self.regions += r.regions.len() as u64;
+        if let Some(m) = r.mesh_pitch.filter(|m| m.pitch16 > 0) {
+            self.pitches.push(m.pitch16);
+        }
+    }
+
+    /// The median of the pitches seen, px; `None` without any.
+    fn median_pitch(&self) -> Option<f64> {
+        let mut p = self.pitches.clone();
+        p.sort_unstable();
+        p.get(p.len() / 2).map(|&p16| p16 as f64 / 16.0)
     }
 }
 
@@ -195,6 +209,7 @@ pub fn detect(
         finished: false,
         error: None,
         signal: None,
+        pitches: Vec::new(),
     };
     out.write_summary(&summary)?;
     let total = source.total();
@@ -293,8 +308,8 @@ pub fn detect(
         written = out.write_sites(pipeline.sites());
     }
     if let Some(cov) = pipeline.coverage() {
-        // The mesh pitch is not measured yet: no openings (issue 10 adds it).
-        summary.coverage = Some(cov.summary(None));
+        // Openings at the pass's median mesh pitch (none without `pitch.enabled`).
+        summary.coverage = Some(cov.summary(summary.median_pitch()));
         written = written.and(out.write_coverage(&cov.map(pipeline.sites())));
     }
     let written = written.and(out.write_summary(&summary));

@@ -780,3 +780,55 @@ fn the_assessable_area_adds_its_outputs_and_switches_off_whole() {
         assert_eq!(read(&on), read(&off));
     }
 }
+
+/// The coverage counts mesh openings at the pass's median measured pitch, and none without
+/// a pitch (`pitch.enabled` off).
+#[test]
+fn coverage_counts_openings_at_the_measured_pitch() {
+    let root = tmp("openings");
+    let clip = root.join("clip");
+    assert_ok(&nettear(&[
+        "synth",
+        clip.to_str().unwrap(),
+        "--frames",
+        "8",
+        "--size",
+        "320x180",
+        "--seed",
+        "2",
+        "--dup-rate",
+        "0",
+    ]));
+    let run = |name: &str, pitch: &str| {
+        let out = root.join(name);
+        assert_ok(&nettear(&[
+            "detect",
+            clip.join("frames").to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--save",
+            "none",
+            "--set",
+            "assess.enabled=true",
+            "--set",
+            &format!("pitch.enabled={pitch}"),
+        ]));
+        json(&out.join("summary.json"))["coverage"].clone()
+    };
+    assert!(run("no-pitch", "false")["assessed_openings"].is_null());
+    let cov = run("pitch", "true");
+    let (px, openings) = (
+        cov["assessed_px"].as_f64().unwrap(),
+        cov["assessed_openings"].as_f64().unwrap(),
+    );
+    // The pitch the openings were counted at is the generator's, within 10 %.
+    let meta = json(&clip.join("meta.json"));
+    let truth = meta["mesh_pitch_px"][0].as_f64().unwrap();
+    let pitch = (px / openings).sqrt();
+    assert!(
+        (pitch - truth).abs() <= 0.1 * truth,
+        "{px} px in {openings} openings: pitch {pitch}, the generator's {truth}"
+    );
+}
