@@ -51,13 +51,18 @@ fn true_motion(meta: &serde_json::Value) -> Vec<[f64; 2]> {
 }
 
 /// The motion a detect run measured, per input frame (`None`: skipped), from its
-/// `indicators.csv`; lost = confidence below `min_confidence`.
-fn measured_motion(dir: &Path, min_confidence: u32) -> Vec<Option<NetMotion>> {
+/// `indicators.csv`.
+fn measured_motion(dir: &Path) -> Vec<Option<NetMotion>> {
     let text = std::fs::read_to_string(dir.join("out/indicators.csv")).expect("indicators.csv");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
-    let (dx, dy, conf) = (col("motion_dx"), col("motion_dy"), col("motion_confidence"));
+    let (dx, dy, conf, lost) = (
+        col("motion_dx"),
+        col("motion_dy"),
+        col("motion_confidence"),
+        col("motion_lost"),
+    );
     lines
         .map(|l| {
             let cells: Vec<&str> = l.split(',').collect();
@@ -66,7 +71,7 @@ fn measured_motion(dir: &Path, min_confidence: u32) -> Vec<Option<NetMotion>> {
                 dx: cells[dx].parse().ok()?,
                 dy: cells[dy].parse().ok()?,
                 confidence,
-                lost: (confidence as u32) < min_confidence,
+                lost: cells[lost] == "1",
             })
         })
         .collect()
@@ -132,7 +137,7 @@ fn main() {
         let meta: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("meta.json")).unwrap()).unwrap();
         let motion = true_motion(&meta);
-        let measured_motion = measured.then(|| measured_motion(dir, config.motion.min_confidence));
+        let measured_motion = measured.then(|| measured_motion(dir));
         let settled = settled(dir);
         let (mut thesis, mut confirmed_eval) = (Evaluator::new(), Evaluator::new());
         let mut sites_eval = SiteEvaluator::new();

@@ -627,15 +627,16 @@ fn indicator_columns() -> Vec<Column> {
 }
 
 /// `frame,source,skipped,k,update,` then `<indicator>,<indicator>_mean` for every indicator,
-/// then the net motion: `motion_dx,motion_dy` in pixels and `motion_confidence` in permille
-/// (empty on skipped frames).
+/// then the net motion: `motion_dx,motion_dy` in pixels, `motion_confidence` in permille and
+/// `motion_lost` (1: no motion known, the stages below held or restarted; empty on skipped
+/// frames).
 /// `dropped_<plane>` is 100 when overshoot exclusion dropped the plane, else 0.
 pub fn csv_header() -> String {
     let mut h = String::from("frame,source,skipped,k,update");
     for (name, _) in indicator_columns() {
         write!(h, ",{name},{name}_mean").unwrap();
     }
-    h.push_str(",motion_dx,motion_dy,motion_confidence");
+    h.push_str(",motion_dx,motion_dy,motion_confidence,motion_lost");
     h.push('\n');
     h
 }
@@ -683,8 +684,8 @@ pub fn csv_row(r: &FrameResult, pixels: u64, source: &FrameSource) -> String {
         }
     }
     match &r.net_motion {
-        Some(m) => write!(row, ",{},{},{}", m.dx, m.dy, m.confidence).unwrap(),
-        None => row.push_str(",,,"),
+        Some(m) => write!(row, ",{},{},{},{}", m.dx, m.dy, m.confidence, m.lost as u8).unwrap(),
+        None => row.push_str(",,,,"),
     }
     row.push('\n');
     row
@@ -812,7 +813,7 @@ pub(crate) mod tests {
     #[test]
     fn csv_rows_match_the_header_and_skipped_rows_keep_motion() {
         let columns = csv_header().trim_end().split(',').count();
-        assert_eq!(columns, 5 + 2 * (3 + 3 * 5 + 1) + 3);
+        assert_eq!(columns, 5 + 2 * (3 + 3 * 5 + 1) + 4);
         let file = FrameSource::File("f_0.png".into());
         let accepted = csv_row(&result(0, false), 100, &file);
         assert_eq!(accepted.trim_end().split(',').count(), columns);
@@ -820,7 +821,7 @@ pub(crate) mod tests {
             accepted.starts_with("0,f_0.png,0,0,1,0.000000,0.000000,"),
             "{accepted}"
         );
-        assert!(accepted.ends_with(",-3,7,420\n"), "{accepted}");
+        assert!(accepted.ends_with(",-3,7,420,0\n"), "{accepted}");
         let skipped = csv_row(&result(4, true), 100, &FrameSource::Seconds(0.4));
         let cells: Vec<&str> = skipped.trim_end().split(',').collect();
         assert_eq!(cells.len(), columns);
