@@ -566,14 +566,7 @@ fn motion_aware_update_and_reset() {
 #[test]
 fn appearance_check_on_an_attached_clip() {
     let Some(ctx) = gpu() else { return };
-    let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
-        frames: 30,
-        width: 173,
-        height: 101,
-        seed: 3,
-        ..nettear::synth::scene("attached").unwrap()
-    });
-    let frames: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
+    let frames = attached_clip(0.0);
     let sets = ["damage.radius=8", "appearance.enabled=true"];
     let on = Config::default().with_overrides(&sets).unwrap();
     let (_, damaged) = assert_parity(&ctx, &on, &frames, Want::default());
@@ -592,15 +585,7 @@ fn appearance_check_on_an_attached_clip() {
 #[test]
 fn adaptive_preset_every_stage() {
     let Some(ctx) = gpu() else { return };
-    let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
-        frames: 30,
-        width: 173,
-        height: 101,
-        seed: 3,
-        dup_rate: 0.1,
-        ..nettear::synth::scene("attached").unwrap()
-    });
-    let frames: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
+    let frames = attached_clip(0.1);
     let small = ["damage.radius=8", "tmcsu.sampling=2", "tmcsu.buffer_size=4"];
     let adaptive = |more: &[&str]| {
         Config::preset("adaptive")
@@ -631,4 +616,18 @@ fn cpu_evidence(config: &Config, frames: &[RgbFrame]) -> Vec<nettear::frame::Pla
             BackendFrame::Skipped { .. } => None,
         })
         .collect()
+}
+
+/// 30 frames of the `attached` scene (plates, buoys, a tether on the net) at 173×101, a size
+/// that is no multiple of a tile or a mask word.
+fn attached_clip(dup_rate: f64) -> Vec<RgbFrame> {
+    let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
+        frames: 30,
+        width: 173,
+        height: 101,
+        seed: 3,
+        dup_rate,
+        ..nettear::synth::scene("attached").unwrap()
+    });
+    clip.iter().map(|(f, _)| f).collect()
 }
