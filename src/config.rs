@@ -343,6 +343,16 @@ impl BackgroundConfig {
     pub fn pitch16(&self) -> u32 {
         self.fallback_pitch * 16
     }
+
+    /// The pitch the threshold is measured in, 1/16 px: `measured` (the smoothed mesh pitch,
+    /// 0 while none) when there is one, else the fallback (the shader's `pitch16()`).
+    pub fn threshold_pitch16(&self, measured: u32) -> u32 {
+        if measured != 0 {
+            measured
+        } else {
+            self.pitch16()
+        }
+    }
 }
 
 /// The whole method's configuration. `Config::default()` is METHOD.md.

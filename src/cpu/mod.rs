@@ -209,13 +209,7 @@ impl Backend for CpuBackend {
                     &net_motion,
                     tmcsu_update::unblock_hundredths(
                         bg.unblock_motion_percent,
-                        // The smoothed measured pitch once there is one (as the shader's
-                        // pitch16()), else the fallback.
-                        mesh_pitch
-                            .as_ref()
-                            .map(|m| m.pitch16)
-                            .filter(|&p| p > 0)
-                            .unwrap_or(bg.pitch16()),
+                        bg.threshold_pitch16(mesh_pitch.as_ref().map_or(0, |m| m.pitch16)),
                     ),
                 );
             reset = s.background_state.resets(
