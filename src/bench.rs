@@ -9,6 +9,7 @@
 //! the shaders read and write, averaged over whole m-frame update cycles.
 
 use std::fmt;
+use std::path::PathBuf;
 use std::time::Instant;
 
 use serde::Serialize;
@@ -16,9 +17,12 @@ use serde::Serialize;
 use crate::config::Config;
 use crate::contract::{Backend, Want};
 use crate::cpu::CpuBackend;
+use crate::detect::{detect, DetectOptions};
 use crate::error::{Error, Result};
 use crate::frame::RgbFrame;
 use crate::gpu::{context, GpuBackend, GpuContext};
+use crate::io::{Input, Save, Source};
+use crate::select::{BackendChoice, Engines};
 use crate::synth::{NetStyle, SynthClip, SynthParams};
 
 /// What to measure.
@@ -34,6 +38,14 @@ pub struct BenchOptions {
     /// GPU adapter name filter.
     pub adapter: Option<String>,
     pub config: Config,
+    /// Frames from this folder or video instead of the synthetic clip (`--input`): its
+    /// first n·m + `frames` frames are loaded into memory first; `sizes` is then unused.
+    pub input: Option<PathBuf>,
+    /// Pipelines run at once on one device for the streams table (`--streams 1,2,4`);
+    /// empty for none.
+    pub streams: Vec<usize>,
+    /// Also time the detect job on the same frames ([`EndToEnd`]).
+    pub end_to_end: bool,
 }
 
 impl Default for BenchOptions {
@@ -45,8 +57,44 @@ impl Default for BenchOptions {
             runs: 3,
             adapter: None,
             config: Config::default(),
+            input: None,
+            streams: Vec::new(),
+            end_to_end: false,
         }
     }
+}
+
+/// The detect job against the engine alone on the same frames, same run: the in-memory
+/// pass (a fresh engine over every frame, as detect runs it) and `detect` with no images
+/// and with `damage,overlay` (from the input, decoding included, with `--input`; from memory
+/// otherwise); fps medians over the runs, setup not timed.
+#[derive(Clone, Debug, Serialize)]
+pub struct EndToEnd {
+    pub backend: String,
+    pub width: usize,
+    pub height: usize,
+    pub frames: usize,
+    /// Where detect read the frames: the input, or memory.
+    pub source: String,
+    pub memory_fps: f64,
+    pub detect_none_fps: f64,
+    pub detect_images_fps: f64,
+}
+
+/// Several pipelines at once on one device, each over the same frames in its own thread.
+#[derive(Clone, Debug, Serialize)]
+pub struct StreamsResult {
+    pub backend: String,
+    pub width: usize,
+    pub height: usize,
+    pub streams: usize,
+    pub frames_per_stream: usize,
+    /// All streams' frames over the wall time, median over the runs.
+    pub aggregate_fps: f64,
+    /// Each stream's own rate, median over streams and runs.
+    pub per_stream_fps: f64,
+    /// Device memory of one stream's buffers (GPU only).
+    pub device_bytes_per_stream: Option<u64>,
 }
 
 /// One stage's time per frame.
@@ -109,6 +157,10 @@ impl BenchResult {
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchReport {
     pub results: Vec<BenchResult>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub end_to_end: Vec<EndToEnd>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub streams: Vec<StreamsResult>,
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -192,15 +244,29 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
         None
     };
     let mut results = Vec::new();
-    for &(width, height) in &opts.sizes {
-        if width == 0 || height == 0 {
-            return Err(Error::Input(format!(
-                "bench size {width}x{height} is empty"
-            )));
-        }
-        progress(&format!("generating {width}x{height} clip"));
-        // Enough warm-up to fill the sample buffer (n·m frames) and to pass the hover.
-        let (warm, frames) = clip(width, height, warm_up, opts.frames.max(1));
+    let (mut end_to_end, mut streams) = (Vec::new(), Vec::new());
+    let sizes = match &opts.input {
+        Some(_) => vec![(0, 0)], // the input's
+        None => opts.sizes.clone(),
+    };
+    for (width, height) in sizes {
+        let (warm, frames) = match &opts.input {
+            Some(path) => {
+                progress(&format!("loading {}", path.display()));
+                load(path, warm_up, opts.frames.max(1))?
+            }
+            None => {
+                if width == 0 || height == 0 {
+                    return Err(Error::Input(format!(
+                        "bench size {width}x{height} is empty"
+                    )));
+                }
+                progress(&format!("generating {width}x{height} clip"));
+                // Enough warm-up to fill the sample buffer (n·m frames) and to pass the hover.
+                clip(width, height, warm_up, opts.frames.max(1))
+            }
+        };
+        let (width, height) = (frames[0].width, frames[0].height);
         let pixels = (width * height) as f64;
         for backend in &opts.backends {
             progress(&format!("{backend} {width}x{height}"));
@@ -268,9 +334,189 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                 }
             };
             results.push(result);
+            let all: Vec<RgbFrame> = warm.iter().chain(&frames).cloned().collect();
+            if opts.end_to_end {
+                progress(&format!("{backend} {width}x{height}: detect end to end"));
+                end_to_end.push(time_end_to_end(opts, backend, &all)?);
+            }
+            for &n in &opts.streams {
+                progress(&format!("{backend} {width}x{height}: {n} streams"));
+                streams.push(time_streams(opts, backend, &all, n)?);
+            }
         }
     }
-    Ok(BenchReport { results })
+    Ok(BenchReport {
+        results,
+        end_to_end,
+        streams,
+    })
+}
+
+/// The first `warm_up + frames` frames of a folder or video, in memory: the first
+/// `warm_up` warm the engine up where there are more than that, the rest are timed.
+fn load(
+    path: &std::path::Path,
+    warm_up: usize,
+    frames: usize,
+) -> Result<(Vec<RgbFrame>, Vec<RgbFrame>)> {
+    let source = Source::open(&Input::Path(path.to_path_buf()))?.limit((warm_up + frames) as u64);
+    let mut all = source
+        .map(|f| f.map(|f| f.frame))
+        .collect::<Result<Vec<_>>>()?;
+    if all.is_empty() {
+        return Err(Error::Input(format!("{} has no frames", path.display())));
+    }
+    let warm = if all.len() > warm_up { warm_up } else { 0 };
+    let timed = all.split_off(warm);
+    Ok((all, timed))
+}
+
+fn choice(backend: &str) -> Result<BackendChoice> {
+    match backend {
+        "gpu" => Ok(BackendChoice::Gpu),
+        "cpu" => Ok(BackendChoice::Cpu),
+        other => Err(Error::Input(format!(
+            "unknown bench backend {other:?} (use gpu, cpu)"
+        ))),
+    }
+}
+
+/// One pass over `frames` on a fresh engine: fps.
+fn time_pass(backend: &mut dyn Backend, frames: &[RgbFrame]) -> Result<f64> {
+    let t = Instant::now();
+    for f in frames {
+        backend.process(f, Want::default())?;
+    }
+    Ok(frames.len() as f64 / t.elapsed().as_secs_f64())
+}
+
+/// [`EndToEnd`] for one backend.
+fn time_end_to_end(opts: &BenchOptions, backend: &str, frames: &[RgbFrame]) -> Result<EndToEnd> {
+    let choice = choice(backend)?;
+    let adapter = opts
+        .adapter
+        .as_deref()
+        .filter(|_| choice == BackendChoice::Gpu);
+    let engines = Engines::open(choice, adapter, &opts.config)?;
+    let dir = std::env::temp_dir().join(format!("nettear-bench-{}", std::process::id()));
+    let (mut memory, mut none, mut images) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..opts.runs.max(1) {
+        let mut engine = engines.backend(&opts.config)?.backend;
+        memory.push(time_pass(engine.as_mut(), frames)?);
+        drop(engine);
+        for (save, fps) in [(Save::NONE, &mut none), (Save::default(), &mut images)] {
+            let source = match &opts.input {
+                Some(path) => Source::open(&Input::Path(path.clone()))?.limit(frames.len() as u64),
+                None => {
+                    let owned = frames.to_vec();
+                    Source::from_frames(owned.into_iter().map(Ok), None, "frames in memory")
+                }
+            };
+            let run = DetectOptions {
+                config: opts.config,
+                save,
+                backend: choice,
+                adapter: adapter.map(str::to_string),
+                ..DetectOptions::new(&dir)
+            };
+            fps.push(detect(source, &run, &mut |_| {})?.timing.fps);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(EndToEnd {
+        backend: backend.into(),
+        width: frames[0].width,
+        height: frames[0].height,
+        frames: frames.len(),
+        source: opts
+            .input
+            .as_ref()
+            .map_or_else(|| "memory".into(), |p| p.display().to_string()),
+        memory_fps: median(&mut memory),
+        detect_none_fps: median(&mut none),
+        detect_images_fps: median(&mut images),
+    })
+}
+
+/// One stream's engine on the shared device, with its device memory (GPU).
+fn stream_engine(
+    engines: &Engines,
+    choice: BackendChoice,
+    config: &Config,
+) -> Result<(Box<dyn Backend>, Option<u64>)> {
+    match (choice, engines.gpu()) {
+        (BackendChoice::Gpu, Some(ctx)) => {
+            let engine = GpuBackend::new(&ctx.device, &ctx.queue, config, None)?;
+            let bytes = engine.device_bytes();
+            Ok((Box::new(engine), Some(bytes)))
+        }
+        _ => Ok((Box::new(CpuBackend::new(config)), None)),
+    }
+}
+
+/// [`StreamsResult`] for `n` pipelines at once, each over `frames` on its own engine (all on
+/// one device), `runs` times.
+fn time_streams(
+    opts: &BenchOptions,
+    backend: &str,
+    frames: &[RgbFrame],
+    n: usize,
+) -> Result<StreamsResult> {
+    let choice = choice(backend)?;
+    let adapter = opts
+        .adapter
+        .as_deref()
+        .filter(|_| choice == BackendChoice::Gpu);
+    let engines = Engines::open(choice, adapter, &opts.config)?;
+    let (mut aggregate, mut each) = (Vec::new(), Vec::new());
+    let mut device_bytes = None;
+    for _ in 0..opts.runs.max(1) {
+        let start = std::sync::Barrier::new(n.max(1));
+        type Timed = Result<(Instant, Instant, Option<u64>)>;
+        let timed: Vec<Timed> = std::thread::scope(|scope| {
+            let threads: Vec<_> = (0..n.max(1))
+                .map(|_| {
+                    scope.spawn(|| -> Timed {
+                        let made = stream_engine(&engines, choice, &opts.config);
+                        start.wait(); // every engine set up before any clock starts
+                        let (mut engine, bytes) = made?;
+                        let t = Instant::now();
+                        for f in frames {
+                            engine.process(f, Want::default())?;
+                        }
+                        Ok((t, Instant::now(), bytes))
+                    })
+                })
+                .collect();
+            threads
+                .into_iter()
+                .map(|t| {
+                    t.join()
+                        .unwrap_or_else(|_| Err(Error::Gpu("a stream panicked".into())))
+                })
+                .collect()
+        });
+        let (mut first, mut last) = (None::<Instant>, None::<Instant>);
+        for r in timed {
+            let (t0, t1, bytes) = r?;
+            each.push(frames.len() as f64 / (t1 - t0).as_secs_f64());
+            first = Some(first.map_or(t0, |f| f.min(t0)));
+            last = Some(last.map_or(t1, |l| l.max(t1)));
+            device_bytes = device_bytes.or(bytes);
+        }
+        let wall = (last.expect("a stream") - first.expect("a stream")).as_secs_f64();
+        aggregate.push((n.max(1) * frames.len()) as f64 / wall);
+    }
+    Ok(StreamsResult {
+        backend: backend.into(),
+        width: frames[0].width,
+        height: frames[0].height,
+        streams: n,
+        frames_per_stream: frames.len(),
+        aggregate_fps: median(&mut aggregate),
+        per_stream_fps: median(&mut each),
+        device_bytes_per_stream: device_bytes,
+    })
 }
 
 impl fmt::Display for BenchReport {
@@ -331,6 +577,48 @@ impl fmt::Display for BenchReport {
                     g.fps_median / c.fps_median
                 )?;
             }
+        }
+        // Side by side: the engine alone and the detect job on the same frames.
+        for e in &self.end_to_end {
+            writeln!(
+                f,
+                "{} {}x{}, {} frames: in memory {:.2} fps | detect --save none {:.2} fps \
+                 ({:.2}x) | detect --save damage,overlay {:.2} fps ({:.2}x); detect read {}",
+                e.backend,
+                e.width,
+                e.height,
+                e.frames,
+                e.memory_fps,
+                e.detect_none_fps,
+                e.detect_none_fps / e.memory_fps,
+                e.detect_images_fps,
+                e.detect_images_fps / e.memory_fps,
+                e.source
+            )?;
+        }
+        for s in &self.streams {
+            let one = self.streams.iter().find(|o| {
+                (o.backend.as_str(), o.width, o.height, o.streams)
+                    == (s.backend.as_str(), s.width, s.height, 1)
+            });
+            writeln!(
+                f,
+                "{} {}x{}, {} streams: {:.2} fps aggregate{}, {:.2} fps per stream{}",
+                s.backend,
+                s.width,
+                s.height,
+                s.streams,
+                s.aggregate_fps,
+                one.map(|o| format!(" ({:.2}x one stream)", s.aggregate_fps / o.aggregate_fps))
+                    .unwrap_or_default(),
+                s.per_stream_fps,
+                s.device_bytes_per_stream
+                    .map(|b| format!(
+                        ", {:.1} MiB device memory per stream",
+                        b as f64 / (1 << 20) as f64
+                    ))
+                    .unwrap_or_default()
+            )?;
         }
         Ok(())
     }

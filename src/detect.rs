@@ -1,25 +1,41 @@
 //! The detect job: frames in, results out. Used by `nettear detect`, `nettear demo` and tests.
 //!
-//! [`detect`] builds the engine ([`make_backend`]), runs every frame of a [`Source`] through the
-//! [`Pipeline`], writes each frame's results as soon as it is done ([`OutputDir`]) and reports
-//! progress. If the input fails midway (an unreadable file, a truncated stream), the frames
-//! before it keep their files, `summary.json` records the error, and the error is returned.
-//! [`demo`] does the same on a synthetic clip generated in memory and scores it.
+//! [`detect`] builds the engine ([`Engines`]), runs every frame of a [`Source`] through the
+//! [`Pipeline`], writes each frame's results in input order ([`OutputDir`]) and reports
+//! progress. It is a pipeline of threads joined by bounded channels, so that decoding,
+//! the engine and writing overlap and memory stays bounded (back-pressure on the reader):
+//! the source is read on a thread of its own ([`read_ahead`], one frame ahead), the engine
+//! runs on the calling thread, and the writer thread encodes the images (PNG) and appends the
+//! logs ([`WRITE_QUEUE`] results queued), in input order, with `write_frame`'s all-or-nothing
+//! guarantee per frame. If the input fails midway (an unreadable file, a truncated stream),
+//! the frames before it keep their files, `summary.json` records the error, and the error is
+//! returned. [`detect_many`] runs several inputs as independent pipelines on one GPU
+//! device and queue, one thread each, into one subfolder of OUT per input. [`demo`] does the
+//! same on a synthetic clip generated in memory and scores it.
+//!
+//! With [`DetectOptions::realtime`] (`--realtime`, for pipes and live sources), the reader
+//! never waits for the engine: it keeps only the newest frame read, and a frame replaced
+//! before the engine took it is dropped, recorded as `{"frame":N,"dropped":true}` in
+//! `regions.jsonl` and counted in `summary.json` (`dropped`); `indicators.csv` gains
+//! `latency_ms` (arrival to result) and `summary.json` its mean and maximum and the most
+//! frames held at once. A writer that falls behind fills its queue and then holds the
+//! engine, which drops frames at the reader in turn. Without it nothing is dropped.
 //!
 //! Before anything in OUT is touched, [`detect`] refuses an input that overlaps OUT (the
 //! cleanup of an earlier run would delete it) and another run writing OUT (the lock). While
-//! it runs, SIGINT and SIGTERM stop it between frames: the frame in progress is finished and
-//! written, or dropped whole if it was still being read (frames are read on a thread of their
+//! it runs, SIGINT and SIGTERM stop it between frames: the frames the engine has finished are
+//! written, a frame still being read is dropped whole (frames are read on a thread of their
 //! own, so a read waiting for input does not hold the run); `summary.json` records the frames
 //! done with `"error": "interrupted"` and [`Error::Interrupted`] is returned (exit 130 / 143).
 //! A second signal ends the process at once, which leaves the files as SIGKILL does. With
 //! `--backend auto`, a first frame that the GPU engine refuses (too large for its buffer
 //! limits) runs on the CPU reference instead, with the reason as the fallback notice.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError};
-use std::sync::Arc;
+use std::sync::mpsc::{channel, sync_channel, Receiver, RecvTimeoutError, SyncSender};
+use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -30,11 +46,16 @@ use crate::contract::BackendInfo;
 use crate::coverage::CoverageSummary;
 use crate::error::{Error, Result};
 use crate::eval::{evaluate_dirs, evaluate_sites, EvalReport, SiteReport};
-use crate::io::output::{remove_frame_pngs, write_mask_png};
-use crate::io::{InputFrame, OutputDir, Save, Source};
+use crate::io::output::{remove_frame_pngs, write_mask_png, write_summary, Columns, OutputLock};
+use crate::io::{Input, InputFrame, OutputDir, Save, Source};
 use crate::pipeline::{FrameResult, Pipeline};
-use crate::select::{choose_backend, BackendChoice};
+use crate::select::{BackendChoice, Engines};
+use crate::sites::Site;
 use crate::synth::{SynthClip, SynthParams};
+
+/// Results queued for the writer thread: enough to ride out a slow PNG, few enough that
+/// memory stays bounded (each holds its input frame for the overlay).
+pub const WRITE_QUEUE: usize = 4;
 
 /// Everything a detect run needs besides its frames.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,10 +67,13 @@ pub struct DetectOptions {
     pub backend: BackendChoice,
     /// GPU adapter name (substring), for `Gpu`/`Auto`.
     pub adapter: Option<String>,
+    /// Keep up with a live source: process the newest frame, drop what cannot be kept up
+    /// with (module docs).
+    pub realtime: bool,
 }
 
 impl DetectOptions {
-    /// METHOD.md defaults, `damage,overlay` images, automatic backend.
+    /// METHOD.md defaults, `damage,overlay` images, automatic backend, nothing dropped.
     pub fn new(out: impl Into<PathBuf>) -> Self {
         Self {
             out: out.into(),
@@ -57,6 +81,7 @@ impl DetectOptions {
             save: Save::default(),
             backend: BackendChoice::Auto,
             adapter: None,
+            realtime: false,
         }
     }
 }
@@ -83,8 +108,23 @@ pub struct Timing {
     pub setup_seconds: f64,
     /// Processing every frame, reading and writing included.
     pub seconds: f64,
-    /// Input frames per second.
+    /// Input frames per second (dropped ones included).
     pub fps: f64,
+    /// The process's peak resident memory so far (MiB; Linux `VmHWM`), shared by every
+    /// input of a multi-input run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_rss_mib: Option<f64>,
+}
+
+/// `--realtime`: how far behind the source the results came.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Latency {
+    /// From a frame's arrival (read from its source) to its result, over processed frames.
+    pub mean_ms: f64,
+    pub max_ms: f64,
+    /// The most frames held at once: taken by the engine and not yet resulted, plus the one
+    /// waiting as the newest.
+    pub max_in_flight: u64,
 }
 
 /// The outcome of a run, as written to `summary.json`.
@@ -95,7 +135,8 @@ pub struct Summary {
     /// Frame size, once the first frame is read.
     pub width: Option<usize>,
     pub height: Option<usize>,
-    /// Input frames processed (accepted + skipped).
+    /// Input frames processed (accepted + skipped), in order from the first; with
+    /// `--realtime`, dropped frames are not among them.
     pub frames_read: u64,
     /// Duplicates skipped (METHOD.md step 11).
     pub skipped: u64,
@@ -104,6 +145,12 @@ pub struct Summary {
     pub frames_with_damage: u64,
     /// Damage regions over all frames.
     pub regions: u64,
+    /// `--realtime`: input frames dropped to keep up.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dropped: Option<u64>,
+    /// `--realtime`: latency from arrival to result.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub latency: Option<Latency>,
     /// Confirmed sites (`sites.json`), with `confirm.enabled`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sites: Option<u64>,
@@ -130,16 +177,29 @@ pub struct Summary {
     /// The signal that interrupted the run (`"SIGINT"`, `"SIGTERM"`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub signal: Option<String>,
-    /// The smoothed mesh pitches of the accepted frames that had one (1/16 px): the
-    /// coverage's openings are counted at their median.
-    #[serde(skip)]
-    pitches: Vec<u32>,
 }
 
-impl Summary {
+/// What the writer thread counts: the frames whose files are written.
+#[derive(Debug, Default)]
+struct Tally {
+    size: Option<(usize, usize)>,
+    frames_read: u64,
+    skipped: u64,
+    accepted: u64,
+    frames_with_damage: u64,
+    regions: u64,
+    dropped: u64,
+    /// How often each smoothed mesh pitch (1/16 px) was seen over the accepted frames: the
+    /// coverage's openings are counted at their median (bounded by the distinct values, not
+    /// the clip's length).
+    pitches: BTreeMap<u32, u64>,
+    latency_sum_ms: f64,
+    latency_max_ms: f64,
+}
+
+impl Tally {
     fn count(&mut self, r: &FrameResult, width: usize, height: usize) {
-        self.width = Some(width);
-        self.height = Some(height);
+        self.size = Some((width, height));
         self.frames_read += 1;
         if r.skipped {
             self.skipped += 1;
@@ -151,15 +211,40 @@ impl Summary {
         }
         self.regions += r.regions.len() as u64;
         if let Some(m) = r.mesh_pitch.filter(|m| m.pitch16 > 0) {
-            self.pitches.push(m.pitch16);
+            *self.pitches.entry(m.pitch16).or_default() += 1;
         }
     }
 
     /// The median of the pitches seen, px; `None` without any.
     fn median_pitch(&self) -> Option<f64> {
-        let mut p = self.pitches.clone();
-        p.sort_unstable();
-        p.get(p.len() / 2).map(|&p16| p16 as f64 / 16.0)
+        let n: u64 = self.pitches.values().sum();
+        let mut below = 0;
+        for (&p16, &count) in &self.pitches {
+            below += count;
+            if below > n / 2 {
+                return Some(p16 as f64 / 16.0);
+            }
+        }
+        None
+    }
+
+    /// Copies the counts into `summary`.
+    fn fill(&self, summary: &mut Summary) {
+        if let Some((w, h)) = self.size {
+            (summary.width, summary.height) = (Some(w), Some(h));
+        }
+        summary.frames_read = self.frames_read;
+        summary.skipped = self.skipped;
+        summary.accepted = self.accepted;
+        summary.frames_with_damage = self.frames_with_damage;
+        summary.regions = self.regions;
+        if let Some(d) = &mut summary.dropped {
+            *d = self.dropped;
+        }
+        if let Some(l) = &mut summary.latency {
+            l.mean_ms = self.latency_sum_ms / self.frames_read.max(1) as f64;
+            l.max_ms = self.latency_max_ms;
+        }
     }
 }
 
@@ -175,20 +260,33 @@ pub fn detect(
         check_no_overlap(input, &opts.out)?;
     }
     let setup = Instant::now();
-    let chosen = choose_backend(opts.backend, opts.adapter.as_deref(), &opts.config)?;
-    let setup_seconds = setup.elapsed().as_secs_f64();
+    let engines = Engines::open(opts.backend, opts.adapter.as_deref(), &opts.config)?;
     let signals = Signals::install()?;
+    run(source, opts, &engines, setup, &signals, progress)
+}
+
+/// One run of [`detect`] on engines made once for every input.
+fn run(
+    source: Source,
+    opts: &DetectOptions,
+    engines: &Engines,
+    setup: Instant,
+    signals: &Signals,
+    progress: &mut dyn FnMut(Progress<'_>),
+) -> Result<Summary> {
+    let chosen = engines.backend(&opts.config)?;
+    let setup_seconds = setup.elapsed().as_secs_f64();
     let started = Instant::now();
     let mut pipeline = Pipeline::new(chosen.backend, &opts.config);
     let confirm = opts.config.confirm.enabled;
     let assess = opts.config.assess.enabled;
-    let mut out = OutputDir::create_columns(
-        &opts.out,
-        opts.save,
+    let columns = Columns {
         confirm,
-        opts.config.pitch.enabled,
+        pitch: opts.config.pitch.enabled,
         assess,
-    )?;
+        latency: opts.realtime,
+    };
+    let out = OutputDir::create_for(&opts.out, opts.save, columns)?;
     let mut summary = Summary {
         input: source.description().to_string(),
         width: None,
@@ -198,6 +296,8 @@ pub fn detect(
         accepted: 0,
         frames_with_damage: 0,
         regions: 0,
+        dropped: opts.realtime.then_some(0),
+        latency: opts.realtime.then(Latency::default),
         sites: confirm.then_some(0),
         coverage: None,
         config: opts.config,
@@ -209,51 +309,56 @@ pub fn detect(
         finished: false,
         error: None,
         signal: None,
-        pitches: Vec::new(),
     };
     out.write_summary(&summary)?;
     let total = source.total();
     let want = opts.save.want();
     let mut failure = None;
-    let (frames, reader) = read_ahead(source);
+    let mut frames = Frames::start(source, opts.realtime);
+    let writer = Writer::start(out);
+    // The pipeline's numbers → input indices, where frames were dropped (`--realtime`).
+    let mut renumber = Renumber::default();
+    let mut next_input = 0;
+    let mut started_sent = false;
     loop {
-        let item = match frames.recv_timeout(Duration::from_millis(50)) {
-            Ok(item) => item,
-            Err(RecvTimeoutError::Timeout) if signals.caught().is_none() => continue,
-            Err(RecvTimeoutError::Timeout) => break, // a read still waiting is dropped
-            Err(RecvTimeoutError::Disconnected) => {
-                if reader.join().is_err() {
-                    failure = Some(Error::Input("the input reader stopped unexpectedly".into()));
-                }
+        writer.report(progress);
+        let arrived = match frames.next(signals) {
+            Next::Frame(a) => a,
+            Next::End => break,
+            Next::Failed(e) => {
+                failure = Some(e);
                 break;
             }
         };
         if signals.caught().is_some() {
             break; // the frame just read is dropped whole
         }
-        let step = item.and_then(|input| {
-            if input.index == 0 {
+        let input = arrived.input;
+        let first = !started_sent;
+        let step = (|| {
+            // The frames between the last one taken and this one were replaced unprocessed.
+            if writer.drop_frames(next_input..input.index).is_err() {
+                return Ok(None);
+            }
+            next_input = input.index + 1;
+            if first {
                 check_disc_fits(&input, &opts.config)?;
             }
             let mut r = pipeline.process(&input.frame, want);
             let refused = match (&r, opts.backend) {
-                (Err(Error::Gpu(why)), BackendChoice::Auto) if input.index == 0 => {
-                    Some(why.clone())
-                }
+                (Err(Error::Gpu(why)), BackendChoice::Auto) if first => Some(why.clone()),
                 _ => None,
             };
             if let Some(why) = refused {
                 // The GPU refuses this frame size (its buffer limits); the CPU takes it.
-                pipeline = Pipeline::new(
-                    choose_backend(BackendChoice::Cpu, None, &opts.config)?.backend,
-                    &opts.config,
-                );
+                let cpu = Engines::open(BackendChoice::Cpu, None, &opts.config)?;
+                pipeline = Pipeline::new(cpu.backend(&opts.config)?.backend, &opts.config);
                 summary.fallback = Some(why);
                 summary.backend = pipeline.info();
-                out.write_summary(&summary)?;
+                write_summary(&opts.out, &summary)?;
                 r = pipeline.process(&input.frame, want);
             }
-            let r = r.map_err(|e| match e {
+            let mut r = r.map_err(|e| match e {
                 Error::FrameSize { .. } | Error::EmptyFrame { .. } => e,
                 // An engine failure (e.g. a lost GPU) still says which frame it hit.
                 other => Error::FrameInput {
@@ -262,26 +367,42 @@ pub fn detect(
                     message: other.to_string(),
                 },
             })?;
-            if input.index == 0 {
+            renumber.note(r.index, input.index);
+            r.index = input.index;
+            let latency_ms = arrived.at.elapsed().as_secs_f64() * 1e3;
+            if let Some(l) = &mut summary.latency {
+                // This frame, and the newest one read meanwhile, waiting behind it.
+                l.max_in_flight = l.max_in_flight.max(1 + frames.waiting() as u64);
+            }
+            if first {
+                started_sent = true;
                 progress(Progress::Started {
                     backend: &summary.backend,
                     fallback: summary.fallback.as_deref(),
                     total,
                 });
             }
-            out.write_frame(&input.frame, &r, &input.source)?;
-            summary.count(&r, input.frame.width, input.frame.height);
-            progress(Progress::Frame(&r));
-            Ok(())
-        });
-        if let Err(e) = step {
-            failure = Some(e);
-            break;
+            let latency_ms = opts.realtime.then_some(latency_ms);
+            Ok(writer.write(input, r, latency_ms).ok())
+        })();
+        match step {
+            Ok(Some(())) => {}
+            Ok(None) => break, // the writer stopped: its error comes with its end
+            Err(e) => {
+                failure = Some(e);
+                break;
+            }
         }
         if signals.caught().is_some() {
             break;
         }
     }
+    frames.close();
+    let (out, tally, written) = writer.finish(progress);
+    if failure.is_none() {
+        failure = written.err();
+    }
+    tally.fill(&mut summary);
     // A signal wins over the error it caused (a reader whose ffmpeg got the same SIGINT).
     if let Some(signal) = signals.caught() {
         failure = Some(Error::Interrupted { signal });
@@ -291,47 +412,564 @@ pub fn detect(
         failure = Some(Error::Input(format!("{} has no frames", summary.input)));
     }
     let seconds = started.elapsed().as_secs_f64();
+    let inputs = summary.frames_read + summary.dropped.unwrap_or(0);
     summary.timing = Timing {
         setup_seconds,
         seconds,
         fps: if seconds > 0.0 {
-            summary.frames_read as f64 / seconds
+            inputs as f64 / seconds
         } else {
             0.0
         },
+        peak_rss_mib: peak_rss_mib(),
     };
     summary.finished = failure.is_none();
     summary.error = failure.as_ref().map(|e| e.to_string());
     let mut written = Ok(());
-    if confirm {
-        summary.sites = Some(pipeline.sites().len() as u64);
-        written = out.write_sites(pipeline.sites());
+    if let (true, Some(out)) = (confirm, &out) {
+        let sites = renumber.sites(pipeline.sites());
+        summary.sites = Some(sites.len() as u64);
+        written = out.write_sites(&sites);
     }
-    if let Some(cov) = pipeline.coverage() {
+    if let (Some(cov), Some(out)) = (pipeline.coverage(), &out) {
         // Openings at the pass's median mesh pitch (none without `pitch.enabled`).
-        summary.coverage = Some(cov.summary(summary.median_pitch()));
+        summary.coverage = Some(cov.summary(tally.median_pitch()));
         written = written.and(out.write_coverage(&cov.map(pipeline.sites())));
     }
-    let written = written.and(out.write_summary(&summary));
+    let written = written.and(write_summary(&opts.out, &summary));
+    drop(out); // OUT's lock goes last
     match failure {
         Some(e) => Err(e),
         None => written.map(|_| summary),
     }
 }
 
+/// One input of [`detect_many`] and how its run ended.
+#[derive(Debug)]
+pub struct InputRun {
+    /// The input as given.
+    pub input: String,
+    /// Its subfolder of OUT.
+    pub name: String,
+    pub result: Result<Summary>,
+}
+
+/// The outcome of [`detect_many`], as `OUT/summary.json` lists it.
+#[derive(Debug)]
+pub struct ManySummary {
+    pub runs: Vec<InputRun>,
+    /// Pipelines run at once.
+    pub streams: usize,
+    pub seconds: f64,
+    /// The inputs' frames (dropped ones included) per second of the whole run.
+    pub fps: f64,
+}
+
+impl ManySummary {
+    /// The run's error: the signal that stopped it, or the inputs that failed.
+    pub fn error(&self) -> Option<Error> {
+        let failed: Vec<&InputRun> = self.runs.iter().filter(|r| r.result.is_err()).collect();
+        if let Some(signal) = failed.iter().find_map(|r| match &r.result {
+            Err(Error::Interrupted { signal }) => Some(*signal),
+            _ => None,
+        }) {
+            return Some(Error::Interrupted { signal });
+        }
+        let first = failed.first()?;
+        let why = first.result.as_ref().err().map(|e| e.to_string());
+        Some(Error::Input(format!(
+            "{} of {} inputs failed; the first, {}: {}",
+            failed.len(),
+            self.runs.len(),
+            first.input,
+            why.unwrap_or_default()
+        )))
+    }
+
+    fn to_json(&self) -> serde_json::Value {
+        let runs: Vec<_> = self
+            .runs
+            .iter()
+            .map(|r| {
+                let (frames, fps, dropped, finished) = match &r.result {
+                    Ok(s) => (s.frames_read, s.timing.fps, s.dropped, true),
+                    Err(_) => (0, 0.0, None, false),
+                };
+                let mut v = serde_json::json!({
+                    "input": r.input,
+                    "name": r.name,
+                    "finished": finished,
+                    "frames_read": frames,
+                    "fps": fps,
+                });
+                if let Some(d) = dropped {
+                    v["dropped"] = d.into();
+                }
+                if let Err(e) = &r.result {
+                    v["error"] = e.to_string().into();
+                }
+                v
+            })
+            .collect();
+        serde_json::json!({
+            "inputs": runs,
+            "streams": self.streams,
+            "seconds": self.seconds,
+            "fps": self.fps,
+            "peak_rss_mib": peak_rss_mib(),
+            "finished": self.runs.iter().all(|r| r.result.is_ok()),
+        })
+    }
+}
+
+/// One subfolder name per input, unique: a video's or image's file stem, a folder's name,
+/// `stdin`; a name met again gets `-2`, `-3`, ….
+pub fn input_names(inputs: &[Input]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for input in inputs {
+        let base = match input {
+            Input::Stdin { .. } => "stdin".to_string(),
+            Input::Path(p) => {
+                let stem = if p.is_dir() {
+                    resolve(p).file_name().map(|n| n.to_os_string())
+                } else {
+                    p.file_stem().map(|n| n.to_os_string())
+                };
+                stem.map(|n| n.to_string_lossy().into_owned())
+                    .filter(|n| !n.is_empty() && n != "." && n != "..")
+                    .unwrap_or_else(|| "input".into())
+            }
+        };
+        let taken = |n: &str| names.iter().any(|m| m == n) || n == "summary.json";
+        let mut name = base.clone();
+        let mut i = 2;
+        while taken(&name) {
+            name = format!("{base}-{i}");
+            i += 1;
+        }
+        names.push(name);
+    }
+    names
+}
+
+/// Runs [`detect`] on each input into `OUT/<name>/` ([`input_names`]), as independent
+/// pipelines on one GPU device and queue, `streams` at a time (one thread each), and
+/// writes `OUT/summary.json` listing every input. An input that fails (it cannot be opened,
+/// a frame is unreadable) is recorded there with its error, and the others go on; a signal
+/// stops every run between frames. `progress` hears each input's progress by its position.
+pub fn detect_many(
+    inputs: &[Input],
+    opts: &DetectOptions,
+    streams: usize,
+    progress: &(dyn Fn(usize, Progress<'_>) + Sync),
+) -> Result<ManySummary> {
+    let names = input_names(inputs);
+    for input in inputs {
+        if let Input::Path(path) = input {
+            if !path.exists() {
+                return Err(Error::InputMissing {
+                    path: path.display().to_string(),
+                });
+            }
+            check_no_overlap(path, &opts.out)?;
+        }
+    }
+    std::fs::create_dir_all(&opts.out)
+        .map_err(|e| Error::io(format!("cannot create folder {}", opts.out.display()), e))?;
+    let lock = OutputLock::acquire(&opts.out)?;
+    let setup = Instant::now();
+    let engines = Engines::open(opts.backend, opts.adapter.as_deref(), &opts.config)?;
+    let signals = Signals::install()?;
+    let started = Instant::now();
+    let next = AtomicUsize::new(0);
+    let streams = streams.clamp(1, inputs.len().max(1));
+    let results: Mutex<Vec<Option<Result<Summary>>>> =
+        Mutex::new((0..inputs.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..streams {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                let Some(input) = inputs.get(i) else { break };
+                let result = if signals.caught().is_some() {
+                    Err(Error::Interrupted {
+                        signal: signals.caught().unwrap_or(0),
+                    })
+                } else {
+                    let sub = DetectOptions {
+                        out: opts.out.join(&names[i]),
+                        ..opts.clone()
+                    };
+                    Source::open(input).and_then(|source| {
+                        run(source, &sub, &engines, setup, &signals, &mut |p| {
+                            progress(i, p)
+                        })
+                    })
+                };
+                let result = result.map_err(|e| name_input(e, input));
+                results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(result);
+            });
+        }
+    });
+    let seconds = started.elapsed().as_secs_f64();
+    let results = results.into_inner().unwrap_or_else(|e| e.into_inner());
+    let runs: Vec<InputRun> = inputs
+        .iter()
+        .zip(names)
+        .zip(results)
+        .map(|((input, name), result)| InputRun {
+            input: describe_input(input),
+            name,
+            result: result.unwrap_or_else(|| Err(Error::Input("not run".into()))),
+        })
+        .collect();
+    let frames: u64 = runs
+        .iter()
+        .filter_map(|r| r.result.as_ref().ok())
+        .map(|s| s.frames_read + s.dropped.unwrap_or(0))
+        .sum();
+    let many = ManySummary {
+        runs,
+        streams,
+        seconds,
+        fps: frames as f64 / seconds.max(1e-9),
+    };
+    write_summary(&opts.out, &many.to_json())?;
+    drop(lock);
+    Ok(many)
+}
+
+fn describe_input(input: &Input) -> String {
+    match input {
+        Input::Path(p) => p.display().to_string(),
+        Input::Stdin { .. } => "-".into(),
+    }
+}
+
+/// An error of one input of several, saying which (signals stay as they are).
+fn name_input(e: Error, input: &Input) -> Error {
+    let name = describe_input(input);
+    match e {
+        Error::Interrupted { .. } => e,
+        e if e.to_string().contains(&name) => e,
+        e => Error::Input(format!("{name}: {e}")),
+    }
+}
+
+/// The peak resident memory of this process (MiB), where the OS says (Linux).
+fn peak_rss_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+/// The pipeline numbers the frames it is given; with frames dropped, the input's numbers
+/// run ahead. Kept as the points where the difference changes (one per gap).
+#[derive(Default)]
+struct Renumber {
+    /// (pipeline index, input index) at each gap, ascending.
+    gaps: Vec<(u64, u64)>,
+}
+
+impl Renumber {
+    fn note(&mut self, pipeline: u64, input: u64) {
+        if self.input(pipeline) != input {
+            self.gaps.push((pipeline, input));
+        }
+    }
+
+    fn input(&self, pipeline: u64) -> u64 {
+        match self.gaps.partition_point(|&(p, _)| p <= pipeline) {
+            0 => pipeline,
+            i => {
+                let (p, input) = self.gaps[i - 1];
+                input + (pipeline - p)
+            }
+        }
+    }
+
+    /// The sites with their frames as input indices.
+    fn sites(&self, sites: &[Site]) -> Vec<Site> {
+        sites
+            .iter()
+            .map(|s| {
+                let mut s = s.clone();
+                for frame in [
+                    &mut s.first_frame,
+                    &mut s.last_frame,
+                    &mut s.confirmed_frame,
+                    &mut s.best_frame,
+                ] {
+                    *frame = self.input(*frame);
+                }
+                s
+            })
+            .collect()
+    }
+}
+
+/// A frame as it arrived from the reader.
+struct Arrived {
+    input: InputFrame,
+    /// When the reader had it.
+    at: Instant,
+}
+
+enum Next {
+    Frame(Arrived),
+    End,
+    Failed(Error),
+}
+
+/// The reader's side: one frame ahead through a channel (back-pressure), or with
+/// `--realtime` the newest frame only.
+enum Frames {
+    Ahead {
+        frames: Receiver<(Result<InputFrame>, Instant)>,
+        reader: Option<JoinHandle<()>>,
+    },
+    Newest(Arc<Newest>),
+}
+
+/// The newest frame read and not yet taken (`--realtime`).
+#[derive(Default)]
+struct Newest {
+    slot: Mutex<Slot>,
+    ready: Condvar,
+}
+
+#[derive(Default)]
+struct Slot {
+    frame: Option<(Result<InputFrame>, Instant)>,
+    /// The source has ended (or its reader stopped).
+    done: bool,
+    /// The run has stopped taking frames: the reader stops too.
+    closed: bool,
+}
+
+/// Marks the source done when the reader thread ends, also by a panic.
+struct Done(Arc<Newest>);
+
+impl Drop for Done {
+    fn drop(&mut self) {
+        let mut slot = self.0.slot.lock().unwrap_or_else(|e| e.into_inner());
+        slot.done = true;
+        self.0.ready.notify_all();
+    }
+}
+
+impl Frames {
+    fn start(source: Source, realtime: bool) -> Self {
+        if !realtime {
+            let (frames, reader) = read_ahead(source);
+            return Frames::Ahead {
+                frames,
+                reader: Some(reader),
+            };
+        }
+        let newest = Arc::new(Newest::default());
+        let done = Done(newest.clone());
+        std::thread::spawn(move || {
+            for item in source {
+                let at = Instant::now();
+                let mut slot = done.0.slot.lock().unwrap_or_else(|e| e.into_inner());
+                if slot.closed {
+                    break;
+                }
+                // A frame still waiting here is replaced: dropped.
+                slot.frame = Some((item, at));
+                done.0.ready.notify_all();
+            }
+        });
+        Frames::Newest(newest)
+    }
+
+    /// The next frame; waits in steps, so that a signal is seen while a read waits.
+    fn next(&mut self, signals: &Signals) -> Next {
+        let wait = Duration::from_millis(50);
+        let arrived = |(item, at): (Result<InputFrame>, Instant)| match item {
+            Ok(input) => Next::Frame(Arrived { input, at }),
+            Err(e) => Next::Failed(e),
+        };
+        match self {
+            Frames::Ahead { frames, reader } => loop {
+                match frames.recv_timeout(wait) {
+                    Ok(item) => return arrived(item),
+                    Err(RecvTimeoutError::Timeout) if signals.caught().is_none() => {}
+                    Err(RecvTimeoutError::Timeout) => return Next::End, // a read waiting is dropped
+                    Err(RecvTimeoutError::Disconnected) => {
+                        return match reader.take().map(JoinHandle::join) {
+                            Some(Err(_)) => Next::Failed(Error::Input(
+                                "the input reader stopped unexpectedly".into(),
+                            )),
+                            _ => Next::End,
+                        };
+                    }
+                }
+            },
+            Frames::Newest(newest) => {
+                let mut slot = newest.slot.lock().unwrap_or_else(|e| e.into_inner());
+                loop {
+                    if let Some(item) = slot.frame.take() {
+                        return arrived(item);
+                    }
+                    if slot.done || signals.caught().is_some() {
+                        return Next::End;
+                    }
+                    slot = newest
+                        .ready
+                        .wait_timeout(slot, wait)
+                        .unwrap_or_else(|e| e.into_inner())
+                        .0;
+                }
+            }
+        }
+    }
+
+    /// Whether a frame read since the last one taken is waiting (`--realtime`).
+    fn waiting(&self) -> bool {
+        match self {
+            Frames::Ahead { .. } => false,
+            Frames::Newest(newest) => {
+                let slot = newest.slot.lock().unwrap_or_else(|e| e.into_inner());
+                slot.frame.is_some()
+            }
+        }
+    }
+
+    /// Stops the reader (at its next frame; one blocked in a read ends with the process).
+    fn close(self) {
+        if let Frames::Newest(newest) = self {
+            let mut slot = newest.slot.lock().unwrap_or_else(|e| e.into_inner());
+            slot.closed = true;
+            slot.frame = None;
+        }
+    }
+}
+
 /// Reads `source` on a thread of its own, one frame ahead: decoding overlaps processing, and
 /// a signal is seen while a read waits (stdin with nothing coming). The thread ends when the
 /// source does or the receiver is dropped; one blocked in a read ends with the process.
-fn read_ahead(source: Source) -> (Receiver<Result<InputFrame>>, JoinHandle<()>) {
+fn read_ahead(source: Source) -> (Receiver<(Result<InputFrame>, Instant)>, JoinHandle<()>) {
     let (send, receive) = sync_channel(1);
     let reader = std::thread::spawn(move || {
         for item in source {
-            if send.send(item).is_err() {
+            if send.send((item, Instant::now())).is_err() {
                 break;
             }
         }
     });
     (receive, reader)
+}
+
+/// What the writer thread is given, in input order.
+enum Write {
+    Frame {
+        input: InputFrame,
+        result: FrameResult,
+        latency_ms: Option<f64>,
+    },
+    Dropped(u64),
+}
+
+/// The writer thread: owns OUT's files while the run goes on, writes frames in the order
+/// given, and hands each result back once its files are written (for [`Progress::Frame`]).
+/// It stops at its first error; [`Writer::finish`] returns it.
+struct Writer {
+    send: Option<SyncSender<Write>>,
+    written: Receiver<FrameResult>,
+    thread: JoinHandle<(OutputDir, Tally, Result<()>)>,
+}
+
+impl Writer {
+    fn start(mut out: OutputDir) -> Self {
+        let (send, receive) = sync_channel::<Write>(WRITE_QUEUE);
+        let (done, written) = channel();
+        let thread = std::thread::spawn(move || {
+            let mut tally = Tally::default();
+            for item in receive {
+                let step = match item {
+                    Write::Frame {
+                        input,
+                        result,
+                        latency_ms,
+                    } => out
+                        .write_frame_timed(&input.frame, &result, &input.source, latency_ms)
+                        .map(|()| {
+                            tally.count(&result, input.frame.width, input.frame.height);
+                            if let Some(ms) = latency_ms {
+                                tally.latency_sum_ms += ms;
+                                tally.latency_max_ms = tally.latency_max_ms.max(ms);
+                            }
+                            let _ = done.send(result);
+                        }),
+                    Write::Dropped(index) => out.write_dropped(index).map(|()| tally.dropped += 1),
+                };
+                if let Err(e) = step {
+                    return (out, tally, Err(e));
+                }
+            }
+            (out, tally, Ok(()))
+        });
+        Self {
+            send: Some(send),
+            written,
+            thread,
+        }
+    }
+
+    /// Queues one frame's results; an error means the writer has stopped.
+    fn write(
+        &self,
+        input: InputFrame,
+        result: FrameResult,
+        latency_ms: Option<f64>,
+    ) -> Result<(), ()> {
+        let item = Write::Frame {
+            input,
+            result,
+            latency_ms,
+        };
+        self.send.as_ref().expect("open").send(item).map_err(|_| ())
+    }
+
+    /// Records the input frames in `range` as dropped.
+    fn drop_frames(&self, range: std::ops::Range<u64>) -> Result<(), ()> {
+        for index in range {
+            let send = self.send.as_ref().expect("open");
+            send.send(Write::Dropped(index)).map_err(|_| ())?;
+        }
+        Ok(())
+    }
+
+    /// Reports the frames written so far.
+    fn report(&self, progress: &mut dyn FnMut(Progress<'_>)) {
+        for r in self.written.try_iter() {
+            progress(Progress::Frame(&r));
+        }
+    }
+
+    /// Lets the writer finish what it was given, reporting each frame, and returns OUT
+    /// (its lock still held), what it counted and its error.
+    fn finish(
+        mut self,
+        progress: &mut dyn FnMut(Progress<'_>),
+    ) -> (Option<OutputDir>, Tally, Result<()>) {
+        self.send = None;
+        for r in self.written.iter() {
+            progress(Progress::Frame(&r));
+        }
+        match self.thread.join() {
+            Ok((out, tally, result)) => (Some(out), tally, result),
+            Err(_) => (
+                None,
+                Tally::default(),
+                Err(Error::Output(
+                    "the writer thread stopped unexpectedly".into(),
+                )),
+            ),
+        }
+    }
 }
 
 /// Refuses an input that is OUT, lies inside OUT or holds OUT: a run removes earlier results
@@ -543,6 +1181,48 @@ pub fn demo(opts: &DemoOptions, progress: &mut dyn FnMut(Progress<'_>)) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn renumbering_maps_pipeline_frames_back_to_input_frames() {
+        let mut r = Renumber::default();
+        for (pipeline, input) in [(0, 0), (1, 1), (2, 5), (3, 6), (4, 9)] {
+            r.note(pipeline, input);
+        }
+        assert_eq!(r.gaps.len(), 2, "one entry per gap");
+        let mapped: Vec<u64> = (0..6).map(|p| r.input(p)).collect();
+        assert_eq!(mapped, [0, 1, 5, 6, 9, 10]);
+        assert_eq!(Renumber::default().input(7), 7);
+    }
+
+    #[test]
+    fn input_names_are_unique_folder_names() {
+        let inputs = [
+            Input::Path("x/a.mp4".into()),
+            Input::Path("y/a.mkv".into()),
+            Input::Path("z/a.mp4".into()),
+            Input::Path("summary.json.mp4".into()),
+            Input::Stdin {
+                width: 8,
+                height: 8,
+            },
+        ];
+        assert_eq!(
+            input_names(&inputs),
+            ["a", "a-2", "a-3", "summary.json-2", "stdin"]
+        );
+    }
+
+    #[test]
+    fn the_median_pitch_counts_every_frame() {
+        let mut t = Tally::default();
+        for (p16, n) in [(160, 3), (320, 1), (480, 1)] {
+            t.pitches.insert(p16, n);
+        }
+        assert_eq!(t.median_pitch(), Some(10.0));
+        t.pitches.insert(640, 2);
+        assert_eq!(t.median_pitch(), Some(20.0), "[10 10 10 20 30 40 40][3]");
+        assert_eq!(Tally::default().median_pitch(), None);
+    }
 
     #[test]
     fn overlap_sees_through_dots_links_and_folders_yet_to_be_made() {

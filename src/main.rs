@@ -33,8 +33,10 @@ struct Cli {
 enum Command {
     /// Detects net damage in a video, an image folder or raw rgb24 frames on stdin (`-`).
     Detect {
-        /// Image folder (natural order), image, video file (via ffmpeg), or `-` for stdin.
-        input: PathBuf,
+        /// Image folder (natural order), image, video file (via ffmpeg), or `-` for stdin;
+        /// several: one subfolder of OUT each (named after the input), run side by side.
+        #[arg(required = true, num_args = 1..)]
+        input: Vec<PathBuf>,
         /// Output folder: regions.jsonl, indicators.csv, summary.json and images.
         #[arg(short, long)]
         out: PathBuf,
@@ -61,6 +63,13 @@ enum Command {
         /// Frame size of raw rgb24 input on stdin, e.g. 640x360.
         #[arg(long, value_name = "WxH", value_parser = parse_size)]
         size: Option<(usize, usize)>,
+        /// For pipes and live sources: always process the newest frame and drop the ones
+        /// that cannot be kept up with (recorded in regions.jsonl and summary.json).
+        #[arg(long)]
+        realtime: bool,
+        /// With several inputs: pipelines run at once on one device.
+        #[arg(long, default_value_t = 2, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        streams: u64,
     },
     /// Prints every parameter with its default as a commented TOML config file.
     Params {
@@ -170,6 +179,18 @@ enum Command {
         /// Print the results as one JSON document on stdout.
         #[arg(long)]
         json: bool,
+        /// Frames from this image folder or video instead of the synthetic clip (the first
+        /// 50 + --frames, loaded into memory first; --size is then unused).
+        #[arg(long, value_name = "DIR|VIDEO")]
+        input: Option<PathBuf>,
+        /// Also run N pipelines at once on one device, for each N listed (e.g. 1,2,4):
+        /// aggregate and per-stream fps.
+        #[arg(long, value_name = "LIST")]
+        streams: Option<String>,
+        /// Also time the detect job on the same frames (--save none and damage,overlay)
+        /// beside the engine alone; on by default with --input.
+        #[arg(long)]
+        end_to_end: bool,
     },
 }
 
@@ -198,30 +219,50 @@ fn run(cli: Cli) -> Result<()> {
             backend,
             adapter,
             size,
+            realtime,
+            streams,
         } => {
             let config = load_config(preset.as_deref(), config.as_deref(), &sets)?;
-            let input = match (input.as_os_str() == "-", size) {
-                (true, Some((width, height))) => Input::Stdin { width, height },
-                (true, None) => bail!("reading raw rgb24 frames from stdin (-) needs --size WxH"),
-                (false, Some(_)) => bail!("--size is only for raw rgb24 frames on stdin (-)"),
-                (false, None) => Input::Path(input),
-            };
-            let source = Source::open(&input)?;
+            let stdin = input.iter().filter(|i| i.as_os_str() == "-").count();
+            if stdin > 1 {
+                bail!("stdin (-) can be read only once");
+            }
+            let inputs = input
+                .into_iter()
+                .map(|input| match (input.as_os_str() == "-", size) {
+                    (true, Some((width, height))) => Ok(Input::Stdin { width, height }),
+                    (true, None) => {
+                        bail!("reading raw rgb24 frames from stdin (-) needs --size WxH")
+                    }
+                    (false, Some(_)) if stdin == 0 => {
+                        bail!("--size is only for raw rgb24 frames on stdin (-)")
+                    }
+                    (false, _) => Ok(Input::Path(input)),
+                })
+                .collect::<Result<Vec<_>>>()?;
             let opts = DetectOptions {
                 out,
                 config,
                 save,
                 backend,
                 adapter,
+                realtime,
             };
+            if inputs.len() > 1 {
+                return detect_many_cli(&inputs, &opts, streams as usize);
+            }
+            let source = Source::open(&inputs[0])?;
             let mut bar = Bar::default();
             let summary = detect(source, &opts, &mut |p| bar.update(p));
             bar.finish();
             let s = summary?;
             println!(
-                "{} frames ({} skipped), {} with damage, {:.1} frames/s on {}; results in {}",
+                "{} frames ({} skipped{}), {} with damage, {:.1} frames/s on {}; results in {}",
                 s.frames_read,
                 s.skipped,
+                s.dropped
+                    .map(|d| format!(", {d} dropped"))
+                    .unwrap_or_default(),
                 s.frames_with_damage,
                 s.timing.fps,
                 s.backend.backend,
@@ -357,7 +398,21 @@ fn run(cli: Cli) -> Result<()> {
             config,
             sets,
             json,
+            input,
+            streams,
+            end_to_end,
         } => {
+            let streams = match streams {
+                Some(list) => list
+                    .split(',')
+                    .map(|n| match n.trim().parse::<usize>() {
+                        Ok(n) if n > 0 => Ok(n),
+                        _ => bail!("--streams {list:?}: expected counts of at least 1, e.g. 1,2,4"),
+                    })
+                    .collect::<Result<Vec<_>>>()?,
+                None => Vec::new(),
+            };
+            let end_to_end = end_to_end || input.is_some();
             let opts = nettear::bench::BenchOptions {
                 backends: backend
                     .split(',')
@@ -368,6 +423,9 @@ fn run(cli: Cli) -> Result<()> {
                 runs,
                 adapter,
                 config: load_config(preset.as_deref(), config.as_deref(), &sets)?,
+                input,
+                streams,
+                end_to_end,
             };
             let report = nettear::bench::run(&opts, &mut |what| eprintln!("bench: {what}"))?;
             if json {
@@ -378,6 +436,49 @@ fn run(cli: Cli) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// `detect a b c -o OUT`: one subfolder per input, a line per input, the first error.
+fn detect_many_cli(inputs: &[Input], opts: &DetectOptions, streams: usize) -> Result<()> {
+    let names = nettear::detect::input_names(inputs);
+    let notice = |i: usize, p: Progress<'_>| {
+        if let Progress::Started {
+            backend, fallback, ..
+        } = p
+        {
+            if let Some(why) = fallback {
+                eprintln!("{}: notice: running on the CPU reference: {why}", names[i]);
+            } else if let Some(adapter) = &backend.adapter {
+                eprintln!("{}: GPU adapter: {adapter}", names[i]);
+            }
+        }
+    };
+    let many = nettear::detect::detect_many(inputs, opts, streams, &notice)?;
+    for run in &many.runs {
+        match &run.result {
+            Ok(s) => println!(
+                "{}: {} frames ({} skipped), {} with damage, {:.1} frames/s; results in {}",
+                run.input,
+                s.frames_read,
+                s.skipped,
+                s.frames_with_damage,
+                s.timing.fps,
+                opts.out.join(&run.name).display()
+            ),
+            Err(e) => println!("{}: failed: {e}", run.input),
+        }
+    }
+    println!(
+        "{} inputs, {} at a time: {:.1} frames/s together; summary in {}",
+        many.runs.len(),
+        many.streams,
+        many.fps,
+        opts.out.join("summary.json").display()
+    );
+    match many.error() {
+        Some(e) => Err(e.into()),
+        None => Ok(()),
+    }
 }
 
 /// The default config or a preset, a file over it, then `--set` overrides; validated.

@@ -46,31 +46,7 @@ pub fn choose_backend(
     adapter: Option<&str>,
     config: &Config,
 ) -> Result<Chosen> {
-    config.validate()?;
-    let cpu = |fallback| Chosen {
-        backend: Box::new(crate::cpu::CpuBackend::new(config)),
-        fallback,
-    };
-    match choice {
-        BackendChoice::Cpu => match adapter {
-            Some(name) => Err(Error::Gpu(format!(
-                "--adapter {name:?} selects a GPU adapter; it has no meaning with --backend cpu"
-            ))),
-            None => Ok(cpu(None)),
-        },
-        BackendChoice::Gpu => Ok(Chosen {
-            backend: gpu_backend(adapter, config)?,
-            fallback: None,
-        }),
-        BackendChoice::Auto => match gpu_backend(adapter, config) {
-            Ok(backend) => Ok(Chosen {
-                backend,
-                fallback: None,
-            }),
-            Err(Error::Gpu(why)) => Ok(cpu(Some(why))),
-            Err(e) => Ok(cpu(Some(e.to_string()))),
-        },
-    }
+    Engines::open(choice, adapter, config)?.backend(config)
 }
 
 /// [`choose_backend`] without the fallback reason.
@@ -82,10 +58,67 @@ pub fn make_backend(
     choose_backend(choice, adapter, config).map(|c| c.backend)
 }
 
-/// Opens the GPU engine on the named or best adapter.
-fn gpu_backend(adapter: Option<&str>, config: &Config) -> Result<Box<dyn Backend>> {
-    let ctx = crate::gpu::GpuContext::new(adapter)?;
-    let name = crate::gpu::context::describe(&ctx.info);
-    let engine = crate::gpu::GpuBackend::new(&ctx.device, &ctx.queue, config, Some(name))?;
-    Ok(Box::new(engine))
+/// Where a run's engines are made: one GPU device and queue opened once and shared by every
+/// pipeline of the run (`detect a.mp4 b.mp4`, `bench --streams`), or the CPU reference.
+/// [`Engines::backend`] makes one engine per pipeline; it is `Sync`, so each pipeline's
+/// thread can make its own.
+pub struct Engines {
+    choice: BackendChoice,
+    /// The GPU context and its description, or why `Auto` has none.
+    gpu: std::result::Result<(crate::gpu::GpuContext, String), String>,
+}
+
+impl Engines {
+    /// Validates the config and opens the GPU device where `choice` may use one; `Gpu` fails
+    /// here without an adapter, `Auto` goes on with the reason kept for
+    /// [`Chosen::fallback`].
+    pub fn open(choice: BackendChoice, adapter: Option<&str>, config: &Config) -> Result<Self> {
+        config.validate()?;
+        let gpu = match (choice, adapter) {
+            (BackendChoice::Cpu, Some(name)) => {
+                return Err(Error::Gpu(format!(
+                    "--adapter {name:?} selects a GPU adapter; it has no meaning with --backend cpu"
+                )))
+            }
+            (BackendChoice::Cpu, None) => Err(String::new()),
+            (_, adapter) => match crate::gpu::GpuContext::new(adapter) {
+                Ok(ctx) => {
+                    let name = crate::gpu::context::describe(&ctx.info);
+                    Ok((ctx, name))
+                }
+                Err(e) if choice == BackendChoice::Gpu => return Err(e),
+                Err(Error::Gpu(why)) => Err(why),
+                Err(e) => Err(e.to_string()),
+            },
+        };
+        Ok(Self { choice, gpu })
+    }
+
+    /// The shared GPU context, if the engines run on one.
+    pub fn gpu(&self) -> Option<&crate::gpu::GpuContext> {
+        self.gpu.as_ref().ok().map(|(ctx, _)| ctx)
+    }
+
+    /// A new engine (fresh state) on the shared device; with `Auto`, the CPU reference where
+    /// the GPU has no adapter or refuses to set the engine up, with the reason.
+    pub fn backend(&self, config: &Config) -> Result<Chosen> {
+        let cpu = |fallback| Chosen {
+            backend: Box::new(crate::cpu::CpuBackend::new(config)),
+            fallback,
+        };
+        let (ctx, name) = match (&self.gpu, self.choice) {
+            (_, BackendChoice::Cpu) => return Ok(cpu(None)),
+            (Err(why), _) => return Ok(cpu(Some(why.clone()))),
+            (Ok(gpu), _) => gpu,
+        };
+        match crate::gpu::GpuBackend::new(&ctx.device, &ctx.queue, config, Some(name.clone())) {
+            Ok(engine) => Ok(Chosen {
+                backend: Box::new(engine),
+                fallback: None,
+            }),
+            Err(e) if self.choice == BackendChoice::Gpu => Err(e),
+            Err(Error::Gpu(why)) => Ok(cpu(Some(why))),
+            Err(e) => Ok(cpu(Some(e.to_string()))),
+        }
+    }
 }

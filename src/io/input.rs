@@ -115,6 +115,8 @@ pub struct Source {
     next_index: u64,
     size: Option<(usize, usize)>,
     failed: bool,
+    /// Frames to read at most ([`Source::limit`]).
+    limit: Option<u64>,
 }
 
 type FrameIter = Box<dyn Iterator<Item = Result<RgbFrame>> + Send>;
@@ -204,7 +206,15 @@ impl Source {
             next_index: 0,
             size: None,
             failed: false,
+            limit: None,
         }
+    }
+
+    /// Ends the source after its first `frames` frames (`nettear bench --input --frames N`).
+    pub fn limit(mut self, frames: u64) -> Self {
+        self.limit = Some(frames);
+        self.total = Some(self.total.map_or(frames, |t| t.min(frames)));
+        self
     }
 
     fn at(mut self, path: &Path) -> Self {
@@ -257,7 +267,7 @@ impl Iterator for Source {
     type Item = Result<InputFrame>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        if self.failed {
+        if self.failed || self.limit.is_some_and(|n| self.next_index >= n) {
             return None;
         }
         let index = self.next_index;

@@ -6,6 +6,9 @@
 //!   its running mean; skipped frames leave all but `motion` blank (the running means only
 //!   see accepted frames).
 //! * `summary.json`: written at the start, rewritten at the end, and on an error with `error`.
+//! * With `--realtime`: a frame dropped to keep up is a line `{"frame":N,"dropped":true}` in
+//!   `regions.jsonl` (no row in `indicators.csv`, no images), and `indicators.csv` gains a
+//!   last column `latency_ms`, from the frame's arrival to its result.
 //! * `.nettear.lock`: held while a run writes OUT ([`OutputLock`]), removed at its end.
 //! * With `confirm.enabled` ([`crate::sites`]): each region in `regions.jsonl` gains
 //!   `confirmed` and `site`, `indicators.csv` a last column `confirmed` (% of pixels), and
@@ -273,6 +276,22 @@ pub struct OutputDir {
     pitch: bool,
     /// The assessable stage is on: its column, region marks, `coverage.png`.
     assess: bool,
+    /// `--realtime`: the `latency_ms` column.
+    latency: bool,
+}
+
+/// The optional outputs of a run, beyond the thesis's columns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Columns {
+    /// `confirm.enabled`: the `confirmed` column and `sites.json`.
+    pub confirm: bool,
+    /// `pitch.enabled`: [`PITCH_COLUMNS`].
+    pub pitch: bool,
+    /// `assess.enabled`: the `assessable` column, region marks, `coverage.png`.
+    pub assess: bool,
+    /// `--realtime`: the `latency_ms` column, milliseconds from a frame's arrival (read from
+    /// its source) to its result.
+    pub latency: bool,
 }
 
 impl OutputDir {
@@ -297,6 +316,23 @@ impl OutputDir {
         pitch: bool,
         assess: bool,
     ) -> Result<Self> {
+        let columns = Columns {
+            confirm,
+            pitch,
+            assess,
+            latency: false,
+        };
+        Self::create_for(dir, save, columns)
+    }
+
+    /// [`OutputDir::create`] with the optional outputs of `columns` (module docs).
+    pub fn create_for(dir: &Path, save: Save, columns: Columns) -> Result<Self> {
+        let Columns {
+            confirm,
+            pitch,
+            assess,
+            latency,
+        } = columns;
         let mkdir = |d: &Path| {
             std::fs::create_dir_all(d)
                 .map_err(|e| Error::io(format!("cannot create folder {}", d.display()), e))
@@ -330,6 +366,7 @@ impl OutputDir {
             confirm,
             pitch,
             assess,
+            latency,
         };
         if confirm {
             remove_file_if_any(&dir.join("sites.json"))?;
@@ -346,6 +383,9 @@ impl OutputDir {
         }
         if assess {
             header.insert_str(header.len() - 1, ",assessable");
+        }
+        if latency {
+            header.insert_str(header.len() - 1, ",latency_ms");
         }
         out.indicators.append(&header)?;
         Ok(out)
@@ -364,9 +404,21 @@ impl OutputDir {
         r: &FrameResult,
         source: &FrameSource,
     ) -> Result<()> {
+        self.write_frame_timed(frame, r, source, None)
+    }
+
+    /// [`OutputDir::write_frame`] with the frame's latency (ms) for the `latency_ms` column
+    /// (left empty without one).
+    pub fn write_frame_timed(
+        &mut self,
+        frame: &RgbFrame,
+        r: &FrameResult,
+        source: &FrameSource,
+        latency_ms: Option<f64>,
+    ) -> Result<()> {
         let mut written = Vec::new();
         let logs = (self.regions.len, self.indicators.len);
-        let result = self.write_frame_files(frame, r, source, &mut written);
+        let result = self.write_frame_files(frame, r, source, latency_ms, &mut written);
         if result.is_err() {
             for path in &written {
                 let _ = std::fs::remove_file(path);
@@ -382,6 +434,7 @@ impl OutputDir {
         frame: &RgbFrame,
         r: &FrameResult,
         source: &FrameSource,
+        latency_ms: Option<f64>,
         written: &mut Vec<PathBuf>,
     ) -> Result<()> {
         let name = format!("{:06}.png", r.index);
@@ -465,7 +518,19 @@ impl OutputDir {
             });
             row.insert_str(row.len() - 1, &format!(",{cell}"));
         }
+        if self.latency {
+            let cell = latency_ms.map_or_else(String::new, |ms| format!("{ms:.3}"));
+            row.insert_str(row.len() - 1, &format!(",{cell}"));
+        }
         self.indicators.append(&row)
+    }
+
+    /// Records input frame `index` as dropped (`--realtime` could not keep up with it):
+    /// `{"frame":N,"dropped":true}` in `regions.jsonl`; it has no row in `indicators.csv`
+    /// and no images.
+    pub fn write_dropped(&mut self, index: u64) -> Result<()> {
+        self.regions
+            .append(&format!("{{\"frame\":{index},\"dropped\":true}}\n"))
     }
 
     /// Rewrites `sites.json` atomically: `{"sites": [...]}` (format in [`Site`]).
@@ -488,18 +553,24 @@ impl OutputDir {
     /// the temporary copy), the file is overwritten in place, so that it still says why the
     /// run stopped.
     pub fn write_summary(&self, summary: &impl Serialize) -> Result<()> {
-        let mut text = serde_json::to_string_pretty(summary).expect("summary serialises");
-        text.push('\n');
-        let path = self.dir.join("summary.json");
-        write_atomic(&path, text.as_bytes()).or_else(|e| {
-            OpenOptions::new()
-                .write(true)
-                .truncate(true)
-                .open(&path)
-                .and_then(|mut f| write_bytes(&mut f, text.as_bytes()))
-                .map_err(|_| e)
-        })
+        write_summary(&self.dir, summary)
     }
+}
+
+/// [`OutputDir::write_summary`] for `dir/summary.json`, from any thread while another one
+/// writes the frames.
+pub fn write_summary(dir: &Path, summary: &impl Serialize) -> Result<()> {
+    let mut text = serde_json::to_string_pretty(summary).expect("summary serialises");
+    text.push('\n');
+    let path = dir.join("summary.json");
+    write_atomic(&path, text.as_bytes()).or_else(|e| {
+        OpenOptions::new()
+            .write(true)
+            .truncate(true)
+            .open(&path)
+            .and_then(|mut f| write_bytes(&mut f, text.as_bytes()))
+            .map_err(|_| e)
+    })
 }
 
 /// Writes all of `bytes`. In unit tests a byte quota ([`tests::QUOTA`]) makes it stop short
