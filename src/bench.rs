@@ -682,4 +682,43 @@ mod tests {
         let json = serde_json::to_value(&report).unwrap();
         assert!(json["results"][0]["fps_median"].as_f64().unwrap() > 0.0);
     }
+
+    #[test]
+    fn input_frames_streams_and_the_detect_job_side_by_side() {
+        let dir = std::env::temp_dir().join(format!("nettear-bench-input-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (warm, timed) = clip(64, 48, 0, 6);
+        for (i, f) in warm.iter().chain(&timed).enumerate() {
+            crate::io::output::write_rgb_png(&dir.join(format!("{i:03}.png")), f).unwrap();
+        }
+        let loaded = warm.len() + timed.len();
+        let opts = BenchOptions {
+            backends: vec!["cpu".into()],
+            frames: 4,
+            runs: 1,
+            input: Some(dir.clone()),
+            streams: vec![1, 2],
+            end_to_end: true,
+            ..Default::default()
+        };
+        let report = run(&opts, &mut |_| {}).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let r = &report.results[0];
+        // At most n·m = 50 frames of warm-up and 4 timed are loaded; with no more than the
+        // warm-up, all of them are timed.
+        let used = loaded.min(54);
+        let timed = if used > 50 { used - 50 } else { used };
+        assert_eq!((r.width, r.height, r.frames), (64, 48, timed));
+        let e = &report.end_to_end[0];
+        assert_eq!(e.frames, used);
+        assert!(e.memory_fps > 0.0 && e.detect_none_fps > 0.0 && e.detect_images_fps > 0.0);
+        assert_eq!(e.source, dir.display().to_string());
+        let counts: Vec<usize> = report.streams.iter().map(|s| s.streams).collect();
+        assert_eq!(counts, [1, 2]);
+        for s in &report.streams {
+            assert!(s.aggregate_fps > 0.0 && s.per_stream_fps > 0.0, "{s:?}");
+        }
+        let text = report.to_string();
+        assert!(text.contains("detect --save none") && text.contains("2 streams"), "{text}");
+    }
 }
