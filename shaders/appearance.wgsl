@@ -26,6 +26,8 @@ struct Params {
 @group(0) @binding(2) var<storage, read_write> masks: array<u32>;
 // Per tile: candidates' count, ΣR, ΣG, ΣB, then the water's.
 @group(0) @binding(3) var<storage, read_write> tile_sums: array<u32>;
+// The frame state: I_k is the filtered planes' half COUNT_STATE_CUR.
+@group(0) @binding(4) var<storage, read> counts: array<u32>;
 
 const TILE: u32 = 16u;
 
@@ -50,7 +52,7 @@ fn tiles(
         let damage = (masks[p.damage_offset + m] >> shift) & 0xfu;
         let cand = damage & ~fg & inside;
         let water = ~damage & ~fg & inside;
-        let at = y * p.frame.plane_row_words + x0 / 4u;
+        let at = counts[COUNT_STATE_CUR] * 5u * p.plane_words + y * p.frame.plane_row_words + x0 / 4u;
         var c = vec4<u32>(countOneBits(cand), 0u, 0u, 0u);
         var w = vec4<u32>(countOneBits(water), 0u, 0u, 0u);
         for (var ch = 0u; ch < 3u; ch++) {

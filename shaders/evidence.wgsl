@@ -5,7 +5,8 @@
 // the one net_motion left in the counts this frame (lost when that stage is off). One
 // invocation per evidence word (four
 // pixels): the source bytes come from two neighbouring words of the previous map,
-// funnel-shifted, and the four damage bits from one mask word.
+// funnel-shifted, and the four damage bits from one mask word. E_k and E_(k-1) are the two
+// halves of `maps`, E_k in half COUNT_STATE_CUR (the frame state, as for the filtered planes).
 
 struct Params {
     width: u32,
@@ -29,8 +30,7 @@ struct Params {
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> masks: array<u32>;
 @group(0) @binding(2) var<storage, read> counts: array<u32>;
-@group(0) @binding(3) var<storage, read> previous: array<u32>;
-@group(0) @binding(4) var<storage, read_write> evidence: array<u32>;
+@group(0) @binding(3) var<storage, read_write> maps: array<u32>;
 
 // Bytes i of a word where `ok` has bit i.
 fn byte_mask(ok: u32) -> u32 {
@@ -67,10 +67,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     ok = select(0u, ok, row_ok);
     let w0 = (sx0 - ((sx0 % 4) + 4) % 4) / 4;
     let shift = u32(sx0 - 4 * w0);
-    let base = u32(clamp(sy, 0, i32(p.height) - 1)) * p.s4;
+    let map_words = p.s4 * p.height;
+    let cur = counts[COUNT_STATE_CUR];
+    let base = (1u - cur) * map_words + u32(clamp(sy, 0, i32(p.height) - 1)) * p.s4;
     let last = i32(p.s4) - 1;
-    let a = previous[base + u32(clamp(w0, 0, last))];
-    let b = previous[base + u32(clamp(w0 + 1, 0, last))];
+    let a = maps[base + u32(clamp(w0, 0, last))];
+    let b = maps[base + u32(clamp(w0 + 1, 0, last))];
     let hi = select(b << (32u - 8u * shift), 0u, shift == 0u);
     let old = ((a >> (8u * shift)) | hi) & byte_mask(ok);
 
@@ -87,5 +89,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let d = (bits & 1u) | ((bits & 2u) << 7u) | ((bits & 4u) << 14u) | ((bits & 8u) << 21u);
 
     let keep = p.keep * 0x01010101u;
-    evidence[y * p.s4 + wx] = (((old << 1u) & 0xfefefefeu) | d) & keep & here;
+    maps[cur * map_words + y * p.s4 + wx] = (((old << 1u) & 0xfefefefeu) | d) & keep & here;
 }

@@ -1,20 +1,28 @@
 // Step 11, frame error correction (METHOD.md; mirrors src/cpu/frame_error.rs): a frame
 // whose motion against the last accepted frame is below the limit (count·100 < percent·W·H)
 // is skipped. One invocation decides on the device and writes the indirect dispatch
-// arguments of every later pass: their normal sizes when accepted, zero when skipped, so no
-// state changes and no CPU round trip is needed. On accepted update frames it also resets
-// the background's zero counts, which tmcsu_update recounts.
+// arguments of every later pass: their normal sizes when accepted (for passes that run on
+// background update frames only, when this frame updates), zero otherwise, so no state
+// changes and no CPU round trip is needed. On accepted update frames it also resets the
+// background's zero counts, which tmcsu_update recounts.
+//
+// The frame state (COUNT_STATE_*: which half holds I_k, k mod m, the rings' next slot and
+// fill) lives in kept count slots, read by every pass of the frame; `advance`, the frame's
+// last pass (gated like the others, so only on accepted frames), moves it on. So the CPU
+// never needs to know whether a frame was accepted before recording the next one.
 
 struct Params {
     pixels: u32,
     percent: u32,
     has_previous: u32,
-    update: u32,
+    // m, tmcsu.sampling: an accepted frame updates the background when k mod m = 0.
+    sampling: u32,
     n_args: u32,
-    pad0: u32,
+    // n, tmcsu.buffer_size: the rings' slots.
+    ring_slots: u32,
     pad1: u32,
     pad2: u32,
-    // MAX_INDIRECT comes from src/gpu/plan.rs.
+    // MAX_INDIRECT comes from src/gpu/plan.rs. w = 1: the pass runs on update frames only.
     normal: array<vec4<u32>, MAX_INDIRECT>,
 }
 
@@ -22,20 +30,43 @@ struct Params {
 @group(0) @binding(1) var<storage, read_write> counts: array<atomic<u32>>;
 @group(0) @binding(2) var<storage, read_write> args: array<u32>;
 
+// Whether this frame, if accepted, updates the background (k mod m = 0).
+fn update_frame() -> bool {
+    return atomicLoad(&counts[COUNT_STATE_PHASE]) == 0u;
+}
+
 @compute @workgroup_size(1)
 fn main() {
     let sd = atomicLoad(&counts[COUNT_SD]);
     let accept = p.has_previous == 0u || !(sd * 100u < p.percent * p.pixels);
+    let update = update_frame();
     atomicStore(&counts[COUNT_ACCEPT], select(0u, 1u, accept));
-    if (accept && p.update != 0u) {
+    if (accept && update) {
         for (var c = 0u; c < 5u; c++) {
             atomicStore(&counts[COUNT_BZERO + c], 0u);
         }
     }
     for (var i = 0u; i < p.n_args; i++) {
-        let n = select(vec3<u32>(0u), p.normal[i].xyz, accept);
+        let runs = accept && (p.normal[i].w == 0u || update);
+        let n = select(vec3<u32>(0u), p.normal[i].xyz, runs);
         args[3u * i] = n.x;
         args[3u * i + 1u] = n.y;
         args[3u * i + 2u] = n.z;
+    }
+}
+
+// The end of an accepted frame: the next one's I_k goes into the other half, its k mod m
+// follows, and after an update the rings' next slot and fill move on.
+@compute @workgroup_size(1)
+fn advance() {
+    let update = update_frame();
+    atomicXor(&counts[COUNT_STATE_CUR], 1u);
+    let phase = atomicLoad(&counts[COUNT_STATE_PHASE]) + 1u;
+    atomicStore(&counts[COUNT_STATE_PHASE], select(phase, 0u, phase >= p.sampling));
+    if (update) {
+        let slot = atomicLoad(&counts[COUNT_STATE_RING_SLOT]) + 1u;
+        atomicStore(&counts[COUNT_STATE_RING_SLOT], select(slot, 0u, slot >= p.ring_slots));
+        let fill = atomicLoad(&counts[COUNT_STATE_RING_FILL]);
+        atomicStore(&counts[COUNT_STATE_RING_FILL], min(fill + 1u, p.ring_slots));
     }
 }

@@ -3,7 +3,8 @@
 // (colour.wgsl), then the pinned 3×3 integer Gaussian, out = (Σ w·I + 512) >> 10, with
 // replicated borders. Fusing the two saves a pass and the raw planes' write and read. One
 // invocation per plane word (4 pixels) and ROWS rows of all five planes, sliding three rows
-// of six pixels down, so each RGB word is read once per row it serves.
+// of six pixels down, so each RGB word is read once per row it serves. I_k goes into the
+// filtered planes' half COUNT_STATE_CUR (the frame state; the other half holds I_{k−1}).
 
 struct Params {
     frame: Geometry,
@@ -16,6 +17,7 @@ struct Params {
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> rgb: array<u32>;
 @group(0) @binding(2) var<storage, read_write> dst: array<u32>;
+@group(0) @binding(3) var<storage, read> counts: array<u32>;
 
 // Rows per invocation, set by src/gpu/stages/gauss.rs (ROWS), which sizes the dispatch by it.
 override ROWS: u32 = 8u;
@@ -54,9 +56,9 @@ fn rgb_rows(wx: u32, y: i32) -> Rows5 {
     );
 }
 
-fn store(c: u32, wx: u32, y: u32, t: Row3, m: Row3, b: Row3) {
+fn store(half: u32, c: u32, wx: u32, y: u32, t: Row3, m: Row3, b: Row3) {
     let out = valid4(gauss4(t, m, b, p.corner, p.edge, p.centre), wx, p.frame.width);
-    dst[(c * p.frame.height + y) * p.frame.plane_row_words + wx] = pack4(out);
+    dst[half + (c * p.frame.height + y) * p.frame.plane_row_words + wx] = pack4(out);
 }
 
 @compute @workgroup_size(8, 8)
@@ -66,15 +68,16 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (wx >= p.frame.plane_row_words || y0 >= p.frame.height) {
         return;
     }
+    let half = counts[COUNT_STATE_CUR] * 5u * p.frame.plane_row_words * p.frame.height;
     var t = rgb_rows(wx, i32(y0) - 1);
     var m = rgb_rows(wx, i32(y0));
     for (var y = y0; y < min(y0 + ROWS, p.frame.height); y++) {
         let b = rgb_rows(wx, i32(y) + 1);
-        store(0u, wx, y, t.r, m.r, b.r);
-        store(1u, wx, y, t.g, m.g, b.g);
-        store(2u, wx, y, t.b, m.b, b.b);
-        store(3u, wx, y, t.s, m.s, b.s);
-        store(4u, wx, y, t.v, m.v, b.v);
+        store(half, 0u, wx, y, t.r, m.r, b.r);
+        store(half, 1u, wx, y, t.g, m.g, b.g);
+        store(half, 2u, wx, y, t.b, m.b, b.b);
+        store(half, 3u, wx, y, t.s, m.s, b.s);
+        store(half, 4u, wx, y, t.v, m.v, b.v);
         t = m;
         m = b;
     }

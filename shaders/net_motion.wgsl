@@ -1,7 +1,8 @@
 // Net motion (beyond the thesis, its 6.4; mirrors src/cpu/net_motion.rs): the shift that best
 // overlays LSPD_{k−1} on LSPD_k, coarse to fine, decided on the device. Three entry points,
 // one dispatch each (all indirect: a skipped frame runs none):
-//   pool:   LSPD_k copied into the history slot `cur` and pooled into cells of 4×4 pixels
+//   pool:   LSPD_k copied into the history slot `cur` (the frame state's COUNT_STATE_CUR, as
+//           for the filtered planes) and pooled into cells of 4×4 pixels
 //           (set when at least pool_min are set), one invocation per pooled word; the
 //           coarse counts cleared.
 //   coarse: every shift of up to rc cells each way over the whole pooled masks: |A∧B|, |A|,
@@ -25,8 +26,8 @@ struct Params {
     tie_permille: u32,
     min_pixels: u32,
     min_confidence: u32,
-    // Which history slot receives frame k, whether there is a k−1.
-    cur: u32,
+    pad: u32,
+    // Whether there is a k−1.
     has_previous: u32,
     // Rows per band of the coarse pass.
     band_rows: u32,
@@ -42,6 +43,11 @@ struct Params {
 
 const FINE_RADIUS: i32 = 2;
 const WG: u32 = 64u;
+
+// Which history slot receives frame k (the other holds k − 1).
+fn cur_slot() -> u32 {
+    return atomicLoad(&counts[COUNT_STATE_CUR]);
+}
 
 fn lspd_slot(slot: u32) -> u32 {
     return slot * p.frame.mask_row_words * p.frame.height;
@@ -132,7 +138,7 @@ fn pool(@builtin(global_invocation_id) id: vec3<u32>,
                 break;
             }
             let m = masks[p.lspd_offset + y * p.frame.mask_row_words + q];
-            history[lspd_slot(p.cur) + y * p.frame.mask_row_words + q] = m;
+            history[lspd_slot(cur_slot()) + y * p.frame.mask_row_words + q] = m;
             sum += nibble_counts(m);
         }
         // Cell 8j + 2i is byte i of sum.x, cell 8j + 2i + 1 byte i of sum.y.
@@ -143,7 +149,7 @@ fn pool(@builtin(global_invocation_id) id: vec3<u32>,
             word |= select(0u, 1u, o >= p.pool_min) << (8u * j + 2u * i + 1u);
         }
     }
-    history[pooled_slot(p.cur) + cy * p.pooled_row_words + wx] = word & valid_bits(wx, p.pooled_width);
+    history[pooled_slot(cur_slot()) + cy * p.pooled_row_words + wx] = word & valid_bits(wx, p.pooled_width);
 }
 
 // Accumulated counts of four shifts.
@@ -189,8 +195,8 @@ fn coarse(@builtin(global_invocation_id) id: vec3<u32>) {
     var acc1 = acc0;
     var acc2 = acc0;
     var acc3 = acc0;
-    let prev = pooled_slot(1u - p.cur);
-    let cur = pooled_slot(p.cur);
+    let prev = pooled_slot(1u - cur_slot());
+    let cur = pooled_slot(cur_slot());
     let y0 = band * p.band_rows;
     let y1 = min(y0 + p.band_rows, p.pooled_height);
     for (var y = y0; y < y1; y++) {
@@ -356,8 +362,8 @@ fn refine(@builtin(local_invocation_index) lane: u32) {
         let y1 = wy0 + (band + 1u) * rows / 6u;
         var acc = Acc(vec4<u32>(0u), vec4<u32>(0u), vec4<u32>(0u));
         var acc4 = acc;
-        let prev = lspd_slot(1u - p.cur);
-        let cur = lspd_slot(p.cur);
+        let prev = lspd_slot(1u - cur_slot());
+        let cur = lspd_slot(cur_slot());
         for (var y = y0; y < y1; y++) {
             let ty = i32(y) + dy;
             if (ty < 0 || ty >= i32(p.frame.height)) {

@@ -5,15 +5,17 @@
 // - single differencing: D = I_k − I_{k−1}, DDT, ORed over the planes → SD_k, counted for the
 //   motion indicator and the duplicate test; SD_0 = 0 (has_previous = 0);
 // - background subtraction: T_c = DDT(I_k,c − B̃_c), counted per plane. On frames without a
-//   background update B̃ is already final when the frame arrives, so `main` does it too
-//   (subtract = 1); on update frames `subtract_ddt` runs after the smoothing instead.
+//   background update (k mod m ≠ 0, COUNT_STATE_PHASE ≠ 0) B̃ is already final when the frame
+//   arrives, so `main` does it too; on update frames `subtract_ddt` runs after the smoothing
+//   instead.
+// I_k and I_{k−1} are the two halves of the filtered planes, I_k in half COUNT_STATE_CUR.
 // It runs before frame_error (which needs SD_k's count), so a skipped frame pays for its other
 // masks too; none is state. One invocation per mask word (32 pixels), over the five planes.
 
 struct Params {
     frame: Geometry,
     has_previous: u32,
-    subtract: u32,
+    pad3: u32,
     mask_words: u32,
     sd_offset: u32,
     sharp_offset: u32,
@@ -36,6 +38,17 @@ struct Params {
 @group(0) @binding(4) var<storage, read_write> masks: array<u32>;
 @group(0) @binding(5) var<storage, read_write> counts: array<atomic<u32>>;
 
+// Where I_k and I_{k−1} start in the filtered planes (planes_in and previous both bind them).
+var<private> cur_half: u32;
+var<private> prev_half: u32;
+
+fn find_halves() {
+    let set = 5u * p.frame.plane_row_words * p.frame.height;
+    let cur = atomicLoad(&counts[COUNT_STATE_CUR]);
+    cur_half = cur * set;
+    prev_half = (1u - cur) * set;
+}
+
 // T_c of the mask word at (wx, y), written and counted.
 fn store_temporal(c: u32, wx: u32, y: u32, word: u32) {
     masks[p.temporal_offset + c * p.mask_words + y * p.frame.mask_row_words + wx] = word;
@@ -53,7 +66,7 @@ struct Words3 {
 }
 
 fn slide(w: Words3, row: u32, pw: u32) -> Words3 {
-    return Words3(w.cur, w.next, planes_in[row + min(pw + 2u, p.frame.plane_row_words - 1u)]);
+    return Words3(w.cur, w.next, planes_in[cur_half + row + min(pw + 2u, p.frame.plane_row_words - 1u)]);
 }
 
 fn words_row3(w: Words3, pw: u32) -> Row3 {
@@ -67,10 +80,11 @@ fn words_row3(w: Words3, pw: u32) -> Row3 {
 }
 
 fn words_at(row: u32, pw: u32) -> Words3 {
+    let at = cur_half + row;
     return Words3(
-        planes_in[row + max(pw, 1u) - 1u],
-        planes_in[row + pw],
-        planes_in[row + min(pw + 1u, p.frame.plane_row_words - 1u)],
+        planes_in[at + max(pw, 1u) - 1u],
+        planes_in[at + pw],
+        planes_in[at + min(pw + 1u, p.frame.plane_row_words - 1u)],
     );
 }
 
@@ -81,6 +95,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
         return;
     }
+    find_halves();
+    let subtract = atomicLoad(&counts[COUNT_STATE_PHASE]) != 0u;
     let valid = valid_bits(wx, p.frame.width);
     let above = u32(max(i32(y) - 1, 0)) * p.frame.plane_row_words;
     let below = min(y + 1u, p.frame.height - 1u) * p.frame.plane_row_words;
@@ -105,10 +121,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             sharp |= bits4(ddt4(current - vec4<i32>(blurred), p.th_lspd[c].x, p.th_lspd[c].y)) << (4u * k);
             let at = base + y * p.frame.plane_row_words + pw;
             if (p.has_previous != 0u) {
-                let d = current - vec4<i32>(unpack4(previous[at]));
+                let d = current - vec4<i32>(unpack4(previous[prev_half + at]));
                 sd |= bits4(ddt4(d, p.th_sd[c].x, p.th_sd[c].y)) << (4u * k);
             }
-            if (p.subtract != 0u) {
+            if (subtract) {
                 let d = current - vec4<i32>(unpack4(smoothed[at]));
                 temporal |= bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y)) << (4u * k);
             }
@@ -117,7 +133,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             wb = slide(wb, base + below, pw);
         }
         masks[p.sharp_offset + c * p.mask_words + y * p.frame.mask_row_words + wx] = sharp & valid;
-        if (p.subtract != 0u) {
+        if (subtract) {
             store_temporal(c, wx, y, temporal & valid);
         }
     }
@@ -136,6 +152,7 @@ fn subtract_ddt(@builtin(global_invocation_id) id: vec3<u32>) {
     if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
         return;
     }
+    find_halves();
     let c = id.z;
     let base = c * p.frame.plane_row_words * p.frame.height;
     var temporal = 0u;
@@ -145,7 +162,7 @@ fn subtract_ddt(@builtin(global_invocation_id) id: vec3<u32>) {
             break;
         }
         let at = base + y * p.frame.plane_row_words + pw;
-        let d = vec4<i32>(unpack4(planes_in[at])) - vec4<i32>(unpack4(smoothed[at]));
+        let d = vec4<i32>(unpack4(planes_in[cur_half + at])) - vec4<i32>(unpack4(smoothed[at]));
         temporal |= bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y)) << (4u * k);
     }
     store_temporal(c, wx, y, temporal & valid_bits(wx, p.frame.width));

@@ -4,7 +4,8 @@
 // X = B where blocked else I goes into ring slot `slot`; unblocked pixels take the lower
 // median of the `len` buffered samples plus w_b copies of the old B, selected without
 // sorting by a search on counts, two bits per sweep of the ring. Zero (undefined) pixels
-// of B are counted.
+// of B are counted. The slot, the samples buffered before this one, which filtered half
+// holds I_k and whether this frame updates are frame state on the device (COUNT_STATE_*).
 //
 // Beyond the thesis ([background], mirrors cpu::tmcsu_update::BackgroundState): with
 // motion_aware the sample ignores the blocking filter when the net's displacement since the
@@ -17,8 +18,6 @@
 struct Params {
     frame: Geometry,
     plane: u32,
-    slot: u32,
-    len: u32,
     preservation: u32,
     blocking_offset: u32,
     // n, the ring's slots per plane (tmcsu.buffer_size).
@@ -28,11 +27,8 @@ struct Params {
     unblock_percent: u32,
     // background.reset_after (0 = never).
     reset_after: u32,
-    // For `state`: 1 on update frames.
-    update: u32,
     // The mesh pitch until one is measured, 1/16 px (background.fallback_pitch).
     fallback_pitch16: u32,
-    pad: u32,
 }
 
 // Largest accumulated displacement kept, pixels each way (cpu::tmcsu_update::MAX_ACCUMULATED).
@@ -87,6 +83,11 @@ fn resets(plane: u32) -> bool {
 @group(0) @binding(4) var<storage, read_write> background: array<u32>;
 @group(0) @binding(5) var<storage, read_write> counts: array<atomic<u32>>;
 
+// This frame updates the background (k mod m = 0).
+fn update_frame() -> bool {
+    return atomicLoad(&counts[COUNT_STATE_PHASE]) == 0u;
+}
+
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let wx = id.x;
@@ -100,11 +101,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let at = plane * plane_words + idx;
     // This plane's ring within the group's buffer.
     let ring_at = id.z * p.slots * plane_words + idx;
-    let image = filtered[at];
+    let image = filtered[atomicLoad(&counts[COUNT_STATE_CUR]) * 5u * plane_words + at];
+    let slot = atomicLoad(&counts[COUNT_STATE_RING_SLOT]);
     let reset = resets(plane);
     // A reset plane starts from B = 0 and only this frame's sample.
     let old = select(background[at], 0u, reset);
-    var len = p.len;
+    var len = min(atomicLoad(&counts[COUNT_STATE_RING_FILL]) + 1u, p.slots);
     if (p.reset_after != 0u) {
         len = min((atomicLoad(&counts[COUNT_BG_PLANE + plane]) >> 16u) + 1u, p.slots);
         len = select(len, 1u, reset);
@@ -119,7 +121,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let keep = ((vec4<u32>(blocked) >> lanes) & vec4<u32>(1u)) == vec4<u32>(1u);
     let b = unpack4(old);
     let sample = select(unpack4(image), b, keep);
-    ring[ring_at + p.slot * plane_words] = pack4(sample);
+    ring[ring_at + slot * plane_words] = pack4(sample);
     // The lower median of the len samples and w_b copies of the old B, four pixels at once:
     // the largest v with count(values < v) ≤ (count − 1)/2, found from the top two bits at a
     // time (three candidates per sweep), so the ring is swept four times rather than eight.
@@ -138,7 +140,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         var n3 = select(zero, w, b < c3) + select(zero, one, sample < c3);
         // The len − 1 samples before this one, newest first (all of the ring once full).
         for (var i = 1u; i < len; i++) {
-            let j = select(p.slot - i, p.slot + p.slots - i, i > p.slot);
+            let j = select(slot - i, slot + p.slots - i, i > slot);
             let v = unpack4(ring[ring_at + j * plane_words]);
             n1 += select(zero, one, v < c1);
             n2 += select(zero, one, v < c2);
@@ -171,17 +173,18 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 // this update's (1 after a reset).
 @compute @workgroup_size(1)
 fn state() {
+    let update = update_frame();
     var a = vec2<i32>(0);
-    if (p.update == 0u) {
+    if (!update) {
         a = accumulate(accumulated(), frame_motion());
     }
     atomicStore(&counts[COUNT_BG_MOTION], (bitcast<u32>(a.x) & 0xffffu) | (bitcast<u32>(a.y) << 16u));
     for (var c = 0u; c < 5u; c++) {
-        let reset = p.update != 0u && resets(c);
+        let reset = update && resets(c);
         let kept = atomicLoad(&counts[COUNT_BG_PLANE + c]);
         let streak = select(kept & 0xffffu, 0u, reset);
         var fill = kept >> 16u;
-        if (p.update != 0u) {
+        if (update) {
             fill = select(min(fill + 1u, p.slots), 1u, reset);
         }
         let dropped = atomicLoad(&counts[COUNT_DROPPED + c]) != 0u;

@@ -148,8 +148,32 @@ pub struct BackendInfo {
 }
 
 /// An engine that runs the method's per-frame stages with state kept between frames.
+///
+/// Frames go in with [`Backend::submit`] and their results come out of [`Backend::receive`]
+/// in submission order, so several frames can be in flight at once (on the GPU engine the
+/// upload of frame k+1 and the readback of frame k−1 overlap the work of frame k). How many
+/// to keep in flight is the caller's choice ([`crate::pipeline::Pipeline`] bounds it).
 pub trait Backend {
     fn info(&self) -> BackendInfo;
-    /// Processes the next input frame (already checked for size by [`Pipeline`]).
-    fn process(&mut self, frame: &RgbFrame, want: Want) -> Result<BackendFrame>;
+    /// Starts the next input frame (already checked for size by [`Pipeline`]). An error here
+    /// names the frame and leaves the frames submitted before it to [`Backend::receive`].
+    ///
+    /// [`Pipeline`]: crate::pipeline::Pipeline
+    fn submit(&mut self, frame: &RgbFrame, want: Want) -> Result<()>;
+    /// The result of the oldest submitted frame not yet received, waiting for it if needed.
+    /// Calling it with nothing in flight is an error.
+    fn receive(&mut self) -> Result<BackendFrame>;
+    /// Frames submitted and not yet received.
+    fn in_flight(&self) -> usize;
+    /// Processes the next input frame, one at a time: [`Backend::submit`] then
+    /// [`Backend::receive`] (with nothing else in flight).
+    fn process(&mut self, frame: &RgbFrame, want: Want) -> Result<BackendFrame> {
+        if self.in_flight() > 0 {
+            return Err(crate::error::Error::InFlight {
+                in_flight: self.in_flight(),
+            });
+        }
+        self.submit(frame, want)?;
+        self.receive()
+    }
 }

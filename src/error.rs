@@ -21,6 +21,15 @@ pub enum Error {
     EmptyFrame { index: u64 },
     #[error("GPU: {0}")]
     Gpu(String),
+    /// A one-frame-at-a-time call (`process`) while submitted frames await their results.
+    #[error(
+        "{in_flight} submitted frame(s) have not been received yet; take their results \
+         (next_result / receive) before processing a frame on its own"
+    )]
+    InFlight { in_flight: usize },
+    /// `receive` / `next_result` with no frame submitted.
+    #[error("no frame in flight: submit a frame before asking for its result")]
+    NothingInFlight,
     #[error("input: {0}")]
     Input(String),
     #[error("input {path} does not exist")]

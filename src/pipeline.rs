@@ -6,6 +6,8 @@
 //! input numbering, frame-size checks, damage regions (step 9) and the indicators' running
 //! means (step 10).
 
+use std::collections::VecDeque;
+
 use crate::config::Config;
 // The contract's types lived here before src/contract.rs; their old paths keep working.
 pub use crate::contract::{
@@ -19,7 +21,7 @@ use crate::regions::{area_border, labelled_regions, regions, Region, RegionAsses
 use crate::sites::{Confirmation, Site, SiteTracker};
 
 /// The result of one input frame.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FrameResult {
     /// Input frame index (counts skipped frames too).
     pub index: u64,
@@ -67,7 +69,17 @@ struct Confirm {
     pending: [i32; 2],
 }
 
+/// Frames in flight by default ([`Pipeline::set_depth`]).
+pub const DEFAULT_DEPTH: usize = 3;
+
 /// Runs a backend over a stream of frames and adds regions and indicators.
+///
+/// Frames go in one at a time with [`Pipeline::process`], or streamed: [`Pipeline::submit`]
+/// starts a frame and [`Pipeline::next_result`] returns the oldest one's result, in input
+/// order, with at most [`Pipeline::depth`] frames on the backend at once. A result is then
+/// ready up to depth − 1 frames after its own was submitted (the latency in frames); what
+/// the backend computes does not depend on the depth, so every result equals the
+/// one-frame-at-a-time run's.
 pub struct Pipeline {
     backend: Box<dyn Backend>,
     indicators: IndicatorState,
@@ -76,6 +88,17 @@ pub struct Pipeline {
     confirm: Option<Confirm>,
     /// The pass's coverage of the net (`assess.enabled`).
     coverage: Option<Coverage>,
+    depth: usize,
+    /// Submitted frames whose results have not been handed out, oldest first.
+    pending: VecDeque<Pending>,
+    /// Results received from the backend to make room for a submit, not yet handed out.
+    ready: VecDeque<Result<FrameResult>>,
+}
+
+/// A frame on the backend: what its result needs from the submit.
+struct Pending {
+    index: u64,
+    pixels: u64,
 }
 
 impl Pipeline {
@@ -85,6 +108,9 @@ impl Pipeline {
             indicators: IndicatorState::new(config.indicators.running_mean_frames),
             next_index: 0,
             size: None,
+            depth: DEFAULT_DEPTH,
+            pending: VecDeque::new(),
+            ready: VecDeque::new(),
             confirm: config.confirm.enabled.then(|| Confirm {
                 window: config.confirm.window,
                 evidence: None,
@@ -117,9 +143,38 @@ impl Pipeline {
         self.backend.info()
     }
 
-    /// Processes one input frame. A frame of another size than the first, or an empty one, is
-    /// an error and changes no state.
+    /// The most frames on the backend at once.
+    pub fn depth(&self) -> usize {
+        self.depth
+    }
+
+    /// Keeps at most `depth` (at least 1) frames on the backend from now on.
+    pub fn set_depth(&mut self, depth: usize) {
+        self.depth = depth.max(1);
+    }
+
+    /// Frames submitted whose results [`Pipeline::next_result`] has not returned yet.
+    pub fn in_flight(&self) -> usize {
+        self.pending.len() + self.ready.len()
+    }
+
+    /// Processes one input frame, with nothing else in flight. A frame of another size than
+    /// the first, or an empty one, is an error and changes no state.
     pub fn process(&mut self, frame: &RgbFrame, want: Want) -> Result<FrameResult> {
+        if self.in_flight() > 0 {
+            return Err(Error::InFlight {
+                in_flight: self.in_flight(),
+            });
+        }
+        self.submit(frame, want)?;
+        self.next_result().ok_or(Error::NothingInFlight)?
+    }
+
+    /// Starts one input frame. A frame of another size than the first, or an empty one, is
+    /// an error here and changes no state. With [`Pipeline::depth`] frames already on the
+    /// backend, the oldest one's result is taken first (and kept for
+    /// [`Pipeline::next_result`]), so the backend never holds more than the depth.
+    pub fn submit(&mut self, frame: &RgbFrame, want: Want) -> Result<()> {
         let index = self.next_index;
         if frame.width == 0 || frame.height == 0 {
             return Err(Error::EmptyFrame { index });
@@ -134,8 +189,33 @@ impl Pipeline {
                 got_h: frame.height,
             });
         }
-        let out = self.backend.process(frame, want)?;
+        if self.pending.len() >= self.depth {
+            let r = self.receive();
+            self.ready.push_back(r);
+        }
+        self.backend.submit(frame, want)?;
         self.next_index += 1;
+        self.pending.push_back(Pending {
+            index,
+            pixels: (frame.width * frame.height) as u64,
+        });
+        Ok(())
+    }
+
+    /// The result of the oldest submitted frame, in input order, waiting for the backend if
+    /// needed; `None` when nothing is in flight. Confirmation, regions and the indicators are
+    /// computed here, frame by frame in input order.
+    pub fn next_result(&mut self) -> Option<Result<FrameResult>> {
+        if let Some(r) = self.ready.pop_front() {
+            return Some(r);
+        }
+        (!self.pending.is_empty()).then(|| self.receive())
+    }
+
+    /// Receives the oldest pending frame from the backend and completes its result.
+    fn receive(&mut self) -> Result<FrameResult> {
+        let Pending { index, pixels } = self.pending.pop_front().ok_or(Error::NothingInFlight)?;
+        let out = self.backend.receive()?;
         Ok(match out {
             BackendFrame::Skipped { motion } => {
                 if let Some(c) = &mut self.confirm {
@@ -161,7 +241,6 @@ impl Pipeline {
                 }
             }
             BackendFrame::Accepted(a) => {
-                let pixels = (frame.width * frame.height) as u64;
                 let (net_motion, confirmation, regions) = match &mut self.confirm {
                     Some(c) => {
                         let (labels, regions) = labelled_regions(&a.damage);

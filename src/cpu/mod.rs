@@ -27,7 +27,7 @@ use crate::config::Config;
 use crate::contract::{
     Accepted, Backend, BackendFrame, BackendInfo, Counts, NetMotion, StageImages, Want,
 };
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
 use frame_error::is_duplicate;
 use tmcsu_update::{BackgroundState, SampleBuffer};
@@ -62,6 +62,9 @@ pub struct CpuBackend {
     config: Config,
     state: Option<State>,
     clock: StageClock,
+    /// Results of submitted frames not yet received: the CPU engine computes a frame when
+    /// it is submitted.
+    done: std::collections::VecDeque<BackendFrame>,
 }
 
 /// Wall-clock time of each stage of the last frame, when profiling (for `nettear bench`).
@@ -94,6 +97,7 @@ impl CpuBackend {
             config: *config,
             state: None,
             clock: StageClock::default(),
+            done: std::collections::VecDeque::new(),
         }
     }
 
@@ -124,7 +128,24 @@ impl Backend for CpuBackend {
         }
     }
 
-    fn process(&mut self, frame: &RgbFrame, want: Want) -> Result<BackendFrame> {
+    fn submit(&mut self, frame: &RgbFrame, want: Want) -> Result<()> {
+        let out = self.run(frame, want)?;
+        self.done.push_back(out);
+        Ok(())
+    }
+
+    fn receive(&mut self) -> Result<BackendFrame> {
+        self.done.pop_front().ok_or(Error::NothingInFlight)
+    }
+
+    fn in_flight(&self) -> usize {
+        self.done.len()
+    }
+}
+
+impl CpuBackend {
+    /// Runs steps 1–8 and 11 on the next input frame, in order.
+    fn run(&mut self, frame: &RgbFrame, want: Want) -> Result<BackendFrame> {
         let cfg = &self.config;
         let (w, h) = (frame.width, frame.height);
         let clock = &mut self.clock;

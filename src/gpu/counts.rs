@@ -22,6 +22,20 @@ pub const MOTION_CONFIDENCE: u32 = 20;
 /// The mesh pitch of this frame's own measurement: pitch in 1/16 px, confidence (permille).
 pub const PITCH_FRAME: u32 = 21;
 pub const PITCH_FRAME_CONFIDENCE: u32 = 22;
+/// The frame state, kept between frames on the device (so that several frames can be in
+/// flight without the CPU knowing which were accepted): frame_error's `advance` entry moves
+/// it on at the end of each accepted frame, and every pass of a frame reads the same values.
+/// Which half of the filtered planes, the evidence maps and the motion history receives the
+/// next accepted frame's (0/1; the other half holds the last accepted frame's).
+pub const STATE_CUR: u32 = 23;
+/// k mod m of the next accepted frame (0: it updates the background).
+pub const STATE_PHASE: u32 = 24;
+/// The ring slot the next update's sample goes into (samples pushed mod n).
+pub const STATE_RING_SLOT: u32 = 25;
+/// Samples in the rings, at most n (tmcsu.buffer_size).
+pub const STATE_RING_FILL: u32 = 26;
+/// Slots of the frame state, from [`STATE_CUR`] on.
+pub const STATE_WORDS: u32 = 4;
 /// Per plane, pixels with B_c = 0 (five slots). Kept between frames: B changes only on
 /// update frames, where frame_error resets them and tmcsu_update recounts.
 pub const BZERO: u32 = 48;
@@ -41,9 +55,15 @@ pub const BG_MOTION: u32 = 56;
 pub const BG_PLANE: u32 = 57;
 /// Size of the buffer.
 pub const WORDS: u32 = 64;
-/// The per-frame part, cleared before each frame: every slot below [`BZERO`]; the slots from
-/// it on are state kept between frames.
-pub const CLEARED_BYTES: u64 = BZERO as u64 * 4;
+/// The per-frame part, cleared before each frame, as byte ranges: every slot below
+/// [`BZERO`] but the frame state; the slots from [`BZERO`] on are state kept between frames.
+pub const CLEARED: [(u64, u64); 2] = [
+    (0, STATE_CUR as u64 * 4),
+    (
+        (STATE_CUR + STATE_WORDS) as u64 * 4,
+        (BZERO - STATE_CUR - STATE_WORDS) as u64 * 4,
+    ),
+];
 /// A dilation that counts nothing.
 pub const NONE: u32 = u32::MAX;
 
@@ -69,6 +89,10 @@ pub const SLOTS: &[(&str, u32)] = &[
     ("BG_RESET", BG_RESET),
     ("BG_MOTION", BG_MOTION),
     ("BG_PLANE", BG_PLANE),
+    ("STATE_CUR", STATE_CUR),
+    ("STATE_PHASE", STATE_PHASE),
+    ("STATE_RING_SLOT", STATE_RING_SLOT),
+    ("STATE_RING_FILL", STATE_RING_FILL),
 ];
 
 /// The contract's counts from the buffer's words.
@@ -108,5 +132,14 @@ mod tests {
         assert!(BZERO as usize + PLANES <= WORDS as usize);
         assert!(DROPPED as usize + PLANES <= BZERO as usize);
         assert!(BG_PLANE as usize + PLANES <= WORDS as usize);
+        // The frame state is all its slots and none is cleared per frame.
+        let state = STATE_CUR..STATE_CUR + STATE_WORDS;
+        assert_eq!(STATE_RING_FILL + 1, state.end);
+        for (at, bytes) in CLEARED {
+            let (from, to) = (at as u32 / 4, (at + bytes) as u32 / 4);
+            assert!(to <= BZERO && (to <= state.start || from >= state.end));
+        }
+        let cleared: u64 = CLEARED.iter().map(|(_, bytes)| bytes).sum();
+        assert_eq!(cleared, (BZERO - STATE_WORDS) as u64 * 4);
     }
 }

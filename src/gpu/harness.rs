@@ -1,8 +1,11 @@
 //! One stage's passes on given inputs, for its parity test against its CPU function: the
 //! test writes the inputs into the frame-sized buffers, runs the passes of one
-//! [`Step`](super::plan::Step) as direct dispatches, and reads the outputs back.
+//! [`Step`](super::plan::Step) as direct dispatches, and reads the outputs back. The frame
+//! state the engine keeps on the device (`counts::STATE_*`) comes from the test's
+//! [`FrameCtx`], written into the counts before the step runs.
 //! (`tests/gpu_stages.rs` runs every stage so, in property tests.)
 
+use super::counts;
 use super::plan::{Builder, FrameCtx, Step};
 use super::resources::{MaskArena, Resources};
 use super::shader::Shaders;
@@ -22,7 +25,7 @@ pub struct Harness {
 /// A set of five planes in the device buffers.
 #[derive(Clone, Copy, Debug)]
 pub enum Planes {
-    /// Filtered buffer 0 or 1 (which one holds I_k is `FrameCtx::cur`).
+    /// Filtered half 0 or 1 (which one holds I_k is `FrameCtx::cur`).
     Filtered(usize),
     Background,
     Smoothed,
@@ -77,11 +80,15 @@ impl HarnessFrame<'_> {
         self.res.arena
     }
 
-    fn buffer(&self, planes: Planes) -> &wgpu::Buffer {
+    /// The buffer holding a set of planes, and where in it.
+    fn buffer(&self, planes: Planes) -> (&wgpu::Buffer, u64) {
         match planes {
-            Planes::Filtered(i) => &self.res.filtered[i],
-            Planes::Background => &self.res.background,
-            Planes::Smoothed => &self.res.smoothed,
+            Planes::Filtered(i) => (
+                &self.res.filtered,
+                i as u64 * self.res.geometry.planes_bytes(),
+            ),
+            Planes::Background => (&self.res.background, 0),
+            Planes::Smoothed => (&self.res.smoothed, 0),
         }
     }
 
@@ -101,9 +108,8 @@ impl HarnessFrame<'_> {
                     .copy_from_slice(&plane.data[y * plane.width..(y + 1) * plane.width]);
             }
         }
-        self.harness
-            .queue
-            .write_buffer(self.buffer(which), 0, &bytes);
+        let (buffer, at) = self.buffer(which);
+        self.harness.queue.write_buffer(buffer, at, &bytes);
     }
 
     /// Writes a mask at arena word `word`.
@@ -140,9 +146,23 @@ impl HarnessFrame<'_> {
         })
     }
 
-    /// Runs a built step's passes for `frame`, as direct dispatches.
+    /// Runs a built step's passes for `frame`, as direct dispatches, with the frame state
+    /// set from it.
     pub fn run_step<S: Step>(&self, step: &S, frame: &FrameCtx) -> Result<()> {
         let h = self.harness;
+        let slots = self.config.tmcsu.buffer_size as u64;
+        let state: [u32; counts::STATE_WORDS as usize] = [
+            frame.cur as u32,
+            // k mod m: 0 on update frames (any other value otherwise).
+            !frame.update as u32,
+            (frame.pushes % slots) as u32,
+            frame.pushes.min(slots) as u32,
+        ];
+        h.queue.write_buffer(
+            &self.res.counts,
+            counts::STATE_CUR as u64 * 4,
+            bytemuck::cast_slice(&state),
+        );
         step.prepare(&h.queue, frame);
         let mut passes = Vec::new();
         step.passes(frame, &mut passes);
@@ -205,7 +225,8 @@ impl HarnessFrame<'_> {
     /// Five planes.
     pub fn planes(&self, which: Planes) -> Result<Vec<Plane>> {
         let geo = &self.res.geometry;
-        let bytes = self.read(self.buffer(which), 0, geo.planes_bytes())?;
+        let (buffer, at) = self.buffer(which);
+        let bytes = self.read(buffer, at, geo.planes_bytes())?;
         let (w, h) = (geo.width as usize, geo.height as usize);
         let row_bytes = geo.plane_row_words as usize * 4;
         Ok((0..crate::frame::PLANES)
@@ -222,7 +243,7 @@ impl HarnessFrame<'_> {
 
     /// Every count slot.
     pub fn counts(&self) -> Result<Vec<u32>> {
-        let bytes = self.read(&self.res.counts, 0, super::counts::WORDS as u64 * 4)?;
+        let bytes = self.read(&self.res.counts, 0, counts::WORDS as u64 * 4)?;
         Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 }

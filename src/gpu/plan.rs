@@ -8,8 +8,11 @@
 //!
 //! The steps before frame_error (step 11, the duplicate test) run as direct dispatches;
 //! frame_error then writes the indirect dispatch sizes of every later pass (zero for a
-//! skipped frame), so no state changes on a skipped frame and no CPU round trip sits between
-//! stages.
+//! skipped frame, and for the passes of background update frames on the others), so no state
+//! changes on a skipped frame and no CPU round trip sits between stages. What depends on
+//! earlier frames' acceptance (which ping-pong half holds I_k, whether this frame updates the
+//! background, the rings' slot) is frame state on the device (`counts::STATE_*`), read by
+//! the shaders, so the engine records a frame without waiting for the previous one.
 
 use wgpu::util::DeviceExt;
 
@@ -35,14 +38,23 @@ pub struct Pass {
     pub groups: [u32; 3],
     /// Bytes the shader reads plus writes, from its access pattern (for `nettear bench`).
     pub bytes: u64,
+    /// Of those, the bytes it leaves out on background update frames.
+    pub update_saves: u64,
 }
 
 /// What a step needs to know about the frame being recorded.
+///
+/// `cur`, `update` and `pushes` are the frame state, which the engine keeps on the device
+/// (`counts::STATE_*`) and does not know when recording: it records with `update = true`
+/// (every pass a frame may run) and lets frame_error zero the update-only steps'
+/// ([`Step::update_only`]). The stage harness ([`super::harness`]) writes them into the
+/// device state before running a step, and runs only the passes listed for them.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FrameCtx {
-    /// Which filtered buffer receives this frame's I_k (the other holds I_{k−1}).
+    /// Which filtered half receives this frame's I_k (the other holds I_{k−1}).
     pub cur: usize,
-    /// k > 0: a previous accepted frame exists.
+    /// k > 0: a previous accepted frame exists (the input frame is not the first: the first
+    /// is always accepted).
     pub has_previous: bool,
     /// k mod m = 0: this frame updates the background.
     pub update: bool,
@@ -57,6 +69,11 @@ pub trait Step {
     fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>);
     /// Writes this frame's uniforms, if any change per frame.
     fn prepare(&self, _queue: &wgpu::Queue, _frame: &FrameCtx) {}
+    /// Whether the step's passes run on background update frames only (frame_error sizes
+    /// them zero on the others).
+    fn update_only(&self, _frame: &FrameCtx) -> bool {
+        false
+    }
 }
 
 /// What stage modules build their passes from.
@@ -99,6 +116,7 @@ impl Builder<'_> {
             bind: stage.bind(self.device, &[&[params], buffers].concat()),
             groups,
             bytes,
+            update_saves: 0,
         }
     }
 
@@ -124,14 +142,65 @@ pub struct Plan {
     gated: Vec<Box<dyn Step>>,
 }
 
+/// Dispatches and bytes of a frame's passes: (dispatches, bytes) of the head (every frame),
+/// of the gated passes of every accepted frame and of those of update frames only.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Tally {
+    pub head: (u32, u64),
+    pub accepted: (u32, u64),
+    pub update: (u32, u64),
+    /// Bytes the head leaves out on update frames.
+    pub update_saves: u64,
+}
+
+impl Tally {
+    /// Dispatches and bytes that ran on a frame as it turned out (`update`: k mod m = 0 for
+    /// the k the frame had or would have had).
+    pub fn ran(&self, accepted: bool, update: bool) -> (u32, u64) {
+        let (mut n, mut bytes) = self.head;
+        if update {
+            bytes -= self.update_saves;
+        }
+        if accepted {
+            n += self.accepted.0;
+            bytes += self.accepted.1;
+            if update {
+                n += self.update.0;
+                bytes += self.update.1;
+            }
+        }
+        (n, bytes)
+    }
+}
+
 /// The passes of one frame: `head` direct dispatches, then indirect ones (slot i of the
 /// indirect table each).
 pub struct FramePasses<'a> {
     pub passes: Vec<&'a Pass>,
     pub head: usize,
+    /// Per indirect pass, whether it runs on background update frames only.
+    pub update_only: Vec<bool>,
 }
 
 impl FramePasses<'_> {
+    /// The dispatches and bytes of the passes, by when they run.
+    pub fn tally(&self) -> Tally {
+        let mut t = Tally::default();
+        for (i, p) in self.passes.iter().enumerate() {
+            let group = match i.checked_sub(self.head) {
+                None => {
+                    t.update_saves += p.update_saves;
+                    &mut t.head
+                }
+                Some(j) if self.update_only[j] => &mut t.update,
+                Some(_) => &mut t.accepted,
+            };
+            group.0 += 1;
+            group.1 += p.bytes;
+        }
+        t
+    }
+
     /// Each pass with its indirect table offset (`None`: a direct dispatch).
     pub fn dispatches(&self) -> impl Iterator<Item = (&Pass, Option<u64>)> {
         self.passes.iter().enumerate().map(|(i, p)| {
@@ -168,7 +237,8 @@ impl Plan {
         })
     }
 
-    /// This frame's passes, with every step's uniforms and frame_error's table written.
+    /// This frame's passes, with every step's uniforms and frame_error's table written: every
+    /// pass an accepted frame may run (`frame.update` set), then the frame state's step.
     pub fn frame(&self, queue: &wgpu::Queue, frame: &FrameCtx) -> FramePasses<'_> {
         let mut passes = Vec::new();
         for step in &self.head {
@@ -177,11 +247,24 @@ impl Plan {
         }
         self.gate.passes(frame, &mut passes);
         let head = passes.len();
+        let mut update_only = Vec::new();
         for step in &self.gated {
             step.prepare(queue, frame);
             step.passes(frame, &mut passes);
+            update_only.resize(passes.len() - head, step.update_only(frame));
         }
-        self.gate.write_table(queue, frame, &passes[head..]);
-        FramePasses { passes, head }
+        passes.push(self.gate.advance());
+        update_only.push(false);
+        let table: Vec<(&Pass, bool)> = passes[head..]
+            .iter()
+            .copied()
+            .zip(update_only.iter().copied())
+            .collect();
+        self.gate.write_gated(queue, frame, &table);
+        FramePasses {
+            passes,
+            head,
+            update_only,
+        }
     }
 }

@@ -1,7 +1,14 @@
 //! What comes back from the device per frame: the counts always, the damage mask, the
 //! evidence map E_k when confirmation is on, FG_k when asked, and with [`Want::stages`] the
 //! whole mask arena and the filtered, background and smoothed planes, copied into one staging
-//! buffer and mapped once.
+//! buffer of the frame's own and mapped once, asynchronously ([`Readback`]), so that frames
+//! in flight each have theirs.
+//!
+//! Which half of the filtered planes and of the evidence maps holds the frame's is frame
+//! state on the device, unknown when the copies are recorded: both halves are copied and the
+//! view takes half k mod 2 (the state flips on every accepted frame from 0 at k = 0).
+
+use std::sync::{Arc, Mutex};
 
 use super::counts;
 use super::resources::{Geometry, MaskArena, Resources};
@@ -12,47 +19,49 @@ use crate::frame::{BitMask, Plane, PLANES};
 
 const COUNT_BYTES: u64 = counts::WORDS as u64 * 4;
 
-/// Bytes of the staging buffer: counts, the mask arena, three sets of five planes, then the
-/// evidence map where confirmation computes one.
+/// Bytes of a staging buffer: counts, the mask arena, both filtered halves, B and B̃, then
+/// both evidence maps where confirmation computes them.
 pub fn staging_bytes(geometry: &Geometry, arena: &MaskArena, evidence: bool) -> u64 {
     evidence_at(geometry, arena)
         + if evidence {
-            geometry.plane_words() as u64 * 4
+            2 * geometry.plane_words() as u64 * 4
         } else {
             0
         }
 }
 
-/// Where the evidence map lands in the staging buffer.
+/// Where the evidence maps land in the staging buffer.
 fn evidence_at(geometry: &Geometry, arena: &MaskArena) -> u64 {
-    COUNT_BYTES + arena.total_words as u64 * 4 + 3 * geometry.planes_bytes()
+    COUNT_BYTES + arena.total_words as u64 * 4 + 4 * geometry.planes_bytes()
 }
 
-/// Records the copies of what `want` asks for; `cur` is the filtered buffer holding I_k (and
-/// the evidence map holding E_k).
-pub fn record(enc: &mut wgpu::CommandEncoder, res: &Resources, want: Want, cur: usize) {
+/// A staging buffer for one frame in flight.
+pub fn staging(device: &wgpu::Device, res: &Resources) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("staging"),
+        size: staging_bytes(&res.geometry, &res.arena, res.evidence.is_some()),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// Records the copies of what `want` asks for into `staging`.
+pub fn record(enc: &mut wgpu::CommandEncoder, res: &Resources, staging: &wgpu::Buffer, want: Want) {
     let arena_bytes = res.arena.total_words as u64 * 4;
     let planes_bytes = res.geometry.planes_bytes();
-    enc.copy_buffer_to_buffer(&res.counts, 0, &res.staging, 0, COUNT_BYTES);
+    enc.copy_buffer_to_buffer(&res.counts, 0, staging, 0, COUNT_BYTES);
     if let Some(maps) = &res.evidence {
         let at = evidence_at(&res.geometry, &res.arena);
-        let bytes = res.geometry.plane_words() as u64 * 4;
-        enc.copy_buffer_to_buffer(&maps[cur], 0, &res.staging, at, bytes);
+        let bytes = 2 * res.geometry.plane_words() as u64 * 4;
+        enc.copy_buffer_to_buffer(maps, 0, staging, at, bytes);
     }
     if want.stages {
-        enc.copy_buffer_to_buffer(&res.masks, 0, &res.staging, COUNT_BYTES, arena_bytes);
+        enc.copy_buffer_to_buffer(&res.masks, 0, staging, COUNT_BYTES, arena_bytes);
         let planes_at = COUNT_BYTES + arena_bytes;
-        for (i, b) in [&res.filtered[cur], &res.background, &res.smoothed]
-            .iter()
-            .enumerate()
-        {
-            enc.copy_buffer_to_buffer(
-                b,
-                0,
-                &res.staging,
-                planes_at + i as u64 * planes_bytes,
-                planes_bytes,
-            );
+        enc.copy_buffer_to_buffer(&res.filtered, 0, staging, planes_at, 2 * planes_bytes);
+        for (i, b) in [&res.background, &res.smoothed].iter().enumerate() {
+            let at = planes_at + (2 + i as u64) * planes_bytes;
+            enc.copy_buffer_to_buffer(b, 0, staging, at, planes_bytes);
         }
     } else {
         // A mask lands at its arena offset, as with the whole arena.
@@ -61,7 +70,7 @@ pub fn record(enc: &mut wgpu::CommandEncoder, res: &Resources, want: Want, cur: 
             enc.copy_buffer_to_buffer(
                 &res.masks,
                 at,
-                &res.staging,
+                staging,
                 COUNT_BYTES + at,
                 res.geometry.mask_bytes(),
             );
@@ -80,11 +89,18 @@ pub fn record(enc: &mut wgpu::CommandEncoder, res: &Resources, want: Want, cur: 
 pub struct View<'a> {
     bytes: &'a [u8],
     res: &'a Resources,
+    /// The half holding this frame's I_k and E_k.
+    cur: usize,
 }
 
 impl View<'_> {
     pub fn counts(&self) -> &[u32] {
         bytemuck::cast_slice(&self.bytes[..COUNT_BYTES as usize])
+    }
+
+    /// Takes the halves of accepted frame `k`.
+    pub fn set_k(&mut self, k: u64) {
+        self.cur = (k % 2) as usize;
     }
 
     /// The mask at arena word `word`.
@@ -100,13 +116,13 @@ impl View<'_> {
     pub fn evidence(&self) -> Option<Plane> {
         self.res.evidence.as_ref()?;
         let geo = &self.res.geometry;
-        let start = evidence_at(geo, &self.res.arena) as usize;
-        let words: &[u32] =
-            bytemuck::cast_slice(&self.bytes[start..start + geo.plane_words() as usize * 4]);
+        let map_bytes = geo.plane_words() as usize * 4;
+        let start = evidence_at(geo, &self.res.arena) as usize + self.cur * map_bytes;
+        let words: &[u32] = bytemuck::cast_slice(&self.bytes[start..start + map_bytes]);
         Some(unpack_plane(words, geo.width as usize, geo.height as usize))
     }
 
-    /// Plane set `i`: 0 = I_k, 1 = B, 2 = B̃.
+    /// Plane set `i`: 0 and 1 = the filtered halves, 2 = B, 3 = B̃.
     fn planes(&self, i: usize) -> Vec<Plane> {
         let geo = &self.res.geometry;
         let planes_bytes = geo.planes_bytes() as usize;
@@ -120,12 +136,12 @@ impl View<'_> {
         let at = &self.res.arena;
         let mask_words = self.res.geometry.mask_words();
         StageImages {
-            filtered: self.planes(0),
+            filtered: self.planes(self.cur),
             lspd: self.mask(at.lspd),
             single_difference: self.mask(at.sd),
             blocking: self.mask(at.blocking),
-            background: self.planes(1),
-            smoothed: self.planes(2),
+            background: self.planes(2),
+            smoothed: self.planes(3),
             temporal: (0..PLANES as u32)
                 .map(|c| self.mask(at.temporal + c * mask_words))
                 .collect(),
@@ -134,30 +150,71 @@ impl View<'_> {
     }
 }
 
-/// Maps the staging buffer once the submitted frame is done, checks for device errors
-/// (`check`), and hands `read` the view.
-pub fn read<T>(
-    device: &wgpu::Device,
-    res: &Resources,
-    check: impl FnOnce() -> Result<()>,
-    read: impl FnOnce(&View) -> T,
-) -> Result<T> {
-    let slice = res.staging.slice(..);
-    slice.map_async(wgpu::MapMode::Read, |_| {});
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| Error::Gpu(format!("waiting for the frame: {e}")))?;
-    check()?;
-    let mapped = slice
-        .get_mapped_range()
-        .map_err(|e| Error::Gpu(format!("reading results back: {e}")))?;
-    let out = read(&View {
-        bytes: &mapped,
-        res,
-    });
-    drop(mapped);
-    res.staging.unmap();
-    Ok(out)
+/// A frame's staging buffer on its way back: mapping requested right after the submit, so
+/// it completes while later frames are recorded.
+pub struct Readback {
+    pub staging: wgpu::Buffer,
+    submission: wgpu::SubmissionIndex,
+    mapped: Arc<Mutex<Option<std::result::Result<(), wgpu::BufferAsyncError>>>>,
+}
+
+impl Readback {
+    /// Requests the mapping of `staging`, whose copies went in with `submission`.
+    pub fn start(staging: wgpu::Buffer, submission: wgpu::SubmissionIndex) -> Self {
+        let mapped = Arc::new(Mutex::new(None));
+        let sink = mapped.clone();
+        staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            *sink.lock().expect("map sink") = Some(r);
+        });
+        Self {
+            staging,
+            submission,
+            mapped,
+        }
+    }
+
+    /// Waits for the frame, checks for device errors (`check`), hands `read` the view and
+    /// gives the staging buffer back, unmapped.
+    pub fn finish<T>(
+        self,
+        device: &wgpu::Device,
+        res: &Resources,
+        check: impl FnOnce() -> Result<()>,
+        read: impl FnOnce(&mut View) -> T,
+    ) -> Result<(T, wgpu::Buffer)> {
+        if self.mapped.lock().expect("map sink").is_none() {
+            device
+                .poll(wgpu::PollType::Wait {
+                    submission_index: Some(self.submission.clone()),
+                    timeout: None,
+                })
+                .map_err(|e| Error::Gpu(format!("waiting for the frame: {e}")))?;
+        }
+        check()?;
+        let mapped = self.mapped.lock().expect("map sink").take();
+        match mapped {
+            Some(Ok(())) => {}
+            Some(Err(e)) => return Err(Error::Gpu(format!("reading results back: {e}"))),
+            None => {
+                return Err(Error::Gpu(
+                    "reading results back: the frame finished but its results were not mapped"
+                        .into(),
+                ))
+            }
+        }
+        let slice = self.staging.slice(..);
+        let view = slice
+            .get_mapped_range()
+            .map_err(|e| Error::Gpu(format!("reading results back: {e}")))?;
+        let out = read(&mut View {
+            bytes: &view,
+            res,
+            cur: 0,
+        });
+        drop(view);
+        self.staging.unmap();
+        Ok((out, self.staging))
+    }
 }
 
 /// The planes of a packed plane buffer's bytes.

@@ -1,13 +1,14 @@
 //! Frame-sized device buffers and their sizes, allocated at the first frame.
 //!
 //! u8 planes go four pixels to a word, masks 32 pixels to a word (`shaders/common.wgsl`):
-//! the RGB frame (rows padded to whole plane words); two sets of five filtered planes (I_k and
-//! I_{k−1}, swapped on accepted frames); B and B̃ (five planes each); one ring buffer of n
+//! the RGB frame (rows padded to whole plane words); two sets of five filtered planes in one
+//! buffer (I_k and I_{k−1}: which half holds I_k is frame state on the device,
+//! `counts::STATE_CUR`, flipped on accepted frames); B and B̃ (five planes each); one ring buffer of n
 //! samples per plane; a mask arena (SD, LSPD, sharp masks, F_k, T_c, FG, FG^T, damage,
 //! temporaries); the morphology passes' distance planes; the two evidence maps E_k and
-//! E_(k−1) when confirmation is on (one u8 plane each, swapped on accepted frames); the
-//! assessable stage's tiles when it is on; the counts;
-//! the indirect arguments; the staging buffer readback maps.
+//! E_(k−1) when confirmation is on (one u8 plane each, in one buffer, halves as the filtered
+//! planes'); the assessable stage's tiles when it is on; the counts; the indirect arguments.
+//! The staging buffers readback maps belong to the engine (one per frame in flight).
 
 use super::shader::uniform;
 use super::{counts, plan, stages};
@@ -143,22 +144,22 @@ pub struct Resources {
     pub geometry: Geometry,
     pub arena: MaskArena,
     pub rgb: wgpu::Buffer,
-    pub filtered: [wgpu::Buffer; 2],
+    /// Two sets of five planes: I_k in half `counts::STATE_CUR`, I_{k−1} in the other.
+    pub filtered: wgpu::Buffer,
     pub background: wgpu::Buffer,
     pub smoothed: wgpu::Buffer,
     pub rings: Vec<RingGroup>,
     pub masks: wgpu::Buffer,
     pub dist: wgpu::Buffer,
     pub dist_words: u32,
-    /// The evidence maps, written by turns (`confirm.enabled` only).
-    pub evidence: Option<[wgpu::Buffer; 2]>,
+    /// The two evidence maps, halves as `filtered`'s (`confirm.enabled` only).
+    pub evidence: Option<wgpu::Buffer>,
     /// The assessable stage's tiles (`assess.enabled` only).
     pub assess_tiles: Option<wgpu::Buffer>,
     /// The appearance check's tile sums (appearance on).
     pub appearance_tiles: Option<wgpu::Buffer>,
     pub counts: wgpu::Buffer,
     pub args: wgpu::Buffer,
-    pub staging: wgpu::Buffer,
     /// Bytes of device memory held by these buffers.
     pub device_bytes: u64,
 }
@@ -187,7 +188,7 @@ impl Resources {
             .max_storage_buffer_binding_size
             .min(limits.max_buffer_size);
         for (what, bytes) in [
-            ("the five planes of a frame", planes_bytes),
+            ("the two sets of five filtered planes", 2 * planes_bytes),
             ("one plane's sample ring buffer", ring_bytes),
             ("the mask arena", arena.total_words as u64 * 4),
         ] {
@@ -230,10 +231,7 @@ impl Resources {
         let none = wgpu::BufferUsages::empty();
         // Rows padded to whole plane words (see shaders/colour.wgsl).
         let rgb = storage("rgb", 12 * geometry.plane_words() as u64, none);
-        let filtered = [
-            storage("filtered planes 0", planes_bytes, none),
-            storage("filtered planes 1", planes_bytes, none),
-        ];
+        let filtered = storage("filtered planes", 2 * planes_bytes, none);
         let background = storage("background", planes_bytes, none);
         let smoothed = storage("smoothed background", planes_bytes, none);
         // As many planes' rings to a buffer as one binding holds, so that one dispatch
@@ -255,10 +253,7 @@ impl Resources {
         let dist = storage("distance planes", dist_words as u64 * 4, none);
         let evidence = config.confirm.enabled.then(|| {
             let bytes = geometry.plane_words() as u64 * 4;
-            [
-                storage("evidence 0", bytes, none),
-                storage("evidence 1", bytes, none),
-            ]
+            storage("evidence maps", 2 * bytes, none)
         });
         let assess_tiles = config.assess.enabled.then(|| {
             let words = stages::assessable::tile_words(width, height);
@@ -275,12 +270,6 @@ impl Resources {
             (plan::MAX_INDIRECT * 12) as u64,
             wgpu::BufferUsages::INDIRECT,
         );
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("staging"),
-            size: super::readback::staging_bytes(&geometry, &arena, evidence.is_some()),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         Ok(Self {
             geometry,
             arena,
@@ -297,7 +286,6 @@ impl Resources {
             appearance_tiles,
             counts,
             args,
-            staging,
             device_bytes,
         })
     }

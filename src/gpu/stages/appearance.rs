@@ -1,7 +1,7 @@
 //! The appearance check on the device (`shaders/appearance.wgsl`, mirrored by
 //! [`crate::cpu::appearance`]): after the damage mask, per 16×16 tile the sums of I_k's R, G,
-//! B over the candidates and over the water (`tiles`, one pass per filtered buffer, the one
-//! holding I_k this frame), then gate_k in the mask arena (`gate`), which the evidence stage
+//! B over the candidates and over the water (`tiles`, from the filtered half holding I_k this
+//! frame, `counts::STATE_CUR`), then gate_k in the mask arena (`gate`), which the evidence stage
 //! ANDs into damage_k. No pass and no buffer when `appearance.enabled` is false.
 
 use crate::cpu::appearance::{tiles, TILE};
@@ -14,7 +14,13 @@ pub const DEF: StageDef = StageDef {
     wgsl: include_str!("../../../shaders/appearance.wgsl"),
     includes: &["common"],
     entry_points: &["tiles", "gate"],
-    bindings: &[Bind::Uniform, Bind::Read, Bind::ReadWrite, Bind::ReadWrite],
+    bindings: &[
+        Bind::Uniform,
+        Bind::Read,
+        Bind::ReadWrite,
+        Bind::ReadWrite,
+        Bind::Read,
+    ],
     consts: &[],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
@@ -46,9 +52,9 @@ pub fn tile_words(width: usize, height: usize) -> u64 {
     (x * y * 8) as u64
 }
 
-/// The stage's passes: the tile sums from either filtered buffer, then the gate.
+/// The stage's passes: the tile sums, then the gate.
 pub struct Appearance {
-    tiles: Vec<Pass>,
+    tiles: Option<Pass>,
     gate: Option<Pass>,
 }
 
@@ -57,7 +63,7 @@ impl Appearance {
         let (res, cfg) = (b.res, &b.config.appearance);
         let Some(sums) = &res.appearance_tiles else {
             return Self {
-                tiles: Vec::new(),
+                tiles: None,
                 gate: None,
             };
         };
@@ -81,17 +87,12 @@ impl Appearance {
         let sum_bytes = tile_words(g.width as usize, g.height as usize) * 4;
         // R, G, B of I_k, FG and damage in; the sums out.
         let bytes = 3 * g.plane_traffic() + 2 * g.mask_traffic() + sum_bytes;
-        let tiles = (0..2)
-            .map(|cur| {
-                let bufs = [&res.filtered[cur], &res.masks, sums];
-                let size = [tx as u32, ty as u32, 1];
-                b.pass("appearance", &DEF, "tiles", &params, &bufs, size, bytes)
-            })
-            .collect();
+        let bufs = [&res.filtered, &res.masks, sums, &res.counts];
+        let size = [tx as u32, ty as u32, 1];
+        let tiles = b.pass("appearance", &DEF, "tiles", &params, &bufs, size, bytes);
         // Every tile's sums read by the up to (2·reach + 1)² + 9 tiles around it; gate out.
         let reads = ((2 * cfg.reach + 1).pow(2) + 9) as u64 * sum_bytes / 2;
         let size = [groups(g.mask_row_words, 8), groups(ty as u32, 8), 1];
-        let bufs = [&res.filtered[0], &res.masks, sums];
         let gate = b.pass(
             "appearance",
             &DEF,
@@ -102,15 +103,15 @@ impl Appearance {
             reads + g.mask_traffic(),
         );
         Self {
-            tiles,
+            tiles: Some(tiles),
             gate: Some(gate),
         }
     }
 }
 
 impl Step for Appearance {
-    fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
-        out.extend(self.tiles.get(frame.cur));
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.extend(&self.tiles);
         out.extend(&self.gate);
     }
 }

@@ -1,8 +1,8 @@
 //! The evidence stage on the device (`shaders/evidence.wgsl`, mirrored by
 //! [`crate::cpu::evidence`]): after the damage mask, E_k from damage_k, the net motion that
-//! `net_motion` left in the counts and E_(k−1). The two evidence maps live in
+//! `net_motion` left in the counts and E_(k−1). The two evidence maps are the halves of
 //! [`Resources::evidence`](crate::gpu::resources::Resources) and swap roles on accepted
-//! frames, as the filtered planes do; a skipped frame's indirect size is zero, so the history
+//! frames, as the filtered planes do (`counts::STATE_CUR`); a skipped frame's indirect size is zero, so the history
 //! stays. No pass and no buffers when `confirm.enabled` is false.
 
 use wgpu::util::DeviceExt;
@@ -21,13 +21,7 @@ pub const DEF: StageDef = StageDef {
     wgsl: include_str!("../../../shaders/evidence.wgsl"),
     includes: &[],
     entry_points: &["main"],
-    bindings: &[
-        Bind::Uniform,
-        Bind::Read,
-        Bind::Read,
-        Bind::Read,
-        Bind::ReadWrite,
-    ],
+    bindings: &[Bind::Uniform, Bind::Read, Bind::Read, Bind::ReadWrite],
     consts: &[],
     uniforms: || vec![Params::layout()],
     constants: no_constants,
@@ -112,16 +106,16 @@ pub fn unpack_plane(words: &[u32], width: usize, height: usize) -> Plane {
     )
 }
 
-/// The stage's two passes, one per evidence map it writes (none when confirmation is off).
+/// The stage's pass (none when confirmation is off).
 pub struct Evidence {
-    passes: Vec<Pass>,
+    pass: Option<Pass>,
 }
 
 impl Evidence {
     pub fn new(b: &Builder) -> Self {
         let (res, cfg) = (b.res, b.config);
         let Some(maps) = &res.evidence else {
-            return Self { passes: Vec::new() };
+            return Self { pass: None };
         };
         let g = res.geometry;
         let params = Params::new(
@@ -140,20 +134,16 @@ impl Evidence {
         // damage_k (and the gates) in, E_(k−1) in, E_k out.
         let masks_in = 1 + cfg.assess.enabled as u64 + cfg.appearance.enabled as u64;
         let bytes = masks_in * g.mask_traffic() + 2 * g.plane_traffic();
-        let passes = (0..2)
-            .map(|cur| {
-                let bufs = [&res.masks, &res.counts, &maps[1 - cur], &maps[cur]];
-                b.pass("evidence", &DEF, "main", &buffer, &bufs, [x, y, z], bytes)
-            })
-            .collect();
-        Self { passes }
+        let bufs = [&res.masks, &res.counts, maps];
+        Self {
+            pass: Some(b.pass("evidence", &DEF, "main", &buffer, &bufs, [x, y, z], bytes)),
+        }
     }
 }
 
 impl Step for Evidence {
-    fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
-        // E_k goes where the filtered I_k goes: map `cur`.
-        out.extend(self.passes.get(frame.cur));
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.extend(&self.pass);
     }
 }
 
@@ -206,34 +196,24 @@ pub fn run_once(
     }
     let damage_buf = init("damage", bytemuck::cast_slice(&mask_words), storage);
     let counts_buf = init("counts", bytemuck::cast_slice(&count_words), storage);
-    let prev_buf = init(
-        "previous evidence",
-        bytemuck::cast_slice(&pack_plane(previous)),
-        storage,
-    );
+    // STATE_CUR = 0: E_k goes into the first half, E_(k−1) comes from the second.
     let bytes = (params.s4 * params.height) as u64 * 4;
-    let out = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("evidence"),
-        size: bytes,
-        usage: storage,
-        mapped_at_creation: false,
-    });
+    let mut map_words = vec![0u32; (params.s4 * params.height) as usize];
+    map_words.extend(pack_plane(previous));
+    let maps = init("evidence maps", bytemuck::cast_slice(&map_words), storage);
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("evidence staging"),
         size: bytes,
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let bind = stage.bind(
-        device,
-        &[&uniform, &damage_buf, &counts_buf, &prev_buf, &out],
-    );
+    let bind = stage.bind(device, &[&uniform, &damage_buf, &counts_buf, &maps]);
     let mut enc = device.create_command_encoder(&Default::default());
     {
         let mut pass = enc.begin_compute_pass(&Default::default());
         record(&mut pass, stage, &bind, &params);
     }
-    enc.copy_buffer_to_buffer(&out, 0, &staging, 0, bytes);
+    enc.copy_buffer_to_buffer(&maps, 0, &staging, 0, bytes);
     queue.submit([enc.finish()]);
     let slice = staging.slice(..);
     slice.map_async(wgpu::MapMode::Read, |_| {});

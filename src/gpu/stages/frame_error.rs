@@ -1,7 +1,12 @@
 //! Step 11, the duplicate test, on the device (`shaders/frame_error.wgsl`, mirrored by
 //! `cpu::frame_error`): one invocation compares SD_k's count with the limit and writes the
 //! indirect dispatch sizes of every later pass, their normal sizes on an accepted frame and
-//! zero on a skipped one. The plan ([`crate::gpu::plan`]) gates its later steps with it.
+//! zero on a skipped one (and on frames without a background update for the passes that run
+//! on update frames only). The plan ([`crate::gpu::plan`]) gates its later steps with it.
+//!
+//! It also owns the frame state on the device (`counts::STATE_*`): which half of the
+//! ping-pong buffers receives I_k, k mod m and the rings' slot and fill, read by the passes
+//! and moved on by [`FrameError::advance`], the last pass of an accepted frame.
 
 use crate::gpu::plan::{Builder, FrameCtx, Pass, MAX_INDIRECT};
 use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
@@ -10,7 +15,7 @@ pub const DEF: StageDef = StageDef {
     name: "frame_error",
     wgsl: include_str!("../../../shaders/frame_error.wgsl"),
     includes: &["common"],
-    entry_points: &["main"],
+    entry_points: &["main", "advance"],
     bindings: &[Bind::Uniform, Bind::ReadWrite, Bind::ReadWrite],
     consts: &[("MAX_INDIRECT", MAX_INDIRECT as u32)],
     uniforms: || vec![Params::layout()],
@@ -23,13 +28,16 @@ uniform! {
         pub pixels: u32,
         pub percent: u32,
         pub has_previous: u32,
-        pub update: u32,
+        /// m, tmcsu.sampling.
+        pub sampling: u32,
         /// Entries of `normal` in use.
         pub n_args: u32,
-        pub pad0: u32,
+        /// n, tmcsu.buffer_size.
+        pub ring_slots: u32,
         pub pad1: u32,
         pub pad2: u32,
-        /// The indirect passes' sizes in workgroups (x, y, z, 0).
+        /// The indirect passes' sizes in workgroups (x, y, z) and whether they run on
+        /// background update frames only (w = 1).
         pub normal: [[u32; 4]; MAX_INDIRECT],
     }
 }
@@ -37,8 +45,11 @@ uniform! {
 pub struct FrameError {
     params: wgpu::Buffer,
     pass: Pass,
+    advance: Pass,
     percent: u32,
     pixels: u32,
+    sampling: u32,
+    ring_slots: u32,
 }
 
 impl FrameError {
@@ -48,20 +59,25 @@ impl FrameError {
             "frame_error params",
             &<Params as bytemuck::Zeroable>::zeroed(),
         );
-        let pass = b.pass(
-            "frame_error",
-            &DEF,
-            "main",
-            &params,
-            &[&res.counts, &res.args],
-            [1, 1, 1],
-            0,
-        );
+        let pass = |entry| {
+            b.pass(
+                "frame_error",
+                &DEF,
+                entry,
+                &params,
+                &[&res.counts, &res.args],
+                [1, 1, 1],
+                0,
+            )
+        };
         Self {
+            pass: pass("main"),
+            advance: pass("advance"),
             params,
-            pass,
             percent: b.config.frame_error.duplicate_motion_percent,
             pixels: res.geometry.pixels() as u32,
+            sampling: b.config.tmcsu.sampling,
+            ring_slots: b.config.tmcsu.buffer_size,
         }
     }
 
@@ -69,8 +85,21 @@ impl FrameError {
         out.push(&self.pass);
     }
 
-    /// Writes the frame's decision inputs and the sizes of the passes it gates.
+    /// The frame state's step at the end of an accepted frame: the plan's last gated pass.
+    pub fn advance(&self) -> &Pass {
+        &self.advance
+    }
+
+    /// Writes the frame's decision inputs and the sizes of the passes it gates, every one run
+    /// on every accepted frame.
     pub fn write_table(&self, queue: &wgpu::Queue, frame: &FrameCtx, gated: &[&Pass]) {
+        let all: Vec<(&Pass, bool)> = gated.iter().map(|&p| (p, false)).collect();
+        self.write_gated(queue, frame, &all);
+    }
+
+    /// As [`FrameError::write_table`], each pass with whether it runs on background update
+    /// frames only.
+    pub fn write_gated(&self, queue: &wgpu::Queue, frame: &FrameCtx, gated: &[(&Pass, bool)]) {
         assert!(
             gated.len() <= MAX_INDIRECT,
             "{} indirect passes",
@@ -80,12 +109,13 @@ impl FrameError {
             pixels: self.pixels,
             percent: self.percent,
             has_previous: frame.has_previous as u32,
-            update: frame.update as u32,
+            sampling: self.sampling,
             n_args: gated.len() as u32,
+            ring_slots: self.ring_slots,
             ..bytemuck::Zeroable::zeroed()
         };
-        for (slot, p) in params.normal.iter_mut().zip(gated) {
-            *slot = [p.groups[0], p.groups[1], p.groups[2], 0];
+        for (slot, (p, update_only)) in params.normal.iter_mut().zip(gated) {
+            *slot = [p.groups[0], p.groups[1], p.groups[2], *update_only as u32];
         }
         queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
     }

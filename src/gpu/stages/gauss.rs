@@ -1,6 +1,6 @@
 //! Steps 1–2 on the device (`shaders/gauss.wgsl`, mirrored by `cpu::colour` then
 //! `cpu::gauss`): the RGB frame converted to five planes as it is read, then the pinned 3×3
-//! integer Gaussian, into the filtered buffer that receives I_k.
+//! integer Gaussian, into the filtered half that receives I_k (`counts::STATE_CUR`).
 
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::{groups, Geometry};
@@ -14,7 +14,7 @@ pub const DEF: StageDef = StageDef {
     wgsl: include_str!("../../../shaders/gauss.wgsl"),
     includes: &["common", "gauss4", "colour"],
     entry_points: &["main"],
-    bindings: &[Bind::Uniform, Bind::Read, Bind::ReadWrite],
+    bindings: &[Bind::Uniform, Bind::Read, Bind::ReadWrite, Bind::Read],
     consts: &[],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: |_| vec![("ROWS", ROWS as f64)],
@@ -31,9 +31,9 @@ uniform! {
     }
 }
 
-/// One pass per parity of the filtered buffers (index = which one receives I_k).
+/// One pass, into the half the frame state names.
 pub struct Gauss {
-    passes: [Pass; 2],
+    pass: Pass,
 }
 
 impl Gauss {
@@ -58,23 +58,21 @@ impl Gauss {
             1,
         ];
         Self {
-            passes: [0, 1].map(|c| {
-                b.pass(
-                    "gauss",
-                    &DEF,
-                    "main",
-                    &params,
-                    &[&res.rgb, &res.filtered[c]],
-                    size,
-                    bytes,
-                )
-            }),
+            pass: b.pass(
+                "gauss",
+                &DEF,
+                "main",
+                &params,
+                &[&res.rgb, &res.filtered, &res.counts],
+                size,
+                bytes,
+            ),
         }
     }
 }
 
 impl Step for Gauss {
-    fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
-        out.push(&self.passes[frame.cur]);
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.push(&self.pass);
     }
 }

@@ -130,6 +130,10 @@ impl Step for MedianSmooth {
             out.extend(&self.passes);
         }
     }
+
+    fn update_only(&self, _frame: &FrameCtx) -> bool {
+        true
+    }
 }
 
 #[cfg(test)]

@@ -335,6 +335,11 @@ impl Step for BlockingFilter {
             out.extend(&self.passes);
         }
     }
+
+    /// F_k is needed on update frames only, unless its image is asked for.
+    fn update_only(&self, frame: &FrameCtx) -> bool {
+        !frame.want.stages
+    }
 }
 
 /// damage = NOT open(close(median(FG))), counted.

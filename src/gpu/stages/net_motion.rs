@@ -46,8 +46,7 @@ uniform! {
         pub tie_permille: u32,
         pub min_pixels: u32,
         pub min_confidence: u32,
-        /// Which history slot receives frame k (the other holds k − 1).
-        pub cur: u32,
+        pub pad: u32,
         pub has_previous: u32,
         pub band_rows: u32,
     }
@@ -79,7 +78,7 @@ impl NetMotionStep {
             tie_permille: mp.tie_permille,
             min_pixels: mp.min_pixels,
             min_confidence: cfg.motion.min_confidence,
-            cur: 0,
+            pad: 0,
             has_previous: 0,
             band_rows: BAND_ROWS,
         };
@@ -135,7 +134,6 @@ impl Step for NetMotionStep {
     fn prepare(&self, queue: &wgpu::Queue, frame: &FrameCtx) {
         if !self.passes.is_empty() {
             let params = Params {
-                cur: frame.cur as u32,
                 has_previous: frame.has_previous as u32,
                 ..self.params
             };

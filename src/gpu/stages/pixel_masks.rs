@@ -1,7 +1,8 @@
 //! Steps 3, 4 and 6's per-pixel masks on the device (`shaders/pixel_masks.wgsl`, mirrored by
 //! `cpu::pixel_masks`): LSPD's sharpness masks, SD_k and, on frames without a background
 //! update, T_c in one pass before the duplicate test ([`PixelMasks`]); on update frames T_c
-//! after the smoothing ([`SubtractDdt`], the shader's `subtract_ddt` entry).
+//! after the smoothing ([`SubtractDdt`], the shader's `subtract_ddt` entry). Whether a frame
+//! updates, and which filtered half holds I_k, the shader reads from the frame state.
 
 use crate::config::PlaneThresholds;
 use crate::frame::PLANES;
@@ -32,8 +33,7 @@ uniform! {
     pub struct Params {
         pub frame: Geometry,
         pub has_previous: u32,
-        /// Whether `main` also computes T_c.
-        pub subtract: u32,
+        pub pad3: u32,
         pub mask_words: u32,
         pub sd_offset: u32,
         pub sharp_offset: u32,
@@ -57,13 +57,13 @@ fn thresholds(t: &PlaneThresholds) -> [[u32; 4]; PLANES] {
 }
 
 impl Params {
-    fn new(b: &Builder, subtract: bool) -> Self {
+    fn new(b: &Builder) -> Self {
         let (cfg, res) = (b.config, b.res);
         let g = &cfg.gauss;
         Self {
             frame: res.geometry,
             has_previous: 0,
-            subtract: subtract as u32,
+            pad3: 0,
             mask_words: res.geometry.mask_words(),
             sd_offset: res.arena.sd,
             sharp_offset: res.arena.sharp,
@@ -81,57 +81,51 @@ impl Params {
     }
 }
 
-/// The pixel masks before the duplicate test: passes per [with the subtraction][parity].
+/// The pixel masks before the duplicate test, with the subtraction unless the frame updates
+/// the background first (the shader decides from the frame state).
 pub struct PixelMasks {
-    params: [(Params, wgpu::Buffer); 2],
-    passes: [[Pass; 2]; 2],
+    params: (Params, wgpu::Buffer),
+    pass: Pass,
 }
 
 impl PixelMasks {
     pub fn new(b: &Builder) -> Self {
         let res = b.res;
         let (plane, mask) = (res.geometry.plane_traffic(), res.geometry.mask_traffic());
-        let params = [false, true].map(|subtract| {
-            let p = Params::new(b, subtract);
-            (p, b.uniform("pixel_masks params", &p))
-        });
-        // I_k, I_{k−1} in; SD and five sharp masks out; with the subtraction B̃ in and five
-        // T_c out too.
-        let passes = [0, 1].map(|subtract| {
-            [0, 1].map(|c| {
-                b.pass(
-                    "pixel_masks",
-                    &DEF,
-                    "main",
-                    &params[subtract].1,
-                    &[
-                        &res.filtered[c],
-                        &res.filtered[1 - c],
-                        &res.smoothed,
-                        &res.masks,
-                        &res.counts,
-                    ],
-                    b.mask_groups(1),
-                    10 * plane + 6 * mask + subtract as u64 * (5 * plane + 5 * mask),
-                )
-            })
-        });
-        Self { params, passes }
-    }
-
-    /// The subtraction joins this pass unless the frame updates the background first.
-    fn subtract_early(frame: &FrameCtx) -> usize {
-        !frame.update as usize
+        let p = Params::new(b);
+        let params = (p, b.uniform("pixel_masks params", &p));
+        // I_k, I_{k−1} in; SD and five sharp masks out; with the subtraction (frames without
+        // an update) B̃ in and five T_c out too.
+        let subtraction = 5 * plane + 5 * mask;
+        let pass = Pass {
+            update_saves: subtraction,
+            ..b.pass(
+                "pixel_masks",
+                &DEF,
+                "main",
+                &params.1,
+                &[
+                    &res.filtered,
+                    &res.filtered,
+                    &res.smoothed,
+                    &res.masks,
+                    &res.counts,
+                ],
+                b.mask_groups(1),
+                10 * plane + 6 * mask + subtraction,
+            )
+        };
+        Self { params, pass }
     }
 }
 
 impl Step for PixelMasks {
-    fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
-        out.push(&self.passes[Self::subtract_early(frame)][frame.cur]);
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.push(&self.pass);
     }
 
     fn prepare(&self, queue: &wgpu::Queue, frame: &FrameCtx) {
-        let (params, buffer) = &self.params[Self::subtract_early(frame)];
+        let (params, buffer) = &self.params;
         let params = Params {
             has_previous: frame.has_previous as u32,
             ..*params
@@ -140,35 +134,33 @@ impl Step for PixelMasks {
     }
 }
 
-/// T_c after the smoothing, on update frames: one pass per parity.
+/// T_c after the smoothing, on update frames.
 pub struct SubtractDdt {
-    passes: [Pass; 2],
+    pass: Pass,
 }
 
 impl SubtractDdt {
     pub fn new(b: &Builder) -> Self {
         let res = b.res;
         let (plane, mask) = (res.geometry.plane_traffic(), res.geometry.mask_traffic());
-        let params = b.uniform("subtract_ddt params", &Params::new(b, false));
+        let params = b.uniform("subtract_ddt params", &Params::new(b));
         Self {
-            passes: [0, 1].map(|c| {
-                b.pass(
-                    "subtract_ddt",
-                    &DEF,
-                    "subtract_ddt",
-                    &params,
-                    &[
-                        &res.filtered[c],
-                        &res.filtered[1 - c],
-                        &res.smoothed,
-                        &res.masks,
-                        &res.counts,
-                    ],
-                    b.mask_groups(PLANES as u32),
-                    // I_k, B̃ in; five T_c out.
-                    10 * plane + 5 * mask,
-                )
-            }),
+            pass: b.pass(
+                "subtract_ddt",
+                &DEF,
+                "subtract_ddt",
+                &params,
+                &[
+                    &res.filtered,
+                    &res.filtered,
+                    &res.smoothed,
+                    &res.masks,
+                    &res.counts,
+                ],
+                b.mask_groups(PLANES as u32),
+                // I_k, B̃ in; five T_c out.
+                10 * plane + 5 * mask,
+            ),
         }
     }
 }
@@ -176,7 +168,11 @@ impl SubtractDdt {
 impl Step for SubtractDdt {
     fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
         if frame.update {
-            out.push(&self.passes[frame.cur]);
+            out.push(&self.pass);
         }
+    }
+
+    fn update_only(&self, _frame: &FrameCtx) -> bool {
+        true
     }
 }

@@ -36,10 +36,6 @@ uniform! {
         pub frame: Geometry,
         /// The group's first plane.
         pub plane: u32,
-        /// The ring slot this frame's sample goes into.
-        pub slot: u32,
-        /// Samples in the ring after this frame's.
-        pub len: u32,
         pub preservation: u32,
         pub blocking_offset: u32,
         /// n, the ring's slots per plane (tmcsu.buffer_size).
@@ -50,11 +46,8 @@ uniform! {
         pub unblock_percent: u32,
         /// background.reset_after (0 = never).
         pub reset_after: u32,
-        /// For the `state` pass: 1 on update frames.
-        pub update: u32,
         /// The mesh pitch the threshold is measured in until one is measured, 1/16 px.
         pub fallback_pitch16: u32,
-        pub pad: u32,
     }
 }
 
@@ -64,141 +57,107 @@ impl Params {
         Self {
             frame: b.res.geometry,
             plane: first_plane,
-            slot: 0,
-            len: 0,
             preservation: t.preservation,
             blocking_offset: b.res.arena.blocking,
             slots: t.buffer_size,
             motion_aware: bg.motion_aware as u32,
             unblock_percent: bg.unblock_motion_percent,
             reset_after: bg.reset_after,
-            update: 0,
             fallback_pitch16: bg.pitch16(),
-            pad: 0,
         }
     }
 }
 
+/// One pass per ring group; the ring slot and fill are frame state on the device.
 pub struct TmcsuUpdate {
-    /// Per ring group.
-    params: Vec<(Params, wgpu::Buffer)>,
-    /// Per parity of the filtered buffers, one pass per ring group.
-    passes: [Vec<Pass>; 2],
-    slots: u64,
+    passes: Vec<Pass>,
 }
 
 impl TmcsuUpdate {
     pub fn new(b: &Builder) -> Self {
         let (res, t) = (b.res, &b.config.tmcsu);
-        let params: Vec<(Params, wgpu::Buffer)> = res
+        let params: Vec<wgpu::Buffer> = res
             .rings
             .iter()
-            .map(|ring| {
-                let p = Params::new(b, ring.first_plane);
-                (p, b.uniform("tmcsu_update params", &p))
-            })
+            .map(|ring| b.uniform("tmcsu_update params", &Params::new(b, ring.first_plane)))
             .collect();
         // Per plane: image, blocking, old B in; sample out; the other samples in; B out.
         let (plane, mask) = (res.geometry.plane_traffic(), res.geometry.mask_traffic());
         let per_plane = plane + mask + plane + plane + (t.buffer_size as u64 - 1) * plane + plane;
-        let passes = [0, 1].map(|c| {
-            res.rings
-                .iter()
-                .zip(&params)
-                .map(|(ring, (_, p))| {
-                    b.pass(
-                        "tmcsu_update",
-                        &DEF,
-                        "main",
-                        p,
-                        &[
-                            &res.filtered[c],
-                            &res.masks,
-                            &ring.buffer,
-                            &res.background,
-                            &res.counts,
-                        ],
-                        b.plane_groups(ring.planes),
-                        ring.planes as u64 * per_plane,
-                    )
-                })
-                .collect()
-        });
-        Self {
-            params,
-            passes,
-            slots: t.buffer_size as u64,
-        }
+        let passes = res
+            .rings
+            .iter()
+            .zip(&params)
+            .map(|(ring, p)| {
+                b.pass(
+                    "tmcsu_update",
+                    &DEF,
+                    "main",
+                    p,
+                    &[
+                        &res.filtered,
+                        &res.masks,
+                        &ring.buffer,
+                        &res.background,
+                        &res.counts,
+                    ],
+                    b.plane_groups(ring.planes),
+                    ring.planes as u64 * per_plane,
+                )
+            })
+            .collect();
+        Self { passes }
     }
 }
 
 impl Step for TmcsuUpdate {
     fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
         if frame.update {
-            out.extend(&self.passes[frame.cur]);
+            out.extend(&self.passes);
         }
     }
 
-    fn prepare(&self, queue: &wgpu::Queue, frame: &FrameCtx) {
-        if !frame.update {
-            return;
-        }
-        for (params, buffer) in &self.params {
-            let params = Params {
-                slot: (frame.pushes % self.slots) as u32,
-                len: (frame.pushes + 1).min(self.slots) as u32,
-                ..*params
-            };
-            queue.write_buffer(buffer, 0, bytemuck::bytes_of(&params));
-        }
+    fn update_only(&self, _frame: &FrameCtx) -> bool {
+        true
     }
 }
 
 /// The end of each accepted frame with `[background]` on: the accumulated displacement and
-/// each plane's dropped streak and buffered samples, in the kept counts slots.
+/// each plane's dropped streak and buffered samples, in the kept counts slots (whether the
+/// frame updated the background is frame state).
 pub struct TmcsuState {
-    /// On frames that update the background, and on the others; none when it is off.
-    passes: Option<[Pass; 2]>,
+    /// None when `[background]` is off.
+    pass: Option<Pass>,
 }
 
 impl TmcsuState {
     pub fn new(b: &Builder) -> Self {
         let res = b.res;
-        let passes = b.config.background.enabled().then(|| {
-            [1, 0].map(|update| {
-                let params = b.uniform(
-                    "tmcsu_update state params",
-                    &Params {
-                        update,
-                        ..Params::new(b, 0)
-                    },
-                );
-                let ring = &res.rings[0];
-                b.pass(
-                    "tmcsu_update",
-                    &DEF,
-                    "state",
-                    &params,
-                    &[
-                        &res.filtered[0],
-                        &res.masks,
-                        &ring.buffer,
-                        &res.background,
-                        &res.counts,
-                    ],
-                    [1, 1, 1],
-                    0,
-                )
-            })
+        let pass = b.config.background.enabled().then(|| {
+            let params = b.uniform("tmcsu_update state params", &Params::new(b, 0));
+            let ring = &res.rings[0];
+            b.pass(
+                "tmcsu_update",
+                &DEF,
+                "state",
+                &params,
+                &[
+                    &res.filtered,
+                    &res.masks,
+                    &ring.buffer,
+                    &res.background,
+                    &res.counts,
+                ],
+                [1, 1, 1],
+                0,
+            )
         });
-        Self { passes }
+        Self { pass }
     }
 }
 
 impl Step for TmcsuState {
-    fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
-        if let Some([update, still]) = &self.passes {
-            out.push(if frame.update { update } else { still });
-        }
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.extend(&self.pass);
     }
 }
