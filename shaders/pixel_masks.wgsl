@@ -43,10 +43,10 @@ var<private> cur_half: u32;
 var<private> prev_half: u32;
 
 fn find_halves() {
-    let set = 5u * p.frame.plane_row_words * p.frame.height;
+    let planes = 5u * p.frame.plane_row_words * p.frame.height;
     let cur = atomicLoad(&counts[COUNT_STATE_CUR]);
-    cur_half = cur * set;
-    prev_half = (1u - cur) * set;
+    cur_half = cur * planes;
+    prev_half = (1u - cur) * planes;
 }
 
 // T_c of the mask word at (wx, y), written and counted.
