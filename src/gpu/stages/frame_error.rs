@@ -59,20 +59,28 @@ impl FrameError {
             "frame_error params",
             &<Params as bytemuck::Zeroable>::zeroed(),
         );
-        let pass = |entry| {
+        // `advance` is dispatched from the indirect table, so it cannot also bind it: it
+        // gets a stand-in it does not touch.
+        let stand_in = b.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame_error advance stand-in"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let pass = |entry, args| {
             b.pass(
                 "frame_error",
                 &DEF,
                 entry,
                 &params,
-                &[&res.counts, &res.args],
+                &[&res.counts, args],
                 [1, 1, 1],
                 0,
             )
         };
         Self {
-            pass: pass("main"),
-            advance: pass("advance"),
+            pass: pass("main", &res.args),
+            advance: pass("advance", &stand_in),
             params,
             percent: b.config.frame_error.duplicate_motion_percent,
             pixels: res.geometry.pixels() as u32,
