@@ -4,7 +4,9 @@
 //! Generation is not timed; frame upload and the damage-mask download are (they are part of
 //! real use). The scene is the demo's (sparse net, hovering start), so every stage works. After
 //! a warm-up that passes the hover and fills the sample buffer (n·m frames), each run processes
-//! the timed frames; fps is reported as the median, min and max over runs. A separate profiled pass gives per-stage times (GPU
+//! the timed frames, streamed with up to [`DEPTH`] frames in flight ([`Backend::submit`] /
+//! [`Backend::receive`], as [`crate::pipeline::Pipeline`] keeps them by default); fps is reported as
+//! the median, min and max over runs. A separate profiled pass gives per-stage times (GPU
 //! timestamp queries; wall clock per stage on the CPU), dispatches per frame and the bytes
 //! the shaders read and write, averaged over whole m-frame update cycles.
 
@@ -20,6 +22,9 @@ use crate::error::{Error, Result};
 use crate::frame::RgbFrame;
 use crate::gpu::{context, GpuBackend, GpuContext};
 use crate::synth::{NetStyle, SynthClip, SynthParams};
+
+/// Frames in flight while timing: the pipeline's default.
+pub const DEPTH: usize = crate::pipeline::DEFAULT_DEPTH;
 
 /// What to measure.
 #[derive(Clone, Debug)]
@@ -64,6 +69,8 @@ pub struct BenchResult {
     pub width: usize,
     pub height: usize,
     pub frames: usize,
+    /// Frames in flight while timing.
+    pub depth: usize,
     pub fps_median: f64,
     pub fps_min: f64,
     pub fps_max: f64,
@@ -83,7 +90,7 @@ impl BenchResult {
         backend: &str,
         adapter: Option<String>,
         (width, height): (usize, usize),
-        frames: usize,
+        (frames, depth): (usize, usize),
         fps: &mut [f64],
         stages: Vec<StageTime>,
     ) -> Self {
@@ -94,6 +101,7 @@ impl BenchResult {
             width,
             height,
             frames,
+            depth,
             fps_median,
             fps_min: fps[0],
             fps_max: fps[fps.len() - 1],
@@ -154,25 +162,37 @@ fn clip(
     (all, timed)
 }
 
-/// Times `runs` passes over `frames` after the warm-up frames; returns fps per run.
+/// Times `runs` passes over `frames` after the warm-up frames, `depth` frames in flight;
+/// returns fps per run.
 fn time_runs(
     backend: &mut dyn Backend,
+    depth: usize,
     warm: &[RgbFrame],
     frames: &[RgbFrame],
     runs: usize,
 ) -> Result<Vec<f64>> {
-    for f in warm {
-        backend.process(f, Want::default())?;
-    }
+    stream(backend, depth, warm)?;
     let mut fps = Vec::new();
     for _ in 0..runs.max(1) {
         let t = Instant::now();
-        for f in frames {
-            backend.process(f, Want::default())?;
-        }
+        stream(backend, depth, frames)?;
         fps.push(frames.len() as f64 / t.elapsed().as_secs_f64());
     }
     Ok(fps)
+}
+
+/// Runs `frames` through `backend` with up to `depth` in flight, every result received.
+fn stream(backend: &mut dyn Backend, depth: usize, frames: &[RgbFrame]) -> Result<()> {
+    for f in frames {
+        if backend.in_flight() >= depth.max(1) {
+            backend.receive()?;
+        }
+        backend.submit(f, Want::default())?;
+    }
+    while backend.in_flight() > 0 {
+        backend.receive()?;
+    }
+    Ok(())
 }
 
 /// Frames of the profiled pass: whole update cycles, at least one.
@@ -213,7 +233,8 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                     let adapter = Some(context::describe(&ctx.info));
                     let mut engine =
                         GpuBackend::new(&ctx.device, &ctx.queue, &opts.config, adapter.clone())?;
-                    let mut fps = time_runs(&mut engine, &warm, &frames, opts.runs)?;
+                    let mut fps = time_runs(&mut engine, DEPTH, &warm, &frames, opts.runs)?;
+                    // Profiled one frame at a time (the engine waits for each).
                     let timed = engine.set_profiling(true);
                     let (mut dispatches, mut bytes) = (0u64, 0u64);
                     for f in profiled {
@@ -236,7 +257,7 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                             "gpu",
                             adapter,
                             (width, height),
-                            frames.len(),
+                            (frames.len(), DEPTH),
                             &mut fps,
                             stages,
                         )
@@ -244,7 +265,7 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                 }
                 "cpu" => {
                     let mut engine = CpuBackend::new(&opts.config);
-                    let mut fps = time_runs(&mut engine, &warm, &frames, opts.runs)?;
+                    let mut fps = time_runs(&mut engine, DEPTH, &warm, &frames, opts.runs)?;
                     engine.set_profiling(true);
                     for f in profiled {
                         engine.process(f, Want::default())?;
@@ -256,7 +277,7 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                         "cpu",
                         None,
                         (width, height),
-                        frames.len(),
+                        (frames.len(), DEPTH),
                         &mut fps,
                         stages,
                     )
@@ -278,7 +299,7 @@ impl fmt::Display for BenchReport {
         for r in &self.results {
             writeln!(
                 f,
-                "{} {}x{}{}: {:.2} fps median (min {:.2}, max {:.2}), {:.1} ms/frame",
+                "{} {}x{}{}: {:.2} fps median (min {:.2}, max {:.2}), {:.1} ms/frame, {} in flight",
                 r.backend,
                 r.width,
                 r.height,
@@ -289,7 +310,8 @@ impl fmt::Display for BenchReport {
                 r.fps_median,
                 r.fps_min,
                 r.fps_max,
-                r.ms_per_frame_median
+                r.ms_per_frame_median,
+                r.depth
             )?;
             if let (Some(b), Some(d), Some(t)) = (
                 r.device_bytes,
