@@ -402,12 +402,10 @@ fn choice(backend: &str) -> Result<BackendChoice> {
     }
 }
 
-/// One pass over `frames` on a fresh engine: fps.
+/// One pass over `frames` on a fresh engine, [`DEPTH`] frames in flight: fps.
 fn time_pass(backend: &mut dyn Backend, frames: &[RgbFrame]) -> Result<f64> {
     let t = Instant::now();
-    for f in frames {
-        backend.process(f, Want::default())?;
-    }
+    stream(backend, DEPTH, frames)?;
     Ok(frames.len() as f64 / t.elapsed().as_secs_f64())
 }
 
@@ -502,9 +500,7 @@ fn time_streams(
                         start.wait(); // every engine set up before any clock starts
                         let (mut engine, bytes) = made?;
                         let t = Instant::now();
-                        for f in frames {
-                            engine.process(f, Want::default())?;
-                        }
+                        stream(engine.as_mut(), DEPTH, frames)?;
                         Ok((t, Instant::now(), bytes))
                     })
                 })
@@ -741,6 +737,9 @@ mod tests {
             assert!(s.aggregate_fps > 0.0 && s.per_stream_fps > 0.0, "{s:?}");
         }
         let text = report.to_string();
-        assert!(text.contains("detect --save none") && text.contains("2 streams"), "{text}");
+        assert!(
+            text.contains("detect --save none") && text.contains("2 streams"),
+            "{text}"
+        );
     }
 }

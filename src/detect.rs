@@ -4,10 +4,14 @@
 //! [`Pipeline`], writes each frame's results in input order ([`OutputDir`]) and reports
 //! progress. It is a pipeline of threads joined by bounded channels, so that decoding,
 //! the engine and writing overlap and memory stays bounded (back-pressure on the reader):
-//! the source is read on a thread of its own ([`read_ahead`], one frame ahead), the engine
-//! runs on the calling thread, and the writer thread encodes the images (PNG) and appends the
-//! logs ([`WRITE_QUEUE`] results queued), in input order, with `write_frame`'s all-or-nothing
-//! guarantee per frame. If the input fails midway (an unreadable file, a truncated stream),
+//! the source is read on a thread of its own ([`read_ahead`], one frame ahead); the calling
+//! thread keeps up to [`Pipeline::depth`] frames (3) on the engine with
+//! [`Pipeline::submit`] / [`Pipeline::next_result`], so that the upload of the next frame
+//! and the readback of the last overlap the device's work (a result is taken when the engine
+//! is full or no input is ready), and computes regions and confirmation; the writer thread
+//! encodes the images (PNG) and appends the logs ([`WRITE_QUEUE`] results queued), in input
+//! order, with `write_frame`'s all-or-nothing guarantee per frame. The outputs are the same
+//! bit for bit as one frame at a time (`tests/jobs.rs`). If the input fails midway (an unreadable file, a truncated stream),
 //! the frames before it keep their files, `summary.json` records the error, and the error is
 //! returned. [`detect_many`] runs several inputs as independent pipelines on one GPU
 //! device and queue, one thread each, into one subfolder of OUT per input. [`demo`] does the
@@ -15,7 +19,8 @@
 //!
 //! With [`DetectOptions::realtime`] (`--realtime`, for pipes and live sources), the reader
 //! never waits for the engine: it keeps only the newest frame read, and a frame replaced
-//! before the engine took it is dropped, recorded as `{"frame":N,"dropped":true}` in
+//! before the engine took it is dropped; [`REALTIME_DEPTH`] frames go on the engine, so
+//! that at most 3 are held at once. A dropped frame is recorded as `{"frame":N,"dropped":true}` in
 //! `regions.jsonl` and counted in `summary.json` (`dropped`); `indicators.csv` gains
 //! `latency_ms` (arrival to result) and `summary.json` its mean and maximum and the most
 //! frames held at once. A writer that falls behind fills its queue and then holds the
@@ -23,15 +28,15 @@
 //!
 //! Before anything in OUT is touched, [`detect`] refuses an input that overlaps OUT (the
 //! cleanup of an earlier run would delete it) and another run writing OUT (the lock). While
-//! it runs, SIGINT and SIGTERM stop it between frames: the frames the engine has finished are
-//! written, a frame still being read is dropped whole (frames are read on a thread of their
+//! it runs, SIGINT and SIGTERM stop it between frames: the frames on the engine are finished
+//! and written, a frame still being read is dropped whole (frames are read on a thread of their
 //! own, so a read waiting for input does not hold the run); `summary.json` records the frames
 //! done with `"error": "interrupted"` and [`Error::Interrupted`] is returned (exit 130 / 143).
 //! A second signal ends the process at once, which leaves the files as SIGKILL does. With
 //! `--backend auto`, a first frame that the GPU engine refuses (too large for its buffer
 //! limits) runs on the CPU reference instead, with the reason as the fallback notice.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, sync_channel, Receiver, RecvTimeoutError, SyncSender};
@@ -287,7 +292,7 @@ fn run(
         latency: opts.realtime,
     };
     let out = OutputDir::create_for(&opts.out, opts.save, columns)?;
-    let mut summary = Summary {
+    let summary = Summary {
         input: source.description().to_string(),
         width: None,
         height: None,
@@ -312,84 +317,51 @@ fn run(
     };
     out.write_summary(&summary)?;
     let total = source.total();
-    let want = opts.save.want();
     let mut failure = None;
     let mut frames = Frames::start(source, opts.realtime);
-    let writer = Writer::start(out);
-    // The pipeline's numbers → input indices, where frames were dropped (`--realtime`).
-    let mut renumber = Renumber::default();
-    let mut next_input = 0;
-    let mut started_sent = false;
+    if opts.realtime {
+        pipeline.set_depth(REALTIME_DEPTH);
+    }
+    let depth = pipeline.depth();
+    let mut job = Job {
+        opts,
+        pipeline,
+        summary,
+        writer: Writer::start(out),
+        in_flight: VecDeque::new(),
+        renumber: Renumber::default(),
+        next_input: 0,
+        started: false,
+        total,
+    };
+    // Set when the writer or the engine has stopped: nothing more can be finished.
+    let mut stuck = false;
     loop {
-        writer.report(progress);
-        let arrived = match frames.next(signals) {
-            Next::Frame(a) => a,
-            Next::End => break,
-            Next::Failed(e) => {
-                failure = Some(e);
-                break;
+        job.writer.report(progress);
+        // A result is due when the engine is full, or no input is ready to keep it busy.
+        let due = !job.in_flight.is_empty() && (job.in_flight.len() >= depth || !frames.ready());
+        let step = if due {
+            job.finish_one(&frames, progress)
+        } else {
+            match frames.next(signals) {
+                Next::Frame(a) if signals.caught().is_none() => job.start(a, &frames, progress),
+                // A frame read as the signal came is dropped whole.
+                Next::Frame(_) | Next::End => break,
+                Next::Failed(e) => {
+                    failure = Some(e);
+                    break;
+                }
             }
         };
-        if signals.caught().is_some() {
-            break; // the frame just read is dropped whole
-        }
-        let input = arrived.input;
-        let first = !started_sent;
-        let step = (|| {
-            // The frames between the last one taken and this one were replaced unprocessed.
-            if writer.drop_frames(next_input..input.index).is_err() {
-                return Ok(None);
-            }
-            next_input = input.index + 1;
-            if first {
-                check_disc_fits(&input, &opts.config)?;
-            }
-            let mut r = pipeline.process(&input.frame, want);
-            let refused = match (&r, opts.backend) {
-                (Err(Error::Gpu(why)), BackendChoice::Auto) if first => Some(why.clone()),
-                _ => None,
-            };
-            if let Some(why) = refused {
-                // The GPU refuses this frame size (its buffer limits); the CPU takes it.
-                let cpu = Engines::open(BackendChoice::Cpu, None, &opts.config)?;
-                pipeline = Pipeline::new(cpu.backend(&opts.config)?.backend, &opts.config);
-                summary.fallback = Some(why);
-                summary.backend = pipeline.info();
-                write_summary(&opts.out, &summary)?;
-                r = pipeline.process(&input.frame, want);
-            }
-            let mut r = r.map_err(|e| match e {
-                Error::FrameSize { .. } | Error::EmptyFrame { .. } => e,
-                // An engine failure (e.g. a lost GPU) still says which frame it hit.
-                other => Error::FrameInput {
-                    index: input.index,
-                    label: input.label.clone(),
-                    message: other.to_string(),
-                },
-            })?;
-            renumber.note(r.index, input.index);
-            r.index = input.index;
-            let latency_ms = arrived.at.elapsed().as_secs_f64() * 1e3;
-            if let Some(l) = &mut summary.latency {
-                // This frame, and the newest one read meanwhile, waiting behind it.
-                l.max_in_flight = l.max_in_flight.max(1 + frames.waiting() as u64);
-            }
-            if first {
-                started_sent = true;
-                progress(Progress::Started {
-                    backend: &summary.backend,
-                    fallback: summary.fallback.as_deref(),
-                    total,
-                });
-            }
-            let latency_ms = opts.realtime.then_some(latency_ms);
-            Ok(writer.write(input, r, latency_ms).ok())
-        })();
         match step {
-            Ok(Some(())) => {}
-            Ok(None) => break, // the writer stopped: its error comes with its end
+            Ok(true) => {}
+            Ok(false) => {
+                stuck = true; // the writer stopped: its error comes with its end
+                break;
+            }
             Err(e) => {
                 failure = Some(e);
+                stuck = true;
                 break;
             }
         }
@@ -397,6 +369,25 @@ fn run(
             break;
         }
     }
+    // The frames still on the engine are finished and written, also after a signal or a
+    // frame that could not be read.
+    while !stuck && !job.in_flight.is_empty() {
+        match job.finish_one(&frames, progress) {
+            Ok(true) => {}
+            Ok(false) => stuck = true,
+            Err(e) => {
+                failure.get_or_insert(e);
+                stuck = true;
+            }
+        }
+    }
+    let Job {
+        pipeline,
+        mut summary,
+        writer,
+        renumber,
+        ..
+    } = job;
     frames.close();
     let (out, tally, written) = writer.finish(progress);
     if failure.is_none() {
@@ -663,6 +654,126 @@ fn peak_rss_mib() -> Option<f64> {
     Some(kib / 1024.0)
 }
 
+/// Frames on the engine with `--realtime`: with the newest frame waiting behind them, at
+/// most 3 frames are held.
+pub const REALTIME_DEPTH: usize = 2;
+
+/// A run's state between the reader and the writer: the pipeline and the frames on it.
+struct Job<'a> {
+    opts: &'a DetectOptions,
+    pipeline: Pipeline,
+    summary: Summary,
+    writer: Writer,
+    /// The frames on the engine, oldest first, with what their results are written with.
+    in_flight: VecDeque<Arrived>,
+    renumber: Renumber,
+    /// The input index expected next: a frame after a gap was preceded by dropped ones.
+    next_input: u64,
+    /// The first frame is done ([`Progress::Started`] sent).
+    started: bool,
+    total: Option<u64>,
+}
+
+impl Job<'_> {
+    /// Puts one frame on the engine. The first goes alone, so that a GPU refusing its size
+    /// hands over to the CPU reference. `Ok(false)`: the writer has stopped.
+    fn start(
+        &mut self,
+        arrived: Arrived,
+        frames: &Frames,
+        progress: &mut dyn FnMut(Progress<'_>),
+    ) -> Result<bool> {
+        let input = &arrived.input;
+        // The frames between the last one taken and this one were replaced unprocessed.
+        if self
+            .writer
+            .drop_frames(self.next_input..input.index)
+            .is_err()
+        {
+            return Ok(false);
+        }
+        self.next_input = input.index + 1;
+        let want = self.opts.save.want();
+        if self.started {
+            self.pipeline
+                .submit(&input.frame, want)
+                .map_err(|e| frame_error(e, input))?;
+            self.in_flight.push_back(arrived);
+            return Ok(true);
+        }
+        let config = &self.opts.config;
+        check_disc_fits(input, config)?;
+        let mut r = self.pipeline.process(&input.frame, want);
+        let refused = match (&r, self.opts.backend) {
+            (Err(Error::Gpu(why)), BackendChoice::Auto) => Some(why.clone()),
+            _ => None,
+        };
+        if let Some(why) = refused {
+            // The GPU refuses this frame size (its buffer limits); the CPU takes it.
+            let cpu = Engines::open(BackendChoice::Cpu, None, config)?;
+            let depth = self.pipeline.depth();
+            self.pipeline = Pipeline::new(cpu.backend(config)?.backend, config);
+            self.pipeline.set_depth(depth);
+            self.summary.fallback = Some(why);
+            self.summary.backend = self.pipeline.info();
+            write_summary(&self.opts.out, &self.summary)?;
+            r = self.pipeline.process(&input.frame, want);
+        }
+        let r = r.map_err(|e| frame_error(e, input))?;
+        self.started = true;
+        progress(Progress::Started {
+            backend: &self.summary.backend,
+            fallback: self.summary.fallback.as_deref(),
+            total: self.total,
+        });
+        Ok(self.emit(r, arrived, frames))
+    }
+
+    /// Takes the oldest frame's result off the engine and queues it for writing.
+    fn finish_one(
+        &mut self,
+        frames: &Frames,
+        progress: &mut dyn FnMut(Progress<'_>),
+    ) -> Result<bool> {
+        let arrived = self.in_flight.pop_front().expect("a frame in flight");
+        let r = match self.pipeline.next_result() {
+            Some(r) => r.map_err(|e| frame_error(e, &arrived.input))?,
+            None => return Err(frame_error(Error::NothingInFlight, &arrived.input)),
+        };
+        self.writer.report(progress);
+        Ok(self.emit(r, arrived, frames))
+    }
+
+    /// Numbers a result by its input frame, notes its latency and hands it to the writer;
+    /// `false` when the writer has stopped.
+    fn emit(&mut self, mut r: FrameResult, arrived: Arrived, frames: &Frames) -> bool {
+        self.renumber.note(r.index, arrived.input.index);
+        r.index = arrived.input.index;
+        let latency_ms = self
+            .opts
+            .realtime
+            .then(|| arrived.at.elapsed().as_secs_f64() * 1e3);
+        if let Some(l) = &mut self.summary.latency {
+            // This frame, those still on the engine, and the newest one waiting.
+            let held = 1 + self.in_flight.len() + frames.waiting() as usize;
+            l.max_in_flight = l.max_in_flight.max(held as u64);
+        }
+        self.writer.write(arrived.input, r, latency_ms).is_ok()
+    }
+}
+
+/// An engine failure (e.g. a lost GPU) still says which frame it hit.
+fn frame_error(e: Error, input: &InputFrame) -> Error {
+    match e {
+        Error::FrameSize { .. } | Error::EmptyFrame { .. } => e,
+        other => Error::FrameInput {
+            index: input.index,
+            label: input.label.clone(),
+            message: other.to_string(),
+        },
+    }
+}
+
 /// The pipeline numbers the frames it is given; with frames dropped, the input's numbers
 /// run ahead. Kept as the points where the difference changes (one per gap).
 #[derive(Default)]
@@ -727,6 +838,8 @@ enum Frames {
     Ahead {
         frames: Receiver<(Result<InputFrame>, Instant)>,
         reader: Option<JoinHandle<()>>,
+        /// A frame taken off the channel by [`Frames::ready`].
+        stash: Option<(Result<InputFrame>, Instant)>,
     },
     Newest(Arc<Newest>),
 }
@@ -765,6 +878,7 @@ impl Frames {
             return Frames::Ahead {
                 frames,
                 reader: Some(reader),
+                stash: None,
             };
         }
         let newest = Arc::new(Newest::default());
@@ -792,7 +906,14 @@ impl Frames {
             Err(e) => Next::Failed(e),
         };
         match self {
-            Frames::Ahead { frames, reader } => loop {
+            Frames::Ahead {
+                frames,
+                reader,
+                stash,
+            } => loop {
+                if let Some(item) = stash.take() {
+                    return arrived(item);
+                }
                 match frames.recv_timeout(wait) {
                     Ok(item) => return arrived(item),
                     Err(RecvTimeoutError::Timeout) if signals.caught().is_none() => {}
@@ -823,6 +944,19 @@ impl Frames {
                         .0;
                 }
             }
+        }
+    }
+
+    /// Whether a frame can be taken without waiting for the source.
+    fn ready(&mut self) -> bool {
+        match self {
+            Frames::Ahead { frames, stash, .. } => {
+                if stash.is_none() {
+                    *stash = frames.try_recv().ok();
+                }
+                stash.is_some()
+            }
+            Frames::Newest(_) => self.waiting(),
         }
     }
 
