@@ -61,8 +61,8 @@ bench() {
 started=$SECONDS
 {
     printf '{\n"date": %s,\n' "$(json_string "$(date -u +%Y-%m-%dT%H:%M:%SZ)")"
-    printf '"binary": %s,\n' "$(json_string "$("$bin" --version 2>&1)")"
-    printf '"adapters": %s,\n' "$(json_string "$("$bin" adapters 2>&1)")"
+    printf '"binary": %s,\n' "$(json_string "$("$bin" --version 2>/dev/null)")"
+    printf '"adapters": %s,\n' "$(json_string "$("$bin" adapters 2>/dev/null)")"
     printf '"settings": {"sizes": %s, "frames": %s, "runs": %s, "streams": %s, "e2e_frames": %s, "e2e_runs": %s},\n' \
         "$(json_string "$sizes")" "$frames" "$runs" "$(json_string "$streams")" "$e2e_frames" "$e2e_runs"
     printf '"benches": [\n'

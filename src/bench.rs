@@ -1,5 +1,11 @@
 //! `nettear bench` and `cargo bench`: the full method's frame rate end to end and per stage,
-//! GPU engine against the CPU reference, on synthetic clips held in memory.
+//! GPU engine against the CPU reference, on synthetic clips held in memory or the frames of a
+//! folder or video loaded into memory first (`--input`).
+//!
+//! Beside the engine alone: the detect job on the same frames ([`EndToEnd`], `--end-to-end`,
+//! on with `--input`: no images and `damage,overlay`, decoding included with `--input`), and
+//! several pipelines at once on one device ([`StreamsResult`], `--streams 1,2,4`: aggregate
+//! and per-stream fps, device memory per stream).
 //!
 //! Generation is not timed; frame upload and the damage-mask download are (they are part of
 //! real use). The scene is the demo's (sparse net, hovering start), so every stage works. After
@@ -362,7 +368,7 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
             }
             for &n in &opts.streams {
                 progress(&format!("{backend} {width}x{height}: {n} streams"));
-                streams.push(time_streams(opts, backend, &all, n)?);
+                streams.push(time_streams(opts, backend, (&warm, &frames), n)?);
             }
         }
     }
@@ -473,12 +479,13 @@ fn stream_engine(
     }
 }
 
-/// [`StreamsResult`] for `n` pipelines at once, each over `frames` on its own engine (all on
-/// one device), `runs` times.
+/// [`StreamsResult`] for `n` pipelines at once, each on its own engine (all on one device),
+/// `runs` times: each engine is warmed up on `warm`, untimed, then every stream times
+/// `frames` from the same start.
 fn time_streams(
     opts: &BenchOptions,
     backend: &str,
-    frames: &[RgbFrame],
+    (warm, frames): (&[RgbFrame], &[RgbFrame]),
     n: usize,
 ) -> Result<StreamsResult> {
     let choice = choice(backend)?;
@@ -496,8 +503,13 @@ fn time_streams(
             let threads: Vec<_> = (0..n.max(1))
                 .map(|_| {
                     scope.spawn(|| -> Timed {
-                        let made = stream_engine(&engines, choice, &opts.config);
-                        start.wait(); // every engine set up before any clock starts
+                        let made = stream_engine(&engines, choice, &opts.config).and_then(
+                            |(mut engine, bytes)| {
+                                stream(engine.as_mut(), DEPTH, warm)?;
+                                Ok((engine, bytes))
+                            },
+                        );
+                        start.wait(); // every engine set up and warm before any clock starts
                         let (mut engine, bytes) = made?;
                         let t = Instant::now();
                         stream(engine.as_mut(), DEPTH, frames)?;

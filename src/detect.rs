@@ -11,17 +11,19 @@
 //! is full or no input is ready), and computes regions and confirmation; the writer thread
 //! encodes the images (PNG) and appends the logs ([`WRITE_QUEUE`] results queued), in input
 //! order, with `write_frame`'s all-or-nothing guarantee per frame. The outputs are the same
-//! bit for bit as one frame at a time (`tests/jobs.rs`). If the input fails midway (an unreadable file, a truncated stream),
-//! the frames before it keep their files, `summary.json` records the error, and the error is
-//! returned. [`detect_many`] runs several inputs as independent pipelines on one GPU
-//! device and queue, one thread each, into one subfolder of OUT per input. [`demo`] does the
-//! same on a synthetic clip generated in memory and scores it.
+//! bit for bit as one frame at a time (`tests/jobs.rs`). If the input fails midway (an
+//! unreadable file, a truncated stream), the frames before it keep their files,
+//! `summary.json` records the error, and the error is returned. [`detect_many`] runs several
+//! inputs as independent pipelines on one GPU device and queue, one thread each, into one
+//! subfolder of OUT per input. [`demo`] does the same on a synthetic clip generated in memory
+//! and scores it.
 //!
 //! With [`DetectOptions::realtime`] (`--realtime`, for pipes and live sources), the reader
 //! never waits for the engine: it keeps only the newest frame read, and a frame replaced
 //! before the engine took it is dropped; [`REALTIME_DEPTH`] frames go on the engine, so
-//! that at most 3 are held at once. A dropped frame is recorded as `{"frame":N,"dropped":true}` in
-//! `regions.jsonl` and counted in `summary.json` (`dropped`); `indicators.csv` gains
+//! that at most 3 are held at once. A dropped frame is recorded as
+//! `{"frame":N,"dropped":true}` in `regions.jsonl` and counted in `summary.json`
+//! (`dropped`); `indicators.csv` gains
 //! `latency_ms` (arrival to result) and `summary.json` its mean and maximum and the most
 //! frames held at once. A writer that falls behind fills its queue and then holds the
 //! engine, which drops frames at the reader in turn. Without it nothing is dropped.
@@ -29,8 +31,8 @@
 //! Before anything in OUT is touched, [`detect`] refuses an input that overlaps OUT (the
 //! cleanup of an earlier run would delete it) and another run writing OUT (the lock). While
 //! it runs, SIGINT and SIGTERM stop it between frames: the frames on the engine are finished
-//! and written, a frame still being read is dropped whole (frames are read on a thread of their
-//! own, so a read waiting for input does not hold the run); `summary.json` records the frames
+//! and written, a frame still being read is dropped whole (frames are read on a thread of
+//! their own, so a read waiting for input does not hold the run); `summary.json` records the frames
 //! done with `"error": "interrupted"` and [`Error::Interrupted`] is returned (exit 130 / 143).
 //! A second signal ends the process at once, which leaves the files as SIGKILL does. With
 //! `--backend auto`, a first frame that the GPU engine refuses (too large for its buffer
