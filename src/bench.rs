@@ -463,19 +463,26 @@ fn time_end_to_end(opts: &BenchOptions, backend: &str, frames: &[RgbFrame]) -> R
     })
 }
 
-/// One stream's engine on the shared device, with its device memory (GPU).
+/// One stream's engine on the shared device, warmed up on `warm`, with its device memory
+/// (GPU; its buffers are made at the first frame).
 fn stream_engine(
     engines: &Engines,
     choice: BackendChoice,
     config: &Config,
+    warm: &[RgbFrame],
 ) -> Result<(Box<dyn Backend>, Option<u64>)> {
     match (choice, engines.gpu()) {
         (BackendChoice::Gpu, Some(ctx)) => {
-            let engine = GpuBackend::new(&ctx.device, &ctx.queue, config, None)?;
+            let mut engine = GpuBackend::new(&ctx.device, &ctx.queue, config, None)?;
+            stream(&mut engine, DEPTH, warm)?;
             let bytes = engine.device_bytes();
             Ok((Box::new(engine), Some(bytes)))
         }
-        _ => Ok((Box::new(CpuBackend::new(config)), None)),
+        _ => {
+            let mut engine = CpuBackend::new(config);
+            stream(&mut engine, DEPTH, warm)?;
+            Ok((Box::new(engine), None))
+        }
     }
 }
 
@@ -503,12 +510,7 @@ fn time_streams(
             let threads: Vec<_> = (0..n.max(1))
                 .map(|_| {
                     scope.spawn(|| -> Timed {
-                        let made = stream_engine(&engines, choice, &opts.config).and_then(
-                            |(mut engine, bytes)| {
-                                stream(engine.as_mut(), DEPTH, warm)?;
-                                Ok((engine, bytes))
-                            },
-                        );
+                        let made = stream_engine(&engines, choice, &opts.config, warm);
                         start.wait(); // every engine set up and warm before any clock starts
                         let (mut engine, bytes) = made?;
                         let t = Instant::now();
