@@ -681,20 +681,15 @@ impl Job<'_> {
     /// hands over to the CPU reference. `Ok(false)`: the writer has stopped.
     fn start(
         &mut self,
-        arrived: Arrived,
+        mut arrived: Arrived,
         frames: &Frames,
         progress: &mut dyn FnMut(Progress<'_>),
     ) -> Result<bool> {
+        // The frames between the last one taken and this one were replaced unprocessed; they
+        // are recorded just before it, behind the frames still on the engine.
+        arrived.dropped = self.next_input..arrived.input.index;
+        self.next_input = arrived.input.index + 1;
         let input = &arrived.input;
-        // The frames between the last one taken and this one were replaced unprocessed.
-        if self
-            .writer
-            .drop_frames(self.next_input..input.index)
-            .is_err()
-        {
-            return Ok(false);
-        }
-        self.next_input = input.index + 1;
         let want = self.opts.save.want();
         if self.started {
             self.pipeline
@@ -749,6 +744,9 @@ impl Job<'_> {
     /// Numbers a result by its input frame, notes its latency and hands it to the writer;
     /// `false` when the writer has stopped.
     fn emit(&mut self, mut r: FrameResult, arrived: Arrived, frames: &Frames) -> bool {
+        if self.writer.drop_frames(arrived.dropped.clone()).is_err() {
+            return false;
+        }
         self.renumber.note(r.index, arrived.input.index);
         r.index = arrived.input.index;
         let latency_ms = self
@@ -826,6 +824,8 @@ struct Arrived {
     input: InputFrame,
     /// When the reader had it.
     at: Instant,
+    /// The input frames dropped since the one taken before it (`--realtime`).
+    dropped: std::ops::Range<u64>,
 }
 
 enum Next {
@@ -904,7 +904,11 @@ impl Frames {
     fn next(&mut self, signals: &Signals) -> Next {
         let wait = Duration::from_millis(50);
         let arrived = |(item, at): (Result<InputFrame>, Instant)| match item {
-            Ok(input) => Next::Frame(Arrived { input, at }),
+            Ok(input) => Next::Frame(Arrived {
+                input,
+                at,
+                dropped: 0..0,
+            }),
             Err(e) => Next::Failed(e),
         };
         match self {
@@ -1002,7 +1006,7 @@ fn read_ahead(source: Source) -> (Receiver<(Result<InputFrame>, Instant)>, JoinH
 enum Write {
     Frame {
         input: InputFrame,
-        result: FrameResult,
+        result: Box<FrameResult>,
         latency_ms: Option<f64>,
     },
     Dropped(u64),
@@ -1037,7 +1041,7 @@ impl Writer {
                                 tally.latency_sum_ms += ms;
                                 tally.latency_max_ms = tally.latency_max_ms.max(ms);
                             }
-                            let _ = done.send(result);
+                            let _ = done.send(*result);
                         }),
                     Write::Dropped(index) => out.write_dropped(index).map(|()| tally.dropped += 1),
                 };
@@ -1063,7 +1067,7 @@ impl Writer {
     ) -> Result<(), ()> {
         let item = Write::Frame {
             input,
-            result,
+            result: Box::new(result),
             latency_ms,
         };
         self.send.as_ref().expect("open").send(item).map_err(|_| ())
