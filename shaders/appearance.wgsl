@@ -1,9 +1,8 @@
 // The appearance check (issue 10, part 3; CPU mirror src/cpu/appearance.rs): gate_k, the
 // damage that looks like the water seen through the mesh around it.
 //
-// `tiles`: one workgroup per 16×16 tile, one invocation per plane word of it (4 pixels × 16
-// rows), summing count, R, G, B of the candidates (damage ∧ ¬FG) and of the water
-// (¬damage ∧ ¬FG) in workgroup atomics (integer sums: any order gives the same).
+// `tiles`: one invocation per 16×16 tile, summing count, R, G, B of the candidates
+// (damage ∧ ¬FG) and of the water (¬damage ∧ ¬FG), four pixels of a plane word at a time.
 // `gate`: one invocation per mask word column and tile row: the word's two tiles judged from
 // the sums around them, their 16 rows of gate_k written.
 
@@ -29,46 +28,59 @@ struct Params {
 
 const TILE: u32 = 16u;
 
-var<workgroup> sums: array<atomic<u32>, 8>;
+// The bytes of `word` whose bits of the 4-bit `m` are set, summed in two 16-bit lanes (bytes
+// 0 + 1 low, 2 + 3 high): a tile's row adds at most 4 · 2 · 255 to a lane, its 16 rows 32640.
+fn masked_byte_lanes(word: u32, m: u32) -> u32 {
+    let spread = (m & 1u) | ((m & 2u) << 7u) | ((m & 4u) << 14u) | ((m & 8u) << 21u);
+    let v = word & (spread * 0xffu);
+    return (v & 0x00ff00ffu) + ((v >> 8u) & 0x00ff00ffu);
+}
 
-@compute @workgroup_size(64)
-fn tiles(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(local_invocation_index) li: u32,
-) {
-    if (li < 8u) {
-        atomicStore(&sums[li], 0u);
+fn fold_lanes(lanes: u32) -> u32 {
+    return (lanes & 0xffffu) + (lanes >> 16u);
+}
+
+// One invocation per tile, its 16 rows summed in registers (no workgroup atomics).
+@compute @workgroup_size(8, 8)
+fn tiles(@builtin(global_invocation_id) id: vec3<u32>) {
+    let tx = id.x;
+    let ty = id.y;
+    if (tx >= p.tiles_x || ty >= p.tiles_y) {
+        return;
     }
-    workgroupBarrier();
-    let y = wg.y * TILE + li / 4u;
-    let x0 = wg.x * TILE + 4u * (li % 4u);
-    if (y < p.frame.height && x0 < p.frame.width) {
-        let inside = select(0xfu, (1u << (p.frame.width - x0)) - 1u, x0 + 4u > p.frame.width);
+    let x0 = tx * TILE;
+    let shift = x0 % 32u;
+    let left = p.frame.width - x0;
+    let inside = select(0xffffu, (1u << left) - 1u, left < TILE);
+    // Plane words of the tile's row that hold pixels of the frame.
+    let words = min(4u, (left + 3u) / 4u);
+    var n = vec2<u32>(0u);
+    var c = vec3<u32>(0u);
+    var w = vec3<u32>(0u);
+    for (var y = ty * TILE; y < min(ty * TILE + TILE, p.frame.height); y++) {
         let m = y * p.frame.mask_row_words + x0 / 32u;
-        let shift = x0 % 32u;
-        let fg = (masks[p.fg_offset + m] >> shift) & 0xfu;
-        let damage = (masks[p.damage_offset + m] >> shift) & 0xfu;
+        let fg = (masks[p.fg_offset + m] >> shift) & 0xffffu;
+        let damage = (masks[p.damage_offset + m] >> shift) & 0xffffu;
         let cand = damage & ~fg & inside;
         let water = ~damage & ~fg & inside;
+        n += vec2<u32>(countOneBits(cand), countOneBits(water));
         let at = y * p.frame.plane_row_words + x0 / 4u;
-        var c = vec4<u32>(countOneBits(cand), 0u, 0u, 0u);
-        var w = vec4<u32>(countOneBits(water), 0u, 0u, 0u);
-        for (var ch = 0u; ch < 3u; ch++) {
-            let word = planes[ch * p.plane_words + at];
-            for (var i = 0u; i < 4u; i++) {
-                let v = byte_of(word, i);
-                c[ch + 1u] += select(0u, v, ((cand >> i) & 1u) != 0u);
-                w[ch + 1u] += select(0u, v, ((water >> i) & 1u) != 0u);
+        for (var i = 0u; i < words; i++) {
+            let cm = (cand >> (4u * i)) & 0xfu;
+            let wm = (water >> (4u * i)) & 0xfu;
+            for (var ch = 0u; ch < 3u; ch++) {
+                let word = planes[ch * p.plane_words + at + i];
+                c[ch] += masked_byte_lanes(word, cm);
+                w[ch] += masked_byte_lanes(word, wm);
             }
         }
-        for (var k = 0u; k < 4u; k++) {
-            atomicAdd(&sums[k], c[k]);
-            atomicAdd(&sums[4u + k], w[k]);
-        }
     }
-    workgroupBarrier();
-    if (li < 8u) {
-        tile_sums[(wg.y * p.tiles_x + wg.x) * 8u + li] = atomicLoad(&sums[li]);
+    let t = (ty * p.tiles_x + tx) * 8u;
+    tile_sums[t] = n.x;
+    tile_sums[t + 4u] = n.y;
+    for (var ch = 0u; ch < 3u; ch++) {
+        tile_sums[t + 1u + ch] = fold_lanes(c[ch]);
+        tile_sums[t + 5u + ch] = fold_lanes(w[ch]);
     }
 }
 

@@ -18,7 +18,7 @@ pub const DEF: StageDef = StageDef {
     consts: &[],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
-    zero_workgroup_memory: true,
+    zero_workgroup_memory: false,
 };
 
 uniform! {
@@ -84,7 +84,7 @@ impl Appearance {
         let tiles = (0..2)
             .map(|cur| {
                 let bufs = [&res.filtered[cur], &res.masks, sums];
-                let size = [tx as u32, ty as u32, 1];
+                let size = [groups(tx as u32, 8), groups(ty as u32, 8), 1];
                 b.pass("appearance", &DEF, "tiles", &params, &bufs, size, bytes)
             })
             .collect();
