@@ -89,6 +89,11 @@ pub struct LspdConfig {
 #[serde(deny_unknown_fields)]
 pub struct SingleDifferenceConfig {
     pub thresholds: PlaneThresholds,
+    /// Beyond the thesis: FG_k takes SD'_k, the difference against I_(k−1) moved by the
+    /// measured net motion, instead of SD_k (`cpu::net_difference`; needs `motion.enabled`).
+    /// SD_k still serves the duplicate test, the indicators and the blocking filter.
+    #[serde(default)]
+    pub follow_net: bool,
 }
 
 /// Step 6: TMCSU temporal background.
@@ -397,6 +402,7 @@ impl Default for Config {
                     s: Ddt::new(12, 50),
                     v: Ddt::new(55, 12),
                 },
+                follow_net: false,
             },
             tmcsu: TmcsuConfig {
                 buffer_size: 10,
@@ -750,6 +756,13 @@ impl Config {
         self.confirm.validate()?;
         self.pitch.validate()?;
         self.assess.validate()?;
+        if self.single_difference.follow_net && !self.motion.enabled {
+            return Err(invalid(
+                "single_difference.follow_net",
+                true,
+                "needs motion.enabled = true: SD is taken against the frame moved by the net motion",
+            ));
+        }
         self.validate_appearance()
     }
 
@@ -1018,6 +1031,9 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("assess", "occupied_percent") => "the window holds at least this % of occupied tiles (default 60)",
         ("assess", "max_hole") => {
             "a hole with net on three or four sides up to this many px across stays assessable; 0 = none (default 256)"
+        }
+        ("single_difference", "follow_net") => {
+            "beyond the thesis: FG uses SD against the previous frame moved with the net motion; needs motion.enabled (default false)"
         }
         ("appearance", "enabled") => "reject candidates unlike the water around them before confirmation; needs confirm.enabled (default false)",
         ("appearance", "tolerance") => {

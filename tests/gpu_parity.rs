@@ -606,6 +606,49 @@ fn adaptive_preset_every_stage() {
     );
 }
 
+/// SD in net coordinates (`single_difference.follow_net`) with the adaptive preset on a
+/// panned dense net at an awkward size: equal every stage of every frame; and it acted (FG_k
+/// differs from the one with SD_k in some frame).
+#[test]
+fn net_difference_on_a_panned_net() {
+    let Some(ctx) = gpu() else { return };
+    let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
+        frames: 16,
+        width: 173,
+        height: 101,
+        seed: 2,
+        ..nettear::synth::scene("dense-pan").unwrap()
+    });
+    let frames: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
+    let sets = ["damage.radius=8", "single_difference.follow_net=true"];
+    let config = |sets: &[&str]| {
+        Config::preset("adaptive")
+            .unwrap()
+            .with_overrides(sets)
+            .unwrap()
+    };
+    let on = config(&sets);
+    assert_parity(&ctx, &on, &frames, ALL);
+    let foreground = |config: &Config| {
+        let mut cpu = CpuBackend::new(config);
+        let want = Want {
+            foreground: true,
+            stages: false,
+        };
+        frames
+            .iter()
+            .filter_map(|f| match cpu.process(f, want).unwrap() {
+                BackendFrame::Accepted(a) => a.foreground,
+                BackendFrame::Skipped { .. } => None,
+            })
+            .collect::<Vec<_>>()
+    };
+    assert!(
+        foreground(&on) != foreground(&config(&sets[..1])),
+        "SD in net coordinates never changed FG"
+    );
+}
+
 /// The CPU engine's evidence maps E_k of the accepted frames of a clip.
 fn cpu_evidence(config: &Config, frames: &[RgbFrame]) -> Vec<nettear::frame::Plane> {
     let mut cpu = CpuBackend::new(config);

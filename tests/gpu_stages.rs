@@ -17,7 +17,7 @@ use nettear::gpu::harness::{Harness, HarnessFrame, Planes};
 use nettear::gpu::plan::FrameCtx;
 use nettear::gpu::stages::{
     appearance, assessable, foreground, frame_error, gauss, lspd, median_smooth, mesh_pitch,
-    morphology, net_motion, pixel_masks, tmcsu_update,
+    morphology, net_difference, net_motion, pixel_masks, tmcsu_update,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
@@ -227,6 +227,84 @@ fn subtract_ddt_matches_the_subtraction() {
                     .map_err(gpu_err)?,
                 want
             );
+            Ok(())
+        },
+    );
+}
+
+#[test]
+fn net_difference_matches_the_moved_frame_difference() {
+    let mut config = Config::default();
+    config.single_difference.follow_net = true;
+    let strategy = (
+        size(),
+        any::<u32>(),
+        0u32..=80,
+        (-45i32..=45, -20i32..=20),
+        0u32..4,
+        any::<bool>(),
+        0usize..2,
+    );
+    check_stage(
+        "net_difference",
+        &config,
+        32,
+        strategy,
+        |h, (wh, seed, amp, (dx, dy), lost, moved_net, cur)| {
+            let f = frame(h, wh, &config);
+            let mut rng = Rng(seed | 1);
+            let current = planes(wh.0, wh.1, amp, &mut rng);
+            // I_(k−1): either unrelated, or I_k moved back by the net's motion (with noise),
+            // where most of SD'_k cancels.
+            let previous = if moved_net {
+                current
+                    .iter()
+                    .map(|p| {
+                        let mut q = p.clone();
+                        for y in 0..wh.1 {
+                            for x in 0..wh.0 {
+                                let v = p.get_clamped(
+                                    x as isize + dx as isize,
+                                    y as isize + dy as isize,
+                                );
+                                q.set(x, y, v.saturating_add((rng.next() % 16) as u8));
+                            }
+                        }
+                        q
+                    })
+                    .collect()
+            } else {
+                planes(wh.0, wh.1, amp, &mut rng)
+            };
+            let sd = mask(wh.0, wh.1, 40, &mut rng);
+            let motion = NetMotion {
+                dx,
+                dy,
+                confidence: 700,
+                lost: lost == 0,
+            };
+            f.write_planes(Planes::Filtered(cur), &current);
+            f.write_planes(Planes::Filtered(1 - cur), &previous);
+            f.write_mask(f.arena().sd, &sd);
+            let mut words = [0u32; counts::WORDS as usize];
+            words[counts::MOTION_DX as usize] = dx as u32;
+            words[counts::MOTION_DY as usize] = dy as u32;
+            words[counts::MOTION_CONFIDENCE as usize] = 700 | (motion.lost as u32) << 16;
+            f.write_counts(&words);
+            let ctx = FrameCtx {
+                cur,
+                ..Default::default()
+            };
+            f.run(net_difference::NetDifference::new, &ctx)
+                .map_err(gpu_err)?;
+            let want = cpu::net_difference::net_difference(
+                &current,
+                &previous,
+                &sd,
+                &motion,
+                &config.single_difference.thresholds,
+            );
+            prop_assert_eq!(f.mask(f.arena().net_difference).map_err(gpu_err)?, want);
             Ok(())
         },
     );

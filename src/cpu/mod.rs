@@ -17,6 +17,7 @@ pub mod lspd;
 pub mod median_smooth;
 pub mod mesh_pitch;
 pub mod morphology;
+pub mod net_difference;
 pub mod net_motion;
 pub mod pixel_masks;
 pub mod single_difference;
@@ -183,6 +184,18 @@ impl Backend for CpuBackend {
         } else {
             NetMotion::LOST
         };
+        // SD'_k, the difference in net coordinates, for FG_k (`single_difference.follow_net`).
+        let net_sd = cfg.single_difference.follow_net.then(|| {
+            let d = net_difference::net_difference(
+                &filtered,
+                &s.previous,
+                &sd,
+                &net_motion,
+                &cfg.single_difference.thresholds,
+            );
+            clock.lap("net_difference");
+            d
+        });
         let mesh_pitch = cfg.pitch.enabled.then(|| {
             let p = mesh_pitch::PitchParams::new(&cfg.pitch, w, h);
             let pitch = mesh_pitch::mesh_pitch(&lspd, &p, &mut s.pitch_history);
@@ -247,8 +260,12 @@ impl Backend for CpuBackend {
             clock.lap("subtract_ddt");
             temporal
         });
-        let (fg, temporal_fg, dropped) =
-            foreground::foreground(&lspd, &sd, &temporal, t.overshoot_limit_percent);
+        let (fg, temporal_fg, dropped) = foreground::foreground(
+            &lspd,
+            net_sd.as_ref().unwrap_or(&sd),
+            &temporal,
+            t.overshoot_limit_percent,
+        );
         clock.lap("foreground");
         if bg.enabled() {
             s.background_state

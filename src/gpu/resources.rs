@@ -97,6 +97,8 @@ pub struct MaskArena {
     pub tmp_lspd: u32,
     /// gate_k of the appearance check.
     pub appearance: u32,
+    /// SD'_k, single differencing in net coordinates (`single_difference.follow_net`).
+    pub net_difference: u32,
     pub total_words: u32,
 }
 
@@ -124,6 +126,7 @@ impl MaskArena {
             tmp_sd: take(1),
             tmp_lspd: take(1),
             appearance: take(1),
+            net_difference: take(1),
             total_words: 0,
         };
         arena.total_words = next;

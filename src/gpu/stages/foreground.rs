@@ -48,7 +48,12 @@ impl Foreground {
                 limit: b.config.tmcsu.overshoot_limit_percent,
                 mask_words: res.geometry.mask_words(),
                 lspd_offset: at.lspd,
-                sd_offset: at.sd,
+                // SD'_k in place of SD_k with `single_difference.follow_net`.
+                sd_offset: if b.config.single_difference.follow_net {
+                    at.net_difference
+                } else {
+                    at.sd
+                },
                 temporal_offset: at.temporal,
                 fg_offset: at.fg,
                 fgt_offset: at.fgt,

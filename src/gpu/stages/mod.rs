@@ -14,6 +14,7 @@ pub mod lspd;
 pub mod median_smooth;
 pub mod mesh_pitch;
 pub mod morphology;
+pub mod net_difference;
 pub mod net_motion;
 pub mod pixel_masks;
 pub mod tmcsu_update;
@@ -34,6 +35,7 @@ pub const STAGES: &[StageDef] = &[
     appearance::DEF,
     evidence::DEF,
     net_motion::DEF,
+    net_difference::DEF,
     mesh_pitch::DEF,
 ];
 
