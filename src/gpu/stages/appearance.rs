@@ -24,7 +24,7 @@ pub const DEF: StageDef = StageDef {
     consts: &[],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
-    zero_workgroup_memory: true,
+    zero_workgroup_memory: false,
 };
 
 uniform! {
@@ -88,7 +88,7 @@ impl Appearance {
         // R, G, B of I_k, FG and damage in; the sums out.
         let bytes = 3 * g.plane_traffic() + 2 * g.mask_traffic() + sum_bytes;
         let bufs = [&res.filtered, &res.masks, sums, &res.counts];
-        let size = [tx as u32, ty as u32, 1];
+        let size = [groups(tx as u32, 8), groups(ty as u32, 8), 1];
         let tiles = b.pass("appearance", &DEF, "tiles", &params, &bufs, size, bytes);
         // Every tile's sums read by the up to (2·reach + 1)² + 9 tiles around it; gate out.
         let reads = ((2 * cfg.reach + 1).pow(2) + 9) as u64 * sum_bytes / 2;
