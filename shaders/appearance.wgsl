@@ -25,6 +25,8 @@ struct Params {
 @group(0) @binding(2) var<storage, read_write> masks: array<u32>;
 // Per tile: candidates' count, ΣR, ΣG, ΣB, then the water's.
 @group(0) @binding(3) var<storage, read_write> tile_sums: array<u32>;
+// The frame state: I_k is the filtered planes' half COUNT_STATE_CUR.
+@group(0) @binding(4) var<storage, read> counts: array<u32>;
 
 const TILE: u32 = 16u;
 
@@ -54,6 +56,8 @@ fn tiles(@builtin(global_invocation_id) id: vec3<u32>) {
     let inside = select(0xffffu, (1u << left) - 1u, left < TILE);
     // Plane words of the tile's row that hold pixels of the frame.
     let words = min(4u, (left + 3u) / 4u);
+    // I_k is the filtered planes' half COUNT_STATE_CUR.
+    let half = counts[COUNT_STATE_CUR] * 5u * p.plane_words;
     var n = vec2<u32>(0u);
     var c = vec3<u32>(0u);
     var w = vec3<u32>(0u);
@@ -64,7 +68,7 @@ fn tiles(@builtin(global_invocation_id) id: vec3<u32>) {
         let cand = damage & ~fg & inside;
         let water = ~damage & ~fg & inside;
         n += vec2<u32>(countOneBits(cand), countOneBits(water));
-        let at = y * p.frame.plane_row_words + x0 / 4u;
+        let at = half + y * p.frame.plane_row_words + x0 / 4u;
         for (var i = 0u; i < words; i++) {
             let cm = (cand >> (4u * i)) & 0xfu;
             let wm = (water >> (4u * i)) & 0xfu;

@@ -2,7 +2,8 @@
 //! mirrored by [`crate::cpu::net_difference`]): after the net motion, SD'_k from I_k, I_(k−1)
 //! and the motion `net_motion` left in the counts, into
 //! [`MaskArena::net_difference`](crate::gpu::resources::MaskArena), which the foreground then
-//! reads in place of SD_k. No pass when `single_difference.follow_net` is off.
+//! reads in place of SD_k. No pass when `single_difference.follow_net` is off. Which filtered
+//! half holds I_k the shader reads from the frame state (`counts::STATE_CUR`).
 
 use crate::config::PlaneThresholds;
 use crate::frame::PLANES;
@@ -60,16 +61,16 @@ impl Params {
     }
 }
 
-/// The stage's pass, one per filtered buffer that may hold I_k (none when off).
+/// The stage's pass (none when off).
 pub struct NetDifference {
-    passes: Vec<Pass>,
+    pass: Option<Pass>,
 }
 
 impl NetDifference {
     pub fn new(b: &Builder) -> Self {
         let (res, cfg) = (b.res, b.config);
         if !cfg.single_difference.follow_net {
-            return Self { passes: Vec::new() };
+            return Self { pass: None };
         }
         let g = res.geometry;
         let params = b.uniform(
@@ -85,31 +86,23 @@ impl NetDifference {
         // Both frames' five planes (the source twice where it straddles words), SD_k in
         // when the motion is lost, SD'_k out.
         let bytes = 3 * PLANES as u64 * g.plane_traffic() + 2 * g.mask_traffic();
-        let passes = (0..2)
-            .map(|cur| {
-                let bufs = [
-                    &res.filtered[cur],
-                    &res.filtered[1 - cur],
-                    &res.masks,
-                    &res.counts,
-                ];
-                b.pass(
-                    "net_difference",
-                    &DEF,
-                    "main",
-                    &params,
-                    &bufs,
-                    b.mask_groups(1),
-                    bytes,
-                )
-            })
-            .collect();
-        Self { passes }
+        let bufs = [&res.filtered, &res.filtered, &res.masks, &res.counts];
+        Self {
+            pass: Some(b.pass(
+                "net_difference",
+                &DEF,
+                "main",
+                &params,
+                &bufs,
+                b.mask_groups(1),
+                bytes,
+            )),
+        }
     }
 }
 
 impl Step for NetDifference {
-    fn passes<'a>(&'a self, frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
-        out.extend(self.passes.get(frame.cur));
+    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
+        out.extend(&self.pass);
     }
 }
