@@ -19,6 +19,11 @@
 // one dispatch: workgroup z picks the job (input, radius, half widths, distance plane,
 // output), so they cost the dispatches of one. Each invocation still runs one sweep pair,
 // keeping its loop count (llvmpipe's loop budget, shaders/README.md).
+//
+// The disc's half widths come from one table of every radius (`discs`), so a job's radius
+// may be decided on the device: an `auto_radius` job (damage.radius = "auto") takes R from
+// this frame's mesh pitch in the counts (`auto_radius()`, mirroring DamageConfig::scale in
+// src/config.rs), and a `record_radius` job's column pass records it in the counts.
 
 struct Job {
     r: u32,
@@ -36,8 +41,10 @@ struct Job {
     invert_out: u32,
     count_slot: u32,
     median_size: u32,
-    pad0: u32,
-    pad1: u32,
+    // 1: r, cap, dbits, dwords from the mesh pitch in the counts (`job_at`).
+    auto_radius: u32,
+    // 1: invocation 0 of the column pass records r in COUNT_DAMAGE_RADIUS.
+    record_radius: u32,
 }
 
 struct Params {
@@ -48,17 +55,56 @@ struct Params {
     chunk_rows: u32,
     // Mask words per row invocation (dispatch y = chunk); see `row_cover`.
     row_chunk_words: u32,
+    // damage.radius = "auto": R = radius_permille * pitch / 1000 in [1, radius_most], or
+    // radius_fallback below pitch_min_confidence.
+    radius_permille: u32,
+    radius_fallback: u32,
+    pitch_min_confidence: u32,
+    radius_most: u32,
     pad0: u32,
-    // JOBS and HALF_WIDTH_VECS come from src/gpu/stages/morphology.rs.
+    // JOBS and DISC_ROW come from src/gpu/stages/morphology.rs.
     jobs: array<Job, JOBS>,
-    // w(g) for g = 0..=127, four to a vector, per job.
-    half: array<array<vec4<u32>, HALF_WIDTH_VECS>, JOBS>,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read_write> masks: array<u32>;
 @group(0) @binding(2) var<storage, read_write> dist: array<u32>;
 @group(0) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
+// w(g) = floor(sqrt(r^2 - g^2)) at r * DISC_ROW + g, every r up to MAX_RADIUS.
+@group(0) @binding(4) var<storage, read> discs: array<u32>;
+
+// R of this frame from the smoothed mesh pitch (1/16 px) and its confidence, and 1 when it
+// came from them (else the fallback, 0).
+fn auto_radius() -> vec2<u32> {
+    let pitch16 = atomicLoad(&counts[COUNT_PITCH]);
+    let confidence = atomicLoad(&counts[COUNT_PITCH_CONFIDENCE]);
+    if (pitch16 == 0u || confidence < p.pitch_min_confidence) {
+        return vec2<u32>(p.radius_fallback, 0u);
+    }
+    let r = (pitch16 * p.radius_permille + 8000u) / 16000u;
+    return vec2<u32>(clamp(r, 1u, max(p.radius_most, 1u)), 1u);
+}
+
+// Job z of the dispatch, its radius (and the distance plane's width, as
+// src/gpu/stages/morphology.rs's dist_bits) from the counts when it is auto.
+fn job_at(z: u32) -> Job {
+    var job = p.jobs[z];
+    if (job.auto_radius != 0u) {
+        job.r = auto_radius().x;
+        job.cap = job.r + 1u;
+        job.dbits = select(8u, 4u, job.cap <= 15u);
+        job.dwords = p.column_groups * job.dbits / 4u;
+    }
+    return job;
+}
+
+// The damage chain's first column pass records R (and whether it came from the pitch).
+fn record_radius(job: Job, id: vec3<u32>) {
+    if (job.record_radius != 0u && all(id == vec3<u32>(0u))) {
+        atomicStore(&counts[COUNT_DAMAGE_RADIUS], job.r);
+        atomicStore(&counts[COUNT_DAMAGE_RADIUS_AUTO], select(0u, auto_radius().y, job.auto_radius != 0u));
+    }
+}
 
 fn input_word(job: Job, y: u32, q: u32) -> u32 {
     let at = y * p.frame.mask_row_words + q;
@@ -172,7 +218,8 @@ fn column_distance(
     if (wx >= p.column_groups) {
         return;
     }
-    let job = p.jobs[group.z];
+    let job = job_at(group.z);
+    record_radius(job, id);
     let c = chunk_rows(job, id.y);
     let q = wx >> 2u;
     let shift = (wx & 3u) * 8u;
@@ -222,7 +269,8 @@ fn column_distance_median(@builtin(global_invocation_id) id: vec3<u32>) {
     if (wx >= p.column_groups) {
         return;
     }
-    let job = p.jobs[0];
+    let job = job_at(0u);
+    record_radius(job, id);
     let c = chunk_rows(job, id.y);
     let q = wx >> 2u;
     let shift = (wx & 3u) * 8u;
@@ -242,8 +290,8 @@ fn column_distance_median(@builtin(global_invocation_id) id: vec3<u32>) {
     column_up(job, wx, c, true);
 }
 
-fn half_width(j: u32, g: u32) -> u32 {
-    return p.half[j][g >> 2u][g & 3u];
+fn half_width(job: Job, g: u32) -> u32 {
+    return discs[job.r * DISC_ROW + g];
 }
 
 // Row passes split each row into chunks of `row_chunk_words` mask words, one invocation each
@@ -258,8 +306,7 @@ fn row_cover(
     if (y >= p.frame.height) {
         return;
     }
-    let j = group.z;
-    let job = p.jobs[j];
+    let job = job_at(group.z);
     let row = job.out_offset + y * p.frame.mask_row_words;
     let drow = job.dist_at + y * job.dwords;
     let dmask = (1u << job.dbits) - 1u;
@@ -281,7 +328,7 @@ fn row_cover(
             let x = base + i;
             let g = (d >> (i * job.dbits)) & dmask;
             if (g <= job.r) {
-                reach = max(reach, i32(x + half_width(j, g)));
+                reach = max(reach, i32(x + half_width(job, g)));
             }
             if (reach >= i32(x) && x >= x0) {
                 word |= 1u << (x & 31u);
@@ -306,7 +353,7 @@ fn row_cover(
             let x = base + u32(i);
             let g = (d >> (u32(i) * job.dbits)) & dmask;
             if (g <= job.r) {
-                reach_left = min(reach_left, i32(x) - i32(half_width(j, g)));
+                reach_left = min(reach_left, i32(x) - i32(half_width(job, g)));
             }
             if (reach_left <= i32(x) && x < x1) {
                 word |= 1u << (x & 31u);

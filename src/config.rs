@@ -112,7 +112,198 @@ pub struct TmcsuConfig {
 #[serde(deny_unknown_fields)]
 pub struct DamageConfig {
     pub median_size: u32,
+    /// R, or `"auto"`: R from the mesh pitch per frame ([`DamageConfig::scale`]).
+    pub radius: Radius,
+    /// `"auto"`: R = radius_permille / 1000 · the smoothed mesh pitch (README, "Mesh-scale
+    /// radius": 707 = 1/√2, the disc as wide as an intact opening's diagonal).
+    #[serde(default = "default_radius_permille")]
+    pub radius_permille: u32,
+    /// `"auto"`: R in pixels while there is no mesh pitch of at least `pitch_min_confidence`.
+    #[serde(default = "default_radius_fallback")]
+    pub radius_fallback: u32,
+    /// Smoothed pitch confidence (permille) from which the pitch sets R and `min_area`.
+    #[serde(default = "default_pitch_min_confidence")]
+    pub pitch_min_confidence: u32,
+    /// A damage region counts when it covers at least this many mesh openings (pitch² px);
+    /// 0 = every region (the thesis).
+    #[serde(default)]
+    pub min_area: u32,
+    /// A damage region counts when it covers at least this many pixels while there is no
+    /// confident mesh pitch (or `min_area` is 0); 0 = every region (the thesis).
+    #[serde(default)]
+    pub min_area_px: u32,
+}
+
+fn default_radius_permille() -> u32 {
+    707
+}
+
+fn default_radius_fallback() -> u32 {
+    14
+}
+
+fn default_pitch_min_confidence() -> u32 {
+    100
+}
+
+/// The damage disc's radius (METHOD.md step 8): fixed pixels (the thesis: 14), or `"auto"`,
+/// from the mesh pitch on every frame (beyond the thesis, its 6.2). TOML and `--set` take an
+/// integer or the string `auto`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Radius {
+    Fixed(u32),
+    Auto,
+}
+
+impl Serialize for Radius {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Radius::Fixed(r) => s.serialize_u32(*r),
+            Radius::Auto => s.serialize_str("auto"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Radius {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Radius;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a radius in pixels or \"auto\"")
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Radius, E> {
+                u32::try_from(v)
+                    .map(Radius::Fixed)
+                    .map_err(|_| E::custom(format!("radius {v} is too large")))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Radius, E> {
+                u64::try_from(v)
+                    .map_err(|_| E::custom(format!("radius {v} is negative")))
+                    .and_then(|v| self.visit_u64(v))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Radius, E> {
+                match v {
+                    "auto" => Ok(Radius::Auto),
+                    _ => Err(E::custom(format!("radius {v:?}: expected pixels or \"auto\""))),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl std::fmt::Display for Radius {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            Radius::Fixed(r) => write!(f, "{r}"),
+            Radius::Auto => f.write_str("auto"),
+        }
+    }
+}
+
+/// What the mesh pitch makes of the damage step on one frame ([`DamageConfig::scale`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DamageScale {
+    /// R this frame.
     pub radius: u32,
+    /// R came from the mesh pitch (else it is the fixed radius or the fallback).
+    pub auto: bool,
+    /// Fewest pixels a damage region covers to count (0: every region).
+    pub min_area_px: u64,
+}
+
+impl DamageConfig {
+    /// The radius a fixed config uses, or the fallback of `"auto"` (what a frame without
+    /// a confident pitch gets).
+    pub fn fixed_radius(&self) -> u32 {
+        match self.radius {
+            Radius::Fixed(r) => r,
+            Radius::Auto => self.radius_fallback,
+        }
+    }
+
+    /// The largest radius any frame can get (sizes the device's distance planes).
+    pub fn largest_radius(&self) -> u32 {
+        match self.radius {
+            Radius::Fixed(r) => r,
+            Radius::Auto => MAX_RADIUS,
+        }
+    }
+
+    /// R and the smallest region of a frame of `width`×`height` from the smoothed mesh
+    /// pitch (1/16 px, 0 = none) and its confidence (permille): with `"auto"` and a pitch of
+    /// at least `pitch_min_confidence`, R = radius_permille · pitch / 1000 rounded, at least
+    /// 1 and at most what the frame can hold ((min(W, H) − 1)/2, and `MAX_RADIUS`); else
+    /// the fixed radius or the fallback. `min_area` openings of pitch² px with such a
+    /// pitch, else `min_area_px`. `shaders/morphology.wgsl`'s `auto_radius()` is the same.
+    pub fn scale(&self, pitch16: u32, confidence: u32, width: u32, height: u32) -> DamageScale {
+        let confident = pitch16 > 0 && confidence >= self.pitch_min_confidence;
+        let (radius, auto) = match self.radius {
+            Radius::Auto if confident => {
+                let r = (pitch16 * self.radius_permille + 8000) / 16000;
+                let most = ((width.min(height).max(1) - 1) / 2).min(MAX_RADIUS);
+                (r.clamp(1, most.max(1)), true)
+            }
+            _ => (self.fixed_radius(), false),
+        };
+        let min_area_px = if confident && self.min_area > 0 {
+            (self.min_area as u64 * pitch16 as u64 * pitch16 as u64).div_ceil(256)
+        } else {
+            self.min_area_px as u64
+        };
+        DamageScale {
+            radius,
+            auto,
+            min_area_px,
+        }
+    }
+
+    fn validate(&self, pitch: &PitchConfig) -> Result<(), ConfigError> {
+        if let Radius::Auto = self.radius {
+            if !pitch.enabled {
+                return Err(invalid(
+                    "damage.radius",
+                    self.radius,
+                    "\"auto\" needs the mesh pitch (pitch.enabled = true)",
+                ));
+            }
+        }
+        for (name, r) in [
+            ("damage.radius", self.fixed_radius()),
+            ("damage.radius_fallback", self.radius_fallback),
+        ] {
+            if r > MAX_RADIUS {
+                return Err(invalid(
+                    name,
+                    r,
+                    &format!("a disc radius is 0 to {MAX_RADIUS} pixels"),
+                ));
+            }
+        }
+        if self.radius_permille == 0 || self.radius_permille > 2000 {
+            return Err(invalid(
+                "damage.radius_permille",
+                self.radius_permille,
+                "R is 1 to 2000 permille of the mesh pitch",
+            ));
+        }
+        if self.pitch_min_confidence > 1000 {
+            return Err(invalid(
+                "damage.pitch_min_confidence",
+                self.pitch_min_confidence,
+                "a permille from 0 to 1000",
+            ));
+        }
+        if self.min_area > 1000 {
+            return Err(invalid(
+                "damage.min_area",
+                self.min_area,
+                "0 to 1000 mesh openings",
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Step 10: frame quality indicators.
@@ -418,7 +609,12 @@ impl Default for Config {
             },
             damage: DamageConfig {
                 median_size: 3,
-                radius: 14,
+                radius: Radius::Fixed(14),
+                radius_permille: default_radius_permille(),
+                radius_fallback: default_radius_fallback(),
+                pitch_min_confidence: default_pitch_min_confidence(),
+                min_area: 0,
+                min_area_px: 0,
             },
             indicators: IndicatorConfig {
                 running_mean_frames: 50,
@@ -581,10 +777,11 @@ impl Config {
             let value = match value.trim() {
                 "true" => toml::Value::Boolean(true),
                 "false" => toml::Value::Boolean(false),
-                v => toml::Value::Integer(
-                    v.parse::<i64>()
-                        .map_err(|_| invalid(key.trim(), v, "expected a non-negative integer"))?,
-                ),
+                // Anything else is a string, which only `"auto"` fields take (`merge`
+                // names the field otherwise).
+                v => v
+                    .parse::<i64>()
+                    .map_or_else(|_| toml::Value::String(v.into()), toml::Value::Integer),
             };
             let mut node = &mut table;
             let parts: Vec<&str> = key.trim().split('.').collect();
@@ -698,7 +895,6 @@ impl Config {
             ("tmcsu.close_sd", t.close_sd),
             ("tmcsu.close_lspd", t.close_lspd),
             ("tmcsu.close_blocking", t.close_blocking),
-            ("damage.radius", self.damage.radius),
         ] {
             if r > MAX_RADIUS {
                 return Err(invalid(
@@ -746,6 +942,7 @@ impl Config {
                 "a percentage from 0 (never skip) to 100",
             ));
         }
+        self.damage.validate(&self.pitch)?;
         self.background.validate(&self.motion)?;
         self.confirm.validate()?;
         self.pitch.validate()?;
@@ -877,8 +1074,11 @@ impl PitchConfig {
     }
 }
 
+/// The fields that take `"auto"` besides a non-negative integer.
+const AUTO_FIELDS: &[&str] = &["damage.radius"];
+
 /// Lays `over` onto `base`, key by key; every leaf of the config is a non-negative integer
-/// or a switch.
+/// or a switch ([`AUTO_FIELDS`] also `"auto"`).
 fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), ConfigError> {
     for (key, value) in over {
         let path = if prefix.is_empty() {
@@ -889,13 +1089,24 @@ fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), 
         let Some(slot) = base.as_table_mut().and_then(|t| t.get_mut(&key)) else {
             return Err(invalid(&path, value, "unknown key (see `nettear params`)"));
         };
+        let auto = AUTO_FIELDS.contains(&path.as_str());
         match (slot.is_table(), value) {
             (true, toml::Value::Table(t)) => merge(slot, t, &path)?,
             (true, v) => return Err(invalid(&path, v, "is a table; set one of its fields")),
             (false, toml::Value::Integer(i))
-                if slot.is_integer() && (0..=u32::MAX as i64).contains(&i) =>
+                if (slot.is_integer() || auto) && (0..=u32::MAX as i64).contains(&i) =>
             {
                 *slot = toml::Value::Integer(i)
+            }
+            (false, toml::Value::String(v)) if auto && v == "auto" => {
+                *slot = toml::Value::String(v)
+            }
+            (false, v) if auto => {
+                return Err(invalid(
+                    &path,
+                    v,
+                    "expected a non-negative integer or \"auto\"",
+                ))
             }
             (false, toml::Value::Boolean(b)) if slot.is_bool() => *slot = toml::Value::Boolean(b),
             (false, v) if slot.is_bool() => {
@@ -986,7 +1197,24 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "overshoot exclusion: drop a plane's T_c when more than this % is set (default 70)"
         }
         ("damage", "median_size") => "binary median window on FG_k before morphology (default 3)",
-        ("damage", "radius") => "R: disc radius in pixels a hole must hold (default 14, Table 5.1)",
+        ("damage", "radius") => {
+            "R: disc radius in pixels a hole must hold, or \"auto\": from the mesh pitch per frame (default 14, Table 5.1)"
+        }
+        ("damage", "radius_permille") => {
+            "\"auto\": R = this permille of the smoothed mesh pitch (default 707 = 1/sqrt 2: an opening's diagonal across)"
+        }
+        ("damage", "radius_fallback") => {
+            "\"auto\": R in pixels while no mesh pitch is confident enough, e.g. no net in view (default 14)"
+        }
+        ("damage", "pitch_min_confidence") => {
+            "the smoothed mesh pitch sets R and min_area from this confidence, permille (default 100)"
+        }
+        ("damage", "min_area") => {
+            "a damage region counts from this many mesh openings (pitch^2 px); 0 = every region (default 0)"
+        }
+        ("damage", "min_area_px") => {
+            "a damage region counts from this many px while there is no confident pitch or min_area is 0; 0 = every region (default 0)"
+        }
         ("indicators", "running_mean_frames") => "Q: frames in the running mean of Eq. 3.7 (default 50)",
         ("frame_error", "duplicate_motion_percent") => {
             "skip a frame whose motion against the last accepted one is below this % (default 1; 0 = never)"
@@ -1078,7 +1306,7 @@ mod tests {
     #[test]
     fn partial_file_takes_defaults() {
         let c = Config::from_toml_str("[damage]\nradius = 9\n", "t").unwrap();
-        assert_eq!(c.damage.radius, 9);
+        assert_eq!(c.damage.radius, Radius::Fixed(9));
         assert_eq!(c.damage.median_size, 3);
         assert_eq!(c.tmcsu, Config::default().tmcsu);
     }
@@ -1088,7 +1316,7 @@ mod tests {
         let c = Config::default()
             .with_overrides(&["damage.radius=10", "tmcsu.thresholds.r.lower = 25"])
             .unwrap();
-        assert_eq!(c.damage.radius, 10);
+        assert_eq!(c.damage.radius, Radius::Fixed(10));
         assert_eq!(c.tmcsu.thresholds.r.lower, 25);
         let err = Config::default()
             .with_overrides(&["tmcsu.sampling=0"])
@@ -1260,7 +1488,7 @@ mod tests {
             .unwrap()
             .with_overrides(&["damage.radius=9"])
             .unwrap();
-        assert!(over.pitch.enabled && over.pitch.window == 3 && over.damage.radius == 9);
+        assert!(over.pitch.enabled && over.pitch.window == 3 && over.damage.radius == Radius::Fixed(9));
         let err = Config::preset("fast").unwrap_err().to_string();
         assert!(
             err.contains("--preset = fast") && err.contains("thesis, adaptive"),
@@ -1321,6 +1549,80 @@ mod tests {
         let c = Config::from_toml_str("[appearance]\nenabled = true\ntolerance = 30\n", "f.toml")
             .unwrap();
         assert_eq!((c.appearance.enabled, c.appearance.tolerance), (true, 30));
+    }
+
+    #[test]
+    fn radius_auto_parses_round_trips_and_refuses_what_cannot_work() {
+        let pitch = "pitch.enabled=true";
+        let c = Config::default()
+            .with_overrides(&[pitch, "damage.radius=auto"])
+            .unwrap();
+        assert_eq!(c.damage.radius, Radius::Auto);
+        let text = c.documented_toml();
+        assert!(text.contains("radius = \"auto\""), "{text}");
+        assert_eq!(Config::from_toml_str(&text, "t").unwrap(), c);
+        let f = Config::from_toml_str(
+            "[pitch]\nenabled = true\n[damage]\nradius = \"auto\"\nmin_area = 2\n",
+            "f.toml",
+        )
+        .unwrap();
+        assert_eq!((f.damage.radius, f.damage.min_area), (Radius::Auto, 2));
+        // Back to a fixed radius over "auto".
+        let fixed = c.with_overrides(&["damage.radius=9"]).unwrap();
+        assert_eq!(fixed.damage.radius, Radius::Fixed(9));
+        let cases: [(&[&str], &str); 7] = [
+            (&["damage.radius=auto"], "damage.radius = auto: \"auto\" needs the mesh pitch"),
+            (&[pitch, "damage.radius=big"], "damage.radius = \"big\": expected a non-negative integer or \"auto\""),
+            (&[pitch, "damage.radius=-3"], "damage.radius = -3"),
+            (&[pitch, "damage.radius=128"], "damage.radius = 128"),
+            (&[pitch, "damage.radius=auto", "damage.radius_fallback=200"], "damage.radius_fallback = 200"),
+            (&[pitch, "damage.radius_permille=0"], "damage.radius_permille = 0"),
+            (&["damage.pitch_min_confidence=1001"], "damage.pitch_min_confidence = 1001"),
+        ];
+        for (sets, want) in cases {
+            let err = Config::default()
+                .with_overrides(sets)
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(want), "{sets:?}: {err}");
+        }
+        // Strings are for "auto" fields only.
+        let err = Config::default()
+            .with_overrides(&["tmcsu.sampling=auto"])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("tmcsu.sampling = \"auto\": expected a non-negative integer"), "{err}");
+        let err = Config::from_toml_str("[damage]\nradius = \"autp\"\n", "f.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("damage.radius"), "{err}");
+    }
+
+    #[test]
+    fn the_damage_scale_follows_the_pitch_or_falls_back() {
+        let mut d = Config::default().damage;
+        // Fixed: R whatever the pitch; min_area_px alone.
+        d.min_area_px = 50;
+        let s = d.scale(320, 900, 640, 360);
+        assert_eq!((s.radius, s.auto, s.min_area_px), (14, false, 50));
+        d.radius = Radius::Auto;
+        d.radius_fallback = 9;
+        d.min_area = 2;
+        // 20 px at 707 permille: 14.14 → 14; two openings of 400 px.
+        let s = d.scale(320, 900, 640, 360);
+        assert_eq!((s.radius, s.auto, s.min_area_px), (14, true, 800));
+        // 40.5 px → 28.6 → 29 (rounded); 8 px → 5.66 → 6.
+        assert_eq!(d.scale(648, 900, 640, 360).radius, 29);
+        assert_eq!(d.scale(128, 900, 640, 360).radius, 6);
+        // No pitch, or not confident enough: the fallback, min_area_px.
+        for (p16, conf) in [(0, 900), (320, 99)] {
+            let s = d.scale(p16, conf, 640, 360);
+            assert_eq!((s.radius, s.auto, s.min_area_px), (9, false, 50), "{p16} {conf}");
+        }
+        // At most what the frame holds, at least 1.
+        assert_eq!(d.scale(4080, 900, 41, 30).radius, 14);
+        assert_eq!(d.scale(16, 900, 640, 360).radius, 1);
+        assert_eq!(d.scale(4080, 900, 1, 1).radius, 1);
     }
 
     #[test]

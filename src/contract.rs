@@ -38,6 +38,11 @@ pub struct Counts {
     pub background_unblocked: bool,
     /// Per plane, whether this frame's update reset B_c (`background.reset_after`).
     pub background_reset: [bool; PLANES],
+    /// R, the damage disc's radius on this frame (`damage.radius`, or from the mesh pitch).
+    pub radius: u64,
+    /// R came from the mesh pitch (`damage.radius = "auto"` with a confident pitch); false:
+    /// the fixed radius or the fallback.
+    pub radius_auto: bool,
 }
 
 /// Displacement of the net from accepted frame k−1 to k: a net point at (x, y) in k−1 is at

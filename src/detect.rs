@@ -372,7 +372,12 @@ fn resolve(path: &Path) -> PathBuf {
 /// narrower than the disc cannot hold it anywhere, and the opening would leave the whole
 /// frame as damage, so such frames are refused.
 fn check_disc_fits(input: &InputFrame, config: &Config) -> Result<()> {
-    let disc = 2 * config.damage.radius as usize + 1;
+    let disc = 2 * config.damage.fixed_radius() as usize + 1;
+    // "auto" fits R to the frame; its fallback is fixed.
+    let field = match config.damage.radius {
+        crate::config::Radius::Fixed(_) => "damage.radius",
+        crate::config::Radius::Auto => "damage.radius_fallback",
+    };
     let (w, h) = (input.frame.width, input.frame.height);
     if w < disc || h < disc {
         return Err(Error::FrameInput {
@@ -380,8 +385,8 @@ fn check_disc_fits(input: &InputFrame, config: &Config) -> Result<()> {
             label: input.label.clone(),
             message: format!(
                 "the frame is {w}x{h}, smaller than the damage disc ({disc} px across for \
-                 damage.radius = {}); use larger frames or a smaller damage.radius",
-                config.damage.radius
+                 {field} = {}); use larger frames or a smaller {field}",
+                config.damage.fixed_radius()
             ),
         });
     }

@@ -6,7 +6,7 @@
 //! input numbering, frame-size checks, damage regions (step 9) and the indicators' running
 //! means (step 10).
 
-use crate::config::Config;
+use crate::config::{Config, DamageConfig};
 // The contract's types lived here before src/contract.rs; their old paths keep working.
 pub use crate::contract::{
     Accepted, Backend, BackendFrame, BackendInfo, Counts, MeshPitch, NetMotion, StageImages, Want,
@@ -15,7 +15,7 @@ use crate::coverage::Coverage;
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame};
 use crate::indicators::{IndicatorState, Indicators};
-use crate::regions::{area_border, labelled_regions, regions, Region, RegionAssess};
+use crate::regions::{area_border, drop_small, labelled_regions, regions, Region, RegionAssess};
 use crate::sites::{Confirmation, Site, SiteTracker};
 
 /// The result of one input frame.
@@ -76,6 +76,8 @@ pub struct Pipeline {
     confirm: Option<Confirm>,
     /// The pass's coverage of the net (`assess.enabled`).
     coverage: Option<Coverage>,
+    /// `damage.min_area`: the smallest region.
+    damage: DamageConfig,
 }
 
 impl Pipeline {
@@ -93,6 +95,7 @@ impl Pipeline {
                 pending: [0, 0],
             }),
             coverage: config.assess.enabled.then(Coverage::new),
+            damage: config.damage,
         }
     }
 
@@ -160,8 +163,16 @@ impl Pipeline {
                     confirmation: None,
                 }
             }
-            BackendFrame::Accepted(a) => {
+            BackendFrame::Accepted(mut a) => {
                 let pixels = (frame.width * frame.height) as u64;
+                // Regions below `damage.min_area` are not damage (nor in its count).
+                let (w, h) = (frame.width as u32, frame.height as u32);
+                let m = a.mesh_pitch.unwrap_or_default();
+                let min_area = self
+                    .damage
+                    .scale(m.pitch16, m.confidence.into(), w, h)
+                    .min_area_px;
+                a.counts.damage -= drop_small(&mut a.damage, min_area);
                 let (net_motion, confirmation, regions) = match &mut self.confirm {
                     Some(c) => {
                         let (labels, regions) = labelled_regions(&a.damage);

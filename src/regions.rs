@@ -58,6 +58,26 @@ pub fn area_border(labels: &[u32], count: usize, area: &BitMask) -> Vec<(bool, b
     out
 }
 
+/// Clears the 8-connected components of `mask` smaller than `min_area` pixels
+/// (`damage.min_area`: what counts as a region) and returns how many pixels it cleared.
+pub fn drop_small(mask: &mut BitMask, min_area: u64) -> u64 {
+    if min_area <= 1 {
+        return 0;
+    }
+    let (labels, found) = labelled_regions(mask);
+    if found.iter().all(|r| r.area >= min_area) {
+        return 0;
+    }
+    let mut cleared = 0;
+    for (i, &l) in labels.iter().enumerate() {
+        if l != UNLABELLED && found[l as usize].area < min_area {
+            mask.set(i % mask.width, i / mask.width, false);
+            cleared += 1;
+        }
+    }
+    cleared
+}
+
 /// 8-connected components of `mask`, in raster order of their first pixel.
 pub fn regions(mask: &BitMask) -> Vec<Region> {
     labelled_regions(mask).1
@@ -151,6 +171,21 @@ mod tests {
             labels.iter().filter(|&&l| l != UNLABELLED).count() as u64,
             m.count()
         );
+    }
+
+    #[test]
+    fn small_regions_are_dropped_and_the_rest_kept() {
+        // Areas 1, 4 (a 2×2 block) and 6 (a 3×2 block, diagonal neighbours joining it).
+        let mut m = BitMask::from_fn(12, 6, |x, y| {
+            (x, y) == (0, 0) || ((3..5).contains(&x) && y < 2) || ((8..11).contains(&x) && (3..5).contains(&y))
+        });
+        let before = m.clone();
+        assert_eq!(drop_small(&mut m, 1), 0);
+        assert_eq!(m, before);
+        assert_eq!(drop_small(&mut m, 4), 1);
+        assert_eq!(regions(&m).iter().map(|r| r.area).collect::<Vec<_>>(), [4, 6]);
+        assert_eq!(drop_small(&mut m, 7), 10);
+        assert_eq!(m.count(), 0);
     }
 
     #[test]

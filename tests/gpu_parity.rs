@@ -228,7 +228,7 @@ fn sweep_chunks_match_the_reference() {
     let frames = synthetic_clip(160, 120, 24, 0.0);
     for (radius, median) in [(14, 3), (20, 5)] {
         let mut config = Config::default();
-        config.damage.radius = radius;
+        config.damage.radius = nettear::config::Radius::Fixed(radius);
         config.damage.median_size = median;
         for (rows, words) in [(1, 1), (7, 2), (16, 3), (64, 4)] {
             let mut gpu = GpuBackend::new(&ctx.device, &ctx.queue, &config, None).unwrap();

@@ -7,7 +7,7 @@
 mod common;
 
 use common::Rng;
-use nettear::config::Config;
+use nettear::config::{Config, Radius};
 use nettear::contract::NetMotion;
 use nettear::cpu;
 use nettear::cpu::net_motion::MotionParams;
@@ -449,7 +449,7 @@ fn damage_matches_not_open_close_median() {
         strategy,
         |h, (wh, seed, percent, radius, median, chunks)| {
             let mut config = Config::default();
-            (config.damage.radius, config.damage.median_size) = (radius, median);
+            (config.damage.radius, config.damage.median_size) = (Radius::Fixed(radius), median);
             let mut f = frame(h, wh, &config);
             if let Some((rows, words)) = chunks {
                 f.set_sweep_chunks(rows, words);
@@ -460,11 +460,59 @@ fn damage_matches_not_open_close_median() {
             f.write_counts(&[0; counts::WORDS as usize]);
             f.run(morphology::Damage::new, &FrameCtx::default())
                 .map_err(gpu_err)?;
-            let want = cpu::damage::damage(&fg, &config.damage);
+            let want = cpu::damage::damage(&fg, &config.damage, radius);
+            let got = f.counts().map_err(gpu_err)?;
+            prop_assert_eq!(got[counts::DAMAGE as usize] as u64, want.count());
             prop_assert_eq!(
-                f.counts().map_err(gpu_err)?[counts::DAMAGE as usize] as u64,
-                want.count()
+                (got[counts::DAMAGE_RADIUS as usize], got[counts::DAMAGE_RADIUS_AUTO as usize]),
+                (radius, 0)
             );
+            prop_assert_eq!(f.mask(at.damage).map_err(gpu_err)?, want);
+            Ok(())
+        },
+    );
+}
+
+/// `damage.radius = "auto"`: R decided on the device from the pitch in the counts (confident
+/// or not, frames too small for it), the same as `DamageConfig::scale` and the CPU damage
+/// with that R, recorded in the counts.
+#[test]
+fn damage_with_the_radius_from_the_pitch_matches() {
+    let pitch16 = prop_oneof![Just(0u32), 16u32..=80 * 16, 1000u32..=4080];
+    let strategy = (size(), any::<u32>(), 0u32..=100, pitch16, 0u32..=300, chunks());
+    let mut config = Config::default();
+    config.pitch.enabled = true;
+    config.damage.radius = Radius::Auto;
+    config.damage.radius_fallback = 5;
+    check_stage(
+        "morphology (damage, auto radius)",
+        &config,
+        24,
+        strategy,
+        |h, (wh, seed, percent, pitch16, confidence, chunks)| {
+            let mut f = frame(h, wh, &config);
+            if let Some((rows, words)) = chunks {
+                f.set_sweep_chunks(rows, words);
+            }
+            let fg = mask(wh.0, wh.1, percent, &mut Rng(seed | 1));
+            let at = f.arena();
+            f.write_mask(at.fg, &fg);
+            let mut words = [0; counts::WORDS as usize];
+            words[counts::PITCH as usize] = pitch16;
+            words[counts::PITCH_CONFIDENCE as usize] = confidence;
+            f.write_counts(&words);
+            f.run(morphology::Damage::new, &FrameCtx::default())
+                .map_err(gpu_err)?;
+            let scale = config
+                .damage
+                .scale(pitch16, confidence, wh.0 as u32, wh.1 as u32);
+            let want = cpu::damage::damage(&fg, &config.damage, scale.radius);
+            let got = f.counts().map_err(gpu_err)?;
+            prop_assert_eq!(
+                (got[counts::DAMAGE_RADIUS as usize], got[counts::DAMAGE_RADIUS_AUTO as usize]),
+                (scale.radius, scale.auto as u32)
+            );
+            prop_assert_eq!(got[counts::DAMAGE as usize] as u64, want.count());
             prop_assert_eq!(f.mask(at.damage).map_err(gpu_err)?, want);
             Ok(())
         },

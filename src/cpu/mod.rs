@@ -254,7 +254,12 @@ impl Backend for CpuBackend {
             s.background_state
                 .end_frame(update, &net_motion, &dropped, &reset);
         }
-        let damage = damage::damage(&fg, &cfg.damage);
+        // R of this frame: fixed, or from the smoothed mesh pitch (as the device decides it).
+        let scale = mesh_pitch.as_ref().map_or(
+            cfg.damage.scale(0, 0, w as u32, h as u32),
+            |m| cfg.damage.scale(m.pitch16, m.confidence as u32, w as u32, h as u32),
+        );
+        let damage = damage::damage(&fg, &cfg.damage, scale.radius);
         clock.lap("damage");
         // E_k in place of E_(k−1), carried with this frame's net motion.
         if let Some(previous) = &mut s.evidence {
@@ -289,6 +294,8 @@ impl Backend for CpuBackend {
             temporal_foreground: temporal_fg.count(),
             background_unblocked: unblocked,
             background_reset: reset,
+            radius: scale.radius as u64,
+            radius_auto: scale.auto,
         };
         let stages = want.stages.then(|| StageImages {
             filtered: filtered.clone(),

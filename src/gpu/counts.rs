@@ -22,6 +22,10 @@ pub const MOTION_CONFIDENCE: u32 = 20;
 /// The mesh pitch of this frame's own measurement: pitch in 1/16 px, confidence (permille).
 pub const PITCH_FRAME: u32 = 21;
 pub const PITCH_FRAME_CONFIDENCE: u32 = 22;
+/// R of the damage disc on this frame, and 1 when it came from the mesh pitch
+/// (`damage.radius = "auto"`; `shaders/morphology.wgsl` writes both).
+pub const DAMAGE_RADIUS: u32 = 36;
+pub const DAMAGE_RADIUS_AUTO: u32 = 37;
 /// Per plane, pixels with B_c = 0 (five slots). Kept between frames: B changes only on
 /// update frames, where frame_error resets them and tmcsu_update recounts.
 pub const BZERO: u32 = 48;
@@ -69,6 +73,8 @@ pub const SLOTS: &[(&str, u32)] = &[
     ("BG_RESET", BG_RESET),
     ("BG_MOTION", BG_MOTION),
     ("BG_PLANE", BG_PLANE),
+    ("DAMAGE_RADIUS", DAMAGE_RADIUS),
+    ("DAMAGE_RADIUS_AUTO", DAMAGE_RADIUS_AUTO),
 ];
 
 /// The contract's counts from the buffer's words.
@@ -85,6 +91,8 @@ pub fn decode(words: &[u32]) -> Counts {
         temporal_foreground: at(FGT),
         background_unblocked: at(BG_UNBLOCKED) == 1,
         background_reset: std::array::from_fn(|c| at(BG_RESET) >> c & 1 == 1),
+        radius: at(DAMAGE_RADIUS),
+        radius_auto: at(DAMAGE_RADIUS_AUTO) == 1,
     }
 }
 

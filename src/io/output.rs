@@ -642,22 +642,26 @@ pub fn csv_header() -> String {
 }
 
 /// The mesh pitch's columns (`pitch.enabled`): the smoothed pitch in pixels (empty until one
-/// is measured) and its confidence in permille, then this frame's own; empty on skipped
-/// frames.
-pub const PITCH_COLUMNS: &str = ",pitch_px,pitch_confidence,frame_pitch_px,frame_pitch_confidence";
+/// is measured) and its confidence in permille, then this frame's own, then the damage
+/// disc's radius R in pixels and `radius_auto` (1: R came from the pitch, `damage.radius =
+/// "auto"`; 0: the fixed radius or, with "auto", the fallback); empty on skipped frames.
+pub const PITCH_COLUMNS: &str =
+    ",pitch_px,pitch_confidence,frame_pitch_px,frame_pitch_confidence,radius,radius_auto";
 
 /// The cells of [`PITCH_COLUMNS`].
 fn pitch_cells(r: &FrameResult) -> String {
     let px = |p: Option<f64>| p.map(|p| format!("{p:.4}")).unwrap_or_default();
-    match &r.mesh_pitch {
-        Some(m) => format!(
-            ",{},{},{},{}",
+    match (&r.mesh_pitch, &r.counts) {
+        (Some(m), Some(c)) => format!(
+            ",{},{},{},{},{},{}",
             px(m.pitch_px()),
             m.confidence,
             px(m.frame_pitch_px()),
-            m.frame_confidence
+            m.frame_confidence,
+            c.radius,
+            c.radius_auto as u8
         ),
-        None => ",,,,".into(),
+        _ => ",,,,,,".into(),
     }
 }
 

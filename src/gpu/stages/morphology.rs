@@ -7,8 +7,16 @@
 //! of the same two dispatches, each with its own distance plane. Per job the column pass reads
 //! its inputs once and writes, reads and rewrites its distance plane (4 or 8 bits a pixel); the
 //! row pass reads the plane twice and writes, reads and rewrites its output.
+//!
+//! The disc's half widths come from one table of every radius up to `config::MAX_RADIUS`
+//! (binding 4), so a job's radius can be decided on the device: with `damage.radius =
+//! "auto"` the damage chain's jobs take R from this frame's mesh pitch in the counts
+//! (`auto_radius()` in the shader, mirroring `DamageConfig::scale`), and its first column pass
+//! records R in `counts::DAMAGE_RADIUS`. The cost does not depend on R.
 
-use crate::config::Config;
+use wgpu::util::DeviceExt;
+
+use crate::config::{Config, Radius, MAX_RADIUS};
 use crate::disc::disc_half_widths;
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
@@ -17,8 +25,8 @@ use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
 
 /// Dilations one dispatch can run side by side (z-jobs).
 pub const JOBS: usize = 3;
-/// Disc half widths per job: radii up to 127 (`config::MAX_RADIUS`).
-pub const HALF_WIDTHS: usize = 128;
+/// Entries per radius in the disc table: w(g) for g = 0..=127 (`config::MAX_RADIUS`).
+pub const DISC_ROW: usize = 128;
 
 pub const DEF: StageDef = StageDef {
     name: "morphology",
@@ -35,11 +43,9 @@ pub const DEF: StageDef = StageDef {
         Bind::ReadWrite,
         Bind::ReadWrite,
         Bind::ReadWrite,
+        Bind::Read,
     ],
-    consts: &[
-        ("JOBS", JOBS as u32),
-        ("HALF_WIDTH_VECS", HALF_WIDTHS as u32 / 4),
-    ],
+    consts: &[("JOBS", JOBS as u32), ("DISC_ROW", DISC_ROW as u32)],
     uniforms: || vec![Params::layout(), Geometry::layout(), Job::layout()],
     constants: no_constants,
     zero_workgroup_memory: true,
@@ -87,8 +93,12 @@ uniform! {
         /// Counts slot of the output's set pixels, or `counts::NONE`.
         pub count_slot: u32,
         pub median_size: u32,
-        pub pad0: u32,
-        pub pad1: u32,
+        /// 1: r, cap, dbits and dwords come from the mesh pitch in the counts
+        /// (`damage.radius = "auto"`), the plane's size is `MAX_RADIUS`'s.
+        pub auto_radius: u32,
+        /// 1: invocation 0 of the column pass records r (and whether it is auto) in
+        /// `counts::DAMAGE_RADIUS` (the damage chain's first job).
+        pub record_radius: u32,
     }
 }
 
@@ -101,11 +111,28 @@ uniform! {
         pub chunk_rows: u32,
         /// Mask words per row invocation.
         pub row_chunk_words: u32,
+        /// `damage.radius = "auto"` (`DamageConfig::scale`): R = radius_permille · pitch /
+        /// 1000, at least 1 and at most `radius_most`; `radius_fallback` while the pitch's
+        /// confidence is below `pitch_min_confidence` (or there is none).
+        pub radius_permille: u32,
+        pub radius_fallback: u32,
+        pub pitch_min_confidence: u32,
+        pub radius_most: u32,
         pub pad0: u32,
         pub jobs: [Job; JOBS],
-        /// w(g) for g = 0..=127, four to a vector, per job.
-        pub half: [[[u32; 4]; HALF_WIDTHS / 4]; JOBS],
     }
+}
+
+/// The disc table: w(g) = ⌊√(r² − g²)⌋ at `r * DISC_ROW + g` for every r ≤ `MAX_RADIUS` and
+/// g ≤ r (0 beyond).
+fn disc_table() -> Vec<u32> {
+    let mut t = vec![0; (MAX_RADIUS as usize + 1) * DISC_ROW];
+    for r in 0..=MAX_RADIUS {
+        for (g, w) in disc_half_widths(r).into_iter().enumerate() {
+            t[r as usize * DISC_ROW + g] = w;
+        }
+    }
+    t
 }
 
 /// One dilation by a disc: the OR of up to three input masks (complemented for erosion)
@@ -119,6 +146,9 @@ struct Dilation {
     out: u32,
     invert_out: bool,
     count: u32,
+    /// R from the device (`damage.radius = "auto"`); `r` is then `MAX_RADIUS` for sizing.
+    auto: bool,
+    record: bool,
 }
 
 impl Dilation {
@@ -133,6 +163,8 @@ impl Dilation {
             out,
             invert_out,
             count: counts::NONE,
+            auto: false,
+            record: false,
         }
     }
 }
@@ -165,7 +197,7 @@ pub fn distance_words(config: &Config, width: u32, height: u32) -> u32 {
     [
         inner_words,
         plane(tm.close_blocking),
-        plane(config.damage.radius),
+        plane(config.damage.largest_radius()),
     ]
     .into_iter()
     .max()
@@ -176,6 +208,7 @@ pub fn distance_words(config: &Config, width: u32, height: u32) -> u32 {
 struct Sweeps<'a, 'b> {
     b: &'a Builder<'b>,
     base: Params,
+    discs: wgpu::Buffer,
     column_chunks: u32,
     row_chunks: u32,
 }
@@ -186,6 +219,14 @@ impl<'a, 'b> Sweeps<'a, 'b> {
         let (h, mask_row_words) = (geo.height, geo.mask_row_words);
         let (rows, words) = b.sweep_chunks;
         let (chunk_rows, row_chunk_words) = (rows.clamp(1, h), words.clamp(1, mask_row_words));
+        let dm = &b.config.damage;
+        let discs = b
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("morphology discs"),
+                contents: bytemuck::cast_slice(&disc_table()),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
         Self {
             b,
             base: Params {
@@ -193,8 +234,13 @@ impl<'a, 'b> Sweeps<'a, 'b> {
                 column_groups: geo.width.div_ceil(8),
                 chunk_rows,
                 row_chunk_words,
+                radius_permille: dm.radius_permille,
+                radius_fallback: dm.radius_fallback,
+                pitch_min_confidence: dm.pitch_min_confidence,
+                radius_most: ((geo.width.min(geo.height).max(1) - 1) / 2).min(MAX_RADIUS),
                 ..bytemuck::Zeroable::zeroed()
             },
+            discs,
             column_chunks: h.div_ceil(chunk_rows),
             row_chunks: mask_row_words.div_ceil(row_chunk_words),
         }
@@ -214,7 +260,7 @@ impl<'a, 'b> Sweeps<'a, 'b> {
             &DEF,
             entry,
             params,
-            &[&res.masks, &res.dist, &res.counts],
+            &[&res.masks, &res.dist, &res.counts, &self.discs],
             size,
             bytes,
         )
@@ -243,11 +289,10 @@ impl<'a, 'b> Sweeps<'a, 'b> {
                 out_offset: j.out,
                 invert_out: j.invert_out as u32,
                 count_slot: j.count,
+                auto_radius: j.auto as u32,
+                record_radius: j.record as u32,
                 ..bytemuck::Zeroable::zeroed()
             };
-            for (g, w) in disc_half_widths(j.r).into_iter().enumerate() {
-                params.half[i][g / 4][g % 4] = w;
-            }
             next += dist_words(j.r, geo.width, geo.height);
             let dist_plane = plane * dbits as u64 / 8;
             col_bytes += j.n_in as u64 * mask + 3 * dist_plane;
@@ -369,16 +414,26 @@ impl Damage {
                 (at.tmp_m, col)
             }
         };
-        let r = dm.radius;
+        // With "auto" every job takes R from the counts (planned at the largest R).
+        let auto = dm.radius == Radius::Auto;
+        let r = dm.largest_radius();
+        let job = |ins: u32, invert_in, out, invert_out| Dilation {
+            auto,
+            ..Dilation::new(&[ins], invert_in, r, out, invert_out)
+        };
         let (t_a, t_b) = (at.tmp_a, at.tmp_b);
+        let first = Dilation {
+            record: true,
+            ..job(first_in, false, t_a, false)
+        };
         let opened = Dilation {
             count: counts::DAMAGE,
-            ..Dilation::new(&[t_a], false, r, at.damage, true)
+            ..job(t_a, false, at.damage, true)
         };
         for (column, job) in [
-            (first_col, Dilation::new(&[first_in], false, r, t_a, false)),
-            (col, Dilation::new(&[t_a], true, r, t_b, true)),
-            (col, Dilation::new(&[t_b], true, r, t_a, true)),
+            (first_col, first),
+            (col, job(t_a, true, t_b, true)),
+            (col, job(t_b, true, t_a, true)),
             (col, opened),
         ] {
             passes.extend(sweeps.dilations("damage", column, &[job]));
