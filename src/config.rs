@@ -185,7 +185,9 @@ impl<'de> Deserialize<'de> for Radius {
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Radius, E> {
                 match v {
                     "auto" => Ok(Radius::Auto),
-                    _ => Err(E::custom(format!("radius {v:?}: expected pixels or \"auto\""))),
+                    _ => Err(E::custom(format!(
+                        "radius {v:?}: expected pixels or \"auto\""
+                    ))),
                 }
             }
         }
@@ -269,8 +271,12 @@ impl DamageConfig {
                 ));
             }
         }
+        let fixed = match self.radius {
+            Radius::Fixed(r) => r,
+            Radius::Auto => 0,
+        };
         for (name, r) in [
-            ("damage.radius", self.fixed_radius()),
+            ("damage.radius", fixed),
             ("damage.radius_fallback", self.radius_fallback),
         ] {
             if r > MAX_RADIUS {
@@ -1488,7 +1494,9 @@ mod tests {
             .unwrap()
             .with_overrides(&["damage.radius=9"])
             .unwrap();
-        assert!(over.pitch.enabled && over.pitch.window == 3 && over.damage.radius == Radius::Fixed(9));
+        assert!(
+            over.pitch.enabled && over.pitch.window == 3 && over.damage.radius == Radius::Fixed(9)
+        );
         let err = Config::preset("fast").unwrap_err().to_string();
         assert!(
             err.contains("--preset = fast") && err.contains("thesis, adaptive"),
@@ -1571,13 +1579,28 @@ mod tests {
         let fixed = c.with_overrides(&["damage.radius=9"]).unwrap();
         assert_eq!(fixed.damage.radius, Radius::Fixed(9));
         let cases: [(&[&str], &str); 7] = [
-            (&["damage.radius=auto"], "damage.radius = auto: \"auto\" needs the mesh pitch"),
-            (&[pitch, "damage.radius=big"], "damage.radius = \"big\": expected a non-negative integer or \"auto\""),
+            (
+                &["damage.radius=auto"],
+                "damage.radius = auto: \"auto\" needs the mesh pitch",
+            ),
+            (
+                &[pitch, "damage.radius=big"],
+                "damage.radius = \"big\": expected a non-negative integer or \"auto\"",
+            ),
             (&[pitch, "damage.radius=-3"], "damage.radius = -3"),
             (&[pitch, "damage.radius=128"], "damage.radius = 128"),
-            (&[pitch, "damage.radius=auto", "damage.radius_fallback=200"], "damage.radius_fallback = 200"),
-            (&[pitch, "damage.radius_permille=0"], "damage.radius_permille = 0"),
-            (&["damage.pitch_min_confidence=1001"], "damage.pitch_min_confidence = 1001"),
+            (
+                &[pitch, "damage.radius=auto", "damage.radius_fallback=200"],
+                "damage.radius_fallback = 200",
+            ),
+            (
+                &[pitch, "damage.radius_permille=0"],
+                "damage.radius_permille = 0",
+            ),
+            (
+                &["damage.pitch_min_confidence=1001"],
+                "damage.pitch_min_confidence = 1001",
+            ),
         ];
         for (sets, want) in cases {
             let err = Config::default()
@@ -1591,7 +1614,10 @@ mod tests {
             .with_overrides(&["tmcsu.sampling=auto"])
             .unwrap_err()
             .to_string();
-        assert!(err.contains("tmcsu.sampling = \"auto\": expected a non-negative integer"), "{err}");
+        assert!(
+            err.contains("tmcsu.sampling = \"auto\": expected a non-negative integer"),
+            "{err}"
+        );
         let err = Config::from_toml_str("[damage]\nradius = \"autp\"\n", "f.toml")
             .unwrap_err()
             .to_string();
@@ -1617,7 +1643,11 @@ mod tests {
         // No pitch, or not confident enough: the fallback, min_area_px.
         for (p16, conf) in [(0, 900), (320, 99)] {
             let s = d.scale(p16, conf, 640, 360);
-            assert_eq!((s.radius, s.auto, s.min_area_px), (9, false, 50), "{p16} {conf}");
+            assert_eq!(
+                (s.radius, s.auto, s.min_area_px),
+                (9, false, 50),
+                "{p16} {conf}"
+            );
         }
         // At most what the frame holds, at least 1.
         assert_eq!(d.scale(4080, 900, 41, 30).radius, 14);

@@ -177,13 +177,18 @@ mod tests {
     fn small_regions_are_dropped_and_the_rest_kept() {
         // Areas 1, 4 (a 2×2 block) and 6 (a 3×2 block, diagonal neighbours joining it).
         let mut m = BitMask::from_fn(12, 6, |x, y| {
-            (x, y) == (0, 0) || ((3..5).contains(&x) && y < 2) || ((8..11).contains(&x) && (3..5).contains(&y))
+            (x, y) == (0, 0)
+                || ((3..5).contains(&x) && y < 2)
+                || ((8..11).contains(&x) && (3..5).contains(&y))
         });
         let before = m.clone();
         assert_eq!(drop_small(&mut m, 1), 0);
         assert_eq!(m, before);
         assert_eq!(drop_small(&mut m, 4), 1);
-        assert_eq!(regions(&m).iter().map(|r| r.area).collect::<Vec<_>>(), [4, 6]);
+        assert_eq!(
+            regions(&m).iter().map(|r| r.area).collect::<Vec<_>>(),
+            [4, 6]
+        );
         assert_eq!(drop_small(&mut m, 7), 10);
         assert_eq!(m.count(), 0);
     }

@@ -832,3 +832,94 @@ fn coverage_counts_openings_at_the_measured_pitch() {
         "{px} px in {openings} openings: pitch {pitch}, the generator's {truth}"
     );
 }
+
+/// `damage.radius = "auto"` end to end: `indicators.csv` has R and whether it came from the
+/// pitch; on a net R is 707 permille of the smoothed pitch, on frames without a net (flat
+/// water) the fallback with `radius_auto` 0.
+#[test]
+fn auto_radius_columns_follow_the_pitch_or_say_they_fell_back() {
+    let root = tmp("auto-radius");
+    let clip = root.join("clip");
+    assert_ok(&nettear(&[
+        "synth",
+        clip.to_str().unwrap(),
+        "--frames",
+        "6",
+        "--size",
+        "160x96",
+        "--seed",
+        "3",
+        "--dup-rate",
+        "0",
+        "--scene",
+        "approach",
+    ]));
+    let water = root.join("water");
+    std::fs::create_dir_all(&water).unwrap();
+    for i in 0..4 {
+        let data: Vec<u8> = (0..W * H)
+            .flat_map(|p| [30, (60 + p % W + 5 * i) as u8, 90])
+            .collect();
+        save_png(&water.join(format!("{i:03}.png")), &data, W, H);
+    }
+    let sets = [
+        "pitch.enabled=true",
+        "damage.radius=auto",
+        "damage.radius_fallback=7",
+        "frame_error.duplicate_motion_percent=0",
+    ];
+    let run = |frames: &Path, name: &str| {
+        let out = root.join(name);
+        let mut args = vec![
+            "detect",
+            frames.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--save",
+            "none",
+        ];
+        for s in &sets {
+            args.extend(["--set", s]);
+        }
+        assert_ok(&nettear(&args));
+        let rows = lines(&out.join("indicators.csv"));
+        let header: Vec<String> = rows[0].split(',').map(str::to_string).collect();
+        let col = |name: &str| {
+            header
+                .iter()
+                .position(|h| h == name)
+                .unwrap_or_else(|| panic!("no {name}"))
+        };
+        let (pitch, radius, auto) = (col("pitch_px"), col("radius"), col("radius_auto"));
+        rows[1..]
+            .iter()
+            .map(|r| {
+                let c: Vec<&str> = r.split(',').collect();
+                (
+                    c[pitch].parse::<f64>().ok(),
+                    c[radius].parse::<u32>().unwrap(),
+                    c[auto] == "1",
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let net = run(&clip.join("frames"), "net");
+    assert_eq!(net.len(), 6);
+    for &(pitch, radius, auto) in &net {
+        let pitch = pitch.expect("a pitch on the net");
+        assert!(auto, "{net:?}");
+        assert_eq!(
+            radius,
+            ((pitch * 16.0) as u32 * 707 + 8000) / 16000,
+            "{net:?}"
+        );
+    }
+    let water = run(&water, "water");
+    assert_eq!(water.len(), 4);
+    assert!(
+        water.iter().all(|&(_, r, auto)| r == 7 && !auto),
+        "{water:?}"
+    );
+}

@@ -503,6 +503,94 @@ fn mesh_pitch_over_an_approach() {
     }
 }
 
+/// `damage.radius = "auto"` over an approach (the mesh growing 2.5×) with duplicates: equal
+/// every stage of every frame (R decided on the device from the kept pitch, the damage chain
+/// reading it from the counts), and R followed the pitch (several radii, each the rounded
+/// 707 permille of the smoothed pitch).
+#[test]
+fn auto_radius_over_an_approach() {
+    let Some(ctx) = gpu() else { return };
+    let params = nettear::synth::SynthParams {
+        frames: 30,
+        width: 161,
+        height: 97,
+        seed: 5,
+        dup_rate: 0.25,
+        ..nettear::synth::scene("approach").unwrap()
+    };
+    let frames: Vec<RgbFrame> = nettear::synth::SynthClip::new(params)
+        .iter()
+        .map(|(f, _)| f)
+        .collect();
+    let config = Config::default()
+        .with_overrides(&["pitch.enabled=true", "pitch.window=3", "damage.radius=auto"])
+        .unwrap();
+    let (skipped, damaged) = assert_parity(&ctx, &config, &frames, ALL);
+    assert!(
+        skipped > 0 && damaged > 0,
+        "skipped {skipped}, damaged {damaged}"
+    );
+    let mut cpu = CpuBackend::new(&config);
+    let mut radii = std::collections::BTreeSet::new();
+    for f in &frames {
+        if let BackendFrame::Accepted(a) = cpu.process(f, Want::default()).unwrap() {
+            let m = a.mesh_pitch.unwrap();
+            if a.counts.radius_auto {
+                assert_eq!(a.counts.radius, (m.pitch16 as u64 * 707 + 8000) / 16000);
+                radii.insert(a.counts.radius);
+            }
+        }
+    }
+    assert!(radii.len() >= 3, "radii {radii:?}");
+}
+
+/// `damage.radius = "auto"` with no net in view (smooth water: no LSPD, no pitch
+/// confidence): every frame falls back to `damage.radius_fallback` on both engines, and says
+/// so (radius_auto false); the damage is the fixed radius's exactly.
+#[test]
+fn auto_radius_falls_back_without_a_net() {
+    let Some(ctx) = gpu() else { return };
+    let (w, h) = (97, 61);
+    let frames: Vec<RgbFrame> = (0..8)
+        .map(|i| {
+            let data = (0..w * h)
+                .flat_map(|p| {
+                    let (x, y) = (p % w, p / w);
+                    let v = (40 + x / 3 + y / 4 + 2 * i) as u8;
+                    [v / 2, v, v]
+                })
+                .collect();
+            RgbFrame::new(w, h, data)
+        })
+        .collect();
+    let sets = [
+        "pitch.enabled=true",
+        "damage.radius=auto",
+        "damage.radius_fallback=9",
+        "frame_error.duplicate_motion_percent=0",
+    ];
+    let auto = Config::default().with_overrides(&sets).unwrap();
+    assert_parity(&ctx, &auto, &frames, ALL);
+    let fixed = Config::default()
+        .with_overrides(&[&sets[..1], &["damage.radius=9", sets[3]]].concat())
+        .unwrap();
+    let (mut a, mut b) = (CpuBackend::new(&auto), CpuBackend::new(&fixed));
+    for f in &frames {
+        match (
+            a.process(f, Want::default()).unwrap(),
+            b.process(f, Want::default()).unwrap(),
+        ) {
+            (BackendFrame::Accepted(x), BackendFrame::Accepted(y)) => {
+                assert_eq!(x.mesh_pitch.unwrap().confidence, 0);
+                assert_eq!((x.counts.radius, x.counts.radius_auto), (9, false));
+                assert_eq!(x.damage, y.damage);
+                assert_eq!(x.counts, y.counts);
+            }
+            _ => panic!("every frame is accepted"),
+        }
+    }
+}
+
 /// The motion-aware update and the reset (`[background]`) on a clip that hovers, then pans,
 /// with duplicates: equal every frame (the unblock decision and the reset are made on the
 /// device from kept counts slots). Both on, the clip has blocked and unblocked updates; the

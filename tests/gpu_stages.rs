@@ -464,7 +464,10 @@ fn damage_matches_not_open_close_median() {
             let got = f.counts().map_err(gpu_err)?;
             prop_assert_eq!(got[counts::DAMAGE as usize] as u64, want.count());
             prop_assert_eq!(
-                (got[counts::DAMAGE_RADIUS as usize], got[counts::DAMAGE_RADIUS_AUTO as usize]),
+                (
+                    got[counts::DAMAGE_RADIUS as usize],
+                    got[counts::DAMAGE_RADIUS_AUTO as usize]
+                ),
                 (radius, 0)
             );
             prop_assert_eq!(f.mask(at.damage).map_err(gpu_err)?, want);
@@ -479,7 +482,14 @@ fn damage_matches_not_open_close_median() {
 #[test]
 fn damage_with_the_radius_from_the_pitch_matches() {
     let pitch16 = prop_oneof![Just(0u32), 16u32..=80 * 16, 1000u32..=4080];
-    let strategy = (size(), any::<u32>(), 0u32..=100, pitch16, 0u32..=300, chunks());
+    let strategy = (
+        size(),
+        any::<u32>(),
+        0u32..=100,
+        pitch16,
+        0u32..=300,
+        chunks(),
+    );
     let mut config = Config::default();
     config.pitch.enabled = true;
     config.damage.radius = Radius::Auto;
@@ -509,7 +519,10 @@ fn damage_with_the_radius_from_the_pitch_matches() {
             let want = cpu::damage::damage(&fg, &config.damage, scale.radius);
             let got = f.counts().map_err(gpu_err)?;
             prop_assert_eq!(
-                (got[counts::DAMAGE_RADIUS as usize], got[counts::DAMAGE_RADIUS_AUTO as usize]),
+                (
+                    got[counts::DAMAGE_RADIUS as usize],
+                    got[counts::DAMAGE_RADIUS_AUTO as usize]
+                ),
                 (scale.radius, scale.auto as u32)
             );
             prop_assert_eq!(got[counts::DAMAGE as usize] as u64, want.count());
