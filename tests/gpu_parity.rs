@@ -506,7 +506,7 @@ fn mesh_pitch_over_an_approach() {
 /// `damage.radius = "auto"` over an approach (the mesh growing 2.5×) with duplicates: equal
 /// every stage of every frame (R decided on the device from the kept pitch, the damage chain
 /// reading it from the counts), and R followed the pitch (several radii, each the rounded
-/// 707 permille of the smoothed pitch).
+/// 707 permille of the smoothed pitch, or what the frame holds).
 #[test]
 fn auto_radius_over_an_approach() {
     let Some(ctx) = gpu() else { return };
@@ -536,7 +536,9 @@ fn auto_radius_over_an_approach() {
         if let BackendFrame::Accepted(a) = cpu.process(f, Want::default()).unwrap() {
             let m = a.mesh_pitch.unwrap();
             if a.counts.radius_auto {
-                assert_eq!(a.counts.radius, (m.pitch16 as u64 * 707 + 8000) / 16000);
+                // At most (97 − 1)/2: the disc fits the frame.
+                let r = (m.pitch16 as u64 * 707 + 8000) / 16000;
+                assert_eq!(a.counts.radius, r.min(48));
                 radii.insert(a.counts.radius);
             }
         }
