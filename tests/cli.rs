@@ -854,7 +854,7 @@ fn auto_radius_columns_follow_the_pitch_or_say_they_fell_back() {
         "--scene",
         "approach",
     ]));
-    let water = root.join("water");
+    let water = root.join("water-frames");
     std::fs::create_dir_all(&water).unwrap();
     for i in 0..4 {
         let data: Vec<u8> = (0..W * H)
