@@ -118,12 +118,10 @@ pub struct DamageConfig {
     /// radius": 707 = 1/√2, the disc as wide as an intact opening's diagonal).
     #[serde(default = "default_radius_permille")]
     pub radius_permille: u32,
-    /// `"auto"`: R in pixels while there is no mesh pitch of at least `pitch_min_confidence`.
+    /// `"auto"`: R in pixels while there is no confident mesh pitch (a smoothed confidence
+    /// below `pitch.min_confidence`).
     #[serde(default = "default_radius_fallback")]
     pub radius_fallback: u32,
-    /// Smoothed pitch confidence (permille) from which the pitch sets R and `min_area`.
-    #[serde(default = "default_pitch_min_confidence")]
-    pub pitch_min_confidence: u32,
     /// A damage region counts when it covers at least this many mesh openings (pitch² px);
     /// 0 = every region (the thesis).
     #[serde(default)]
@@ -140,10 +138,6 @@ fn default_radius_permille() -> u32 {
 
 fn default_radius_fallback() -> u32 {
     14
-}
-
-fn default_pitch_min_confidence() -> u32 {
-    100
 }
 
 /// The damage disc's radius (METHOD.md step 8): fixed pixels (the thesis: 14), or `"auto"`,
@@ -235,12 +229,20 @@ impl DamageConfig {
 
     /// R and the smallest region of a frame of `width`×`height` from the smoothed mesh
     /// pitch (1/16 px, 0 = none) and its confidence (permille): with `"auto"` and a pitch of
-    /// at least `pitch_min_confidence`, R = radius_permille · pitch / 1000 rounded, at least
+    /// at least `min_confidence` (`pitch.min_confidence`: a pitch trusted as a frame's is
+    /// trusted here), R = radius_permille · pitch / 1000 rounded, at least
     /// 1 and at most what the frame can hold ((min(W, H) − 1)/2, and `MAX_RADIUS`); else
     /// the fixed radius or the fallback. `min_area` openings of pitch² px with such a
     /// pitch, else `min_area_px`. `shaders/morphology.wgsl`'s `auto_radius()` is the same.
-    pub fn scale(&self, pitch16: u32, confidence: u32, width: u32, height: u32) -> DamageScale {
-        let confident = pitch16 > 0 && confidence >= self.pitch_min_confidence;
+    pub fn scale(
+        &self,
+        pitch16: u32,
+        confidence: u32,
+        min_confidence: u32,
+        width: u32,
+        height: u32,
+    ) -> DamageScale {
+        let confident = pitch16 > 0 && confidence >= min_confidence;
         let (radius, auto) = match self.radius {
             Radius::Auto if confident => {
                 let r = (pitch16 * self.radius_permille + 8000) / 16000;
@@ -292,13 +294,6 @@ impl DamageConfig {
                 "damage.radius_permille",
                 self.radius_permille,
                 "R is 1 to 2000 permille of the mesh pitch",
-            ));
-        }
-        if self.pitch_min_confidence > 1000 {
-            return Err(invalid(
-                "damage.pitch_min_confidence",
-                self.pitch_min_confidence,
-                "a permille from 0 to 1000",
             ));
         }
         if self.min_area > 1000 {
@@ -618,7 +613,6 @@ impl Default for Config {
                 radius: Radius::Fixed(14),
                 radius_permille: default_radius_permille(),
                 radius_fallback: default_radius_fallback(),
-                pitch_min_confidence: default_pitch_min_confidence(),
                 min_area: 0,
                 min_area_px: 0,
             },
@@ -1210,10 +1204,7 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "\"auto\": R = this permille of the smoothed mesh pitch (default 707 = 1/sqrt 2: an opening's diagonal across)"
         }
         ("damage", "radius_fallback") => {
-            "\"auto\": R in pixels while no mesh pitch is confident enough, e.g. no net in view (default 14)"
-        }
-        ("damage", "pitch_min_confidence") => {
-            "the smoothed mesh pitch sets R and min_area from this confidence, permille (default 100)"
+            "\"auto\": R in pixels while the mesh pitch's confidence is below pitch.min_confidence, e.g. no net in view (default 14)"
         }
         ("damage", "min_area") => {
             "a damage region counts from this many mesh openings (pitch^2 px); 0 = every region (default 0)"
@@ -1578,7 +1569,7 @@ mod tests {
         // Back to a fixed radius over "auto".
         let fixed = c.with_overrides(&["damage.radius=9"]).unwrap();
         assert_eq!(fixed.damage.radius, Radius::Fixed(9));
-        let cases: [(&[&str], &str); 7] = [
+        let cases: [(&[&str], &str); 6] = [
             (
                 &["damage.radius=auto"],
                 "damage.radius = auto: \"auto\" needs the mesh pitch",
@@ -1596,10 +1587,6 @@ mod tests {
             (
                 &[pitch, "damage.radius_permille=0"],
                 "damage.radius_permille = 0",
-            ),
-            (
-                &["damage.pitch_min_confidence=1001"],
-                "damage.pitch_min_confidence = 1001",
             ),
         ];
         for (sets, want) in cases {
@@ -1629,20 +1616,20 @@ mod tests {
         let mut d = Config::default().damage;
         // Fixed: R whatever the pitch; min_area_px alone.
         d.min_area_px = 50;
-        let s = d.scale(320, 900, 640, 360);
+        let s = d.scale(320, 900, 100, 640, 360);
         assert_eq!((s.radius, s.auto, s.min_area_px), (14, false, 50));
         d.radius = Radius::Auto;
         d.radius_fallback = 9;
         d.min_area = 2;
         // 20 px at 707 permille: 14.14 → 14; two openings of 400 px.
-        let s = d.scale(320, 900, 640, 360);
+        let s = d.scale(320, 900, 100, 640, 360);
         assert_eq!((s.radius, s.auto, s.min_area_px), (14, true, 800));
         // 40.5 px → 28.6 → 29 (rounded); 8 px → 5.66 → 6.
-        assert_eq!(d.scale(648, 900, 640, 360).radius, 29);
-        assert_eq!(d.scale(128, 900, 640, 360).radius, 6);
+        assert_eq!(d.scale(648, 900, 100, 640, 360).radius, 29);
+        assert_eq!(d.scale(128, 900, 100, 640, 360).radius, 6);
         // No pitch, or not confident enough: the fallback, min_area_px.
         for (p16, conf) in [(0, 900), (320, 99)] {
-            let s = d.scale(p16, conf, 640, 360);
+            let s = d.scale(p16, conf, 100, 640, 360);
             assert_eq!(
                 (s.radius, s.auto, s.min_area_px),
                 (9, false, 50),
@@ -1650,9 +1637,9 @@ mod tests {
             );
         }
         // At most what the frame holds, at least 1.
-        assert_eq!(d.scale(4080, 900, 41, 30).radius, 14);
-        assert_eq!(d.scale(16, 900, 640, 360).radius, 1);
-        assert_eq!(d.scale(4080, 900, 1, 1).radius, 1);
+        assert_eq!(d.scale(4080, 900, 100, 41, 30).radius, 14);
+        assert_eq!(d.scale(16, 900, 100, 640, 360).radius, 1);
+        assert_eq!(d.scale(4080, 900, 100, 1, 1).radius, 1);
     }
 
     #[test]

@@ -76,8 +76,9 @@ pub struct Pipeline {
     confirm: Option<Confirm>,
     /// The pass's coverage of the net (`assess.enabled`).
     coverage: Option<Coverage>,
-    /// `damage.min_area`: the smallest region.
+    /// `damage.min_area`: the smallest region (with `pitch.min_confidence`).
     damage: DamageConfig,
+    pitch_min_confidence: u32,
 }
 
 impl Pipeline {
@@ -96,6 +97,7 @@ impl Pipeline {
             }),
             coverage: config.assess.enabled.then(Coverage::new),
             damage: config.damage,
+            pitch_min_confidence: config.pitch.min_confidence,
         }
     }
 
@@ -170,7 +172,13 @@ impl Pipeline {
                 let m = a.mesh_pitch.unwrap_or_default();
                 let min_area = self
                     .damage
-                    .scale(m.pitch16, m.confidence.into(), w, h)
+                    .scale(
+                        m.pitch16,
+                        m.confidence.into(),
+                        self.pitch_min_confidence,
+                        w,
+                        h,
+                    )
                     .min_area_px;
                 a.counts.damage -= drop_small(&mut a.damage, min_area);
                 let (net_motion, confirmation, regions) = match &mut self.confirm {

@@ -513,9 +513,13 @@ fn damage_with_the_radius_from_the_pitch_matches() {
             f.write_counts(&words);
             f.run(morphology::Damage::new, &FrameCtx::default())
                 .map_err(gpu_err)?;
-            let scale = config
-                .damage
-                .scale(pitch16, confidence, wh.0 as u32, wh.1 as u32);
+            let scale = config.damage.scale(
+                pitch16,
+                confidence,
+                config.pitch.min_confidence,
+                wh.0 as u32,
+                wh.1 as u32,
+            );
             let want = cpu::damage::damage(&fg, &config.damage, scale.radius);
             let got = f.counts().map_err(gpu_err)?;
             prop_assert_eq!(

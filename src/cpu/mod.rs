@@ -255,12 +255,14 @@ impl Backend for CpuBackend {
                 .end_frame(update, &net_motion, &dropped, &reset);
         }
         // R of this frame: fixed, or from the smoothed mesh pitch (as the device decides it).
-        let scale = mesh_pitch
-            .as_ref()
-            .map_or(cfg.damage.scale(0, 0, w as u32, h as u32), |m| {
-                cfg.damage
-                    .scale(m.pitch16, m.confidence as u32, w as u32, h as u32)
-            });
+        let m = mesh_pitch.unwrap_or_default();
+        let scale = cfg.damage.scale(
+            m.pitch16,
+            m.confidence.into(),
+            cfg.pitch.min_confidence,
+            w as u32,
+            h as u32,
+        );
         let damage = damage::damage(&fg, &cfg.damage, scale.radius);
         clock.lap("damage");
         // E_k in place of E_(k−1), carried with this frame's net motion.

@@ -113,7 +113,8 @@ uniform! {
         pub row_chunk_words: u32,
         /// `damage.radius = "auto"` (`DamageConfig::scale`): R = radius_permille · pitch /
         /// 1000, at least 1 and at most `radius_most`; `radius_fallback` while the pitch's
-        /// confidence is below `pitch_min_confidence` (or there is none).
+        /// confidence is below `pitch_min_confidence` (`pitch.min_confidence`; or there is
+        /// none).
         pub radius_permille: u32,
         pub radius_fallback: u32,
         pub pitch_min_confidence: u32,
@@ -236,7 +237,7 @@ impl<'a, 'b> Sweeps<'a, 'b> {
                 row_chunk_words,
                 radius_permille: dm.radius_permille,
                 radius_fallback: dm.radius_fallback,
-                pitch_min_confidence: dm.pitch_min_confidence,
+                pitch_min_confidence: b.config.pitch.min_confidence,
                 radius_most: ((geo.width.min(geo.height).max(1) - 1) / 2).min(MAX_RADIUS),
                 ..bytemuck::Zeroable::zeroed()
             },
