@@ -79,7 +79,7 @@ mod tests {
             for thick in [1, 2, (pitch / 5).max(2)] {
                 // Five openings each way, the image ending on a thread.
                 let size = 5 * pitch + thick;
-                let scale = cfg.scale(16 * pitch as u32, 1000, size as u32, size as u32);
+                let scale = cfg.scale(16 * pitch as u32, 1000, 100, size as u32, size as u32);
                 assert!(scale.auto);
                 let r = scale.radius;
                 let intact = net(size, size, pitch, thick, None);
