@@ -85,15 +85,14 @@ fn auto_radius() -> vec2<u32> {
     return vec2<u32>(clamp(r, 1u, max(p.radius_most, 1u)), 1u);
 }
 
-// Job z of the dispatch, its radius (and the distance plane's width, as
-// src/gpu/stages/morphology.rs's dist_bits) from the counts when it is auto.
+// Job z of the dispatch, its radius from the counts when it is auto. The distance plane
+// stays 8 bits a pixel then: a width chosen from a value loaded from storage is not known to
+// be uniform, and llvmpipe ran both sides of every `dbits` branch (twice the cost).
 fn job_at(z: u32) -> Job {
     var job = p.jobs[z];
     if (job.auto_radius != 0u) {
         job.r = auto_radius().x;
         job.cap = job.r + 1u;
-        job.dbits = select(8u, 4u, job.cap <= 15u);
-        job.dwords = p.column_groups * job.dbits / 4u;
     }
     return job;
 }
