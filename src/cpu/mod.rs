@@ -17,6 +17,7 @@ pub mod lspd;
 pub mod median_smooth;
 pub mod mesh_pitch;
 pub mod morphology;
+pub mod net_difference;
 pub mod net_motion;
 pub mod pixel_masks;
 pub mod single_difference;
@@ -27,7 +28,7 @@ use crate::config::Config;
 use crate::contract::{
     Accepted, Backend, BackendFrame, BackendInfo, Counts, NetMotion, StageImages, Want,
 };
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame, PLANES};
 use frame_error::is_duplicate;
 use tmcsu_update::{BackgroundState, SampleBuffer};
@@ -62,6 +63,9 @@ pub struct CpuBackend {
     config: Config,
     state: Option<State>,
     clock: StageClock,
+    /// Results of submitted frames not yet received: the CPU engine computes a frame when
+    /// it is submitted.
+    done: std::collections::VecDeque<BackendFrame>,
 }
 
 /// Wall-clock time of each stage of the last frame, when profiling (for `nettear bench`).
@@ -94,6 +98,7 @@ impl CpuBackend {
             config: *config,
             state: None,
             clock: StageClock::default(),
+            done: std::collections::VecDeque::new(),
         }
     }
 
@@ -124,7 +129,24 @@ impl Backend for CpuBackend {
         }
     }
 
-    fn process(&mut self, frame: &RgbFrame, want: Want) -> Result<BackendFrame> {
+    fn submit(&mut self, frame: &RgbFrame, want: Want) -> Result<()> {
+        let out = self.run(frame, want)?;
+        self.done.push_back(out);
+        Ok(())
+    }
+
+    fn receive(&mut self) -> Result<BackendFrame> {
+        self.done.pop_front().ok_or(Error::NothingInFlight)
+    }
+
+    fn in_flight(&self) -> usize {
+        self.done.len()
+    }
+}
+
+impl CpuBackend {
+    /// Runs steps 1–8 and 11 on the next input frame, in order.
+    fn run(&mut self, frame: &RgbFrame, want: Want) -> Result<BackendFrame> {
         let cfg = &self.config;
         let (w, h) = (frame.width, frame.height);
         let clock = &mut self.clock;
@@ -183,6 +205,18 @@ impl Backend for CpuBackend {
         } else {
             NetMotion::LOST
         };
+        // SD'_k, the difference in net coordinates, for FG_k (`single_difference.follow_net`).
+        let net_sd = cfg.single_difference.follow_net.then(|| {
+            let d = net_difference::net_difference(
+                &filtered,
+                &s.previous,
+                &sd,
+                &net_motion,
+                &cfg.single_difference.thresholds,
+            );
+            clock.lap("net_difference");
+            d
+        });
         let mesh_pitch = cfg.pitch.enabled.then(|| {
             let p = mesh_pitch::PitchParams::new(&cfg.pitch, w, h);
             let pitch = mesh_pitch::mesh_pitch(&lspd, &p, &mut s.pitch_history);
@@ -247,8 +281,12 @@ impl Backend for CpuBackend {
             clock.lap("subtract_ddt");
             temporal
         });
-        let (fg, temporal_fg, dropped) =
-            foreground::foreground(&lspd, &sd, &temporal, t.overshoot_limit_percent);
+        let (fg, temporal_fg, dropped) = foreground::foreground(
+            &lspd,
+            net_sd.as_ref().unwrap_or(&sd),
+            &temporal,
+            t.overshoot_limit_percent,
+        );
         clock.lap("foreground");
         if bg.enabled() {
             s.background_state
