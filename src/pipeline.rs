@@ -8,7 +8,7 @@
 
 use std::collections::VecDeque;
 
-use crate::config::Config;
+use crate::config::{Config, DamageConfig};
 // The contract's types lived here before src/contract.rs; their old paths keep working.
 pub use crate::contract::{
     Accepted, Backend, BackendFrame, BackendInfo, Counts, MeshPitch, NetMotion, StageImages, Want,
@@ -17,7 +17,7 @@ use crate::coverage::Coverage;
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame};
 use crate::indicators::{IndicatorState, Indicators};
-use crate::regions::{area_border, labelled_regions, regions, Region, RegionAssess};
+use crate::regions::{area_border, drop_small, labelled_regions, regions, Region, RegionAssess};
 use crate::sites::{Confirmation, Site, SiteTracker};
 
 /// The result of one input frame.
@@ -88,6 +88,9 @@ pub struct Pipeline {
     confirm: Option<Confirm>,
     /// The pass's coverage of the net (`assess.enabled`).
     coverage: Option<Coverage>,
+    /// `damage.min_area`: the smallest region (with `pitch.min_confidence`).
+    damage: DamageConfig,
+    pitch_min_confidence: u32,
     depth: usize,
     /// Submitted frames whose results have not been handed out, oldest first.
     pending: VecDeque<Pending>,
@@ -119,6 +122,8 @@ impl Pipeline {
                 pending: [0, 0],
             }),
             coverage: config.assess.enabled.then(Coverage::new),
+            damage: config.damage,
+            pitch_min_confidence: config.pitch.min_confidence,
         }
     }
 
@@ -240,7 +245,21 @@ impl Pipeline {
                     confirmation: None,
                 }
             }
-            BackendFrame::Accepted(a) => {
+            BackendFrame::Accepted(mut a) => {
+                // Regions below `damage.min_area` are not damage (nor in its count).
+                let (w, h) = (a.damage.width as u32, a.damage.height as u32);
+                let m = a.mesh_pitch.unwrap_or_default();
+                let min_area = self
+                    .damage
+                    .scale(
+                        m.pitch16,
+                        m.confidence.into(),
+                        self.pitch_min_confidence,
+                        w,
+                        h,
+                    )
+                    .min_area_px;
+                a.counts.damage -= drop_small(&mut a.damage, min_area);
                 let (net_motion, confirmation, regions) = match &mut self.confirm {
                     Some(c) => {
                         let (labels, regions) = labelled_regions(&a.damage);

@@ -292,7 +292,16 @@ impl CpuBackend {
             s.background_state
                 .end_frame(update, &net_motion, &dropped, &reset);
         }
-        let damage = damage::damage(&fg, &cfg.damage);
+        // R of this frame: fixed, or from the smoothed mesh pitch (as the device decides it).
+        let m = mesh_pitch.unwrap_or_default();
+        let scale = cfg.damage.scale(
+            m.pitch16,
+            m.confidence.into(),
+            cfg.pitch.min_confidence,
+            w as u32,
+            h as u32,
+        );
+        let damage = damage::damage(&fg, &cfg.damage, scale.radius);
         clock.lap("damage");
         // E_k in place of E_(k−1), carried with this frame's net motion.
         if let Some(previous) = &mut s.evidence {
@@ -327,6 +336,8 @@ impl CpuBackend {
             temporal_foreground: temporal_fg.count(),
             background_unblocked: unblocked,
             background_reset: reset,
+            radius: scale.radius as u64,
+            radius_auto: scale.auto,
         };
         let stages = want.stages.then(|| StageImages {
             filtered: filtered.clone(),

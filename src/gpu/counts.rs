@@ -22,6 +22,10 @@ pub const MOTION_CONFIDENCE: u32 = 20;
 /// The mesh pitch of this frame's own measurement: pitch in 1/16 px, confidence (permille).
 pub const PITCH_FRAME: u32 = 21;
 pub const PITCH_FRAME_CONFIDENCE: u32 = 22;
+/// R of the damage disc on this frame, and 1 when it came from the mesh pitch
+/// (`damage.radius = "auto"`; `shaders/morphology.wgsl` writes both).
+pub const DAMAGE_RADIUS: u32 = 36;
+pub const DAMAGE_RADIUS_AUTO: u32 = 37;
 /// The frame state, kept between frames on the device (so that several frames can be in
 /// flight without the CPU knowing which were accepted): frame_error's `advance` entry moves
 /// it on at the end of each accepted frame, and every pass of a frame reads the same values.
@@ -89,6 +93,8 @@ pub const SLOTS: &[(&str, u32)] = &[
     ("BG_RESET", BG_RESET),
     ("BG_MOTION", BG_MOTION),
     ("BG_PLANE", BG_PLANE),
+    ("DAMAGE_RADIUS", DAMAGE_RADIUS),
+    ("DAMAGE_RADIUS_AUTO", DAMAGE_RADIUS_AUTO),
     ("STATE_CUR", STATE_CUR),
     ("STATE_PHASE", STATE_PHASE),
     ("STATE_RING_SLOT", STATE_RING_SLOT),
@@ -109,6 +115,8 @@ pub fn decode(words: &[u32]) -> Counts {
         temporal_foreground: at(FGT),
         background_unblocked: at(BG_UNBLOCKED) == 1,
         background_reset: std::array::from_fn(|c| at(BG_RESET) >> c & 1 == 1),
+        radius: at(DAMAGE_RADIUS),
+        radius_auto: at(DAMAGE_RADIUS_AUTO) == 1,
     }
 }
 
