@@ -1,31 +1,40 @@
 // Mesh pitch (beyond the thesis, its 6.2; mirrors src/cpu/mesh_pitch.rs): the period of the
-// net pattern from the autocorrelation of LSPD_k along rows, columns and both diagonals,
-// decided and smoothed on the device. Two entry points, one dispatch each (indirect: a
-// skipped frame runs none):
-//   correlate: for each direction, lag 1..max_lag and band of sampled rows (one in each block
-//              of ROW_STEP rows), |A∧B|, |A|, |B| of LSPD_k against itself shifted by the lag, added into
-//              `scores`; one invocation per (lag, direction, band).
-//   pick:      one invocation: per direction the first prominent peak of the Dice over the
-//              lags, the shortest period of the prominent directions, this frame's result and
-//              the median over the last `window` frames into `counts`; then it clears the
-//              scores for the next frame.
+// net pattern from the autocorrelation of LSPD_k along rows, columns and both diagonals, at
+// two scales (LSPD_k, and its OR over POOL×POOL blocks), decided and smoothed on the device.
+// Two entry points, one dispatch each (indirect: a skipped frame runs none):
+//   correlate: for each scale, direction, lag and band of sampled rows (one in each block of
+//              ROW_STEP rows of that scale), |A∧B|, |A|, |B| of the scale's mask against itself
+//              shifted by the lag, added into `scores`; one invocation per (lag, direction,
+//              band), the fine scale's first. The pooled words are built from LSPD_k's on the
+//              fly (16 words each).
+//   pick:      one invocation: per scale and direction the comb of the Dice over the lags,
+//              the strongest period or its lattice partner √2 times shorter, this
+//              frame's result and the median over the last `window` frames into `counts`;
+//              then it clears the scores for the next frame.
 
 struct Params {
     frame: Geometry,
     lspd_offset: u32,
-    max_lag: u32,
+    fine_lags: u32,
+    coarse_lags: u32,
     min_pixels: u32,
     min_confidence: u32,
     window: u32,
-    // Sampled rows per band of the correlate pass, and the number of bands.
+    // Sampled rows per band of the correlate pass, and the bands of each scale.
     band_rows: u32,
-    bands: u32,
+    fine_bands: u32,
+    coarse_bands: u32,
+    // The pooled mask: width, height and words per row.
+    coarse_width: u32,
+    coarse_height: u32,
+    coarse_row_words: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> masks: array<u32>;
-// 3 counts per (direction, lag), direction major; then the history ring (pitch, confidence
-// per frame, MAX_WINDOW entries), its next slot and how many it holds.
+// 3 counts per (scale, direction, lag), the fine scale's 4·fine_lags entries first, direction
+// major; then the history ring (pitch, confidence per frame, MAX_WINDOW entries), its next
+// slot and how many it holds.
 @group(0) @binding(2) var<storage, read_write> scores: array<atomic<u32>>;
 @group(0) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
 
@@ -48,11 +57,48 @@ fn fetch(y: u32, q: i32) -> u32 {
     return masks[p.lspd_offset + y * p.frame.mask_row_words + u32(q)];
 }
 
-fn valid_at(q: i32) -> u32 {
+// Bit j of the result: the OR of bits 4j..4j+3 of x (j < 8).
+fn squeeze4(x: u32) -> u32 {
+    var m = x | (x >> 1u);
+    m = (m | (m >> 2u)) & 0x11111111u;
+    m = (m | (m >> 3u)) & 0x03030303u;
+    m = (m | (m >> 6u)) & 0x000f000fu;
+    return (m | (m >> 12u)) & 0xffu;
+}
+
+// Word q of row y of the pooled mask (src/cpu/mesh_pitch.rs `pool`; 0 outside the row): the
+// OR of LSPD_k's words 4q..4q+3 over rows 4y..4y+3, each squeezed to 8 bits.
+fn fetch_pooled(y: u32, q: i32) -> u32 {
+    if (q < 0 || u32(q) >= p.coarse_row_words) {
+        return 0u;
+    }
+    var out = 0u;
+    for (var i = 0u; i < POOL; i++) {
+        let fq = i32(POOL * u32(q) + i);
+        var m = 0u;
+        for (var r = 0u; r < POOL; r++) {
+            let fy = POOL * y + r;
+            if (fy < p.frame.height) {
+                m |= fetch(fy, fq);
+            }
+        }
+        out |= squeeze4(m) << (8u * i);
+    }
+    return out;
+}
+
+fn word(pooled: bool, y: u32, q: i32) -> u32 {
+    if (pooled) {
+        return fetch_pooled(y, q);
+    }
+    return fetch(y, q);
+}
+
+fn valid_at(q: i32, width: u32) -> u32 {
     if (q < 0) {
         return 0u;
     }
-    return valid_bits(u32(q), p.frame.width);
+    return valid_bits(u32(q), width);
 }
 
 // Bits t..t+31 (t in 0..31) of the 64-bit run a | b << 32.
@@ -62,14 +108,30 @@ fn shifted(a: u32, b: u32, t: u32) -> u32 {
 
 @compute @workgroup_size(64)
 fn correlate(@builtin(global_invocation_id) id: vec3<u32>) {
-    let per_band = 4u * p.max_lag;
-    let band = id.x / per_band;
-    if (band >= p.bands) {
-        return;
+    let fine = 4u * p.fine_lags * p.fine_bands;
+    let pooled = id.x >= fine;
+    var lags = p.fine_lags;
+    var i = id.x;
+    var width = p.frame.width;
+    var height = p.frame.height;
+    var row_words = p.frame.mask_row_words;
+    var entry0 = 0u;
+    if (pooled) {
+        lags = p.coarse_lags;
+        i = id.x - fine;
+        if (i >= 4u * lags * p.coarse_bands) {
+            return;
+        }
+        width = p.coarse_width;
+        height = p.coarse_height;
+        row_words = p.coarse_row_words;
+        entry0 = 4u * p.fine_lags;
     }
-    let e = id.x % per_band;
-    let lag = i32(e % p.max_lag) + 1;
-    let shift = direction(e / p.max_lag) * lag;
+    let per_band = 4u * lags;
+    let band = i / per_band;
+    let e = i % per_band;
+    let lag = i32(e % lags) + 1;
+    let shift = direction(e / lags) * lag;
     let q0 = shift.x >> 5u;
     let t = u32(shift.x - 32 * q0);
     var and_ = 0u;
@@ -80,20 +142,20 @@ fn correlate(@builtin(global_invocation_id) id: vec3<u32>) {
         let j = band * p.band_rows + r;
         let y = ROW_STEP * j + (((j * 2654435761u) >> 16u) & (ROW_STEP - 1u));
         let ty = y + u32(shift.y);
-        if (ty >= p.frame.height) {
+        if (ty >= height) {
             break;
         }
-        for (var wx = 0u; wx < p.frame.mask_row_words; wx++) {
+        for (var wx = 0u; wx < row_words; wx++) {
             let q = i32(wx) + q0;
-            let am = masks[p.lspd_offset + y * p.frame.mask_row_words + wx];
-            let bm = shifted(fetch(ty, q), fetch(ty, q + 1), t);
-            let vb = shifted(valid_at(q), valid_at(q + 1), t);
+            let am = word(pooled, y, i32(wx));
+            let bm = shifted(word(pooled, ty, q), word(pooled, ty, q + 1), t);
+            let vb = shifted(valid_at(q, width), valid_at(q + 1, width), t);
             and_ += countOneBits(am & bm);
             a += countOneBits(am & vb);
-            b += countOneBits(bm & valid_bits(wx, p.frame.width));
+            b += countOneBits(bm & valid_bits(wx, width));
         }
     }
-    let s = 3u * e;
+    let s = 3u * (entry0 + e);
     atomicAdd(&scores[s], and_);
     atomicAdd(&scores[s + 1u], a);
     atomicAdd(&scores[s + 2u], b);
@@ -109,58 +171,73 @@ fn ratio16(num: u32, den: u32) -> u32 {
     return (hi << 8u) | ((rem << 8u) / den);
 }
 
-// Dice of lag index i (lag i + 1) of direction d, in 1/65536.
-fn dice_at(d: u32, i: u32) -> i32 {
-    let s = 3u * (d * p.max_lag + i);
+// The Dice of one scale and direction, lag L at index L − 1.
+var<private> dv: array<i32, MAX_LAGS>;
+
+// Dice of entry e (src/cpu/net_motion.rs `dice`), in 1/65536.
+fn dice_at(e: u32) -> i32 {
+    let s = 3u * e;
     let and_ = atomicLoad(&scores[s]);
     let a = atomicLoad(&scores[s + 1u]);
     let b = atomicLoad(&scores[s + 2u]);
     return i32(ratio16(and_, (a + b + 1u) / 2u));
 }
 
-// Whether lag index i of direction d is a local maximum in the range a period may have.
-fn is_peak(d: u32, i: u32, v: i32) -> bool {
-    if (i < 1u || i + 1u >= p.max_lag || i + 1u < MIN_LAG) {
-        return false;
+// The comb of a period of t4 quarter lags over dv[0..n] (src/cpu/mesh_pitch.rs `comb`):
+// (contrast, harmonics); fewer than 2 harmonics: none.
+fn comb(n: u32, t4: u32) -> vec2<i32> {
+    var contrast = 2147483647;
+    var k = 0u;
+    while (k < HARMONICS) {
+        let peak_at = ((k + 1u) * t4 + 2u) / 4u;
+        if (peak_at + 1u > n) {
+            break;
+        }
+        let valley_at = max(((2u * k + 1u) * t4 + 4u) / 8u, 1u);
+        let peak = max(max(dv[peak_at - 2u], dv[peak_at - 1u]), dv[peak_at]);
+        contrast = min(contrast, peak - dv[valley_at - 1u]);
+        k++;
     }
-    return v > dice_at(d, i - 1u) && v >= dice_at(d, i + 1u);
+    return vec2<i32>(contrast, i32(k));
 }
 
-// Direction d's period (src/cpu/mesh_pitch.rs `direction_period`): length in 1/16 px and
-// prominence; (0, 0) without a peak.
-fn period(d: u32) -> vec2<u32> {
-    var top = 0;
-    var low = 2147483647;
-    for (var i = 0u; i < p.max_lag; i++) {
-        let v = dice_at(d, i);
-        if (is_peak(d, i, v)) {
-            top = max(top, v - low);
+// The period of dv[0..n] (src/cpu/mesh_pitch.rs `direction_period`): length in 1/16 lag and
+// contrast; (0, 0) without one.
+fn period(n: u32, min_lag: u32) -> vec2<i32> {
+    var found = false;
+    var best_t4 = 0u;
+    var best = 0;
+    var harmonics = 0u;
+    for (var t4 = 4u * min_lag; t4 <= 2u * n; t4++) {
+        let c = comb(n, t4);
+        if (c.y >= 2 && (!found || c.x > best)) {
+            found = true;
+            best_t4 = t4;
+            best = c.x;
+            harmonics = u32(c.y);
         }
-        low = min(low, v);
     }
-    low = 2147483647;
-    var at = 0u;
-    var prominence = 0;
-    for (var i = 0u; i < p.max_lag; i++) {
-        let v = dice_at(d, i);
-        if (prominence == 0 && is_peak(d, i, v) && v - low > 0 && 4 * (v - low) >= i32(PEAK_QUARTERS) * top) {
-            at = i;
-            prominence = v - low;
+    if (!found) {
+        return vec2<i32>(0);
+    }
+    let at = (harmonics * best_t4 + 2u) / 4u;
+    var m = at - 1u;
+    for (var l = at; l <= at + 1u; l++) {
+        if (dv[l - 1u] > dv[m - 1u]) {
+            m = l;
         }
-        low = min(low, v);
     }
-    if (prominence == 0) {
-        return vec2<u32>(0u);
+    var lag16 = i32(SUBPIXEL * m);
+    if (m >= 2u && m < n) {
+        let before = dv[m - 2u];
+        let v = dv[m - 1u];
+        let after = dv[m];
+        let curvature = 2 * v - before - after;
+        if (curvature > 0) {
+            lag16 += clamp(8 * (after - before) / curvature, -8, 8);
+        }
     }
-    let v = dice_at(d, at);
-    let before = dice_at(d, at - 1u);
-    let after = dice_at(d, at + 1u);
-    let offset = 8 * (after - before) / (2 * v - before - after);
-    var length = u32(i32(SUBPIXEL) * i32(at + 1u) + offset);
-    if (d >= 2u) {
-        length = (length * SQRT2_128 + 64u) >> 7u;
-    }
-    return vec2<u32>(length, u32(prominence));
+    return vec2<i32>(lag16 / i32(harmonics), best);
 }
 
 // The lower median of the first n values.
@@ -182,25 +259,49 @@ fn lower_median(v: ptr<function, array<u32, MAX_WINDOW>>, n: u32) -> u32 {
 
 @compute @workgroup_size(1)
 fn pick() {
-    // This frame's measurement (src/cpu/mesh_pitch.rs `pick`).
+    // This frame's measurement (src/cpu/mesh_pitch.rs `pick`): (length, contrast) per scale
+    // and direction, fine first.
     var frame = vec2<u32>(0u);
     if (atomicLoad(&scores[1]) >= max(p.min_pixels, 1u)) {
-        var periods: array<vec2<u32>, 4>;
-        var top = 0u;
-        for (var d = 0u; d < 4u; d++) {
-            periods[d] = period(d);
-            top = max(top, periods[d].y);
-        }
-        for (var d = 0u; d < 4u; d++) {
-            let c = periods[d];
-            if (c.y > 0u && 4u * c.y >= PEAK_QUARTERS * top && (frame.x == 0u || c.x < frame.x)) {
-                frame = c;
+        var periods: array<vec2<i32>, 8>;
+        var top = 0;
+        var t = 8u;
+        for (var c = 0u; c < 8u; c++) {
+            let pooled = c >= 4u;
+            let n = select(p.fine_lags, p.coarse_lags, pooled);
+            let first = select(0u, 4u * p.fine_lags, pooled) + (c % 4u) * n;
+            for (var i = 0u; i < n; i++) {
+                dv[i] = dice_at(first + i);
+            }
+            let r = period(n, select(MIN_LAG, COARSE_MIN_LAG, pooled));
+            var length = u32(r.x) * select(1u, POOL, pooled);
+            if (c % 4u >= 2u) {
+                length = (length * SQRT2_128 + 64u) >> 7u;
+            }
+            periods[c] = vec2<i32>(i32(length), r.y);
+            if (length > 0u && r.y > top) {
+                top = r.y;
+                t = c;
             }
         }
-        frame.y = (frame.y * 1000u) >> 16u;
+        // The strongest period, then its lattice partner (√2 times shorter along the other
+        // family of directions at the same scale).
+        if (t < 8u) {
+            var best = periods[t];
+            let long = periods[t].x * 128;
+            for (var i = 4u * (t / 4u); i < 4u * (t / 4u) + 4u; i++) {
+                let c = periods[i];
+                if ((i % 4u >= 2u) != (t % 4u >= 2u) && c.x > 0 && c.y > 0 && c.x < periods[t].x
+                    && 8 * abs(c.x * i32(SQRT2_128) - long) <= i32(LATTICE_EIGHTHS) * long) {
+                    best = c;
+                    break;
+                }
+            }
+            frame = vec2<u32>(u32(best.x), (u32(best.y) * 1000u) >> 16u);
+        }
     }
     // The history ring (src/cpu/mesh_pitch.rs `smooth`).
-    let ring = 12u * p.max_lag;
+    let ring = 12u * (p.fine_lags + p.coarse_lags);
     let head = atomicLoad(&scores[ring + 2u * MAX_WINDOW]);
     let held = min(atomicLoad(&scores[ring + 2u * MAX_WINDOW + 1u]) + 1u, p.window);
     atomicStore(&scores[ring + 2u * head], frame.x);

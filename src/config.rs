@@ -294,9 +294,9 @@ impl Default for PitchConfig {
     fn default() -> Self {
         Self {
             enabled: false,
-            max_lag: 96,
+            max_lag: 192,
             min_texture_permille: 10,
-            min_confidence: 100,
+            min_confidence: 30,
             window: 5,
         }
     }
@@ -1040,12 +1040,12 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         }
         ("motion", "min_confidence") => "motion is lost below this confidence, permille (default 200)",
         ("pitch", "enabled") => "measure the mesh pitch per accepted frame (default false)",
-        ("pitch", "max_lag") => "longest lag of the autocorrelation, px: pitches up to about this (default 96)",
+        ("pitch", "max_lag") => "longest lag of the autocorrelation, px (fine scale up to 40, coarse up to this): pitches up to about half of it (default 192)",
         ("pitch", "min_texture_permille") => {
             "no confidence unless this permille of the sampled pixels is LSPD (default 10)"
         }
         ("pitch", "min_confidence") => {
-            "a frame's pitch counts in the smoothing from this confidence, permille (default 100)"
+            "a frame's pitch counts in the smoothing from this confidence, permille (default 30)"
         }
         ("pitch", "window") => "frames of the smoothing median, 1 to 16 (default 5)",
         ("background", "motion_aware") => {

@@ -1,24 +1,32 @@
 //! Mesh pitch (beyond the thesis, its 6.2 and 6.4: couple the disc to the net distance,
 //! measured from the repetitive net texture): the period of the net pattern in pixels per
-//! accepted frame, from the autocorrelation of LSPD_k, smoothed over frames, with a
-//! confidence. Mirrors `shaders/mesh_pitch.wgsl`, one function per entry point, inputs in
-//! binding order.
+//! accepted frame, from the autocorrelation of LSPD_k at two scales, smoothed over frames,
+//! with a confidence. Mirrors `shaders/mesh_pitch.wgsl`, one function per entry point, inputs
+//! in binding order.
 //!
 //! 1. [`correlate`]: for each of four directions (rows, columns and both diagonals) and each
-//!    lag L = 1..=`max_lag`, the overlap counts |A∧B|, |A|, |B| of LSPD_k against itself
-//!    shifted by L steps of that direction, A over one row in each block of [`ROW_STEP`] (popcounts of
-//!    ANDed mask words, as the net motion scores its shifts).
-//! 2. [`pick`]: per direction the Dice of each lag ([`net_motion::dice`]); the threads'
-//!    own width makes a central lobe at small lags, then the pattern repeats: the period is
-//!    the first local maximum whose prominence (its Dice above the lowest Dice at a smaller
-//!    lag) is at least half ([`PEAK_QUARTERS`]) the direction's largest, refined to 1/16 lag by a parabola
-//!    through it and its neighbours. A diagonal lag is √2 (181/128) pixels long. The pitch
-//!    is the shortest period among the directions whose prominence is at least half the
-//!    best one: a square mesh repeats along rows and columns every pitch and along the
-//!    diagonals every √2 pitches, a diamond mesh the other way round, so the shortest is the
-//!    distance between parallel threads (the synthetic generator's `mesh_pitch_px`) for both.
-//!    Confidence (permille) = that direction's prominence in thousandths of Dice; 0 when
-//!    fewer than `min_texture_permille` of the sampled pixels are set.
+//!    lag, the overlap counts |A∧B|, |A|, |B| of a mask against itself shifted by the lag, A
+//!    over one row in each block of [`ROW_STEP`] (popcounts of ANDed mask words, as the net
+//!    motion scores its shifts). Two scales: LSPD_k itself, lags 1..=[`PitchParams::fine_lags`]
+//!    (periods up to about 20 px), and its [`pool`]ed copy (each bit the OR of a
+//!    [`POOL`]×[`POOL`] block), lags 1..=[`PitchParams::coarse_lags`] pooled pixels. A coarse
+//!    mesh's threads are wide and their edges soft, so LSPD marks them only in sparse,
+//!    broken dots that do not line up lag for lag; pooled, the dots of one thread meet.
+//! 2. [`pick`]: per scale and direction the Dice of each lag ([`net_motion::dice`]) and its
+//!    [`comb`]: a period t repeats at t, 2t, 3t, 4t and has a valley half-way between, so its
+//!    contrast is the smallest (peak at k·t − valley at (k − ½)·t) over those harmonics. That
+//!    rejects the thread's own width (no peak at its multiples), half periods (their peaks
+//!    are valleys) and multiples (their valleys are peaks). The direction's period is the t
+//!    of the largest contrast (t in quarter lags), refined to 1/16 lag by a parabola through
+//!    its last harmonic. A diagonal lag is √2 (181/128) pixels long. The strongest period
+//!    (largest contrast over scales and directions) decides, with its lattice partner: a
+//!    square mesh repeats along rows and columns every pitch and along the diagonals every √2
+//!    pitches, a diamond mesh the other way round, so when a direction of the other family
+//!    at the same scale has a period √2 times shorter (within [`LATTICE_EIGHTHS`]/8, positive
+//!    contrast) that one is the pitch: the distance between parallel threads (the synthetic
+//!    generator's `mesh_pitch_px`) for both. Confidence (permille) = the pitch's contrast in
+//!    thousandths of Dice; 0 when fewer than `min_texture_permille` of the sampled pixels
+//!    are set.
 //! 3. [`smooth`]: the last `window` frames' measurements; the pitch is the (lower) median of
 //!    those with at least `min_confidence`, the confidence the median over all of them, so a
 //!    single bad frame neither moves nor drops it.
@@ -35,22 +43,37 @@ pub const DIRECTIONS: [(i32, i32); 4] = [(1, 0), (0, 1), (1, 1), (-1, 1)];
 /// A of the autocorrelation is one row in each block of ROW_STEP rows ([`sampled_row`]; B
 /// any row): an eighth of the work, the same period (a power of 2).
 pub const ROW_STEP: usize = 8;
-/// Smallest lag a period can have (below, the threads' own width dominates).
+/// Smallest lag a period can have at the fine scale (below, the threads' own width
+/// dominates), and at the coarse scale in pooled pixels.
 pub const MIN_LAG: u32 = 3;
+pub const COARSE_MIN_LAG: u32 = 4;
+/// Most lags of the fine scale: periods up to half of it have two harmonics there; longer
+/// ones are the coarse scale's.
+pub const FINE_LAGS: u32 = 40;
+/// Side of the pooled blocks of the coarse scale, pixels.
+pub const POOL: u32 = 4;
+/// Most lags of either scale (the shader's per-direction array).
+pub const MAX_LAGS: u32 = 64;
+/// Harmonics of a period the comb looks at, at most.
+pub const HARMONICS: u32 = 4;
 /// Most frames the smoothing keeps.
 pub const MAX_WINDOW: u32 = 16;
 /// Pitches are in 1/SUBPIXEL px.
 pub const SUBPIXEL: u32 = 16;
-/// A peak counts as the period when its prominence is at least PEAK_QUARTERS/4 of the
-/// largest (of the direction, and among directions).
-pub const PEAK_QUARTERS: u32 = 2;
+/// The strongest period's lattice partner (along the other family of directions, √2 times
+/// shorter) may be off by LATTICE_EIGHTHS/8.
+pub const LATTICE_EIGHTHS: u32 = 1;
 /// √2 in 1/128: the length of a diagonal lag.
 const SQRT2_128: u32 = 181;
 
 /// The per-frame-size parameters of the stage (the shader's `Params`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PitchParams {
-    pub max_lag: u32,
+    /// Lags of the fine scale (LSPD_k), pixels: `pitch.max_lag`, at most [`FINE_LAGS`].
+    pub fine_lags: u32,
+    /// Lags of the coarse scale (pooled), pooled pixels: `pitch.max_lag` / [`POOL`], at
+    /// most [`MAX_LAGS`].
+    pub coarse_lags: u32,
     /// Fewest set pixels among the sampled rows for any confidence (of about W·⌈H/8⌉).
     pub min_pixels: u32,
     pub min_confidence: u32,
@@ -61,12 +84,22 @@ impl PitchParams {
     pub fn new(cfg: &crate::config::PitchConfig, width: usize, height: usize) -> Self {
         let sampled = width * height.div_ceil(ROW_STEP);
         Self {
-            max_lag: cfg.max_lag,
+            fine_lags: cfg.max_lag.min(FINE_LAGS),
+            coarse_lags: (cfg.max_lag / POOL).min(MAX_LAGS),
             min_pixels: (sampled as u64 * cfg.min_texture_permille as u64 / 1000) as u32,
             min_confidence: cfg.min_confidence,
             window: cfg.window,
         }
     }
+}
+
+/// The coarse scale's mask: bit (x, y) is the OR of the [`POOL`]×[`POOL`] block of `lspd`
+/// at (POOL·x, POOL·y) (the shader builds its words on the fly from LSPD_k's).
+pub fn pool(lspd: &BitMask) -> BitMask {
+    let (w, h, n) = (lspd.width, lspd.height, POOL as usize);
+    BitMask::from_fn(w.div_ceil(n), h.div_ceil(n), |x, y| {
+        (n * y..(n * y + n).min(h)).any(|py| (n * x..(n * x + n).min(w)).any(|px| lspd.get(px, py)))
+    })
 }
 
 /// The sampled row of block `j`: at a pseudo-random offset in the block, so that the sampled
@@ -168,60 +201,118 @@ pub fn correlate_brute(lspd: &BitMask, max_lag: u32) -> Vec<Score> {
     out
 }
 
-/// One direction's period: (length in 1/16 px, prominence in 1/65536 of Dice); (0, 0) when
-/// it has no local maximum.
-pub fn direction_period(scores: &[Score], diagonal: bool) -> (u32, u32) {
-    let d: Vec<i32> = scores.iter().map(|&s| dice(s) as i32).collect();
-    let n = d.len();
-    // Prominence of each local maximum at lag index i (lag i + 1), MIN_LAG..max_lag − 1.
-    let mut peaks = Vec::new();
-    let mut low = i32::MAX;
-    for i in 0..n {
-        if i >= 1 && i + 1 < n && i + 1 >= MIN_LAG as usize && d[i] > d[i - 1] && d[i] >= d[i + 1] {
-            peaks.push((i, d[i] - low));
+/// The comb of a period of `t4` quarter lags over the Dice `d` of lags 1..=d.len():
+/// (contrast, harmonics), the contrast the smallest (peak at k·t − valley at (k − ½)·t) over
+/// k = 1..=[`HARMONICS`] while k·t + 1 is a lag, the peak the largest Dice within a lag of
+/// k·t (rounded), the valley the Dice at (k − ½)·t (rounded); `None` under two harmonics.
+pub fn comb(d: &[i32], t4: usize) -> Option<(i32, usize)> {
+    let mut contrast = i32::MAX;
+    let mut k = 0;
+    while k < HARMONICS as usize {
+        let peak_at = ((k + 1) * t4 + 2) / 4;
+        if peak_at + 1 > d.len() {
+            break;
         }
-        low = low.min(d[i]);
+        let valley_at = ((2 * k + 1) * t4 + 4) / 8;
+        let peak = d[peak_at - 2].max(d[peak_at - 1]).max(d[peak_at]);
+        contrast = contrast.min(peak - d[valley_at.max(1) - 1]);
+        k += 1;
     }
-    let top = peaks.iter().map(|&(_, p)| p).max().unwrap_or(0);
-    let Some(&(i, prominence)) = peaks
-        .iter()
-        .find(|&&(_, p)| p > 0 && 4 * p >= PEAK_QUARTERS as i32 * top)
-    else {
-        return (0, 0);
-    };
-    // Parabola through lags i, i ± 1: its top at i + (d₊ − d₋) / (2(2d − d₋ − d₊)).
-    let curvature = 2 * d[i] - d[i - 1] - d[i + 1];
-    let offset = 8 * (d[i + 1] - d[i - 1]) / curvature;
-    let lag16 = (SUBPIXEL as i32 * (i as i32 + 1) + offset) as u32;
-    let length = if diagonal {
-        (lag16 * SQRT2_128 + 64) >> 7
-    } else {
-        lag16
-    };
-    (length, prominence as u32)
+    (k >= 2).then_some((contrast, k))
 }
 
-/// Step 2: this frame's pitch (1/16 px) and confidence (permille) from [`correlate`]'s counts.
-pub fn pick(scores: &[Score], p: &PitchParams) -> (u32, u32) {
-    let lags = p.max_lag as usize;
-    // |A| at lag 1 along rows: nearly every set pixel of the sampled rows.
-    if scores[0].a < p.min_pixels.max(1) {
-        return (0, 0);
-    }
-    let periods: Vec<(u32, u32)> = (0..DIRECTIONS.len())
-        .map(|d| direction_period(&scores[d * lags..(d + 1) * lags], d >= 2))
-        .collect();
-    let top = periods.iter().map(|&(_, p)| p).max().unwrap_or(0);
-    let mut best = (0, 0);
-    for &(length, prominence) in &periods {
-        if prominence > 0
-            && 4 * prominence >= PEAK_QUARTERS * top
-            && (best.0 == 0 || length < best.0)
-        {
-            best = (length, prominence);
+/// One direction's period at one scale, from the Dice of its lags: (length in 1/16 lag,
+/// contrast in 1/65536 of Dice); (0, 0) when no period from `min_lag` has two harmonics.
+pub fn direction_period(d: &[i32], min_lag: u32) -> (u32, i32) {
+    let mut best: Option<(usize, i32, usize)> = None;
+    for t4 in 4 * min_lag as usize..=2 * d.len() {
+        if let Some((contrast, k)) = comb(d, t4) {
+            if best.is_none_or(|b| contrast > b.1) {
+                best = Some((t4, contrast, k));
+            }
         }
     }
-    (best.0, (best.1 * 1000) >> 16)
+    let Some((t4, contrast, k)) = best else {
+        return (0, 0);
+    };
+    // The last harmonic's peak (lag m), refined by a parabola through m, m ± 1: its top at
+    // m + (d₊ − d₋) / (2(2d − d₋ − d₊)); divided by k.
+    let at = (k * t4 + 2) / 4;
+    let mut m = at - 1;
+    for l in at..=at + 1 {
+        if d[l - 1] > d[m - 1] {
+            m = l;
+        }
+    }
+    let mut lag16 = SUBPIXEL as i32 * m as i32;
+    if m >= 2 && m < d.len() {
+        let (before, v, after) = (d[m - 2], d[m - 1], d[m]);
+        let curvature = 2 * v - before - after;
+        if curvature > 0 {
+            lag16 += (8 * (after - before) / curvature).clamp(-8, 8);
+        }
+    }
+    ((lag16 / k as i32) as u32, contrast)
+}
+
+/// Step 2: this frame's pitch (1/16 px) and confidence (permille) from [`correlate`]'s counts
+/// of the fine scale (LSPD_k, [`PitchParams::fine_lags`] per direction) and the coarse one
+/// ([`pool`], [`PitchParams::coarse_lags`]).
+pub fn pick(fine: &[Score], coarse: &[Score], p: &PitchParams) -> (u32, u32) {
+    // |A| at lag 1 along rows: nearly every set pixel of the sampled rows.
+    if fine[0].a < p.min_pixels.max(1) {
+        return (0, 0);
+    }
+    // (length in 1/16 px, contrast) per scale and direction, fine first.
+    let mut periods = Vec::new();
+    for (scores, lags, scale, min_lag) in [
+        (fine, p.fine_lags as usize, 1, MIN_LAG),
+        (coarse, p.coarse_lags as usize, POOL, COARSE_MIN_LAG),
+    ] {
+        for d in 0..DIRECTIONS.len() {
+            let dice: Vec<i32> = scores[d * lags..(d + 1) * lags]
+                .iter()
+                .map(|&s| dice(s) as i32)
+                .collect();
+            let (lag16, contrast) = direction_period(&dice, min_lag);
+            let length = lag16 * scale;
+            let length = if d >= 2 {
+                (length * SQRT2_128 + 64) >> 7
+            } else {
+                length
+            };
+            periods.push((length, contrast));
+        }
+    }
+    // The strongest period, then its lattice partner: a square mesh repeats along rows and
+    // columns every pitch and along the diagonals every √2 pitches, a diamond mesh the other
+    // way round; the shorter of the two is the pitch.
+    let n = DIRECTIONS.len();
+    let mut top = None;
+    for (i, &(length, contrast)) in periods.iter().enumerate() {
+        if length > 0 && contrast > top.map_or(0, |(_, c)| c) {
+            top = Some((i, contrast));
+        }
+    }
+    let Some((t, contrast)) = top else {
+        return (0, 0);
+    };
+    let long = periods[t].0 as i64 * 128;
+    let mut best = (periods[t].0, contrast);
+    for i in (t / n) * n..(t / n + 1) * n {
+        let (length, c) = periods[i];
+        if (i % n >= 2) != (t % n >= 2)
+            && length > 0
+            && c > 0
+            && length < periods[t].0
+            && 8 * (length as i64 * SQRT2_128 as i64 - long).abs()
+                <= LATTICE_EIGHTHS as i64 * long
+        {
+            best = (length, c);
+            break;
+        }
+    }
+    (best.0, (best.1 as u32 * 1000) >> 16)
 }
 
 /// The lower median (the value at (n − 1) / 2 in ascending order); 0 of nothing.
@@ -252,8 +343,9 @@ pub fn smooth(history: &mut Vec<(u32, u32)>, frame: (u32, u32), p: &PitchParams)
 
 /// The whole stage on one frame.
 pub fn mesh_pitch(lspd: &BitMask, p: &PitchParams, history: &mut Vec<(u32, u32)>) -> MeshPitch {
-    let scores = correlate(lspd, p.max_lag);
-    smooth(history, pick(&scores, p), p)
+    let fine = correlate(lspd, p.fine_lags);
+    let coarse = correlate(&pool(lspd), p.coarse_lags);
+    smooth(history, pick(&fine, &coarse, p), p)
 }
 
 #[cfg(test)]
@@ -281,11 +373,78 @@ mod tests {
     }
 
     fn params(max_lag: u32) -> PitchParams {
-        PitchParams {
+        let cfg = crate::config::PitchConfig {
             max_lag,
+            ..Default::default()
+        };
+        PitchParams {
             min_pixels: 10,
             min_confidence: 50,
-            window: 5,
+            ..PitchParams::new(&cfg, 1, 1)
+        }
+    }
+
+    /// This frame's (pitch, confidence) of `m`.
+    fn frame_pitch(m: &BitMask, p: &PitchParams) -> (u32, u32) {
+        pick(
+            &correlate(m, p.fine_lags),
+            &correlate(&pool(m), p.coarse_lags),
+            p,
+        )
+    }
+
+    /// What LSPD makes of a net of `pitch` px at random phase (square or diamond): up to
+    /// 24 px a solid band 2 px wide per thread; beyond, the two edges of a thread pitch/6
+    /// wide, each edge pixel kept with probability ½ (a coarse thread's soft edges, which
+    /// LSPD marks in broken dots); 1 % noise.
+    fn lspd_like(pitch: f64, diamond: bool, seed: u64) -> BitMask {
+        let mut rng = seed | 1;
+        let mut coin = move |permille: u64| {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng % 1000 < permille
+        };
+        let phase = (seed % 97) as f64;
+        let thick = pitch / 6.0;
+        // Distance of coordinate c to the nearest thread centre line.
+        let dist = |c: f64| {
+            let f = ((c + phase) / pitch).rem_euclid(1.0);
+            f.min(1.0 - f) * pitch
+        };
+        BitMask::from_fn(480, 320, |x, y| {
+            let (x, y) = (x as f64 + 0.5, y as f64 + 0.5);
+            let (a, b) = if diamond {
+                (
+                    (x + y) * std::f64::consts::FRAC_1_SQRT_2,
+                    (x - y) * std::f64::consts::FRAC_1_SQRT_2,
+                )
+            } else {
+                (x, y)
+            };
+            let d = dist(a).min(dist(b));
+            let set = if pitch <= 24.0 {
+                d < 1.0
+            } else {
+                (d - thick / 2.0).abs() < 0.5 && coin(500)
+            };
+            set || coin(10)
+        })
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+        /// The target of issue "Beyond the thesis, 2": within 10 % over 8–80 px. The first
+        /// version (one scale, the first prominent peak) reported the thread's width on the
+        /// coarse meshes here.
+        #[test]
+        fn lspd_like_nets_from_8_to_80_px(pitch in 8.0f64..=80.0, diamond: bool, seed: u64) {
+            let (got, conf) = frame_pitch(&lspd_like(pitch, diamond, seed), &params(192));
+            let err = (got as f64 / 16.0 - pitch).abs() / pitch;
+            proptest::prop_assert!(
+                err <= 0.1 && conf > 0,
+                "got {got}/16 px, confidence {conf}"
+            );
         }
     }
 
@@ -314,10 +473,10 @@ mod tests {
         for diamond in [false, true] {
             for pitch in [8.0, 11.5, 20.0, 37.0, 80.0] {
                 let m = grid(320, 240, pitch, 3.0, diamond);
-                let (got, conf) = pick(&correlate(&m, 96), &params(96));
+                let (got, conf) = frame_pitch(&m, &params(192));
                 let err = (got as f64 / 16.0 - pitch).abs() / pitch;
                 assert!(
-                    err < 0.05 && conf > 100,
+                    err < 0.05 && conf > 50,
                     "diamond {diamond} pitch {pitch}: got {got}/16, confidence {conf}"
                 );
             }
@@ -327,7 +486,7 @@ mod tests {
     #[test]
     fn no_texture_no_pitch_and_smoothing_ignores_one_bad_frame() {
         let empty = BitMask::new(64, 64);
-        assert_eq!(pick(&correlate(&empty, 40), &params(40)), (0, 0));
+        assert_eq!(frame_pitch(&empty, &params(40)), (0, 0));
         let p = params(40);
         let mut h = Vec::new();
         for f in [(320, 300), (330, 300), (0, 0), (325, 290), (900, 10)] {

@@ -1,12 +1,14 @@
 //! Mesh pitch on the device (beyond the thesis, its 6.2; `shaders/mesh_pitch.wgsl`, mirrored
-//! by `cpu::mesh_pitch`): LSPD_k's autocorrelation along rows, columns and diagonals, then one
-//! invocation picks the period, smooths it over the last frames and leaves it in the counts
+//! by `cpu::mesh_pitch`): LSPD_k's autocorrelation along rows, columns and diagonals at two
+//! scales (LSPD_k and its 4×4 OR-pooled copy, built on the fly), then one invocation picks
+//! the period, smooths it over the last frames and leaves it in the counts
 //! (`counts::PITCH`, kept between frames for the stages that scale with the mesh) — two
 //! dispatches, no CPU round trip.
 
 use crate::contract::MeshPitch;
 use crate::cpu::mesh_pitch::{
-    PitchParams, DIRECTIONS, MAX_WINDOW, MIN_LAG, PEAK_QUARTERS, ROW_STEP, SUBPIXEL,
+    PitchParams, COARSE_MIN_LAG, DIRECTIONS, HARMONICS, MAX_LAGS, MAX_WINDOW, MIN_LAG,
+    LATTICE_EIGHTHS, POOL, ROW_STEP, SUBPIXEL,
 };
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
@@ -22,9 +24,13 @@ pub const DEF: StageDef = StageDef {
     consts: &[
         ("ROW_STEP", ROW_STEP as u32),
         ("MIN_LAG", MIN_LAG),
+        ("COARSE_MIN_LAG", COARSE_MIN_LAG),
+        ("POOL", POOL),
+        ("MAX_LAGS", MAX_LAGS),
+        ("HARMONICS", HARMONICS),
         ("MAX_WINDOW", MAX_WINDOW),
         ("SUBPIXEL", SUBPIXEL),
-        ("PEAK_QUARTERS", PEAK_QUARTERS),
+        ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
     ],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
@@ -39,12 +45,18 @@ uniform! {
         pub frame: Geometry,
         /// LSPD_k in the mask arena.
         pub lspd_offset: u32,
-        pub max_lag: u32,
+        pub fine_lags: u32,
+        pub coarse_lags: u32,
         pub min_pixels: u32,
         pub min_confidence: u32,
         pub window: u32,
         pub band_rows: u32,
-        pub bands: u32,
+        pub fine_bands: u32,
+        pub coarse_bands: u32,
+        /// The pooled mask: width, height, words per row.
+        pub coarse_width: u32,
+        pub coarse_height: u32,
+        pub coarse_row_words: u32,
     }
 }
 
@@ -62,20 +74,29 @@ impl MeshPitchStep {
         let g = res.geometry;
         let pp = PitchParams::new(&cfg.pitch, g.width as usize, g.height as usize);
         let sampled_rows = g.height.div_ceil(ROW_STEP as u32);
-        let bands = sampled_rows.div_ceil(BAND_ROWS);
+        let fine_bands = sampled_rows.div_ceil(BAND_ROWS);
+        let (coarse_width, coarse_height) = (g.width.div_ceil(POOL), g.height.div_ceil(POOL));
+        let coarse_sampled = coarse_height.div_ceil(ROW_STEP as u32);
+        let coarse_bands = coarse_sampled.div_ceil(BAND_ROWS);
         let params = Params {
             frame: g,
             lspd_offset: res.arena.lspd,
-            max_lag: pp.max_lag,
+            fine_lags: pp.fine_lags,
+            coarse_lags: pp.coarse_lags,
             min_pixels: pp.min_pixels,
             min_confidence: pp.min_confidence,
             window: pp.window,
             band_rows: BAND_ROWS,
-            bands,
+            fine_bands,
+            coarse_bands,
+            coarse_width,
+            coarse_height,
+            coarse_row_words: coarse_width.div_ceil(32),
         };
         let buffer = b.uniform("mesh_pitch params", &params);
-        let entries = DIRECTIONS.len() as u32 * pp.max_lag;
-        // Three counts per (direction, lag), then the history ring, its head and fill.
+        let directions = DIRECTIONS.len() as u32;
+        let entries = directions * (pp.fine_lags + pp.coarse_lags);
+        // Three counts per (scale, direction, lag), then the history ring, its head and fill.
         let words = 3 * entries + 2 * MAX_WINDOW + 2;
         let scores = b.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("mesh pitch scores"),
@@ -84,13 +105,17 @@ impl MeshPitchStep {
             mapped_at_creation: false,
         });
         let bufs = [&res.masks, &scores, &res.counts];
-        // The sampled rows of LSPD_k, and every row once more as the shifted copy.
-        let lspd = (sampled_rows * g.mask_row_words) as u64 * 4 + g.mask_traffic();
+        // The sampled rows of both scales (a pooled row is POOL rows of LSPD_k), and every
+        // row once more as the shifted copy.
+        let rows = (sampled_rows + POOL * coarse_sampled) as u64;
+        let lspd = rows * g.mask_row_words as u64 * 4 + g.mask_traffic();
+        let invocations =
+            directions * (pp.fine_lags * fine_bands + pp.coarse_lags * coarse_bands);
         let pass =
             |entry, groups, bytes| b.pass("mesh_pitch", &DEF, entry, &buffer, &bufs, groups, bytes);
         Self {
             passes: vec![
-                pass("correlate", [groups(entries * bands, 64), 1, 1], lspd),
+                pass("correlate", [groups(invocations, 64), 1, 1], lspd),
                 pass("pick", [1, 1, 1], words as u64 * 8),
             ],
         }
