@@ -201,26 +201,55 @@ fn comb(n: u32, t4: u32) -> vec2<i32> {
     return vec2<i32>(contrast, i32(k));
 }
 
-// The period of dv[0..n] (src/cpu/mesh_pitch.rs `direction_period`): length in 1/16 lag and
-// contrast; (0, 0) without one.
-fn period(n: u32, min_lag: u32) -> vec2<i32> {
+const NO_COMB: i32 = -1073741824;
+
+// src/cpu/mesh_pitch.rs `comb_contrast`.
+fn comb_contrast(n: u32, t4: u32, lo4: u32, hi4: u32) -> i32 {
+    if (t4 < lo4 || t4 > hi4) {
+        return NO_COMB;
+    }
+    let c = comb(n, t4);
+    return select(NO_COMB, c.x, c.y >= 2);
+}
+
+// The period of dv[0..n] among t4 = lo4..=hi4 (src/cpu/mesh_pitch.rs `period_within`):
+// length in 1/16 lag and contrast; (0, 0) without a positive contrast.
+fn period_within(n: u32, lo4_: u32, hi4_: u32) -> vec2<i32> {
+    let lo4 = max(lo4_, 4u);
+    let hi4 = min(hi4_, 2u * n);
+    var top = NO_COMB;
+    for (var t4 = lo4; t4 <= hi4; t4++) {
+        top = max(top, comb_contrast(n, t4, lo4, hi4));
+    }
+    if (top <= 0) {
+        return vec2<i32>(0);
+    }
+    var t4 = lo4;
     var found = false;
-    var best_t4 = 0u;
-    var best = 0;
-    var harmonics = 0u;
-    for (var t4 = 4u * min_lag; t4 <= 2u * n; t4++) {
-        let c = comb(n, t4);
-        if (c.y >= 2 && (!found || c.x > best)) {
+    for (var u = lo4; u <= hi4; u++) {
+        let c = comb_contrast(n, u, lo4, hi4);
+        if (4 * c >= i32(SHORTEST_QUARTERS) * top && c >= comb_contrast(n, u - 1u, lo4, hi4)
+            && c > comb_contrast(n, u + 1u, lo4, hi4)) {
+            t4 = u;
             found = true;
-            best_t4 = t4;
-            best = c.x;
-            harmonics = u32(c.y);
+            break;
         }
     }
     if (!found) {
+        for (var u = lo4; u <= hi4; u++) {
+            if (comb_contrast(n, u, lo4, hi4) == top) {
+                t4 = u;
+                break;
+            }
+        }
+    }
+    let r = comb(n, t4);
+    if (r.y < 2) {
         return vec2<i32>(0);
     }
-    let at = (harmonics * best_t4 + 2u) / 4u;
+    let harmonics = u32(r.y);
+    // The last harmonic's peak, refined by a parabola through its neighbours.
+    let at = (harmonics * t4 + 2u) / 4u;
     var m = at - 1u;
     for (var l = at; l <= at + 1u; l++) {
         if (dv[l - 1u] > dv[m - 1u]) {
@@ -237,7 +266,24 @@ fn period(n: u32, min_lag: u32) -> vec2<i32> {
             lag16 += clamp(8 * (after - before) / curvature, -8, 8);
         }
     }
-    return vec2<i32>(lag16 / i32(harmonics), best);
+    return vec2<i32>(lag16 / i32(harmonics), r.x);
+}
+
+// Loads the Dice of curve c (4·scale + direction) into dv; returns its number of lags.
+fn load_curve(c: u32) -> u32 {
+    let pooled = c >= 4u;
+    let n = select(p.fine_lags, p.coarse_lags, pooled);
+    let first = select(0u, 4u * p.fine_lags, pooled) + (c % 4u) * n;
+    for (var i = 0u; i < n; i++) {
+        dv[i] = dice_at(first + i);
+    }
+    return n;
+}
+
+// src/cpu/mesh_pitch.rs `length`: 1/16 lag of curve c in 1/16 px.
+fn length_of(lag16: u32, c: u32) -> u32 {
+    let px = select(lag16, lag16 * POOL, c >= 4u);
+    return select(px, (px * SQRT2_128 + 64u) >> 7u, c % 4u >= 2u);
 }
 
 // The lower median of the first n values.
@@ -267,34 +313,36 @@ fn pick() {
         var top = 0;
         var t = 8u;
         for (var c = 0u; c < 8u; c++) {
-            let pooled = c >= 4u;
-            let n = select(p.fine_lags, p.coarse_lags, pooled);
-            let first = select(0u, 4u * p.fine_lags, pooled) + (c % 4u) * n;
-            for (var i = 0u; i < n; i++) {
-                dv[i] = dice_at(first + i);
-            }
-            let r = period(n, select(MIN_LAG, COARSE_MIN_LAG, pooled));
-            var length = u32(r.x) * select(1u, POOL, pooled);
-            if (c % 4u >= 2u) {
-                length = (length * SQRT2_128 + 64u) >> 7u;
-            }
+            let n = load_curve(c);
+            let r = period_within(n, 4u * select(MIN_LAG, COARSE_MIN_LAG, c >= 4u), 2u * n);
+            let length = length_of(u32(r.x), c);
             periods[c] = vec2<i32>(i32(length), r.y);
             if (length > 0u && r.y > top) {
                 top = r.y;
                 t = c;
             }
         }
-        // The strongest period, then its lattice partner (√2 times shorter along the other
-        // family of directions at the same scale).
+        // The strongest period, then its lattice partner: a period √2 times shorter along the
+        // other family of directions at the same scale.
         if (t < 8u) {
             var best = periods[t];
-            let long = periods[t].x * 128;
-            for (var i = 4u * (t / 4u); i < 4u * (t / 4u) + 4u; i++) {
-                let c = periods[i];
-                if ((i % 4u >= 2u) != (t % 4u >= 2u) && c.x > 0 && c.y > 0 && c.x < periods[t].x
-                    && 8 * abs(c.x * i32(SQRT2_128) - long) <= i32(LATTICE_EIGHTHS) * long) {
-                    best = c;
-                    break;
+            let partner16 = u32(periods[t].x) * 128u / SQRT2_128;
+            let scale = t / 4u;
+            for (var d = 0u; d < 4u; d++) {
+                if ((d >= 2u) == (t % 4u >= 2u)) {
+                    continue;
+                }
+                var steps16 = partner16;
+                if (d >= 2u) {
+                    steps16 = partner16 * 128u / SQRT2_128;
+                }
+                steps16 /= select(1u, POOL, scale == 1u);
+                let t4 = steps16 / 4u;
+                let c = 4u * scale + d;
+                let n = load_curve(c);
+                let r = period_within(n, t4 * (8u - LATTICE_EIGHTHS) / 8u, t4 * (8u + LATTICE_EIGHTHS) / 8u);
+                if (r.y > 0 && (best.x == periods[t].x || r.y > best.y)) {
+                    best = vec2<i32>(i32(length_of(u32(r.x), c)), r.y);
                 }
             }
             frame = vec2<u32>(u32(best.x), (u32(best.y) * 1000u) >> 16u);

@@ -13,12 +13,13 @@
 //!    mesh's threads are wide and their edges soft, so LSPD marks them only in sparse,
 //!    broken dots that do not line up lag for lag; pooled, the dots of one thread meet.
 //! 2. [`pick`]: per scale and direction the Dice of each lag ([`net_motion::dice`]) and its
-//!    [`comb`]: a period t repeats at t, 2t, 3t, 4t and has a valley half-way between, so its
-//!    contrast is the smallest (peak at k·t − valley at (k − ½)·t) over those harmonics. That
-//!    rejects the thread's own width (no peak at its multiples), half periods (their peaks
-//!    are valleys) and multiples (their valleys are peaks). The direction's period is the t
-//!    of the largest contrast (t in quarter lags), refined to 1/16 lag by a parabola through
-//!    its last harmonic. A diagonal lag is √2 (181/128) pixels long. The strongest period
+//!    [`comb`]: a period t repeats at t and 2t and has valleys half-way, at t/2 and 3t/2, so
+//!    its contrast is the smaller (peak at k·t − valley at (k − ½)·t) of the two
+//!    ([`HARMONICS`]). That rejects the thread's own width (no peak at its double), half
+//!    periods (their peaks are valleys) and even multiples (their valleys are peaks). The
+//!    direction's period is the shortest t (in quarter lags) whose contrast is a local
+//!    maximum with at least ¾ of the largest ([`SHORTEST_QUARTERS`]; odd multiples), refined
+//!    to 1/16 lag by a parabola through its second harmonic. A diagonal lag is √2 (181/128) pixels long. The strongest period
 //!    (largest contrast over scales and directions) decides, with its lattice partner: a
 //!    square mesh repeats along rows and columns every pitch and along the diagonals every √2
 //!    pitches, a diamond mesh the other way round, so when a direction of the other family
@@ -55,7 +56,7 @@ pub const POOL: u32 = 4;
 /// Most lags of either scale (the shader's per-direction array).
 pub const MAX_LAGS: u32 = 64;
 /// Harmonics of a period the comb looks at, at most.
-pub const HARMONICS: u32 = 4;
+pub const HARMONICS: u32 = 2;
 /// Most frames the smoothing keeps.
 pub const MAX_WINDOW: u32 = 16;
 /// Pitches are in 1/SUBPIXEL px.
@@ -63,6 +64,11 @@ pub const SUBPIXEL: u32 = 16;
 /// The strongest period's lattice partner (along the other family of directions, √2 times
 /// shorter) may be off by LATTICE_EIGHTHS/8.
 pub const LATTICE_EIGHTHS: u32 = 1;
+/// A direction's period is the shortest local maximum of the comb's contrast with at least
+/// SHORTEST_QUARTERS/4 of the largest.
+pub const SHORTEST_QUARTERS: u32 = 3;
+/// The comb's contrast where it has none (below any Dice difference).
+const NO_COMB: i32 = -(1 << 30);
 /// √2 in 1/128: the length of a diagonal lag.
 const SQRT2_128: u32 = 181;
 
@@ -221,18 +227,43 @@ pub fn comb(d: &[i32], t4: usize) -> Option<(i32, usize)> {
     (k >= 2).then_some((contrast, k))
 }
 
-/// One direction's period at one scale, from the Dice of its lags: (length in 1/16 lag,
-/// contrast in 1/65536 of Dice); (0, 0) when no period from `min_lag` has two harmonics.
-pub fn direction_period(d: &[i32], min_lag: u32) -> (u32, i32) {
-    let mut best: Option<(usize, i32, usize)> = None;
-    for t4 in 4 * min_lag as usize..=2 * d.len() {
-        if let Some((contrast, k)) = comb(d, t4) {
-            if best.is_none_or(|b| contrast > b.1) {
-                best = Some((t4, contrast, k));
-            }
-        }
+/// The contrast of [`comb`] as the period search compares it: [`NO_COMB`] outside
+/// `lo4..=hi4` or under two harmonics.
+fn comb_contrast(d: &[i32], t4: usize, lo4: usize, hi4: usize) -> i32 {
+    if t4 < lo4 || t4 > hi4 {
+        return NO_COMB;
     }
-    let Some((t4, contrast, k)) = best else {
+    comb(d, t4).map_or(NO_COMB, |(c, _)| c)
+}
+
+/// One direction's period at one scale, from the Dice of its lags: (length in 1/16 lag,
+/// contrast in 1/65536 of Dice); (0, 0) when no period from `min_lag` has two harmonics and
+/// a positive contrast.
+pub fn direction_period(d: &[i32], min_lag: u32) -> (u32, i32) {
+    period_within(d, 4 * min_lag as usize, 2 * d.len())
+}
+
+/// The period among t4 = `lo4..=hi4` quarter lags (at most 2·d.len(), at least 4): the
+/// shortest local maximum of the contrast with at least [`SHORTEST_QUARTERS`]/4 of the
+/// largest (a clean mesh repeats at 3 pitches almost as well as at one, and the comb does
+/// not tell odd multiples apart), refined to 1/16 lag by a parabola through its second
+/// harmonic; (0, 0) without a positive contrast.
+pub fn period_within(d: &[i32], lo4: usize, hi4: usize) -> (u32, i32) {
+    let (lo4, hi4) = (lo4.max(4), hi4.min(2 * d.len()));
+    let contrast = |t4| comb_contrast(d, t4, lo4, hi4);
+    let top = (lo4..=hi4).map(contrast).max().unwrap_or(NO_COMB);
+    if top <= 0 {
+        return (0, 0);
+    }
+    let qualifies = |t4: usize| {
+        let c = contrast(t4);
+        4 * c >= SHORTEST_QUARTERS as i32 * top && c >= contrast(t4 - 1) && c > contrast(t4 + 1)
+    };
+    // The first largest when no local maximum qualifies (a plateau at the top).
+    let t4 = ((lo4..=hi4).find(|&t4| qualifies(t4)))
+        .or_else(|| (lo4..=hi4).find(|&t4| contrast(t4) == top))
+        .unwrap_or(lo4);
+    let Some((contrast, k)) = comb(d, t4) else {
         return (0, 0);
     };
     // The last harmonic's peak (lag m), refined by a parabola through m, m ± 1: its top at
@@ -263,31 +294,29 @@ pub fn pick(fine: &[Score], coarse: &[Score], p: &PitchParams) -> (u32, u32) {
     if fine[0].a < p.min_pixels.max(1) {
         return (0, 0);
     }
-    // (length in 1/16 px, contrast) per scale and direction, fine first.
-    let mut periods = Vec::new();
-    for (scores, lags, scale, min_lag) in [
+    // The Dice of each scale and direction, fine first, and (length in 1/16 px, contrast).
+    let scales = [
         (fine, p.fine_lags as usize, 1, MIN_LAG),
         (coarse, p.coarse_lags as usize, POOL, COARSE_MIN_LAG),
-    ] {
-        for d in 0..DIRECTIONS.len() {
+    ];
+    let n = DIRECTIONS.len();
+    let mut curves = Vec::new();
+    let mut periods = Vec::new();
+    for (c, &(scores, lags, _, min_lag)) in scales.iter().enumerate() {
+        for d in 0..n {
             let dice: Vec<i32> = scores[d * lags..(d + 1) * lags]
                 .iter()
                 .map(|&s| dice(s) as i32)
                 .collect();
             let (lag16, contrast) = direction_period(&dice, min_lag);
-            let length = lag16 * scale;
-            let length = if d >= 2 {
-                (length * SQRT2_128 + 64) >> 7
-            } else {
-                length
-            };
-            periods.push((length, contrast));
+            periods.push((length(lag16, 8 * c + d), contrast));
+            curves.push(dice);
         }
     }
     // The strongest period, then its lattice partner: a square mesh repeats along rows and
     // columns every pitch and along the diagonals every √2 pitches, a diamond mesh the other
-    // way round; the shorter of the two is the pitch.
-    let n = DIRECTIONS.len();
+    // way round; so the other family of directions at the same scale is searched for a
+    // period √2 times shorter (within LATTICE_EIGHTHS/8), which is then the pitch.
     let mut top = None;
     for (i, &(length, contrast)) in periods.iter().enumerate() {
         if length > 0 && contrast > top.map_or(0, |(_, c)| c) {
@@ -297,22 +326,39 @@ pub fn pick(fine: &[Score], coarse: &[Score], p: &PitchParams) -> (u32, u32) {
     let Some((t, contrast)) = top else {
         return (0, 0);
     };
-    let long = periods[t].0 as i64 * 128;
     let mut best = (periods[t].0, contrast);
-    for i in (t / n) * n..(t / n + 1) * n {
-        let (length, c) = periods[i];
-        if (i % n >= 2) != (t % n >= 2)
-            && length > 0
-            && c > 0
-            && length < periods[t].0
-            && 8 * (length as i64 * SQRT2_128 as i64 - long).abs()
-                <= LATTICE_EIGHTHS as i64 * long
-        {
-            best = (length, c);
-            break;
+    let partner16 = (periods[t].0 as u64 * 128 / SQRT2_128 as u64) as u32;
+    let scale = t / n;
+    for d in 0..n {
+        if (d >= 2) == (t % n >= 2) {
+            continue;
+        }
+        // The partner's length in quarter lags of direction d.
+        let mut steps16 = partner16;
+        if d >= 2 {
+            steps16 = (steps16 as u64 * 128 / SQRT2_128 as u64) as u32;
+        }
+        steps16 /= scales[scale].2;
+        let t4 = (steps16 / 4) as usize;
+        let eighths = LATTICE_EIGHTHS as usize;
+        let (lo4, hi4) = (t4 * (8 - eighths) / 8, t4 * (8 + eighths) / 8);
+        let (lag16, c) = period_within(&curves[scale * n + d], lo4, hi4);
+        if c > 0 && (best.0 == periods[t].0 || c > best.1) {
+            best = (length(lag16, 8 * scale + d), c);
         }
     }
     (best.0, (best.1 as u32 * 1000) >> 16)
+}
+
+/// The length in 1/16 px of `lag16` (1/16 lag) of curve `c` (8·scale + direction: a pooled
+/// lag is POOL px, a diagonal one √2 longer).
+fn length(lag16: u32, c: usize) -> u32 {
+    let px = if c >= 8 { lag16 * POOL } else { lag16 };
+    if c % 8 >= 2 {
+        (px * SQRT2_128 + 64) >> 7
+    } else {
+        px
+    }
 }
 
 /// The lower median (the value at (n − 1) / 2 in ascending order); 0 of nothing.

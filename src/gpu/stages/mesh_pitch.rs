@@ -8,7 +8,7 @@
 use crate::contract::MeshPitch;
 use crate::cpu::mesh_pitch::{
     PitchParams, COARSE_MIN_LAG, DIRECTIONS, HARMONICS, MAX_LAGS, MAX_WINDOW, MIN_LAG,
-    LATTICE_EIGHTHS, POOL, ROW_STEP, SUBPIXEL,
+    LATTICE_EIGHTHS, POOL, ROW_STEP, SHORTEST_QUARTERS, SUBPIXEL,
 };
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
@@ -31,6 +31,7 @@ pub const DEF: StageDef = StageDef {
         ("MAX_WINDOW", MAX_WINDOW),
         ("SUBPIXEL", SUBPIXEL),
         ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
+        ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
     ],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
