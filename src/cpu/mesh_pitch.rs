@@ -482,11 +482,12 @@ mod tests {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
         /// The target of issue "Beyond the thesis, 2": within 10 % over 8–80 px. The first
         /// version (one scale, the first prominent peak) reported the thread's width on the
-        /// coarse meshes here. Open: on these clean masks the comb still takes an odd
-        /// multiple (3 pitches: its valleys at 1.5 and 4.5 pitches are valleys too) in some
-        /// cases, e.g. a 20.9 px square grid read as 62.5 px (README "Mesh pitch").
+        /// coarse meshes here. Open: 5 seeds per pitch, the square meshes from 24.5 to 55 px
+        /// are right in only 2–3 of 5 (e.g. 77.3 px read as 45.3: noise in the diagonals
+        /// passes for a lattice partner), the diamonds at 16 and 80 px in none (README "Mesh
+        /// pitch").
         #[test]
-        #[ignore = "open: odd multiples of the pitch on clean grids (README, Mesh pitch)"]
+        #[ignore = "open: fails for some pitches and seeds (README, Mesh pitch)"]
         fn lspd_like_nets_from_8_to_80_px(pitch in 8.0f64..=80.0, diamond: bool, seed: u64) {
             let (got, conf) = frame_pitch(&lspd_like(pitch, diamond, seed), &params(192));
             let err = (got as f64 / 16.0 - pitch).abs() / pitch;

@@ -7,8 +7,8 @@
 
 use crate::contract::MeshPitch;
 use crate::cpu::mesh_pitch::{
-    PitchParams, COARSE_MIN_LAG, DIRECTIONS, HARMONICS, MAX_LAGS, MAX_WINDOW, MIN_LAG,
-    LATTICE_EIGHTHS, POOL, ROW_STEP, SHORTEST_QUARTERS, SUBPIXEL,
+    PitchParams, COARSE_MIN_LAG, DIRECTIONS, HARMONICS, LATTICE_EIGHTHS, MAX_LAGS, MAX_WINDOW,
+    MIN_LAG, POOL, ROW_STEP, SHORTEST_QUARTERS, SUBPIXEL,
 };
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
@@ -110,8 +110,7 @@ impl MeshPitchStep {
         // row once more as the shifted copy.
         let rows = (sampled_rows + POOL * coarse_sampled) as u64;
         let lspd = rows * g.mask_row_words as u64 * 4 + g.mask_traffic();
-        let invocations =
-            directions * (pp.fine_lags * fine_bands + pp.coarse_lags * coarse_bands);
+        let invocations = directions * (pp.fine_lags * fine_bands + pp.coarse_lags * coarse_bands);
         let pass =
             |entry, groups, bytes| b.pass("mesh_pitch", &DEF, entry, &buffer, &bufs, groups, bytes);
         Self {
