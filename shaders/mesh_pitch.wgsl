@@ -145,10 +145,14 @@ fn correlate(@builtin(global_invocation_id) id: vec3<u32>) {
         if (ty >= height) {
             break;
         }
+        // Word q + 1 of the shifted row is word q of the next step: one fetch per step.
+        var low = word(pooled, ty, q0);
         for (var wx = 0u; wx < row_words; wx++) {
             let q = i32(wx) + q0;
             let am = word(pooled, y, i32(wx));
-            let bm = shifted(word(pooled, ty, q), word(pooled, ty, q + 1), t);
+            let high = word(pooled, ty, q + 1);
+            let bm = shifted(low, high, t);
+            low = high;
             let vb = shifted(valid_at(q, width), valid_at(q + 1, width), t);
             and_ += countOneBits(am & bm);
             a += countOneBits(am & vb);
