@@ -3,7 +3,9 @@
 // DDT(I_k(x, y) − I_(k−1)(x − dx, y − dy)) with step 4's thresholds, a source outside the
 // frame giving 0, SD'_k = SD_k when the motion is lost. The motion is the one net_motion left
 // in the counts this frame. One invocation per mask word (32 pixels): per plane, its eight
-// words of I_k and the source words of I_(k−1), funnel-shifted.
+// words of I_k and the source words of I_(k−1), funnel-shifted. I_k and I_(k−1) are the two
+// halves of the filtered planes (`current` and `previous` both bind them), I_k in half
+// COUNT_STATE_CUR (the frame state).
 
 struct Params {
     frame: Geometry,
@@ -39,6 +41,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         masks[p.out_offset + at] = masks[p.sd_offset + at];
         return;
     }
+    let cur = counts[COUNT_STATE_CUR];
+    let cur_half = cur * 5u * p.plane_words;
+    let prev_half = (1u - cur) * 5u * p.plane_words;
     var out = 0u;
     if (sy >= 0 && sy < i32(p.frame.height)) {
         let row = y * p.frame.plane_row_words;
@@ -61,11 +66,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             var bits = 0u;
             for (var c = 0u; c < 5u; c++) {
                 let base = c * p.plane_words;
-                let a = previous[base + a_at];
-                let b = previous[base + b_at];
+                let a = previous[prev_half + base + a_at];
+                let b = previous[prev_half + base + b_at];
                 let hi = select(b << (32u - 8u * shift), 0u, shift == 0u);
                 let before = unpack4((a >> (8u * shift)) | hi);
-                let now = unpack4(current[base + row + pw]);
+                let now = unpack4(current[cur_half + base + row + pw]);
                 bits |= bits4(ddt4(vec4<i32>(now) - vec4<i32>(before), p.th[c].x, p.th[c].y));
             }
             out |= (bits & ok) << (4u * k);
