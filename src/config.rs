@@ -654,7 +654,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ),
     (
         "adaptive",
-        "the stages beyond the thesis that adapt to the scene: mesh pitch, motion-aware background update (with w_b = 0), appearance check, assessable area, and the confirmation",
+        "the stages beyond the thesis that adapt to the scene: mesh pitch and the disc radius from it, motion-aware background update (with w_b = 0), appearance check, assessable area, and the confirmation",
     ),
 ];
 
@@ -752,6 +752,12 @@ impl Config {
                 assess: AssessConfig {
                     enabled: true,
                     ..d.assess
+                },
+                // R from the measured mesh pitch: the fixed R = 14 floods a net seen from
+                // close up (README, "Mesh-scale radius").
+                damage: DamageConfig {
+                    radius: Radius::Auto,
+                    ..d.damage
                 },
                 ..d
             }),
@@ -1494,7 +1500,14 @@ mod tests {
         assert!(adaptive.confirm.enabled && adaptive.pitch.enabled);
         assert!(adaptive.background.motion_aware && adaptive.tmcsu.preservation == 0);
         assert!(adaptive.appearance.enabled && adaptive.assess.enabled);
-        assert_eq!(adaptive.damage, thesis.damage);
+        assert_eq!(
+            DamageConfig {
+                radius: thesis.damage.radius,
+                ..adaptive.damage
+            },
+            thesis.damage
+        );
+        assert_eq!(adaptive.damage.radius, Radius::Auto);
         // A file and --set apply over the preset.
         let over = adaptive
             .with_toml_str("[pitch]\nwindow = 3\n", "t")
