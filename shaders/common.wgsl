@@ -20,6 +20,13 @@ struct Geometry {
 // The count slots (COUNT_SD, COUNT_LSPD, ...) are generated from src/gpu/counts.rs and
 // prepended to every stage.
 
+// The frame state's k mod m after an accepted frame with k mod m = `phase` (m = `sampling`):
+// frame_error takes the step, and the passes before it apply it while it is pending.
+fn next_phase(phase: u32, sampling: u32) -> u32 {
+    let next = phase + 1u;
+    return select(next, 0u, next >= sampling);
+}
+
 // METHOD.md step 5: set if (T_L > 0 and f <= -T_L) or (T_U > 0 and f >= T_U).
 fn ddt(f: i32, lower: u32, upper: u32) -> bool {
     return (lower > 0u && f <= -i32(lower)) || (upper > 0u && f >= i32(upper));

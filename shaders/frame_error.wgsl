@@ -7,9 +7,12 @@
 // background's zero counts, which tmcsu_update recounts.
 //
 // The frame state (COUNT_STATE_*: which half holds I_k, k mod m, the rings' next slot and
-// fill) lives in kept count slots, read by every pass of the frame; `advance`, the frame's
-// last pass (gated like the others, so only on accepted frames), moves it on. So the CPU
-// never needs to know whether a frame was accepted before recording the next one.
+// fill) lives in kept count slots, so the CPU never needs to know whether a frame was
+// accepted before recording the next one. An accepted frame's step of it is left pending
+// (COUNT_STATE_PENDING) and taken here, at the start of the next frame's `main`, rather than
+// by a pass of its own at the end of the accepted frame: the passes after `main` read the
+// state as it is; gauss and pixel_masks, which run before it, apply the pending step to
+// what they read (cur ^ pending, next_phase).
 
 struct Params {
     pixels: u32,
@@ -35,12 +38,32 @@ fn update_frame() -> bool {
     return atomicLoad(&counts[COUNT_STATE_PHASE]) == 0u;
 }
 
+// The step of the frame state after an accepted frame: the next one's I_k goes into the
+// other half, its k mod m follows, and after an update the rings' next slot and fill move on.
+fn step_state() {
+    let update = update_frame();
+    atomicXor(&counts[COUNT_STATE_CUR], 1u);
+    let phase = atomicLoad(&counts[COUNT_STATE_PHASE]);
+    atomicStore(&counts[COUNT_STATE_PHASE], next_phase(phase, p.sampling));
+    if (update) {
+        let slot = atomicLoad(&counts[COUNT_STATE_RING_SLOT]) + 1u;
+        atomicStore(&counts[COUNT_STATE_RING_SLOT], select(slot, 0u, slot >= p.ring_slots));
+        let fill = atomicLoad(&counts[COUNT_STATE_RING_FILL]);
+        atomicStore(&counts[COUNT_STATE_RING_FILL], min(fill + 1u, p.ring_slots));
+    }
+}
+
 @compute @workgroup_size(1)
 fn main() {
+    if (atomicLoad(&counts[COUNT_STATE_PENDING]) != 0u) {
+        step_state();
+    }
     let sd = atomicLoad(&counts[COUNT_SD]);
     let accept = p.has_previous == 0u || !(sd * 100u < p.percent * p.pixels);
     let update = update_frame();
     atomicStore(&counts[COUNT_ACCEPT], select(0u, 1u, accept));
+    // This frame's step waits for the next frame's `main` (its passes read the state first).
+    atomicStore(&counts[COUNT_STATE_PENDING], select(0u, 1u, accept));
     if (accept && update) {
         for (var c = 0u; c < 5u; c++) {
             atomicStore(&counts[COUNT_BZERO + c], 0u);
@@ -52,21 +75,5 @@ fn main() {
         args[3u * i] = n.x;
         args[3u * i + 1u] = n.y;
         args[3u * i + 2u] = n.z;
-    }
-}
-
-// The end of an accepted frame: the next one's I_k goes into the other half, its k mod m
-// follows, and after an update the rings' next slot and fill move on.
-@compute @workgroup_size(1)
-fn advance() {
-    let update = update_frame();
-    atomicXor(&counts[COUNT_STATE_CUR], 1u);
-    let phase = atomicLoad(&counts[COUNT_STATE_PHASE]) + 1u;
-    atomicStore(&counts[COUNT_STATE_PHASE], select(phase, 0u, phase >= p.sampling));
-    if (update) {
-        let slot = atomicLoad(&counts[COUNT_STATE_RING_SLOT]) + 1u;
-        atomicStore(&counts[COUNT_STATE_RING_SLOT], select(slot, 0u, slot >= p.ring_slots));
-        let fill = atomicLoad(&counts[COUNT_STATE_RING_FILL]);
-        atomicStore(&counts[COUNT_STATE_RING_FILL], min(fill + 1u, p.ring_slots));
     }
 }

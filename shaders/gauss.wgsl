@@ -4,7 +4,8 @@
 // replicated borders. Fusing the two saves a pass and the raw planes' write and read. One
 // invocation per plane word (4 pixels) and ROWS rows of all five planes, sliding three rows
 // of six pixels down, so each RGB word is read once per row it serves. I_k goes into the
-// filtered planes' half COUNT_STATE_CUR (the frame state; the other half holds I_{k−1}).
+// filtered planes' half COUNT_STATE_CUR (the frame state; the other half holds I_{k−1}),
+// flipped by the last accepted frame's pending step (gauss runs before frame_error takes it).
 
 struct Params {
     frame: Geometry,
@@ -68,7 +69,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (wx >= p.frame.plane_row_words || y0 >= p.frame.height) {
         return;
     }
-    let half = counts[COUNT_STATE_CUR] * 5u * p.frame.plane_row_words * p.frame.height;
+    let cur = counts[COUNT_STATE_CUR] ^ counts[COUNT_STATE_PENDING];
+    let half = cur * 5u * p.frame.plane_row_words * p.frame.height;
     var t = rgb_rows(wx, i32(y0) - 1);
     var m = rgb_rows(wx, i32(y0));
     for (var y = y0; y < min(y0 + ROWS, p.frame.height); y++) {

@@ -9,13 +9,17 @@
 //   arrives, so `main` does it too; on update frames `subtract_ddt` runs after the smoothing
 //   instead.
 // I_k and I_{k−1} are the two halves of the filtered planes, I_k in half COUNT_STATE_CUR.
-// It runs before frame_error (which needs SD_k's count), so a skipped frame pays for its other
-// masks too; none is state. One invocation per mask word (32 pixels), over the five planes.
+// `main` runs before frame_error (which needs SD_k's count), so a skipped frame pays for its
+// other masks too (none is state), and it reads the frame state with the last accepted
+// frame's step applied, which frame_error takes only after it (COUNT_STATE_PENDING);
+// `subtract_ddt` runs after frame_error and reads the state as it is. One invocation per
+// mask word (32 pixels), over the five planes.
 
 struct Params {
     frame: Geometry,
     has_previous: u32,
-    pad3: u32,
+    // m, tmcsu.sampling (for the pending step of k mod m).
+    sampling: u32,
     mask_words: u32,
     sd_offset: u32,
     sharp_offset: u32,
@@ -42,9 +46,8 @@ struct Params {
 var<private> cur_half: u32;
 var<private> prev_half: u32;
 
-fn find_halves() {
+fn find_halves(cur: u32) {
     let planes = 5u * p.frame.plane_row_words * p.frame.height;
-    let cur = atomicLoad(&counts[COUNT_STATE_CUR]);
     cur_half = cur * planes;
     prev_half = (1u - cur) * planes;
 }
@@ -95,8 +98,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
         return;
     }
-    find_halves();
-    let subtract = atomicLoad(&counts[COUNT_STATE_PHASE]) != 0u;
+    // The frame state as frame_error will have it, the pending step taken.
+    let pending = atomicLoad(&counts[COUNT_STATE_PENDING]) != 0u;
+    let phase = atomicLoad(&counts[COUNT_STATE_PHASE]);
+    find_halves(atomicLoad(&counts[COUNT_STATE_CUR]) ^ select(0u, 1u, pending));
+    let subtract = select(phase, next_phase(phase, p.sampling), pending) != 0u;
     let valid = valid_bits(wx, p.frame.width);
     let above = u32(max(i32(y) - 1, 0)) * p.frame.plane_row_words;
     let below = min(y + 1u, p.frame.height - 1u) * p.frame.plane_row_words;
@@ -152,7 +158,7 @@ fn subtract_ddt(@builtin(global_invocation_id) id: vec3<u32>) {
     if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
         return;
     }
-    find_halves();
+    find_halves(atomicLoad(&counts[COUNT_STATE_CUR]));
     let c = id.z;
     let base = c * p.frame.plane_row_words * p.frame.height;
     var temporal = 0u;

@@ -333,11 +333,14 @@ fn frame_error_matches_the_duplicate_test() {
             // frame_error is the plan's gate, not a Step: it runs alone with an empty table.
             f.run(|b| Gate(frame_error::FrameError::new(b)), &ctx)
                 .map_err(gpu_err)?;
-            let accepted = f.counts().map_err(gpu_err)?[counts::ACCEPT as usize] == 1;
+            let words = f.counts().map_err(gpu_err)?;
+            let accepted = words[counts::ACCEPT as usize] == 1;
+            // An accepted frame's step of the frame state waits for the next frame's pass.
+            let pending = words[counts::STATE_PENDING as usize];
             let duplicate = cpu::frame_error::is_duplicate(motion as u64, wh.0, wh.1, percent);
             ok(
-                accepted == (!has_previous || !duplicate),
-                format!("accepted {accepted}, motion {motion}"),
+                accepted == (!has_previous || !duplicate) && pending == accepted as u32,
+                format!("accepted {accepted}, pending {pending}, motion {motion}"),
             )
         },
     );

@@ -27,8 +27,10 @@ pub const PITCH_FRAME_CONFIDENCE: u32 = 22;
 pub const DAMAGE_RADIUS: u32 = 36;
 pub const DAMAGE_RADIUS_AUTO: u32 = 37;
 /// The frame state, kept between frames on the device (so that several frames can be in
-/// flight without the CPU knowing which were accepted): frame_error's `advance` entry moves
-/// it on at the end of each accepted frame, and every pass of a frame reads the same values.
+/// flight without the CPU knowing which were accepted). An accepted frame leaves its step
+/// pending ([`STATE_PENDING`]); the next frame's frame_error `main` applies it, so the passes
+/// after it read the slots as they are and the passes before it (gauss, pixel_masks) apply
+/// the pending step to what they read.
 /// Which half of the filtered planes, the evidence maps and the motion history receives the
 /// next accepted frame's (0/1; the other half holds the last accepted frame's).
 pub const STATE_CUR: u32 = 23;
@@ -38,8 +40,11 @@ pub const STATE_PHASE: u32 = 24;
 pub const STATE_RING_SLOT: u32 = 25;
 /// Samples in the rings, at most n (tmcsu.buffer_size).
 pub const STATE_RING_FILL: u32 = 26;
+/// 1 when the last frame was accepted and the step of the four slots above has not been
+/// taken yet (frame_error's `main` takes it at the start of the next frame).
+pub const STATE_PENDING: u32 = 27;
 /// Slots of the frame state, from [`STATE_CUR`] on.
-pub const STATE_WORDS: u32 = 4;
+pub const STATE_WORDS: u32 = 5;
 /// Per plane, pixels with B_c = 0 (five slots). Kept between frames: B changes only on
 /// update frames, where frame_error resets them and tmcsu_update recounts.
 pub const BZERO: u32 = 48;
@@ -99,6 +104,7 @@ pub const SLOTS: &[(&str, u32)] = &[
     ("STATE_PHASE", STATE_PHASE),
     ("STATE_RING_SLOT", STATE_RING_SLOT),
     ("STATE_RING_FILL", STATE_RING_FILL),
+    ("STATE_PENDING", STATE_PENDING),
 ];
 
 /// The contract's counts from the buffer's words.
@@ -142,7 +148,7 @@ mod tests {
         assert!(BG_PLANE as usize + PLANES <= WORDS as usize);
         // The frame state is all its slots and none is cleared per frame.
         let state = STATE_CUR..STATE_CUR + STATE_WORDS;
-        assert_eq!(STATE_RING_FILL + 1, state.end);
+        assert_eq!(STATE_PENDING + 1, state.end);
         for (at, bytes) in CLEARED {
             let (from, to) = (at as u32 / 4, (at + bytes) as u32 / 4);
             assert!(to <= BZERO && (to <= state.start || from >= state.end));

@@ -157,6 +157,8 @@ impl HarnessFrame<'_> {
             !frame.update as u32,
             (frame.pushes % slots) as u32,
             frame.pushes.min(slots) as u32,
+            // No step pending: the passes before frame_error read the state as the others do.
+            0,
         ];
         h.queue.write_buffer(
             &self.res.counts,

@@ -12,7 +12,8 @@
 //! changes on a skipped frame and no CPU round trip sits between stages. What depends on
 //! earlier frames' acceptance (which ping-pong half holds I_k, whether this frame updates the
 //! background, the rings' slot) is frame state on the device (`counts::STATE_*`), read by
-//! the shaders, so the engine records a frame without waiting for the previous one.
+//! the shaders and stepped by frame_error on the frame after an accepted one, so the engine
+//! records a frame without waiting for the previous one.
 
 use wgpu::util::DeviceExt;
 
@@ -239,7 +240,8 @@ impl Plan {
     }
 
     /// This frame's passes, with every step's uniforms and frame_error's table written: every
-    /// pass an accepted frame may run (`frame.update` set), then the frame state's step.
+    /// pass an accepted frame may run (`frame.update` set). The frame state's step after an
+    /// accepted frame is no pass: the next frame's frame_error takes it.
     pub fn frame(&self, queue: &wgpu::Queue, frame: &FrameCtx) -> FramePasses<'_> {
         let mut passes = Vec::new();
         for step in &self.head {
@@ -254,8 +256,6 @@ impl Plan {
             step.passes(frame, &mut passes);
             update_only.resize(passes.len() - head, step.update_only(frame));
         }
-        passes.push(self.gate.advance());
-        update_only.push(false);
         let table: Vec<(&Pass, bool)> = passes[head..]
             .iter()
             .copied()

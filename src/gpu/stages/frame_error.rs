@@ -5,8 +5,10 @@
 //! on update frames only). The plan ([`crate::gpu::plan`]) gates its later steps with it.
 //!
 //! It also owns the frame state on the device (`counts::STATE_*`): which half of the
-//! ping-pong buffers receives I_k, k mod m and the rings' slot and fill, read by the passes
-//! and moved on by [`FrameError::advance`], the last pass of an accepted frame.
+//! ping-pong buffers receives I_k, k mod m and the rings' slot and fill, read by the passes.
+//! An accepted frame leaves its step of the state pending (`counts::STATE_PENDING`) and the
+//! next frame's pass takes it before deciding, so the step costs no dispatch of its own; the
+//! passes before it (gauss, pixel_masks) apply the pending step to what they read.
 
 use crate::gpu::plan::{Builder, FrameCtx, Pass, MAX_INDIRECT};
 use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
@@ -15,7 +17,7 @@ pub const DEF: StageDef = StageDef {
     name: "frame_error",
     wgsl: include_str!("../../../shaders/frame_error.wgsl"),
     includes: &["common"],
-    entry_points: &["main", "advance"],
+    entry_points: &["main"],
     bindings: &[Bind::Uniform, Bind::ReadWrite, Bind::ReadWrite],
     consts: &[("MAX_INDIRECT", MAX_INDIRECT as u32)],
     uniforms: || vec![Params::layout()],
@@ -45,7 +47,6 @@ uniform! {
 pub struct FrameError {
     params: wgpu::Buffer,
     pass: Pass,
-    advance: Pass,
     percent: u32,
     pixels: u32,
     sampling: u32,
@@ -59,28 +60,16 @@ impl FrameError {
             "frame_error params",
             &<Params as bytemuck::Zeroable>::zeroed(),
         );
-        // `advance` is dispatched from the indirect table, so it cannot also bind it: it
-        // gets a stand-in it does not touch.
-        let stand_in = b.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame_error advance stand-in"),
-            size: 16,
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
-        let pass = |entry, args| {
-            b.pass(
+        Self {
+            pass: b.pass(
                 "frame_error",
                 &DEF,
-                entry,
+                "main",
                 &params,
-                &[&res.counts, args],
+                &[&res.counts, &res.args],
                 [1, 1, 1],
                 0,
-            )
-        };
-        Self {
-            pass: pass("main", &res.args),
-            advance: pass("advance", &stand_in),
+            ),
             params,
             percent: b.config.frame_error.duplicate_motion_percent,
             pixels: res.geometry.pixels() as u32,
@@ -91,11 +80,6 @@ impl FrameError {
 
     pub fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
         out.push(&self.pass);
-    }
-
-    /// The frame state's step at the end of an accepted frame: the plan's last gated pass.
-    pub fn advance(&self) -> &Pass {
-        &self.advance
     }
 
     /// Writes the frame's decision inputs and the sizes of the passes it gates, every one run

@@ -2,7 +2,8 @@
 //! `cpu::pixel_masks`): LSPD's sharpness masks, SD_k and, on frames without a background
 //! update, T_c in one pass before the duplicate test ([`PixelMasks`]); on update frames T_c
 //! after the smoothing ([`SubtractDdt`], the shader's `subtract_ddt` entry). Whether a frame
-//! updates, and which filtered half holds I_k, the shader reads from the frame state.
+//! updates, and which filtered half holds I_k, the shader reads from the frame state
+//! (`main`, before frame_error, with the last accepted frame's pending step applied).
 
 use crate::config::PlaneThresholds;
 use crate::frame::PLANES;
@@ -33,7 +34,8 @@ uniform! {
     pub struct Params {
         pub frame: Geometry,
         pub has_previous: u32,
-        pub pad3: u32,
+        /// m, tmcsu.sampling.
+        pub sampling: u32,
         pub mask_words: u32,
         pub sd_offset: u32,
         pub sharp_offset: u32,
@@ -63,7 +65,7 @@ impl Params {
         Self {
             frame: res.geometry,
             has_previous: 0,
-            pad3: 0,
+            sampling: cfg.tmcsu.sampling,
             mask_words: res.geometry.mask_words(),
             sd_offset: res.arena.sd,
             sharp_offset: res.arena.sharp,
