@@ -219,7 +219,8 @@ fn comb_contrast(n: u32, t4: u32, lo4: u32, hi4: u32) -> i32 {
 // The period of dv[0..n] among t4 = lo4..=hi4 (src/cpu/mesh_pitch.rs `period_within`):
 // length in 1/16 lag and contrast; (0, 0) without a positive contrast.
 fn period_within(n: u32, lo4_: u32, hi4_: u32) -> vec2<i32> {
-    let lo4 = max(lo4_, 4u);
+    // At least 6: the first peak is searched one lag either side (src/cpu/mesh_pitch.rs).
+    let lo4 = max(lo4_, 6u);
     let hi4 = min(hi4_, 2u * n);
     var top = NO_COMB;
     for (var t4 = lo4; t4 <= hi4; t4++) {

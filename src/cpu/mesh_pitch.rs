@@ -243,13 +243,14 @@ pub fn direction_period(d: &[i32], min_lag: u32) -> (u32, i32) {
     period_within(d, 4 * min_lag as usize, 2 * d.len())
 }
 
-/// The period among t4 = `lo4..=hi4` quarter lags (at most 2·d.len(), at least 4): the
+/// The period among t4 = `lo4..=hi4` quarter lags (at most 2·d.len(), at least 6: the comb's
+/// first peak is searched one lag either side of it, so it must lie past lag 1): the
 /// shortest local maximum of the contrast with at least [`SHORTEST_QUARTERS`]/4 of the
 /// largest (a clean mesh repeats at 3 pitches almost as well as at one, and the comb does
 /// not tell odd multiples apart), refined to 1/16 lag by a parabola through its second
 /// harmonic; (0, 0) without a positive contrast.
 pub fn period_within(d: &[i32], lo4: usize, hi4: usize) -> (u32, i32) {
-    let (lo4, hi4) = (lo4.max(4), hi4.min(2 * d.len()));
+    let (lo4, hi4) = (lo4.max(6), hi4.min(2 * d.len()));
     let contrast = |t4| comb_contrast(d, t4, lo4, hi4);
     let top = (lo4..=hi4).map(contrast).max().unwrap_or(NO_COMB);
     if top <= 0 {
@@ -397,6 +398,32 @@ pub fn mesh_pitch(lspd: &BitMask, p: &PitchParams, history: &mut Vec<(u32, u32)>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every search window over every short curve, windows reaching below 1.5 lags included
+    /// (the lattice partner's, √2 under a short period): no index outside the curve (the
+    /// first version read the Dice at lag −1 there, and the shader past its array).
+    #[test]
+    fn period_search_stays_inside_short_curves() {
+        let mut x = 0x9e37_79b9u32;
+        for n in 0..12 {
+            for _ in 0..8 {
+                let d: Vec<i32> = (0..n)
+                    .map(|_| {
+                        x ^= x << 13;
+                        x ^= x >> 17;
+                        x ^= x << 5;
+                        (x % 65537) as i32
+                    })
+                    .collect();
+                for lo4 in 0..2 * n + 2 {
+                    for hi4 in lo4..2 * n + 2 {
+                        let (lag16, _) = period_within(&d, lo4, hi4);
+                        assert!(lag16 == 0 || lag16 >= 16, "{d:?} {lo4}..={hi4}: {lag16}");
+                    }
+                }
+            }
+        }
+    }
 
     /// A square (or diamond) grid of lines `thick` px wide every `pitch` px.
     fn grid(w: usize, h: usize, pitch: f64, thick: f64, diamond: bool) -> BitMask {
