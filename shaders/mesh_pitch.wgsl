@@ -1,12 +1,14 @@
 // Mesh pitch (beyond the thesis, its 6.2; mirrors src/cpu/mesh_pitch.rs): the period of the
 // net pattern from the autocorrelation of LSPD_k along rows, columns and both diagonals, at
 // two scales (LSPD_k, and its OR over POOL×POOL blocks), decided and smoothed on the device.
-// Two entry points, one dispatch each (indirect: a skipped frame runs none):
+// Three entry points, one dispatch each (indirect: a skipped frame runs none):
+//   pool:      one invocation per pooled word: the OR of its POOL×POOL block of LSPD_k's
+//              words, and those words copied, into `words` (so that `correlate` reads both
+//              scales from one buffer, with one load a word and no bounds test).
 //   correlate: for each scale, direction, lag and band of sampled rows (one in each block of
 //              ROW_STEP rows of that scale), |A∧B|, |A|, |B| of the scale's mask against itself
-//              shifted by the lag, added into `scores`; one invocation per (lag, direction,
-//              band), the fine scale's first. The pooled words are built from LSPD_k's on the
-//              fly (16 words each).
+//              shifted by the lag, added into `scores`; one invocation per (group of 4 lags,
+//              direction, band), the fine scale's first: the 4 lags share the loads of A.
 //   pick:      one invocation: per scale and direction the comb of the Dice over the lags,
 //              the strongest period or its lattice partner √2 times shorter, this
 //              frame's result and the median over the last `window` frames into `counts`;
@@ -32,11 +34,14 @@ struct Params {
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> masks: array<u32>;
+// LSPD_k's rows, then the pooled mask's, each row between PAD zero words on either side (a
+// shifted word outside the row reads 0).
+@group(0) @binding(2) var<storage, read_write> words: array<u32>;
 // 3 counts per (scale, direction, lag), the fine scale's 4·fine_lags entries first, direction
 // major; then the history ring (pitch, confidence per frame, MAX_WINDOW entries), its next
 // slot and how many it holds.
-@group(0) @binding(2) var<storage, read_write> scores: array<atomic<u32>>;
-@group(0) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
+@group(0) @binding(3) var<storage, read_write> scores: array<atomic<u32>>;
+@group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 
 const SQRT2_128: u32 = 181u;
 
@@ -49,12 +54,21 @@ fn direction(d: u32) -> vec2<i32> {
     }
 }
 
-// Word q of row y of LSPD_k (0 outside the row).
-fn fetch(y: u32, q: i32) -> u32 {
-    if (q < 0 || u32(q) >= p.frame.mask_row_words) {
-        return 0u;
-    }
-    return masks[p.lspd_offset + y * p.frame.mask_row_words + u32(q)];
+fn fine_stride() -> u32 {
+    return p.frame.mask_row_words + 2u * PAD;
+}
+
+fn coarse_stride() -> u32 {
+    return p.coarse_row_words + 2u * PAD;
+}
+
+// Index in `words` of word 0 of row y of LSPD_k, and of the pooled mask.
+fn fine_row(y: u32) -> u32 {
+    return y * fine_stride() + PAD;
+}
+
+fn coarse_row(y: u32) -> u32 {
+    return p.frame.height * fine_stride() + y * coarse_stride() + PAD;
 }
 
 // Bit j of the result: the OR of bits 4j..4j+3 of x (j < 8).
@@ -66,32 +80,30 @@ fn squeeze4(x: u32) -> u32 {
     return (m | (m >> 12u)) & 0xffu;
 }
 
-// Word q of row y of the pooled mask (src/cpu/mesh_pitch.rs `pool`; 0 outside the row): the
-// OR of LSPD_k's words 4q..4q+3 over rows 4y..4y+3, each squeezed to 8 bits.
-fn fetch_pooled(y: u32, q: i32) -> u32 {
-    if (q < 0 || u32(q) >= p.coarse_row_words) {
-        return 0u;
+// Word q of row y of the pooled mask (src/cpu/mesh_pitch.rs `pool`): the OR of LSPD_k's
+// words 4q..4q+3 over rows 4y..4y+3, each squeezed to 8 bits; those words copied as well.
+@compute @workgroup_size(64)
+fn pool(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (id.x >= p.coarse_row_words * p.coarse_height) {
+        return;
     }
+    let cq = id.x % p.coarse_row_words;
+    let cy = id.x / p.coarse_row_words;
     var out = 0u;
     for (var i = 0u; i < POOL; i++) {
-        let fq = i32(POOL * u32(q) + i);
+        let q = POOL * cq + i;
         var m = 0u;
         for (var r = 0u; r < POOL; r++) {
-            let fy = POOL * y + r;
-            if (fy < p.frame.height) {
-                m |= fetch(fy, fq);
+            let y = POOL * cy + r;
+            if (q < p.frame.mask_row_words && y < p.frame.height) {
+                let w = masks[p.lspd_offset + y * p.frame.mask_row_words + q];
+                words[fine_row(y) + q] = w;
+                m |= w;
             }
         }
         out |= squeeze4(m) << (8u * i);
     }
-    return out;
-}
-
-fn word(pooled: bool, y: u32, q: i32) -> u32 {
-    if (pooled) {
-        return fetch_pooled(y, q);
-    }
-    return fetch(y, q);
+    words[coarse_row(cy) + cq] = out;
 }
 
 fn valid_at(q: i32, width: u32) -> u32 {
@@ -101,68 +113,109 @@ fn valid_at(q: i32, width: u32) -> u32 {
     return valid_bits(u32(q), width);
 }
 
-// Bits t..t+31 (t in 0..31) of the 64-bit run a | b << 32.
-fn shifted(a: u32, b: u32, t: u32) -> u32 {
-    return select((a >> t) | (b << ((32u - t) & 31u)), a, t == 0u);
+fn valid4(q: vec4<i32>, width: u32) -> vec4<u32> {
+    return vec4<u32>(valid_at(q.x, width), valid_at(q.y, width), valid_at(q.z, width),
+                     valid_at(q.w, width));
+}
+
+// Word q (−PAD ≤ q < row words + PAD) of the rows starting at `row`, one per lag.
+fn load4(row: vec4<u32>, q: vec4<i32>) -> vec4<u32> {
+    let at = vec4<u32>(vec4<i32>(row) + q);
+    return vec4<u32>(words[at.x], words[at.y], words[at.z], words[at.w]);
+}
+
+// Bits t..t+31 (t in 0..31) of the 64-bit run a | b << 32, per lag.
+fn shifted(a: vec4<u32>, b: vec4<u32>, t: vec4<u32>) -> vec4<u32> {
+    return select((a >> t) | (b << ((vec4<u32>(32u) - t) & vec4<u32>(31u))), a, t == vec4<u32>(0u));
+}
+
+fn add_counts(entry: u32, live: bool, and_: u32, a: u32, b: u32) {
+    if (live) {
+        let s = 3u * entry;
+        atomicAdd(&scores[s], and_);
+        atomicAdd(&scores[s + 1u], a);
+        atomicAdd(&scores[s + 2u], b);
+    }
 }
 
 @compute @workgroup_size(64)
 fn correlate(@builtin(global_invocation_id) id: vec3<u32>) {
-    let fine = 4u * p.fine_lags * p.fine_bands;
+    let fine_groups = (p.fine_lags + 3u) / 4u;
+    let fine = 4u * fine_groups * p.fine_bands;
     let pooled = id.x >= fine;
     var lags = p.fine_lags;
+    var groups = fine_groups;
     var i = id.x;
     var width = p.frame.width;
     var height = p.frame.height;
     var row_words = p.frame.mask_row_words;
+    var first_row = fine_row(0u);
+    var stride = fine_stride();
     var entry0 = 0u;
     if (pooled) {
         lags = p.coarse_lags;
+        groups = (lags + 3u) / 4u;
         i = id.x - fine;
-        if (i >= 4u * lags * p.coarse_bands) {
+        if (i >= 4u * groups * p.coarse_bands) {
             return;
         }
         width = p.coarse_width;
         height = p.coarse_height;
         row_words = p.coarse_row_words;
+        first_row = coarse_row(0u);
+        stride = coarse_stride();
         entry0 = 4u * p.fine_lags;
     }
-    let per_band = 4u * lags;
+    let per_band = 4u * groups;
     let band = i / per_band;
     let e = i % per_band;
-    let lag = i32(e % lags) + 1;
-    let shift = direction(e / lags) * lag;
-    let q0 = shift.x >> 5u;
-    let t = u32(shift.x - 32 * q0);
-    var and_ = 0u;
-    var a = 0u;
-    var b = 0u;
+    let d = e / groups;
+    // Lags 4g + 1 ..= 4g + 4 of direction d (those past `lags` count nothing).
+    let lag = vec4<u32>(4u * (e % groups)) + vec4<u32>(1u, 2u, 3u, 4u);
+    let is_lag = lag <= vec4<u32>(lags);
+    let dir = direction(d);
+    let dx = vec4<i32>(lag) * dir.x;
+    let dy = lag * u32(dir.y);
+    let q0 = dx >> vec4<u32>(5u);
+    let t = vec4<u32>(dx - 32 * q0);
+    var and_ = vec4<u32>(0u);
+    var a = vec4<u32>(0u);
+    var b = vec4<u32>(0u);
     for (var r = 0u; r < p.band_rows; r++) {
         // src/cpu/mesh_pitch.rs `sampled_row`.
         let j = band * p.band_rows + r;
         let y = ROW_STEP * j + (((j * 2654435761u) >> 16u) & (ROW_STEP - 1u));
-        let ty = y + u32(shift.y);
-        if (ty >= height) {
+        let ty = vec4<u32>(y) + dy;
+        // The sampled rows grow with r: once a lag's shifted row leaves the mask, it is out.
+        let live = is_lag & (ty < vec4<u32>(height));
+        if (!any(live)) {
             break;
         }
+        let row_a = first_row + y * stride;
+        let row_b = vec4<u32>(first_row) + min(ty, vec4<u32>(height - 1u)) * stride;
         // Word q + 1 of the shifted row is word q of the next step: one fetch per step.
-        var low = word(pooled, ty, q0);
+        var low = load4(row_b, q0);
+        var valid_low = valid4(q0, width);
         for (var wx = 0u; wx < row_words; wx++) {
-            let q = i32(wx) + q0;
-            let am = word(pooled, y, i32(wx));
-            let high = word(pooled, ty, q + 1);
+            let am = vec4<u32>(words[row_a + wx]);
+            let q = vec4<i32>(i32(wx)) + q0;
+            let high = load4(row_b, q + 1);
+            let valid_high = valid4(q + 1, width);
             let bm = shifted(low, high, t);
+            let vb = shifted(valid_low, valid_high, t);
             low = high;
-            let vb = shifted(valid_at(q, width), valid_at(q + 1, width), t);
-            and_ += countOneBits(am & bm);
-            a += countOneBits(am & vb);
-            b += countOneBits(bm & valid_bits(wx, width));
+            valid_low = valid_high;
+            let zero = vec4<u32>(0u);
+            and_ += select(zero, countOneBits(am & bm), live);
+            a += select(zero, countOneBits(am & vb), live);
+            b += select(zero, countOneBits(bm & vec4<u32>(valid_bits(wx, width))), live);
         }
     }
-    let s = 3u * (entry0 + e);
-    atomicAdd(&scores[s], and_);
-    atomicAdd(&scores[s + 1u], a);
-    atomicAdd(&scores[s + 2u], b);
+    let entry = entry0 + d * lags + lag.x - 1u;
+    add_counts(entry, is_lag.x, and_.x, a.x, b.x);
+    add_counts(entry + 1u, is_lag.y, and_.y, a.y, b.y);
+    add_counts(entry + 2u, is_lag.z, and_.z, a.z, b.z);
+    add_counts(entry + 3u, is_lag.w, and_.w, a.w, b.w);
 }
 
 // num·65536/den for num ≤ den < 2^24 (src/cpu/net_motion.rs `ratio16`).

@@ -100,7 +100,7 @@ impl PitchParams {
 }
 
 /// The coarse scale's mask: bit (x, y) is the OR of the [`POOL`]×[`POOL`] block of `lspd`
-/// at (POOL·x, POOL·y) (the shader builds its words on the fly from LSPD_k's).
+/// at (POOL·x, POOL·y) (the shader's `pool` pass, once per frame, before [`correlate`]).
 pub fn pool(lspd: &BitMask) -> BitMask {
     let (w, h, n) = (lspd.width, lspd.height, POOL as usize);
     BitMask::from_fn(w.div_ceil(n), h.div_ceil(n), |x, y| {

@@ -1,9 +1,9 @@
 //! Mesh pitch on the device (beyond the thesis, its 6.2; `shaders/mesh_pitch.wgsl`, mirrored
 //! by `cpu::mesh_pitch`): LSPD_k's autocorrelation along rows, columns and diagonals at two
-//! scales (LSPD_k and its 4×4 OR-pooled copy, built on the fly), then one invocation picks
-//! the period, smooths it over the last frames and leaves it in the counts
-//! (`counts::PITCH`, kept between frames for the stages that scale with the mesh) — two
-//! dispatches, no CPU round trip.
+//! scales (LSPD_k and its 4×4 OR-pooled copy, built once per frame by `pool` into the stage's
+//! buffer beside a padded copy of LSPD_k), then one invocation picks the period, smooths it
+//! over the last frames and leaves it in the counts (`counts::PITCH`, kept between frames for
+//! the stages that scale with the mesh) — three dispatches, no CPU round trip.
 
 use crate::contract::MeshPitch;
 use crate::cpu::mesh_pitch::{
@@ -19,8 +19,14 @@ pub const DEF: StageDef = StageDef {
     name: "mesh_pitch",
     wgsl: include_str!("../../../shaders/mesh_pitch.wgsl"),
     includes: &["common"],
-    entry_points: &["correlate", "pick"],
-    bindings: &[Bind::Uniform, Bind::Read, Bind::ReadWrite, Bind::ReadWrite],
+    entry_points: &["pool", "correlate", "pick"],
+    bindings: &[
+        Bind::Uniform,
+        Bind::Read,
+        Bind::ReadWrite,
+        Bind::ReadWrite,
+        Bind::ReadWrite,
+    ],
     consts: &[
         ("ROW_STEP", ROW_STEP as u32),
         ("MIN_LAG", MIN_LAG),
@@ -32,6 +38,7 @@ pub const DEF: StageDef = StageDef {
         ("SUBPIXEL", SUBPIXEL),
         ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
         ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
+        ("PAD", PAD),
     ],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
@@ -40,6 +47,9 @@ pub const DEF: StageDef = StageDef {
 
 /// Sampled rows per invocation of the correlate pass.
 const BAND_ROWS: u32 = 8;
+/// Zero words on either side of each row of the stage's copies of the masks: the largest
+/// shift `correlate` reads, MAX_LAGS + 3 px (its last group of 4 lags), stays within them.
+const PAD: u32 = (MAX_LAGS + 3) / 32 + 1;
 
 uniform! {
     pub struct Params {
@@ -98,25 +108,45 @@ impl MeshPitchStep {
         let directions = DIRECTIONS.len() as u32;
         let entries = directions * (pp.fine_lags + pp.coarse_lags);
         // Three counts per (scale, direction, lag), then the history ring, its head and fill.
-        let words = 3 * entries + 2 * MAX_WINDOW + 2;
+        let score_words = 3 * entries + 2 * MAX_WINDOW + 2;
         let scores = b.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("mesh pitch scores"),
-            size: words as u64 * 4,
+            size: score_words as u64 * 4,
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
-        let bufs = [&res.masks, &scores, &res.counts];
-        // The sampled rows of both scales (a pooled row is POOL rows of LSPD_k), and every
-        // row once more as the shifted copy.
-        let rows = (sampled_rows + POOL * coarse_sampled) as u64;
-        let lspd = rows * g.mask_row_words as u64 * 4 + g.mask_traffic();
-        let invocations = directions * (pp.fine_lags * fine_bands + pp.coarse_lags * coarse_bands);
+        // LSPD_k's rows, then the pooled ones, each between PAD zero words (wgpu zero-fills
+        // a new buffer and `pool` never writes them).
+        let fine_words = g.height * (g.mask_row_words + 2 * PAD);
+        let coarse_words = coarse_height * (params.coarse_row_words + 2 * PAD);
+        let words = b.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("mesh pitch masks"),
+            size: (fine_words + coarse_words) as u64 * 4,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let bufs = [&res.masks, &words, &scores, &res.counts];
+        let pooled = params.coarse_row_words * coarse_height;
+        // LSPD_k in; its copy and the pooled mask out.
+        let pool_bytes = g.mask_traffic() + 4 * (fine_words + pooled) as u64;
+        // The sampled rows of both scales, and every row once more as the shifted copy.
+        let sampled = sampled_rows * (g.mask_row_words + 2 * PAD)
+            + coarse_sampled * (params.coarse_row_words + 2 * PAD);
+        let correlate_bytes = 4 * (sampled + fine_words + coarse_words) as u64;
+        let groups4 = |lags: u32| lags.div_ceil(4);
+        let invocations = directions
+            * (groups4(pp.fine_lags) * fine_bands + groups4(pp.coarse_lags) * coarse_bands);
         let pass =
             |entry, groups, bytes| b.pass("mesh_pitch", &DEF, entry, &buffer, &bufs, groups, bytes);
         Self {
             passes: vec![
-                pass("correlate", [groups(invocations, 64), 1, 1], lspd),
-                pass("pick", [1, 1, 1], words as u64 * 8),
+                pass("pool", [groups(pooled, 64), 1, 1], pool_bytes),
+                pass(
+                    "correlate",
+                    [groups(invocations, 64), 1, 1],
+                    correlate_bytes,
+                ),
+                pass("pick", [1, 1, 1], score_words as u64 * 8),
             ],
         }
     }
