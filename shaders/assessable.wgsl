@@ -1,9 +1,10 @@
-// The assessable area (issue 13; CPU mirror src/cpu/assessable.rs, which states the rule):
-// per 16x16 tile the LSPD pixels (`count`), the seed rule over the window of tiles
-// (`seed`), the enclosed-hole rule (`fill`: net within reach on three sides or four), then the mask, every pixel of an assessable tile
-// (`expand`). The tile buffer holds three arrays of tiles_w * tiles_h words one after another:
-// counts, seeds, assessable tiles. A tile is half a mask word wide, so its row of pixels is 16
-// bits of one word.
+// The assessable area (issue 13; CPU mirror src/cpu/assessable.rs, which states the rule), in
+// two dispatches. `tiles`, one workgroup of LANES lanes looping over the 16x16 tiles, in three
+// phases with a barrier between them: the LSPD pixels per tile, the seed rule over the window
+// of tiles, the enclosed-hole rule (net within reach on three sides or four). Then `expand`:
+// the mask, every pixel of an assessable tile. The tile buffer holds three arrays of
+// tiles_w * tiles_h words one after another: counts, seeds, assessable tiles. A tile is half
+// a mask word wide, so its row of pixels is 16 bits of one word.
 
 struct Params {
     frame: Geometry,
@@ -25,7 +26,7 @@ struct Params {
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read_write> masks: array<u32>;
 @group(0) @binding(2) var<storage, read> counts: array<u32>;
-@group(0) @binding(3) var<storage, read_write> tiles: array<u32>;
+@group(0) @binding(3) var<storage, read_write> tile_words: array<u32>;
 
 const SIDE: u32 = 16u;
 const MAX_RADIUS: u32 = 4u;
@@ -52,12 +53,8 @@ fn radius() -> u32 {
     return p.window;
 }
 
-@compute @workgroup_size(64)
-fn count(@builtin(global_invocation_id) id: vec3<u32>) {
-    let t = id.x;
-    if (t >= tile_count()) {
-        return;
-    }
+// LSPD pixels of tile t.
+fn count(t: u32) {
     let tx = t % p.tiles_w;
     let ty = t / p.tiles_w;
     let shift = 16u * (tx % 2u);
@@ -67,19 +64,14 @@ fn count(@builtin(global_invocation_id) id: vec3<u32>) {
         let word = masks[p.lspd_offset + y * p.frame.mask_row_words + tx / 2u];
         c += countOneBits((word >> shift) & 0xffffu);
     }
-    tiles[t] = c;
+    tile_words[t] = c;
 }
 
-@compute @workgroup_size(64)
-fn seed(@builtin(global_invocation_id) id: vec3<u32>) {
-    let t = id.x;
+// The seed rule of tile t over the counts of its window (radius a).
+fn seed(t: u32, a: u32) {
     let n = tile_count();
-    if (t >= n) {
-        return;
-    }
     let tx = t % p.tiles_w;
     let ty = t / p.tiles_w;
-    let a = radius();
     let x0 = select(0u, tx - a, tx >= a);
     let y0 = select(0u, ty - a, ty >= a);
     let x1 = min(tx + a + 1u, p.tiles_w);
@@ -89,7 +81,7 @@ fn seed(@builtin(global_invocation_id) id: vec3<u32>) {
     var occupied = 0u;
     for (var uy = y0; uy < y1; uy++) {
         for (var ux = x0; ux < x1; ux++) {
-            let c = tiles[uy * p.tiles_w + ux];
+            let c = tile_words[uy * p.tiles_w + ux];
             let area = tile_area(ux, uy);
             sum += c;
             pixels += area;
@@ -99,20 +91,16 @@ fn seed(@builtin(global_invocation_id) id: vec3<u32>) {
     let window_tiles = (x1 - x0) * (y1 - y0);
     let ok = 1000u * sum >= p.density_permille * pixels
         && 100u * occupied >= p.occupied_percent * window_tiles;
-    tiles[n + t] = select(0u, 1u, ok);
+    tile_words[n + t] = select(0u, 1u, ok);
 }
 
 fn is_seed(tx: u32, ty: u32) -> bool {
-    return tiles[tile_count() + ty * p.tiles_w + tx] != 0u;
+    return tile_words[tile_count() + ty * p.tiles_w + tx] != 0u;
 }
 
-@compute @workgroup_size(64)
-fn fill(@builtin(global_invocation_id) id: vec3<u32>) {
-    let t = id.x;
+// The enclosed-hole rule of tile t over the seeds.
+fn fill(t: u32) {
     let n = tile_count();
-    if (t >= n) {
-        return;
-    }
     let tx = t % p.tiles_w;
     let ty = t / p.tiles_w;
     var left = false;
@@ -128,7 +116,28 @@ fn fill(@builtin(global_invocation_id) id: vec3<u32>) {
     // Net within reach on at least three sides.
     let net = u32(left) + u32(right) + u32(up) + u32(down);
     let ok = is_seed(tx, ty) || net >= 3u;
-    tiles[2u * n + t] = select(0u, 1u, ok);
+    tile_words[2u * n + t] = select(0u, 1u, ok);
+}
+
+// One workgroup, so that a barrier orders the phases: storageBarrier() is a control barrier
+// that also makes each lane's storage writes before it visible to the workgroup's other lanes
+// after it (WGSL's memory model; SPIR-V's OpControlBarrier with workgroup scope and
+// storage-buffer memory semantics).
+@compute @workgroup_size(LANES)
+fn tiles(@builtin(local_invocation_index) lane: u32) {
+    let n = tile_count();
+    for (var t = lane; t < n; t += LANES) {
+        count(t);
+    }
+    storageBarrier();
+    let a = radius();
+    for (var t = lane; t < n; t += LANES) {
+        seed(t, a);
+    }
+    storageBarrier();
+    for (var t = lane; t < n; t += LANES) {
+        fill(t);
+    }
 }
 
 @compute @workgroup_size(8, 8)
@@ -140,8 +149,8 @@ fn expand(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let row = 2u * tile_count() + (y / SIDE) * p.tiles_w;
     let tx = 2u * wx;
-    var word = select(0u, 0xffffu, tiles[row + tx] != 0u);
-    if (tx + 1u < p.tiles_w && tiles[row + tx + 1u] != 0u) {
+    var word = select(0u, 0xffffu, tile_words[row + tx] != 0u);
+    if (tx + 1u < p.tiles_w && tile_words[row + tx + 1u] != 0u) {
         word |= 0xffff0000u;
     }
     masks[p.out_offset + y * p.frame.mask_row_words + wx] = word & valid_bits(wx, p.frame.width);

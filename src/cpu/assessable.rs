@@ -88,9 +88,9 @@ pub fn grid(w: usize, h: usize) -> (usize, usize) {
     (w.div_ceil(TILE), h.div_ceil(TILE))
 }
 
-/// Steps 1–2 from LSPD_k, in the shader's binding order (params, the LSPD mask, the smoothed
-/// mesh pitch in 1/16 px from the counts on the device — `None` without the pitch stage or
-/// before it has one).
+/// Steps 1–2 from LSPD_k (the shader's `tiles` pass; [`assessable`] adds its `expand`), in
+/// the shader's binding order (params, the LSPD mask, the smoothed mesh pitch in 1/16 px
+/// from the counts on the device — `None` without the pitch stage or before it has one).
 pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {
     let (w, h) = (lspd.width, lspd.height);
     let (tw, th) = grid(w, h);
