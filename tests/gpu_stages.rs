@@ -1038,37 +1038,52 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
     );
     let mut config = Config::default();
     config.pitch.enabled = true;
-    // Cases run, and cases with a pitch found (the grids must give some).
-    let found = std::cell::Cell::new((0, 0));
-    check_stage(
-        "mesh_pitch",
-        &config,
-        24,
-        strategy,
-        |h, (wh, seed, pitch, thick, diamond, noise, max_lag, min_confidence)| {
-            let mut config = config;
-            (config.pitch.max_lag, config.pitch.min_confidence) = (max_lag, min_confidence);
-            let f = frame(h, wh, &config);
-            let mut rng = Rng(seed | 1);
-            let lspd = grid_mask(wh.0, wh.1, pitch, thick, diamond, noise, &mut rng);
-            f.write_mask(f.arena().lspd, &lspd);
-            f.write_counts(&[0; counts::WORDS as usize]);
-            f.run(mesh_pitch::MeshPitchStep::new, &FrameCtx::default())
-                .map_err(gpu_err)?;
-            let p = cpu::mesh_pitch::PitchParams::new(&config.pitch, wh.0, wh.1);
-            let want = cpu::mesh_pitch::mesh_pitch(&lspd, &p, &mut Vec::new());
-            let got = mesh_pitch::decode(&f.counts().map_err(gpu_err)?, true).unwrap();
-            prop_assert_eq!(got, want);
-            let (runs, pitched) = found.get();
-            found.set((runs + 1, pitched + (want.frame_pitch16 > 0) as u32));
-            Ok(())
-        },
-    );
-    let (runs, pitched) = found.get();
-    assert!(
-        runs == 0 || pitched >= runs / 4,
-        "{pitched} of {runs} cases with a pitch"
-    );
+    // GPU = CPU on one case; whether the CPU found a pitch.
+    let case = |h: &Harness,
+                (wh, seed, pitch, thick, diamond, noise, max_lag, min_confidence): (
+        (usize, usize),
+        u32,
+        u32,
+        u32,
+        bool,
+        u32,
+        u32,
+        u32,
+    )|
+     -> Result<bool, TestCaseError> {
+        let mut config = config;
+        (config.pitch.max_lag, config.pitch.min_confidence) = (max_lag, min_confidence);
+        let f = frame(h, wh, &config);
+        let mut rng = Rng(seed | 1);
+        let lspd = grid_mask(wh.0, wh.1, pitch, thick, diamond, noise, &mut rng);
+        f.write_mask(f.arena().lspd, &lspd);
+        f.write_counts(&[0; counts::WORDS as usize]);
+        f.run(mesh_pitch::MeshPitchStep::new, &FrameCtx::default())
+            .map_err(gpu_err)?;
+        let p = cpu::mesh_pitch::PitchParams::new(&config.pitch, wh.0, wh.1);
+        let want = cpu::mesh_pitch::mesh_pitch(&lspd, &p, &mut Vec::new());
+        let got = mesh_pitch::decode(&f.counts().map_err(gpu_err)?, true).unwrap();
+        prop_assert_eq!(got, want);
+        Ok(want.frame_pitch16 > 0)
+    };
+    check_stage("mesh_pitch", &config, 24, strategy, |h, v| {
+        case(h, v).map(|_| ())
+    });
+    // Random cases mostly have no pitch to find (tiny frames, short lag ranges, a high
+    // confidence floor), so grids that have one are run too: the parity above must also
+    // hold where the pick and the smoothing decide something.
+    let Some(ctx) = common::gpu() else { return };
+    let h = Harness::new(&ctx.device, &ctx.queue, &config).expect("stages compile");
+    for (wh, pitch, thick, diamond, noise) in [
+        ((140, 90), 12, 2, false, 0),
+        ((140, 90), 16, 3, true, 10),
+        ((97, 64), 9, 1, false, 30),
+        ((131, 89), 20, 2, true, 0),
+    ] {
+        let found = case(&h, (wh, 7, pitch, thick, diamond, noise, 60, 0))
+            .unwrap_or_else(|e| panic!("stage mesh_pitch differs from its CPU mirror: {e}"));
+        assert!(found, "no pitch on a {pitch} px grid at {wh:?}");
+    }
 }
 
 #[test]
