@@ -6,7 +6,8 @@
 #   scripts/streaming_figures.sh target/release/nettear WORKDIR
 #
 # Environment: REALTIME_SECONDS (default 300), REALTIME_SIZE (320x180), REALTIME_FPS (60),
-# E2E_FRAMES (20), RUNS (2).
+# E2E_FRAMES (20), STREAMS_FRAMES (40: the aggregate's clock runs from the first stream's start
+# to the last one's end, and over 10 frames a stream that spread cost 2-5 %), RUNS (2).
 set -eu
 bin=$(realpath "$1")
 work=$2
@@ -18,6 +19,7 @@ rt_size=${REALTIME_SIZE:-320x180}
 rt_fps=${REALTIME_FPS:-60}
 e2e_frames=${E2E_FRAMES:-20}
 runs=${RUNS:-2}
+streams_frames=${STREAMS_FRAMES:-40}
 
 clip() { # clip SIZE FRAMES: a PNG folder and its raw rgb24 frames
     [ -d "clip$1" ] || "$bin" synth "clip$1" --size "$1" --frames "$2" --net sparse --hover --seed 1 >/dev/null
@@ -36,8 +38,8 @@ for e in r["end_to_end"]:
           f"--save damage,overlay {e['detect_images_fps']:.2f} fps ({e['detect_images_fps']/m:.2f}x), {e['frames']} frames")
 EOF
 
-echo "== 1 vs 2 streams, 1280x720"
-"$bin" bench --backend gpu --size 1280x720 --frames 10 --runs "$runs" --streams 1,2 --json >streams.json 2>/dev/null
+echo "== 1 vs 2 streams, 1280x720 ($streams_frames frames a stream)"
+"$bin" bench --backend gpu --size 1280x720 --frames "$streams_frames" --runs "$runs" --streams 1,2 --json >streams.json 2>/dev/null
 python3 - <<'EOF'
 import json
 r = json.load(open("streams.json"))
