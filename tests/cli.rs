@@ -9,7 +9,7 @@ use std::process::{Command, Output, Stdio};
 use nettear::Config;
 
 mod common;
-use common::cli::{frame, have_ffmpeg, json, nettear, stderr};
+use common::cli::{frame, have_ffmpeg, json, lines, nettear, stderr};
 
 const W: usize = 64;
 const H: usize = 48;
@@ -59,14 +59,6 @@ fn frame_folder(name: &str, n: usize) -> PathBuf {
         save_png(&dir.join(format!("frame_{i}.png")), &frame(i, W, H), W, H);
     }
     dir
-}
-
-fn lines(path: &Path) -> Vec<String> {
-    std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .lines()
-        .map(str::to_string)
-        .collect()
 }
 
 /// The lines of a log without the `source` field (file name, timestamp or none), which

@@ -15,7 +15,7 @@ use nettear::synth::{SynthClip, SynthParams};
 use nettear::Config;
 
 mod common;
-use common::cli::{frame, json, nettear, stderr};
+use common::cli::{frame, json, lines, nettear, stderr};
 
 fn tmp(name: &str) -> PathBuf {
     common::cli::tmp("jobs", name)
@@ -23,14 +23,6 @@ fn tmp(name: &str) -> PathBuf {
 
 fn assert_ok(o: &Output) {
     assert!(o.status.success(), "nettear failed: {}", stderr(o));
-}
-
-fn lines(path: &Path) -> Vec<String> {
-    std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .lines()
-        .map(str::to_string)
-        .collect()
 }
 
 /// A synthetic clip with duplicates (skipped frames), update and non-update frames, fish and
