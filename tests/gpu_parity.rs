@@ -463,12 +463,8 @@ fn assessable_area_and_gated_evidence() {
     }
 }
 
-/// The mesh pitch over an approach (the mesh growing 2.5× over the clip) with duplicates, at
-/// an awkward size and a short smoothing window: equal every frame, the smoothed pitch known
-/// and changing; off, no pitch at all.
-#[test]
-fn mesh_pitch_over_an_approach() {
-    let Some(ctx) = gpu() else { return };
+/// 30 frames of an approach (the mesh growing 2.5×) with duplicates, at an awkward size.
+fn approach_clip() -> Vec<RgbFrame> {
     let params = nettear::synth::SynthParams {
         frames: 30,
         width: 161,
@@ -477,10 +473,19 @@ fn mesh_pitch_over_an_approach() {
         dup_rate: 0.25,
         ..nettear::synth::scene("approach").unwrap()
     };
-    let frames: Vec<RgbFrame> = nettear::synth::SynthClip::new(params)
+    nettear::synth::SynthClip::new(params)
         .iter()
         .map(|(f, _)| f)
-        .collect();
+        .collect()
+}
+
+/// The mesh pitch over an approach (the mesh growing 2.5× over the clip) with duplicates, at
+/// an awkward size and a short smoothing window: equal every frame, the smoothed pitch known
+/// and changing; off, no pitch at all.
+#[test]
+fn mesh_pitch_over_an_approach() {
+    let Some(ctx) = gpu() else { return };
+    let frames = approach_clip();
     let config = Config::default()
         .with_overrides(&["pitch.enabled=true", "pitch.window=3"])
         .unwrap();
@@ -510,18 +515,7 @@ fn mesh_pitch_over_an_approach() {
 #[test]
 fn auto_radius_over_an_approach() {
     let Some(ctx) = gpu() else { return };
-    let params = nettear::synth::SynthParams {
-        frames: 30,
-        width: 161,
-        height: 97,
-        seed: 5,
-        dup_rate: 0.25,
-        ..nettear::synth::scene("approach").unwrap()
-    };
-    let frames: Vec<RgbFrame> = nettear::synth::SynthClip::new(params)
-        .iter()
-        .map(|(f, _)| f)
-        .collect();
+    let frames = approach_clip();
     let config = Config::default()
         .with_overrides(&["pitch.enabled=true", "pitch.window=3", "damage.radius=auto"])
         .unwrap();
