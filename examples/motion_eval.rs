@@ -68,6 +68,7 @@ fn main() {
                 ("fish-with", 1),
                 ("many-fish", 1),
                 ("approach", 1),
+                ("rolling", 1),
             ]
         });
     let mut all: Vec<f64> = Vec::new();

@@ -264,15 +264,21 @@ fn best_around(look: u32, centre: vec2<i32>) -> vec4<i32> {
                      centre.y + i32(pick / 5u) - FINE_RADIUS, i32(75u * look + 3u * pick));
 }
 
-// The central half of the frame in whole mask words (src/cpu/net_motion.rs `central_window`).
+// The central half of the frame, at most WINDOW_MAX_WORDS x WINDOW_MAX_ROWS (generated from
+// Rust), in whole mask words (src/cpu/net_motion.rs `central_window`: why the cap).
+
 fn window_words() -> vec2<u32> {
-    let wx0 = p.frame.mask_row_words / 4u;
-    return vec2<u32>(wx0, min(wx0 + max(p.frame.mask_row_words / 2u, 1u), p.frame.mask_row_words));
+    let half = max(p.frame.mask_row_words / 2u, 1u);
+    let words = min(half, WINDOW_MAX_WORDS);
+    let wx0 = p.frame.mask_row_words / 4u + (half - words) / 2u;
+    return vec2<u32>(wx0, min(wx0 + words, p.frame.mask_row_words));
 }
 
 fn window_rows() -> vec2<u32> {
-    let y0 = p.frame.height / 4u;
-    return vec2<u32>(y0, y0 + max(p.frame.height / 2u, 1u));
+    let half = max(p.frame.height / 2u, 1u);
+    let rows = min(half, WINDOW_MAX_ROWS);
+    let y0 = p.frame.height / 4u + (half - rows) / 2u;
+    return vec2<u32>(y0, y0 + rows);
 }
 
 fn span(lo: u32, hi: u32, size: u32, d: i32) -> u32 {

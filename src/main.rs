@@ -85,7 +85,7 @@ enum Command {
         /// Named scene to start from (the flags below change it): default, hover-pan,
         /// smooth-fish, textured-fish, fish-against, fish-across, fish-with, fish-over-tear,
         /// fast-pan, flicker, tears-pass, many-fish, dense-pan, approach, recede, attached,
-        /// attached-intact, net-edge, defocus, oblique.
+        /// attached-intact, net-edge, defocus, oblique, rolling.
         #[arg(long, default_value = "default", value_name = "NAME")]
         scene: String,
         /// Number of frames (at least 1).

@@ -341,12 +341,18 @@ fn inner_closings_batched_in_both_distance_layouts() {
 
 /// Net motion over fast pans (every 12th frame of a synthetic clip: about 20–30 px a frame,
 /// with zoom and roll), at sizes whose masks end inside a word and whose pooled cells are
-/// partial, and over a slow pan with the smallest search radius: equal on every frame, and
-/// found (not lost, moving) on most.
+/// partial, one past the central window's cap (741×371: 10 of the half's 12 words, 180 of
+/// its 185 rows), and over a slow pan with the smallest search radius: equal on every
+/// frame, and found (not lost, moving) on most.
 #[test]
 fn net_motion_of_fast_pans_at_awkward_sizes() {
     let Some(ctx) = gpu() else { return };
-    for (w, h, radius, stride) in [(161, 97, 40, 12), (330, 190, 40, 12), (257, 130, 3, 1)] {
+    for (w, h, radius, stride) in [
+        (161, 97, 40, 12),
+        (330, 190, 40, 12),
+        (741, 371, 40, 12),
+        (257, 130, 3, 1),
+    ] {
         let clip = nettear::synth::SynthClip::new(nettear::synth::SynthParams {
             frames: stride * 10,
             width: w,

@@ -14,8 +14,9 @@
 //!    masks: the overlap's AND popcount and both masks' popcounts ([`Score`]).
 //! 3. [`refine`]: the shifts within ±[`FINE_RADIUS`] pixels of the coarse pick
 //!    ([`pick_coarse`]) and of the prior scored at full resolution on the central half of
-//!    the frame (where zoom and roll move the net least against the centre, whose
-//!    displacement is the one reported), then the final pick and its confidence.
+//!    the frame, at most 320×180 px (where zoom and roll move the net least against the
+//!    centre, whose displacement is the one reported), then the final pick and its
+//!    confidence.
 //!
 //! A shift is scored by Dice, 2·|A∧B| / (|A| + |B|) over the overlap, in 1/65536 ([`dice`]).
 //! The net is periodic: a shift by one mesh pitch matches almost as well as the true one, so
@@ -25,11 +26,11 @@
 //! unrelated masks of the same densities would score, 0 when the masks are nearly empty (no
 //! texture, view covered).
 //!
-//! Measured (`examples/motion_eval.rs`, 640×360, 13 scene runs × 3 seeds × 39 steps of the
+//! Measured (`examples/motion_eval.rs`, 640×360, 14 scene runs × 3 seeds × 39 steps of the
 //! synthetic generator: pans, fast pans of 40 px a frame, hover then pan, flicker, smooth and
-//! textured fish against, across and with the net, many fish, zoom): error of the integer
-//! shift against the true displacement at the centre, median 0.48 px, 95th percentile
-//! 0.69 px, none lost; fails on a mesh alias when the prior is wrong (the first step of a
+//! textured fish against, across and with the net, many fish, zoom, roll of 1° a frame):
+//! error of the integer shift against the true displacement at the centre, median 0.48 px,
+//! 95th percentile 0.70 px, none lost; fails on a mesh alias when the prior is wrong (the first step of a
 //! fast pan: 19.6 px off once in 117 steps) and degrades past ±2 % zoom a frame (2.5 %: p95
 //! 2.6 px). The README has the table.
 
@@ -172,14 +173,26 @@ pub fn pick_coarse(scores: &[Score], p: &MotionParams, prior: (i32, i32)) -> (i3
     (i % n - p.rc, i / n - p.rc)
 }
 
-/// The central half of a frame in whole mask words: columns, rows (in pixels).
+/// Most mask words and rows of the central window: the central half of a 640×360 frame.
+/// Roll moves a net point at distance r from the centre by r·θ against a shift, 2.8 px at
+/// 160 px for 1°, about an LSPD band; on the central half of a 1280×720 frame it would be
+/// twice that, and a rolling ROV's steps were lost there (6 of 14 at 1° a frame).
+pub const WINDOW_MAX_WORDS: usize = 10;
+pub const WINDOW_MAX_ROWS: usize = 180;
+
+/// The central half of a frame, at most [`WINDOW_MAX_WORDS`] × [`WINDOW_MAX_ROWS`], in whole
+/// mask words: columns, rows (in pixels).
 fn central_window(width: usize, height: usize) -> (usize, usize, usize, usize) {
     let stride = BitMask::stride_for(width);
-    let wx0 = stride / 4;
-    let wx1 = (wx0 + (stride / 2).max(1)).min(stride);
-    let y0 = height / 4;
-    let y1 = y0 + (height / 2).max(1);
-    (32 * wx0, (32 * wx1).min(width), y0, y1)
+    let (half_words, half_rows) = ((stride / 2).max(1), (height / 2).max(1));
+    let (words, rows) = (
+        half_words.min(WINDOW_MAX_WORDS),
+        half_rows.min(WINDOW_MAX_ROWS),
+    );
+    let wx0 = stride / 4 + (half_words - words) / 2;
+    let wx1 = (wx0 + words).min(stride);
+    let y0 = height / 4 + (half_rows - rows) / 2;
+    (32 * wx0, (32 * wx1).min(width), y0, y0 + rows)
 }
 
 /// Pixels of the central window whose target under shift `d` lies inside the frame.
@@ -292,6 +305,36 @@ pub fn net_motion(
 mod tests {
     use super::*;
     use crate::config::Config;
+
+    #[test]
+    fn the_central_window_is_the_central_half_up_to_its_cap() {
+        for width in 1..=1400 {
+            let stride = BitMask::stride_for(width);
+            for height in (1..=800).step_by(7) {
+                let (x0, x1, y0, y1) = central_window(width, height);
+                // The central half, as it was before the cap, in whole words.
+                let (hx0, hy0) = (32 * (stride / 4), height / 4);
+                let hx1 = (32 * (stride / 4 + (stride / 2).max(1)).min(stride)).min(width);
+                let hy1 = hy0 + (height / 2).max(1);
+                if stride / 2 <= WINDOW_MAX_WORDS && height / 2 <= WINDOW_MAX_ROWS {
+                    assert_eq!((x0, x1, y0, y1), (hx0, hx1, hy0, hy1), "{width}x{height}");
+                    continue;
+                }
+                assert!(
+                    hx0 <= x0 && x0 < x1 && x1 <= hx1,
+                    "{width}x{height} columns"
+                );
+                assert!(hy0 <= y0 && y0 < y1 && y1 <= hy1, "{width}x{height} rows");
+                assert!(x0 % 32 == 0 && x1 - x0 <= 32 * WINDOW_MAX_WORDS);
+                assert!(y1 - y0 <= WINDOW_MAX_ROWS);
+                // Centred: as much of the half on either side, to a word or a row.
+                let (half, words) = ((stride / 2).max(1), (x1 - x0).div_ceil(32));
+                let left = (x0 - hx0) / 32;
+                assert!(left.abs_diff(half - words - left) <= 1, "{width}x{height}");
+                assert!((y0 - hy0).abs_diff(hy1 - y1) <= 1, "{width}x{height}");
+            }
+        }
+    }
 
     #[test]
     fn ratio16_is_exact() {

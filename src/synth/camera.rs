@@ -5,6 +5,9 @@ use std::f64::consts::{PI, TAU};
 
 use super::rng::{smoothstep, Rng};
 
+/// Frames of one rocking swing ([`super::SynthParams::roll_rate`]).
+const ROCK_PERIOD: f64 = 48.0;
+
 /// Slow pan, slight zoom and roll, a little wobble.
 pub(super) struct Camera {
     start: [f64; 2],
@@ -30,6 +33,8 @@ pub(super) struct Camera {
     approach_rate: f64,
     /// The net wall seen at an angle: [`super::SynthParams::oblique`].
     pub(super) oblique: f64,
+    /// Rocking: [`super::SynthParams::roll_rate`], radians per frame at the swing's middle.
+    pub(super) roll_rate: f64,
 }
 
 /// The camera in one frame: image pixel centre ↔ net coordinates.
@@ -128,6 +133,7 @@ impl Camera {
             phase: rng.range(0.0, TAU),
             approach_rate: approach.ln() / frames.saturating_sub(1).max(1) as f64,
             oblique: 0.0,
+            roll_rate: 0.0,
         }
     }
 
@@ -180,8 +186,10 @@ impl Camera {
 
     pub(super) fn view(&self, t: f64, width: usize, height: usize) -> View {
         let zoom = 1.0 + self.zoom_amp * 0.5 * (1.0 - (TAU * t / self.zoom_period).cos());
-        let roll =
-            self.roll + self.roll_amp * (TAU * t / (1.7 * self.zoom_period) + self.phase).sin();
+        // Rocking swings the roll by ±rate·P/2π over P frames: its rate peaks at `roll_rate`.
+        let roll = self.roll
+            + self.roll_amp * (TAU * t / (1.7 * self.zoom_period) + self.phase).sin()
+            + self.roll_rate * ROCK_PERIOD / TAU * (TAU * t / ROCK_PERIOD + self.phase).sin();
         // While hovering the ROV barely drifts but circles a little (half a pixel a frame, so
         // no frame repeats its predecessor); the slow wobble grows with the speed.
         let moving = if self.hover {
@@ -239,6 +247,7 @@ mod tests {
             phase: 0.0,
             approach_rate: 0.0,
             oblique: 0.0,
+            roll_rate: 0.0,
         }
     }
 

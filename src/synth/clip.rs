@@ -72,6 +72,7 @@ impl SynthClip {
             (params.approach, frames),
         );
         camera.oblique = params.oblique;
+        camera.roll_rate = params.roll_rate.to_radians();
         let net = Net::new(&mut Rng::new(params.seed, 2), params.mesh, params.net);
         let water = Water::new(&mut Rng::new(params.seed, 3));
 

@@ -53,7 +53,9 @@
 //!   (`attached`, `attached-intact`); [`SynthParams::net_edge`], a pass that crosses the net's
 //!   edge into open water (`net-edge`); [`SynthParams::defocus`], a blur growing over the clip
 //!   (`defocus`: 8 px); [`SynthParams::oblique`], the net wall at an angle, the pitch halving
-//!   across the frame and the far side fading into blur and dark water (`oblique`).
+//!   across the frame and the far side fading into blur and dark water (`oblique`);
+//!   [`SynthParams::roll_rate`], the ROV rocking about its view axis at up to ±1° a frame
+//!   (`rolling`: the net motion's roll tolerance).
 //!
 //! **Real-texture mode** ([`SynthParams::texture`], `--texture PATH`): a photograph of a real
 //! net replaces the rendered net and water; see the `texture` module. The camera, tears,
@@ -256,6 +258,9 @@ pub struct SynthParams {
     /// frame (1 − `oblique`) × the centre's (larger on the left), the far side fading into
     /// blur and dark water; 0 = facing the net.
     pub oblique: f64,
+    /// The ROV rocks about its view axis: the roll swings with a 48-frame period at up to
+    /// this many degrees per frame (a real ROV: about ±1); 0 = only the slight seeded roll.
+    pub roll_rate: f64,
 }
 
 impl Default for SynthParams {
@@ -288,6 +293,7 @@ impl Default for SynthParams {
             net_edge: false,
             defocus: 0.0,
             oblique: 0.0,
+            roll_rate: 0.0,
         }
     }
 }
@@ -336,6 +342,12 @@ impl SynthParams {
         }
         if !(0.0..0.9).contains(&self.oblique) {
             return bad(format!("oblique {} is not in [0, 0.9)", self.oblique));
+        }
+        if !(self.roll_rate.is_finite() && (0.0..=10.0).contains(&self.roll_rate)) {
+            return bad(format!(
+                "roll_rate {} is not in [0, 10] degrees per frame",
+                self.roll_rate
+            ));
         }
         if !(0.0..1.0).contains(&self.flicker) {
             return bad(format!("flicker {} is not in [0, 1)", self.flicker));

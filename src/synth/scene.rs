@@ -138,6 +138,10 @@ pub fn scene(name: &str) -> Result<SynthParams> {
             oblique: 0.5,
             ..SynthParams::default()
         },
+        "rolling" => SynthParams {
+            roll_rate: 1.0,
+            ..SynthParams::default()
+        },
         other => {
             let names: Vec<&str> = SCENES.iter().map(|s| s.0).collect();
             return Err(Error::Input(format!(
@@ -582,6 +586,28 @@ mod tests {
         assert_eq!(blurred.1, focused.1, "the ground truth does not change");
         let (a, b) = (spread(&blurred.0), spread(&focused.0));
         assert!(a < 0.75 * b, "contrast {a:.1} vs {b:.1} in focus");
+    }
+
+    #[test]
+    fn rolling_rocks_at_up_to_the_rate_and_leaves_the_rest_of_the_scene() {
+        let small = |p: &mut SynthParams| (p.width, p.height, p.frames) = (160, 90, 60);
+        let (rocking, steady) = (clip("rolling", small), clip("default", small));
+        let rate = |c: &SynthClip| {
+            (1..c.len())
+                .map(|i| (c.camera(i).roll - c.camera(i - 1).roll).abs().to_degrees())
+                .fold(0.0, f64::max)
+        };
+        let (r, d) = (rate(&rocking), rate(&steady));
+        assert!(
+            (0.95..=1.05).contains(&r),
+            "rolling peaks at {r:.3} deg/frame"
+        );
+        assert!(d < 0.1, "the default rolls {d:.3} deg/frame");
+        // The same camera path otherwise: only the roll differs.
+        for i in [0, 30, 59] {
+            let (a, b) = (rocking.camera(i), steady.camera(i));
+            assert_eq!((a.centre, a.pixels_per_unit), (b.centre, b.pixels_per_unit));
+        }
     }
 
     #[test]

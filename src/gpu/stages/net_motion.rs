@@ -4,7 +4,7 @@
 //! counts (and the prior for the next frame) — three dispatches, no CPU round trip.
 
 use crate::contract::NetMotion;
-use crate::cpu::net_motion::{MotionParams, CELL};
+use crate::cpu::net_motion::{MotionParams, CELL, WINDOW_MAX_ROWS, WINDOW_MAX_WORDS};
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::{groups, Geometry};
@@ -22,7 +22,11 @@ pub const DEF: StageDef = StageDef {
         Bind::ReadWrite,
         Bind::ReadWrite,
     ],
-    consts: &[("CELL", CELL as u32)],
+    consts: &[
+        ("CELL", CELL as u32),
+        ("WINDOW_MAX_WORDS", WINDOW_MAX_WORDS as u32),
+        ("WINDOW_MAX_ROWS", WINDOW_MAX_ROWS as u32),
+    ],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
     zero_workgroup_memory: true,
