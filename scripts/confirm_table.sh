@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The confirmation table of the README ("Confirmed damage and sites") with the *measured* net
 # motion: generates the 34 synthetic clips (SUITE=adapt: the 16 clips of the scenes of
-# "Beyond the thesis, 2" and the assessable area instead), runs `nettear detect` on each (thesis damage,
+# "Beyond the thesis, 2" and the assessable area instead; SUITE=roll: the rolling scene,
+# seeds 1-3), runs `nettear detect` on each (thesis damage,
 # confirmed damage and sites as the product computes them), scores them with `nettear eval`
 # (pixel scores after a 20-frame warm-up; site scores over the whole clip) and prints one
 # line per clip and the totals.
@@ -24,7 +25,12 @@ add() { # name, synth options...
     [ -f "$work/$name/meta.json" ] || "$bin" synth "$work/$name" "$@" >/dev/null
     clips+=("$name")
 }
-if [ "${SUITE:-confirm}" = adapt ]; then
+if [ "${SUITE:-confirm}" = roll ]; then
+    # The ROV rocking at up to 1 degree a frame (net motion's roll tolerance), three seeds.
+    for s in 1 2 3; do
+        add "rolling-s$s" --scene rolling --seed $s
+    done
+elif [ "${SUITE:-confirm}" = adapt ]; then
     # The scenes of "Beyond the thesis, 2" and of the assessable area, two seeds each.
     for s in 1 2; do
         for scene in attached attached-intact dense-pan approach recede oblique net-edge defocus; do
