@@ -13,6 +13,13 @@
 // by a pass of its own at the end of the accepted frame: the passes after `main` read the
 // state as it is; gauss and pixel_masks, which run before it, apply the pending step to
 // what they read (cur ^ pending, next_phase).
+//
+// With [background] on, the accepted frame's step of the background's kept state
+// (background_state.wgsl, tmcsu_update's) waits here too, taken before the frame state's
+// (it reads that frame's k mod m). It reads that frame's net motion and dropped flags, so
+// the engine does not clear those slots (COUNT_DROPPED .. COUNT_MOTION_CONFIDENCE,
+// CARRIED_WORDS of them) before a frame: `main` zeroes them after the step, before any
+// pass of the new frame writes them.
 
 struct Params {
     pixels: u32,
@@ -23,8 +30,9 @@ struct Params {
     n_args: u32,
     // n, tmcsu.buffer_size: the rings' slots.
     ring_slots: u32,
-    pad1: u32,
-    pad2: u32,
+    // [background] on (0/1), and background.reset_after.
+    background: u32,
+    reset_after: u32,
     // MAX_INDIRECT comes from src/gpu/plan.rs. w = 1: the pass runs on update frames only.
     normal: array<vec4<u32>, MAX_INDIRECT>,
 }
@@ -56,7 +64,13 @@ fn step_state() {
 @compute @workgroup_size(1)
 fn main() {
     if (atomicLoad(&counts[COUNT_STATE_PENDING]) != 0u) {
+        if (p.background != 0u) {
+            background_step(update_frame(), p.reset_after, p.ring_slots);
+        }
         step_state();
+    }
+    for (var i = 0u; i < CARRIED_WORDS; i++) {
+        atomicStore(&counts[COUNT_DROPPED + i], 0u);
     }
     let sd = atomicLoad(&counts[COUNT_SD]);
     let accept = p.has_previous == 0u || !(sd * 100u < p.percent * p.pixels);

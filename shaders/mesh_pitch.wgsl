@@ -3,8 +3,10 @@
 // two scales (LSPD_k, and its OR over POOL×POOL blocks), decided and smoothed on the device.
 // Three entry points, one dispatch each (indirect: a skipped frame runs none):
 //   pool:      one invocation per pooled word: the OR of its POOL×POOL block of LSPD_k's
-//              words, and those words copied, into `words` (so that `correlate` reads both
-//              scales from one buffer, with one load a word and no bounds test).
+//              words, and those words copied, into `words` (pitch_masks.wgsl: so that
+//              `correlate` reads both scales from one buffer, with one load a word and no
+//              bounds test). With the net motion on, net_motion's `pool_pitch` writes them
+//              while it pools LSPD_k for itself, and this pass is not recorded.
 //   correlate: for each scale, direction, lag and band of sampled rows (one in each block of
 //              ROW_STEP rows of that scale), |A∧B|, |A|, |B| of the scale's mask against itself
 //              shifted by the lag, added into `scores`; one invocation per (group of 4 lags,
@@ -35,7 +37,7 @@ struct Params {
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> masks: array<u32>;
 // LSPD_k's rows, then the pooled mask's, each row between PAD zero words on either side (a
-// shifted word outside the row reads 0).
+// shifted word outside the row reads 0; pitch_masks.wgsl).
 @group(0) @binding(2) var<storage, read_write> words: array<u32>;
 // 3 counts per (scale, direction, lag), the fine scale's 4·fine_lags entries first, direction
 // major; then the history ring (pitch, confidence per frame, MAX_WINDOW entries), its next
@@ -55,33 +57,25 @@ fn direction(d: u32) -> vec2<i32> {
 }
 
 fn fine_stride() -> u32 {
-    return p.frame.mask_row_words + 2u * PAD;
+    return pitch_fine_stride(p.frame);
 }
 
 fn coarse_stride() -> u32 {
-    return p.coarse_row_words + 2u * PAD;
+    return pitch_coarse_stride(p.coarse_row_words);
 }
 
-// Index in `words` of word 0 of row y of LSPD_k, and of the pooled mask.
+// Index in `words` of word 0 of row y of LSPD_k, and of the pooled mask (pitch_masks.wgsl).
 fn fine_row(y: u32) -> u32 {
-    return y * fine_stride() + PAD;
+    return pitch_fine_row(p.frame, y);
 }
 
 fn coarse_row(y: u32) -> u32 {
-    return p.frame.height * fine_stride() + y * coarse_stride() + PAD;
-}
-
-// Bit j of the result: the OR of bits 4j..4j+3 of x (j < 8).
-fn squeeze4(x: u32) -> u32 {
-    var m = x | (x >> 1u);
-    m = (m | (m >> 2u)) & 0x11111111u;
-    m = (m | (m >> 3u)) & 0x03030303u;
-    m = (m | (m >> 6u)) & 0x000f000fu;
-    return (m | (m >> 12u)) & 0xffu;
+    return pitch_coarse_row(p.frame, p.coarse_row_words, y);
 }
 
 // Word q of row y of the pooled mask (src/cpu/mesh_pitch.rs `pool`): the OR of LSPD_k's
 // words 4q..4q+3 over rows 4y..4y+3, each squeezed to 8 bits; those words copied as well.
+// Without the net motion only: with it, net_motion's `pool_pitch` writes the same words.
 @compute @workgroup_size(64)
 fn pool(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= p.coarse_row_words * p.coarse_height) {

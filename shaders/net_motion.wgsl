@@ -4,7 +4,10 @@
 //   pool:   LSPD_k copied into the history slot `cur` (the frame state's COUNT_STATE_CUR, as
 //           for the filtered planes) and pooled into cells of 4×4 pixels
 //           (set when at least pool_min are set), one invocation per pooled word; the
-//           coarse counts cleared.
+//           coarse counts cleared. With the mesh pitch on, its entry point `pool_pitch`
+//           takes the place of `pool` and also writes the mesh pitch's copies of LSPD_k
+//           (pitch_masks.wgsl: the words as read, and their OR over the same 4×4 cells),
+//           which the mesh pitch's own `pool` pass would otherwise read LSPD_k again for.
 //   coarse: every shift of up to rc cells each way over the whole pooled masks: |A∧B|, |A|,
 //           |B| of the overlap, added into `scores`; one
 //           invocation per 16 shifts of dx, one dy and one band of rows.
@@ -40,6 +43,9 @@ struct Params {
 // 3 counts per coarse shift (dy major), then the prior (dx, dy as i32 bits).
 @group(0) @binding(3) var<storage, read_write> scores: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
+// The mesh pitch's copies of LSPD_k (pitch_masks.wgsl), written by `pool_pitch` only (a
+// placeholder word without the mesh pitch).
+@group(0) @binding(5) var<storage, read_write> pitch_words: array<u32>;
 
 const FINE_RADIUS: i32 = 2;
 const WG: u32 = 64u;
@@ -110,9 +116,10 @@ fn nibble_counts(x: u32) -> vec2<u32> {
     return vec2<u32>(v & 0x0f0f0f0fu, (v >> 4u) & 0x0f0f0f0fu);
 }
 
-@compute @workgroup_size(8, 8)
-fn pool(@builtin(global_invocation_id) id: vec3<u32>,
-        @builtin(num_workgroups) groups: vec3<u32>) {
+// Pools the pooled word at (wx, cy) into the history; with `pitch` (a literal at each entry
+// point, so the compiler drops the unused side) the mesh pitch's copies of the same 16 LSPD_k
+// words too (mesh_pitch.wgsl's `pool` for the pooled word at the same place: CELL = POOL).
+fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
     // This frame's coarse counts start at 0 (the prior after them stays).
     let row = 8u * groups.x;
     for (var i = id.y * row + id.x; i < 3u * n_shifts(); i += row * 8u * groups.y) {
@@ -125,13 +132,14 @@ fn pool(@builtin(global_invocation_id) id: vec3<u32>,
     }
     // The pooled word holds cells 32·wx.. : pixels 128·wx.., mask words 4·wx..4·wx + 3.
     var word = 0u;
+    var or_word = 0u;
     for (var j = 0u; j < 4u; j++) {
         let q = 4u * wx + j;
         if (q >= p.frame.mask_row_words) {
             break;
         }
-        var even = vec4<u32>(0u);
         var sum = vec2<u32>(0u);
+        var or_ = 0u;
         for (var r = 0u; r < CELL; r++) {
             let y = CELL * cy + r;
             if (y >= p.frame.height) {
@@ -139,8 +147,13 @@ fn pool(@builtin(global_invocation_id) id: vec3<u32>,
             }
             let m = masks[p.lspd_offset + y * p.frame.mask_row_words + q];
             history[lspd_slot(cur_slot()) + y * p.frame.mask_row_words + q] = m;
+            if (pitch) {
+                pitch_words[pitch_fine_row(p.frame, y) + q] = m;
+            }
+            or_ |= m;
             sum += nibble_counts(m);
         }
+        or_word |= squeeze4(or_) << (8u * j);
         // Cell 8j + 2i is byte i of sum.x, cell 8j + 2i + 1 byte i of sum.y.
         for (var i = 0u; i < 4u; i++) {
             let e = (sum.x >> (8u * i)) & 0xffu;
@@ -150,6 +163,22 @@ fn pool(@builtin(global_invocation_id) id: vec3<u32>,
         }
     }
     history[pooled_slot(cur_slot()) + cy * p.pooled_row_words + wx] = word & valid_bits(wx, p.pooled_width);
+    if (pitch) {
+        pitch_words[pitch_coarse_row(p.frame, p.pooled_row_words, cy) + wx] = or_word;
+    }
+}
+
+@compute @workgroup_size(8, 8)
+fn pool(@builtin(global_invocation_id) id: vec3<u32>,
+        @builtin(num_workgroups) groups: vec3<u32>) {
+    pool_word(id, groups, false);
+}
+
+// `pool` and the mesh pitch's pooling in one pass, when both stages are on.
+@compute @workgroup_size(8, 8)
+fn pool_pitch(@builtin(global_invocation_id) id: vec3<u32>,
+              @builtin(num_workgroups) groups: vec3<u32>) {
+    pool_word(id, groups, true);
 }
 
 // Accumulated counts of four shifts.

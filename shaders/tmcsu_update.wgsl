@@ -12,8 +12,8 @@
 // last update frame (kept in COUNT_BG_MOTION, plus this frame's motion) reaches
 // unblock_percent of a mesh pitch; with reset_after a plane whose T_c was dropped that many
 // frames in a row with a full buffer (COUNT_BG_PLANE) starts again from B = 0 and only this
-// frame's sample. The `state`
-// entry point keeps those slots at the end of each accepted frame (after the foreground).
+// frame's sample. Those slots, and the functions that read them, are in
+// background_state.wgsl: frame_error's `main` steps them after each accepted frame.
 
 struct Params {
     frame: Geometry,
@@ -31,30 +31,6 @@ struct Params {
     fallback_pitch16: u32,
 }
 
-// Largest accumulated displacement kept, pixels each way (cpu::tmcsu_update::MAX_ACCUMULATED).
-const MAX_ACCUMULATED: i32 = 400;
-const MAX_STREAK: u32 = 0xffffu;
-
-// This frame's net motion as the accumulation counts it (lost = none).
-fn frame_motion() -> vec2<i32> {
-    let lost = (atomicLoad(&counts[COUNT_MOTION_CONFIDENCE]) >> 16u) != 0u;
-    let m = vec2<i32>(
-        bitcast<i32>(atomicLoad(&counts[COUNT_MOTION_DX])),
-        bitcast<i32>(atomicLoad(&counts[COUNT_MOTION_DY])),
-    );
-    return select(m, vec2<i32>(0), lost);
-}
-
-// The displacement since the last update frame, from its two i16 halves.
-fn accumulated() -> vec2<i32> {
-    let w = atomicLoad(&counts[COUNT_BG_MOTION]);
-    return vec2<i32>(bitcast<i32>(w << 16u) >> 16u, bitcast<i32>(w) >> 16u);
-}
-
-fn accumulate(a: vec2<i32>, m: vec2<i32>) -> vec2<i32> {
-    return clamp(a + m, vec2<i32>(-MAX_ACCUMULATED), vec2<i32>(MAX_ACCUMULATED));
-}
-
 // The mesh pitch the threshold is measured in, 1/16 px: the smoothed measured pitch once
 // mesh_pitch has one (0 while none, or with that stage off), else the fallback.
 fn pitch16() -> u32 {
@@ -70,23 +46,12 @@ fn moving() -> bool {
     return u32(d.x * d.x + d.y * d.y) * 10000u >= t * t;
 }
 
-// Dropped reset_after frames in a row with a full buffer (a model still coming up is kept).
-fn resets(plane: u32) -> bool {
-    let kept = atomicLoad(&counts[COUNT_BG_PLANE + plane]);
-    return p.reset_after != 0u && (kept & 0xffffu) >= p.reset_after && (kept >> 16u) >= p.slots;
-}
-
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> filtered: array<u32>;
 @group(0) @binding(2) var<storage, read> masks: array<u32>;
 @group(0) @binding(3) var<storage, read_write> ring: array<u32>;
 @group(0) @binding(4) var<storage, read_write> background: array<u32>;
 @group(0) @binding(5) var<storage, read_write> counts: array<atomic<u32>>;
-
-// This frame updates the background (k mod m = 0).
-fn update_frame() -> bool {
-    return atomicLoad(&counts[COUNT_STATE_PHASE]) == 0u;
-}
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -103,7 +68,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let ring_at = id.z * p.slots * plane_words + idx;
     let image = filtered[atomicLoad(&counts[COUNT_STATE_CUR]) * 5u * plane_words + at];
     let slot = atomicLoad(&counts[COUNT_STATE_RING_SLOT]);
-    let reset = resets(plane);
+    let reset = resets(plane, p.reset_after, p.slots);
     // A reset plane starts from B = 0 and only this frame's sample.
     let old = select(background[at], 0u, reset);
     var len = min(atomicLoad(&counts[COUNT_STATE_RING_FILL]) + 1u, p.slots);
@@ -164,31 +129,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if (unblocked && plane == 0u) {
             atomicStore(&counts[COUNT_BG_UNBLOCKED], 1u);
         }
-    }
-}
-
-// The end of an accepted frame (one invocation, after the foreground): the displacement
-// restarts after an update frame, else adds this frame's; per plane the dropped streak counts
-// this frame (from 0 after a reset) and the buffered samples since the last reset grow by
-// this update's (1 after a reset).
-@compute @workgroup_size(1)
-fn state() {
-    let update = update_frame();
-    var a = vec2<i32>(0);
-    if (!update) {
-        a = accumulate(accumulated(), frame_motion());
-    }
-    atomicStore(&counts[COUNT_BG_MOTION], (bitcast<u32>(a.x) & 0xffffu) | (bitcast<u32>(a.y) << 16u));
-    for (var c = 0u; c < 5u; c++) {
-        let reset = update && resets(c);
-        let kept = atomicLoad(&counts[COUNT_BG_PLANE + c]);
-        let streak = select(kept & 0xffffu, 0u, reset);
-        var fill = kept >> 16u;
-        if (update) {
-            fill = select(min(fill + 1u, p.slots), 1u, reset);
-        }
-        let dropped = atomicLoad(&counts[COUNT_DROPPED + c]) != 0u;
-        let s = select(0u, min(streak + 1u, MAX_STREAK), dropped);
-        atomicStore(&counts[COUNT_BG_PLANE + c], s | (fill << 16u));
     }
 }

@@ -481,7 +481,8 @@ fn approach_clip() -> Vec<RgbFrame> {
 
 /// The mesh pitch over an approach (the mesh growing 2.5× over the clip) with duplicates, at
 /// an awkward size and a short smoothing window: equal every frame, the smoothed pitch known
-/// and changing; off, no pitch at all.
+/// and changing (with the net motion on, whose pool pass writes the pitch's copies of LSPD_k,
+/// and off, the pitch's own pool pass); off, no pitch at all.
 #[test]
 fn mesh_pitch_over_an_approach() {
     let Some(ctx) = gpu() else { return };
@@ -491,6 +492,8 @@ fn mesh_pitch_over_an_approach() {
         .unwrap();
     let (skipped, _) = assert_parity(&ctx, &config, &frames, Want::default());
     assert!(skipped > 0, "no duplicate");
+    let still = config.with_overrides(&["motion.enabled=false"]).unwrap();
+    assert_parity(&ctx, &still, &frames, Want::default());
     let mut cpu = CpuBackend::new(&config);
     let pitches: std::collections::BTreeSet<u32> = frames
         .iter()

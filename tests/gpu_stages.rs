@@ -682,7 +682,8 @@ fn tmcsu_update_matches_over_several_updates() {
 /// The motion-aware update and the reset (`[background]`): random net motion (sometimes
 /// lost), accumulated displacement near the threshold and dropped streaks near `reset_after`
 /// in the counts slots; the update's unblock and reset decisions, B and its counts, then the
-/// `state` pass's kept slots after an update frame and after a frame without one.
+/// kept slots after the end of an update frame and of a frame without one (the background
+/// state's step, which the next frame's frame_error takes).
 #[test]
 fn tmcsu_update_motion_aware_and_reset_match() {
     let strategy = (
@@ -801,23 +802,28 @@ fn tmcsu_update_motion_aware_and_reset_match() {
                 let kept = |state: &cpu::tmcsu_update::BackgroundState, c: usize| {
                     state.streak[c] | (buffers[c].len() as u32) << 16
                 };
-                f.run(tmcsu_update::TmcsuState::new, &ctx)
-                    .map_err(gpu_err)?;
+                f.end_frame(&ctx).map_err(gpu_err)?;
                 state.end_frame(true, &motion, &dropped, &reset);
                 let mut got = f.counts().map_err(gpu_err)?;
                 prop_assert_eq!(got[counts::BG_MOTION as usize], 0);
                 for c in 0..PLANES {
                     prop_assert_eq!(got[counts::BG_PLANE as usize + c], kept(&state, c));
                 }
+                // frame_error zeroed the frame's motion and dropped flags after the step.
+                let carried =
+                    counts::CARRIED as usize..(counts::CARRIED + counts::CARRIED_WORDS) as usize;
+                prop_assert!(got[carried].iter().all(|&w| w == 0));
                 let still = motions[2 * pushes as usize + 1];
                 put_motion(&mut got, &still);
+                for c in 0..PLANES {
+                    got[counts::DROPPED as usize + c] = dropped[c] as u32;
+                }
                 f.write_counts(&got);
                 let ctx = FrameCtx {
                     update: false,
                     ..ctx
                 };
-                f.run(tmcsu_update::TmcsuState::new, &ctx)
-                    .map_err(gpu_err)?;
+                f.end_frame(&ctx).map_err(gpu_err)?;
                 state.end_frame(false, &still, &dropped, &[false; PLANES]);
                 let got = f.counts().map_err(gpu_err)?;
                 let (ax, ay) = state.accumulated;
@@ -935,7 +941,8 @@ fn net_mask(
     })
 }
 
-/// The net motion's three passes over a run of frames, with its history and prior kept on
+/// The net motion's three passes over a run of frames (with the mesh pitch on or off: `pool`
+/// or `pool_pitch`), with its history and prior kept on
 /// the device between them, against `cpu::net_motion` with the prior kept as the CPU engine
 /// keeps it (the last motion not lost).
 #[test]
@@ -944,15 +951,23 @@ fn net_motion_matches_pool_coarse_refine_over_frames() {
         prop_oneof![1 => Just((1usize, 1usize)), 7 => (1usize..=160, 1usize..=96)],
         any::<u32>(),
         (1u32..=40, 1u32..=16, 0u32..=60, 0u32..=50, 0u32..=1000),
-        (4usize..=24, 0u32..=300, any::<bool>()),
+        (4usize..=24, 0u32..=300, any::<bool>(), any::<bool>()),
     );
     check_stage(
         "net_motion",
         &Config::default(),
         24,
         strategy,
-        |h, (wh, seed, (radius, pool_min, tie, texture, min_conf), (pitch, noise, blank))| {
+        |h,
+         (
+            wh,
+            seed,
+            (radius, pool_min, tie, texture, min_conf),
+            (pitch, noise, blank, with_pitch),
+        )| {
             let mut config = Config::default();
+            // With the mesh pitch on, the pool pass writes its copies too (`pool_pitch`).
+            config.pitch.enabled = with_pitch;
             config.motion.search_radius = radius;
             config.motion.pool_min = pool_min;
             config.motion.tie_permille = tie;
@@ -1035,12 +1050,13 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
         prop_oneof![Just(0u32), 1u32..=30, Just(100)],
         prop_oneof![Just(4u32), 5u32..=60],
         0u32..=300,
+        any::<bool>(),
     );
     let mut config = Config::default();
     config.pitch.enabled = true;
     // GPU = CPU on one case; whether the CPU found a pitch.
     let case = |h: &Harness,
-                (wh, seed, pitch, thick, diamond, noise, max_lag, min_confidence): (
+                (wh, seed, pitch, thick, diamond, noise, max_lag, min_confidence, motion): (
         (usize, usize),
         u32,
         u32,
@@ -1049,15 +1065,22 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
         u32,
         u32,
         u32,
+        bool,
     )|
      -> Result<bool, TestCaseError> {
         let mut config = config;
         (config.pitch.max_lag, config.pitch.min_confidence) = (max_lag, min_confidence);
+        config.motion.enabled = motion;
         let f = frame(h, wh, &config);
         let mut rng = Rng(seed | 1);
         let lspd = grid_mask(wh.0, wh.1, pitch, thick, diamond, noise, &mut rng);
         f.write_mask(f.arena().lspd, &lspd);
         f.write_counts(&[0; counts::WORDS as usize]);
+        // With the net motion on, its pool pass writes the stage's copies of LSPD_k.
+        if motion {
+            f.run(net_motion::NetMotionStep::new, &FrameCtx::default())
+                .map_err(gpu_err)?;
+        }
         f.run(mesh_pitch::MeshPitchStep::new, &FrameCtx::default())
             .map_err(gpu_err)?;
         let p = cpu::mesh_pitch::PitchParams::new(&config.pitch, wh.0, wh.1);
@@ -1074,13 +1097,13 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
     // hold where the pick and the smoothing decide something.
     let Some(ctx) = common::gpu() else { return };
     let h = Harness::new(&ctx.device, &ctx.queue, &config).expect("stages compile");
-    for (wh, pitch, thick, diamond, noise) in [
-        ((140, 90), 12, 2, false, 0),
-        ((140, 90), 16, 3, true, 10),
-        ((97, 64), 9, 1, false, 30),
-        ((131, 89), 20, 2, true, 0),
+    for (wh, pitch, thick, diamond, noise, motion) in [
+        ((140, 90), 12, 2, false, 0, true),
+        ((140, 90), 16, 3, true, 10, false),
+        ((97, 64), 9, 1, false, 30, true),
+        ((131, 89), 20, 2, true, 0, false),
     ] {
-        let found = case(&h, (wh, 7, pitch, thick, diamond, noise, 60, 0))
+        let found = case(&h, (wh, 7, pitch, thick, diamond, noise, 60, 0, motion))
             .unwrap_or_else(|e| panic!("stage mesh_pitch differs from its CPU mirror: {e}"));
         assert!(found, "no pitch on a {pitch} px grid at {wh:?}");
     }

@@ -22,8 +22,9 @@
 //!   is full (the model had its n samples), the next update frame resets the plane: B_c = 0 (undefined) and its buffer emptied, so it comes up again from
 //!   the samples that follow.
 //!
-//! On the device the state ([`BackgroundState`]) lives in kept counts slots, updated at the
-//! end of each accepted frame by `tmcsu_update.wgsl`'s `state` entry point.
+//! On the device the state ([`BackgroundState`]) lives in kept counts slots, updated for
+//! each accepted frame by `background_state.wgsl`'s `background_step`, which the next
+//! frame's frame_error `main` takes.
 
 use std::collections::VecDeque;
 

@@ -64,10 +64,21 @@ pub const BG_MOTION: u32 = 56;
 pub const BG_PLANE: u32 = 57;
 /// Size of the buffer.
 pub const WORDS: u32 = 64;
-/// The per-frame part, cleared before each frame, as byte ranges: every slot below
-/// [`BZERO`] but the frame state; the slots from [`BZERO`] on are state kept between frames.
-pub const CLEARED: [(u64, u64); 2] = [
-    (0, STATE_CUR as u64 * 4),
+/// The per-frame slots the background's end-of-frame step reads ([`DROPPED`] to
+/// [`MOTION_CONFIDENCE`]): that step of an accepted frame is taken by the next frame's
+/// frame_error `main` (`shaders/background_state.wgsl`), which zeroes them after it, so the
+/// engine's clear before a frame leaves them.
+pub const CARRIED: u32 = DROPPED;
+pub const CARRIED_WORDS: u32 = MOTION_CONFIDENCE + 1 - DROPPED;
+/// The per-frame part the engine clears before each frame, as byte ranges: every slot below
+/// [`BZERO`] but the frame state and the [`CARRIED`] ones; the slots from [`BZERO`] on are
+/// state kept between frames.
+pub const CLEARED: [(u64, u64); 3] = [
+    (0, CARRIED as u64 * 4),
+    (
+        (CARRIED + CARRIED_WORDS) as u64 * 4,
+        (STATE_CUR - CARRIED - CARRIED_WORDS) as u64 * 4,
+    ),
     (
         (STATE_CUR + STATE_WORDS) as u64 * 4,
         (BZERO - STATE_CUR - STATE_WORDS) as u64 * 4,
@@ -153,7 +164,15 @@ mod tests {
             let (from, to) = (at as u32 / 4, (at + bytes) as u32 / 4);
             assert!(to <= BZERO && (to <= state.start || from >= state.end));
         }
+        // Nor are the carried ones, which frame_error zeroes.
+        let carried = CARRIED..CARRIED + CARRIED_WORDS;
+        assert_eq!(carried, DROPPED..MOTION_CONFIDENCE + 1);
+        assert_eq!((MOTION_DX, MOTION_DY), (DROPPED + 5, DROPPED + 6));
+        for (at, bytes) in CLEARED {
+            let (from, to) = (at as u32 / 4, (at + bytes) as u32 / 4);
+            assert!(to <= carried.start || from >= carried.end);
+        }
         let cleared: u64 = CLEARED.iter().map(|(_, bytes)| bytes).sum();
-        assert_eq!(cleared, (BZERO - STATE_WORDS) as u64 * 4);
+        assert_eq!(cleared, (BZERO - STATE_WORDS - CARRIED_WORDS) as u64 * 4);
     }
 }

@@ -2,14 +2,16 @@
 //! test writes the inputs into the frame-sized buffers, runs the passes of one
 //! [`Step`](super::plan::Step) as direct dispatches, and reads the outputs back. The frame
 //! state the engine keeps on the device (`counts::STATE_*`) comes from the test's
-//! [`FrameCtx`], written into the counts before the step runs.
+//! [`FrameCtx`], written into the counts before the step runs; [`HarnessFrame::end_frame`]
+//! runs what the engine does at the end of an accepted frame (the next frame's frame_error
+//! takes the pending steps).
 //! (`tests/gpu_stages.rs` runs every stage so, in property tests.)
 
 use super::counts;
-use super::plan::{Builder, FrameCtx, Step};
+use super::plan::{Builder, FrameCtx, Pass, Step};
 use super::resources::{MaskArena, Resources};
 use super::shader::Shaders;
-use super::stages::morphology;
+use super::stages::{frame_error, morphology};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame};
@@ -136,20 +138,48 @@ impl HarnessFrame<'_> {
     /// Builds a step on these buffers, to run it over several frames with [`Self::run_step`]
     /// (a step with state of its own, such as the net motion's history, keeps it so).
     pub fn build<S: Step>(&self, step: impl FnOnce(&Builder) -> S) -> S {
+        step(&self.builder())
+    }
+
+    fn builder(&self) -> Builder<'_> {
         let h = self.harness;
-        step(&Builder {
+        Builder {
             device: &h.device,
             config: &self.config,
             shaders: &h.shaders,
             res: &self.res,
             sweep_chunks: self.sweep_chunks,
-        })
+        }
     }
 
     /// Runs a built step's passes for `frame`, as direct dispatches, with the frame state
     /// set from it.
     pub fn run_step<S: Step>(&self, step: &S, frame: &FrameCtx) -> Result<()> {
-        let h = self.harness;
+        self.write_state(frame, false);
+        step.prepare(&self.harness.queue, frame);
+        let mut passes = Vec::new();
+        step.passes(frame, &mut passes);
+        self.dispatch(&passes);
+        Ok(())
+    }
+
+    /// The end of accepted frame `frame` as the engine has it: the next frame's frame_error
+    /// `main` (its table empty), with `frame`'s state and its step pending, takes that step
+    /// and, with `[background]` on, the background state's
+    /// (`shaders/background_state.wgsl`), then zeroes the carried slots
+    /// (`counts::CARRIED`).
+    pub fn end_frame(&self, frame: &FrameCtx) -> Result<()> {
+        let gate = frame_error::FrameError::new(&self.builder());
+        self.write_state(frame, true);
+        gate.write_table(&self.harness.queue, frame, &[]);
+        let mut passes = Vec::new();
+        gate.passes(frame, &mut passes);
+        self.dispatch(&passes);
+        Ok(())
+    }
+
+    /// Writes the frame state of `frame` into the counts, its step pending or not.
+    fn write_state(&self, frame: &FrameCtx, pending: bool) {
         let slots = self.config.tmcsu.buffer_size as u64;
         let state: [u32; counts::STATE_WORDS as usize] = [
             frame.cur as u32,
@@ -157,17 +187,20 @@ impl HarnessFrame<'_> {
             !frame.update as u32,
             (frame.pushes % slots) as u32,
             frame.pushes.min(slots) as u32,
-            // No step pending: the passes before frame_error read the state as the others do.
-            0,
+            // Without a step pending the passes before frame_error read the state as the
+            // others do.
+            pending as u32,
         ];
-        h.queue.write_buffer(
+        self.harness.queue.write_buffer(
             &self.res.counts,
             counts::STATE_CUR as u64 * 4,
             bytemuck::cast_slice(&state),
         );
-        step.prepare(&h.queue, frame);
-        let mut passes = Vec::new();
-        step.passes(frame, &mut passes);
+    }
+
+    /// Records `passes` as direct dispatches in one compute pass and submits them.
+    fn dispatch(&self, passes: &[&Pass]) {
+        let h = self.harness;
         let mut enc = h.device.create_command_encoder(&Default::default());
         {
             let mut cpass = enc.begin_compute_pass(&Default::default());
@@ -178,7 +211,6 @@ impl HarnessFrame<'_> {
             }
         }
         h.queue.submit([enc.finish()]);
-        Ok(())
     }
 
     /// Bytes `offset..offset + bytes` of a buffer.

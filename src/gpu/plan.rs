@@ -231,7 +231,6 @@ impl Plan {
                 Box::new(median_smooth::MedianSmooth::new(b)),
                 Box::new(pixel_masks::SubtractDdt::new(b)),
                 Box::new(foreground::Foreground::new(b)),
-                Box::new(tmcsu_update::TmcsuState::new(b)),
                 Box::new(morphology::Damage::new(b)),
                 Box::new(appearance::Appearance::new(b)),
                 Box::new(evidence::Evidence::new(b)),
@@ -241,7 +240,8 @@ impl Plan {
 
     /// This frame's passes, with every step's uniforms and frame_error's table written: every
     /// pass an accepted frame may run (`frame.update` set). The frame state's step after an
-    /// accepted frame is no pass: the next frame's frame_error takes it.
+    /// accepted frame is no pass, nor is the background state's: the next frame's frame_error
+    /// takes them.
     pub fn frame(&self, queue: &wgpu::Queue, frame: &FrameCtx) -> FramePasses<'_> {
         let mut passes = Vec::new();
         for step in &self.head {

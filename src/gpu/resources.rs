@@ -161,6 +161,9 @@ pub struct Resources {
     pub assess_tiles: Option<wgpu::Buffer>,
     /// The appearance check's tile sums (appearance on).
     pub appearance_tiles: Option<wgpu::Buffer>,
+    /// The mesh pitch's copies of LSPD_k (`pitch.enabled` only; `shaders/pitch_masks.wgsl`):
+    /// here rather than in its stage because the net motion's pool pass writes them too.
+    pub pitch_masks: Option<wgpu::Buffer>,
     pub counts: wgpu::Buffer,
     pub args: wgpu::Buffer,
     /// Bytes of device memory held by these buffers.
@@ -266,6 +269,11 @@ impl Resources {
             let words = stages::appearance::tile_words(w as usize, h as usize);
             storage("appearance tiles", words * 4, none)
         });
+        // wgpu zero-fills it: the rows' padding words stay 0, as the correlation reads them.
+        let pitch_masks = config.pitch.enabled.then(|| {
+            let words = stages::mesh_pitch::masks_words(&geometry);
+            storage("mesh pitch masks", words as u64 * 4, none)
+        });
         let count_bytes = counts::WORDS as u64 * 4;
         let counts = storage("counts", count_bytes, none);
         let args = storage(
@@ -287,6 +295,7 @@ impl Resources {
             evidence,
             assess_tiles,
             appearance_tiles,
+            pitch_masks,
             counts,
             args,
             device_bytes,

@@ -91,6 +91,8 @@ pub fn include_file(name: &str) -> &'static str {
         "mask_read" => include_str!("../../shaders/mask_read.wgsl"),
         "gauss4" => include_str!("../../shaders/gauss4.wgsl"),
         "colour" => include_str!("../../shaders/colour.wgsl"),
+        "background_state" => include_str!("../../shaders/background_state.wgsl"),
+        "pitch_masks" => include_str!("../../shaders/pitch_masks.wgsl"),
         _ => panic!("no shared shader file {name}"),
     }
 }

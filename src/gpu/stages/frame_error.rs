@@ -9,17 +9,28 @@
 //! An accepted frame leaves its step of the state pending (`counts::STATE_PENDING`) and the
 //! next frame's pass takes it before deciding, so the step costs no dispatch of its own; the
 //! passes before it (gauss, pixel_masks) apply the pending step to what they read.
+//!
+//! With `[background]` on, it takes the accepted frame's step of the background's kept
+//! state the same way (`shaders/background_state.wgsl`, tmcsu_update's: the net's
+//! displacement, each plane's dropped streak and buffered samples), which had a
+//! one-invocation pass of its own after the foreground: one dispatch fewer per accepted
+//! frame. The step reads that frame's net motion and dropped flags, so those slots
+//! ([`counts::CARRIED`]) are zeroed by this pass after it rather than by the engine's clear.
 
+use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, MAX_INDIRECT};
 use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
 
 pub const DEF: StageDef = StageDef {
     name: "frame_error",
     wgsl: include_str!("../../../shaders/frame_error.wgsl"),
-    includes: &["common"],
+    includes: &["common", "background_state"],
     entry_points: &["main"],
     bindings: &[Bind::Uniform, Bind::ReadWrite, Bind::ReadWrite],
-    consts: &[("MAX_INDIRECT", MAX_INDIRECT as u32)],
+    consts: &[
+        ("MAX_INDIRECT", MAX_INDIRECT as u32),
+        ("CARRIED_WORDS", counts::CARRIED_WORDS),
+    ],
     uniforms: || vec![Params::layout()],
     constants: no_constants,
     zero_workgroup_memory: true,
@@ -36,8 +47,10 @@ uniform! {
         pub n_args: u32,
         /// n, tmcsu.buffer_size.
         pub ring_slots: u32,
-        pub pad1: u32,
-        pub pad2: u32,
+        /// `[background]` on (0/1): the accepted frame's step of its state is taken here.
+        pub background: u32,
+        /// background.reset_after.
+        pub reset_after: u32,
         /// The indirect passes' sizes in workgroups (x, y, z) and whether they run on
         /// background update frames only (w = 1).
         pub normal: [[u32; 4]; MAX_INDIRECT],
@@ -51,6 +64,8 @@ pub struct FrameError {
     pixels: u32,
     sampling: u32,
     ring_slots: u32,
+    background: bool,
+    reset_after: u32,
 }
 
 impl FrameError {
@@ -75,6 +90,8 @@ impl FrameError {
             pixels: res.geometry.pixels() as u32,
             sampling: b.config.tmcsu.sampling,
             ring_slots: b.config.tmcsu.buffer_size,
+            background: b.config.background.enabled(),
+            reset_after: b.config.background.reset_after,
         }
     }
 
@@ -104,6 +121,8 @@ impl FrameError {
             sampling: self.sampling,
             n_args: gated.len() as u32,
             ring_slots: self.ring_slots,
+            background: self.background as u32,
+            reset_after: self.reset_after,
             ..bytemuck::Zeroable::zeroed()
         };
         for (slot, (p, update_only)) in params.normal.iter_mut().zip(gated) {

@@ -4,6 +4,12 @@
 //! buffer beside a padded copy of LSPD_k), then one invocation picks the period, smooths it
 //! over the last frames and leaves it in the counts (`counts::PITCH`, kept between frames for
 //! the stages that scale with the mesh) — three dispatches, no CPU round trip.
+//!
+//! With the net motion on (`motion.enabled`, as in every preset), its pool pass, which reads
+//! LSPD_k in the same 4×4 cells right before, writes this stage's copies as well
+//! (`net_motion.wgsl`'s `pool_pitch`, the layout in `shaders/pitch_masks.wgsl`), and this
+//! stage records only `correlate` and `pick`: one read of LSPD_k and one dispatch fewer. The
+//! copies live in [`Resources::pitch_masks`](crate::gpu::resources::Resources) for that.
 
 use crate::contract::MeshPitch;
 use crate::cpu::mesh_pitch::{
@@ -18,7 +24,7 @@ use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
 pub const DEF: StageDef = StageDef {
     name: "mesh_pitch",
     wgsl: include_str!("../../../shaders/mesh_pitch.wgsl"),
-    includes: &["common"],
+    includes: &["common", "pitch_masks"],
     entry_points: &["pool", "correlate", "pick"],
     bindings: &[
         Bind::Uniform,
@@ -49,7 +55,27 @@ pub const DEF: StageDef = StageDef {
 const BAND_ROWS: u32 = 8;
 /// Zero words on either side of each row of the stage's copies of the masks: the largest
 /// shift `correlate` reads, MAX_LAGS + 3 px (its last group of 4 lags), stays within them.
-const PAD: u32 = (MAX_LAGS + 3) / 32 + 1;
+pub const PAD: u32 = (MAX_LAGS + 3) / 32 + 1;
+
+/// The pooled mask's width, height and words per row.
+fn coarse_size(g: &Geometry) -> (u32, u32, u32) {
+    let (width, height) = (g.width.div_ceil(POOL), g.height.div_ceil(POOL));
+    (width, height, width.div_ceil(32))
+}
+
+/// Words of the stage's copies of the masks (`shaders/pitch_masks.wgsl`): LSPD_k's rows, then
+/// the pooled ones, each between PAD zero words.
+pub fn masks_words(g: &Geometry) -> u32 {
+    let (_, coarse_height, coarse_row_words) = coarse_size(g);
+    g.height * (g.mask_row_words + 2 * PAD) + coarse_height * (coarse_row_words + 2 * PAD)
+}
+
+/// Bytes the pooling writes into the copies: LSPD_k's rows with their padding, and the pooled
+/// words.
+pub fn pool_writes(g: &Geometry) -> u64 {
+    let (_, coarse_height, coarse_row_words) = coarse_size(g);
+    4 * (g.height * (g.mask_row_words + 2 * PAD) + coarse_row_words * coarse_height) as u64
+}
 
 uniform! {
     pub struct Params {
@@ -71,7 +97,8 @@ uniform! {
     }
 }
 
-/// The stage's buffer and passes (none when `pitch.enabled` is false).
+/// The stage's buffer and passes (none when `pitch.enabled` is false; no `pool` when the net
+/// motion's pool pass writes the copies).
 pub struct MeshPitchStep {
     passes: Vec<Pass>,
 }
@@ -86,7 +113,7 @@ impl MeshPitchStep {
         let pp = PitchParams::new(&cfg.pitch, g.width as usize, g.height as usize);
         let sampled_rows = g.height.div_ceil(ROW_STEP as u32);
         let fine_bands = sampled_rows.div_ceil(BAND_ROWS);
-        let (coarse_width, coarse_height) = (g.width.div_ceil(POOL), g.height.div_ceil(POOL));
+        let (coarse_width, coarse_height, coarse_row_words) = coarse_size(&g);
         let coarse_sampled = coarse_height.div_ceil(ROW_STEP as u32);
         let coarse_bands = coarse_sampled.div_ceil(BAND_ROWS);
         let params = Params {
@@ -102,7 +129,7 @@ impl MeshPitchStep {
             coarse_bands,
             coarse_width,
             coarse_height,
-            coarse_row_words: coarse_width.div_ceil(32),
+            coarse_row_words,
         };
         let buffer = b.uniform("mesh_pitch params", &params);
         let directions = DIRECTIONS.len() as u32;
@@ -115,20 +142,16 @@ impl MeshPitchStep {
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
-        // LSPD_k's rows, then the pooled ones, each between PAD zero words (wgpu zero-fills
-        // a new buffer and `pool` never writes them).
+        let words = res
+            .pitch_masks
+            .as_ref()
+            .expect("allocated with pitch.enabled");
         let fine_words = g.height * (g.mask_row_words + 2 * PAD);
         let coarse_words = coarse_height * (params.coarse_row_words + 2 * PAD);
-        let words = b.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("mesh pitch masks"),
-            size: (fine_words + coarse_words) as u64 * 4,
-            usage: wgpu::BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
-        let bufs = [&res.masks, &words, &scores, &res.counts];
+        let bufs = [&res.masks, words, &scores, &res.counts];
         let pooled = params.coarse_row_words * coarse_height;
         // LSPD_k in; its copy and the pooled mask out.
-        let pool_bytes = g.mask_traffic() + 4 * (fine_words + pooled) as u64;
+        let pool_bytes = g.mask_traffic() + pool_writes(&g);
         // The sampled rows of both scales, and every row once more as the shifted copy.
         let sampled = sampled_rows * (g.mask_row_words + 2 * PAD)
             + coarse_sampled * (params.coarse_row_words + 2 * PAD);
@@ -138,17 +161,17 @@ impl MeshPitchStep {
             * (groups4(pp.fine_lags) * fine_bands + groups4(pp.coarse_lags) * coarse_bands);
         let pass =
             |entry, groups, bytes| b.pass("mesh_pitch", &DEF, entry, &buffer, &bufs, groups, bytes);
-        Self {
-            passes: vec![
-                pass("pool", [groups(pooled, 64), 1, 1], pool_bytes),
-                pass(
-                    "correlate",
-                    [groups(invocations, 64), 1, 1],
-                    correlate_bytes,
-                ),
-                pass("pick", [1, 1, 1], score_words as u64 * 8),
-            ],
+        let mut passes = Vec::new();
+        if !cfg.motion.enabled {
+            passes.push(pass("pool", [groups(pooled, 64), 1, 1], pool_bytes));
         }
+        passes.push(pass(
+            "correlate",
+            [groups(invocations, 64), 1, 1],
+            correlate_bytes,
+        ));
+        passes.push(pass("pick", [1, 1, 1], score_words as u64 * 8));
+        Self { passes }
     }
 }
 

@@ -2,31 +2,42 @@
 //! by `cpu::net_motion`): LSPD_k pooled, every coarse shift scored against LSPD_{k−1}'s pooled
 //! mask, then one workgroup picks, refines at full resolution and writes the result into the
 //! counts (and the prior for the next frame) — three dispatches, no CPU round trip.
+//!
+//! With the mesh pitch on, the pool pass is the shader's `pool_pitch`, which also writes the
+//! mesh pitch's copies of LSPD_k ([`super::mesh_pitch`], `shaders/pitch_masks.wgsl`): both
+//! stages pool LSPD_k in 4×4 cells right after it is made, so one pass reads it for both and
+//! the mesh pitch records no pool pass of its own.
 
 use crate::contract::NetMotion;
+use crate::cpu::mesh_pitch::POOL;
 use crate::cpu::net_motion::{MotionParams, CELL};
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::{groups, Geometry};
 use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
+use crate::gpu::stages::mesh_pitch;
 
 pub const DEF: StageDef = StageDef {
     name: "net_motion",
     wgsl: include_str!("../../../shaders/net_motion.wgsl"),
-    includes: &["common"],
-    entry_points: &["pool", "coarse", "refine"],
+    includes: &["common", "pitch_masks"],
+    entry_points: &["pool", "pool_pitch", "coarse", "refine"],
     bindings: &[
         Bind::Uniform,
         Bind::Read,
         Bind::ReadWrite,
         Bind::ReadWrite,
         Bind::ReadWrite,
+        Bind::ReadWrite,
     ],
-    consts: &[("CELL", CELL as u32)],
+    consts: &[("CELL", CELL as u32), ("PAD", mesh_pitch::PAD)],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
     zero_workgroup_memory: true,
 };
+
+// `pool_pitch` pools the mesh pitch's cells where it pools its own.
+const _: () = assert!(CELL == POOL as usize);
 
 /// Rows of the pooled masks per invocation of the coarse pass.
 const BAND_ROWS: u32 = 32;
@@ -98,19 +109,32 @@ impl NetMotionStep {
             let n = (2 * mp.rc + 1) as u32;
             // Three counts per coarse shift, then the prior.
             let scores = storage("motion scores", 3 * n * n + 2);
-            let bufs = [&res.masks, &history, &scores, &res.counts];
+            // `pool` leaves binding 5 alone: a placeholder word without the mesh pitch.
+            let placeholder;
+            let pitch_masks = match &res.pitch_masks {
+                Some(buffer) => buffer,
+                None => {
+                    placeholder = storage("no mesh pitch masks", 1);
+                    &placeholder
+                }
+            };
+            let bufs = [&res.masks, &history, &scores, &res.counts, pitch_masks];
             let mask = g.mask_traffic();
             let pooled = (prw * ph) as u64 * 4;
+            let (pool, pitch_bytes) = match res.pitch_masks {
+                Some(_) => ("pool_pitch", mesh_pitch::pool_writes(&g)),
+                None => ("pool", 0),
+            };
             let lanes = n.div_ceil(16) * n * ph.div_ceil(BAND_ROWS);
             let pass = |entry, groups, bytes| {
                 b.pass("net_motion", &DEF, entry, &buffer, &bufs, groups, bytes)
             };
             passes = vec![
-                // LSPD_k in, its copy and pooled mask out.
+                // LSPD_k in, its copy and pooled mask out (and the mesh pitch's).
                 pass(
-                    "pool",
+                    pool,
                     [groups(prw, 8), groups(ph, 8), 1],
-                    2 * mask + pooled,
+                    2 * mask + pooled + pitch_bytes,
                 ),
                 // Both pooled masks in.
                 pass("coarse", [groups(lanes, 64), 1, 1], 2 * pooled),

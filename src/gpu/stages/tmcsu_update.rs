@@ -5,8 +5,10 @@
 //!
 //! With `[background]` on ([`crate::cpu::tmcsu_update`]), the update decides on the device
 //! whether the net moved enough to sample unblocked and which planes it resets, from kept
-//! counts slots; [`TmcsuState`] (the shader's `state` entry point, one invocation after the
-//! foreground) keeps those slots.
+//! counts slots (`shaders/background_state.wgsl`). Their step at the end of each accepted
+//! frame is no pass of this stage: the next frame's frame_error `main` takes it, as it takes
+//! the frame state's ([`super::frame_error`]; it was a one-invocation pass after the
+//! foreground, one dispatch per accepted frame).
 
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::Geometry;
@@ -15,8 +17,8 @@ use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
 pub const DEF: StageDef = StageDef {
     name: "tmcsu_update",
     wgsl: include_str!("../../../shaders/tmcsu_update.wgsl"),
-    includes: &["common"],
-    entry_points: &["main", "state"],
+    includes: &["common", "background_state"],
+    entry_points: &["main"],
     bindings: &[
         Bind::Uniform,
         Bind::Read,
@@ -119,45 +121,5 @@ impl Step for TmcsuUpdate {
 
     fn update_only(&self, _frame: &FrameCtx) -> bool {
         true
-    }
-}
-
-/// The end of each accepted frame with `[background]` on: the accumulated displacement and
-/// each plane's dropped streak and buffered samples, in the kept counts slots (whether the
-/// frame updated the background is frame state).
-pub struct TmcsuState {
-    /// None when `[background]` is off.
-    pass: Option<Pass>,
-}
-
-impl TmcsuState {
-    pub fn new(b: &Builder) -> Self {
-        let res = b.res;
-        let pass = b.config.background.enabled().then(|| {
-            let params = b.uniform("tmcsu_update state params", &Params::new(b, 0));
-            let ring = &res.rings[0];
-            b.pass(
-                "tmcsu_update",
-                &DEF,
-                "state",
-                &params,
-                &[
-                    &res.filtered,
-                    &res.masks,
-                    &ring.buffer,
-                    &res.background,
-                    &res.counts,
-                ],
-                [1, 1, 1],
-                0,
-            )
-        });
-        Self { pass }
-    }
-}
-
-impl Step for TmcsuState {
-    fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
-        out.extend(&self.pass);
     }
 }

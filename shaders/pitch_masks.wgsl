@@ -1,0 +1,35 @@
+// The mesh pitch's copies of LSPD_k (src/gpu/stages/mesh_pitch.rs, `masks_words`), in one
+// buffer: LSPD_k's rows, then the pooled mask's rows (LSPD_k's OR over POOL×POOL blocks,
+// `pooled_row_words` words per row), each row between PAD zero words on either side (a
+// shifted word outside the row reads 0). mesh_pitch's `correlate` reads them; they are
+// written once per frame by mesh_pitch's `pool`, or, when the net motion is on too, by
+// net_motion's `pool_pitch` with its own pooling (both pool LSPD_k in 4×4 cells: one read of
+// LSPD_k and one dispatch fewer). Prepended to both stages.
+
+fn pitch_fine_stride(g: Geometry) -> u32 {
+    return g.mask_row_words + 2u * PAD;
+}
+
+fn pitch_coarse_stride(pooled_row_words: u32) -> u32 {
+    return pooled_row_words + 2u * PAD;
+}
+
+// Index of word 0 of row y of LSPD_k's copy, and of the pooled mask.
+fn pitch_fine_row(g: Geometry, y: u32) -> u32 {
+    return y * pitch_fine_stride(g) + PAD;
+}
+
+fn pitch_coarse_row(g: Geometry, pooled_row_words: u32, y: u32) -> u32 {
+    return g.height * pitch_fine_stride(g) + y * pitch_coarse_stride(pooled_row_words) + PAD;
+}
+
+// Bit j of the result: the OR of bits 4j..4j+3 of x (j < 8): a mask word's 8 pooled pixels,
+// which pooled word 8·i.. of the pooled row holds for its i-th mask word (src/cpu/mesh_pitch.rs
+// `pool`).
+fn squeeze4(x: u32) -> u32 {
+    var m = x | (x >> 1u);
+    m = (m | (m >> 2u)) & 0x11111111u;
+    m = (m | (m >> 3u)) & 0x03030303u;
+    m = (m | (m >> 6u)) & 0x000f000fu;
+    return (m | (m >> 12u)) & 0xffu;
+}
