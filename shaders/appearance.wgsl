@@ -3,8 +3,8 @@
 //
 // `tiles`: one invocation per 16×16 tile, summing count, R, G, B of the candidates
 // (damage ∧ ¬FG) and of the water (¬damage ∧ ¬FG), four pixels of a plane word at a time.
-// `gate`: one invocation per mask word column and tile row: the word's two tiles judged from
-// the sums around them, their 16 rows of gate_k written.
+// The gate itself, each tile judged from the sums around it, is `looks_like_water` in
+// appearance_gate.wgsl, which the evidence pass includes and runs: gate_k is never written.
 
 struct Params {
     frame: Geometry,
@@ -14,15 +14,11 @@ struct Params {
     plane_words: u32,
     fg_offset: u32,
     damage_offset: u32,
-    gate_offset: u32,
-    tolerance: u32,
-    reach: u32,
-    min_reference: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> planes: array<u32>;
-@group(0) @binding(2) var<storage, read_write> masks: array<u32>;
+@group(0) @binding(2) var<storage, read> masks: array<u32>;
 // Per tile: candidates' count, ΣR, ΣG, ΣB, then the water's.
 @group(0) @binding(3) var<storage, read_write> tile_sums: array<u32>;
 // The frame state: I_k is the filtered planes' half COUNT_STATE_CUR.
@@ -85,56 +81,5 @@ fn tiles(@builtin(global_invocation_id) id: vec3<u32>) {
     for (var ch = 0u; ch < 3u; ch++) {
         tile_sums[t + 1u + ch] = fold_lanes(c[ch]);
         tile_sums[t + 5u + ch] = fold_lanes(w[ch]);
-    }
-}
-
-// Whether the candidates around tile (tx, ty) look like the water around it.
-fn looks_like_water(tx: u32, ty: u32) -> bool {
-    var c = vec4<u32>(0u);
-    for (var y = max(ty, 1u) - 1u; y <= min(ty + 1u, p.tiles_y - 1u); y++) {
-        for (var x = max(tx, 1u) - 1u; x <= min(tx + 1u, p.tiles_x - 1u); x++) {
-            let t = (y * p.tiles_x + x) * 8u;
-            c += vec4<u32>(tile_sums[t], tile_sums[t + 1u], tile_sums[t + 2u], tile_sums[t + 3u]);
-        }
-    }
-    if (c.x == 0u) {
-        return true;
-    }
-    var w = vec4<u32>(0u);
-    for (var y = max(ty, p.reach) - p.reach; y <= min(ty + p.reach, p.tiles_y - 1u); y++) {
-        for (var x = max(tx, p.reach) - p.reach; x <= min(tx + p.reach, p.tiles_x - 1u); x++) {
-            let t = (y * p.tiles_x + x) * 8u + 4u;
-            w += vec4<u32>(tile_sums[t], tile_sums[t + 1u], tile_sums[t + 2u], tile_sums[t + 3u]);
-        }
-    }
-    if (w.x < p.min_reference) {
-        return false;
-    }
-    var ok = true;
-    for (var i = 1u; i < 4u; i++) {
-        let a = c[i] / c.x;
-        let b = w[i] / w.x;
-        ok = ok && max(a, b) - min(a, b) <= p.tolerance;
-    }
-    return ok;
-}
-
-@compute @workgroup_size(8, 8)
-fn gate(@builtin(global_invocation_id) id: vec3<u32>) {
-    let wx = id.x;
-    let ty = id.y;
-    if (wx >= p.frame.mask_row_words || ty >= p.tiles_y) {
-        return;
-    }
-    let t0 = 2u * wx;
-    var bits = select(0u, 0xffffu, looks_like_water(t0, ty));
-    if (t0 + 1u < p.tiles_x && looks_like_water(t0 + 1u, ty)) {
-        bits |= 0xffff0000u;
-    }
-    // Padding bits past the frame's width stay 0.
-    let rest = p.frame.width - 32u * wx;
-    bits &= select(0xffffffffu, (1u << rest) - 1u, rest < 32u);
-    for (var y = ty * TILE; y < min(ty * TILE + TILE, p.frame.height); y++) {
-        masks[p.gate_offset + y * p.frame.mask_row_words + wx] = bits;
     }
 }

@@ -1,18 +1,19 @@
 // The assessable area (issue 13; CPU mirror src/cpu/assessable.rs, which states the rule), in
-// two dispatches. `tiles`, one workgroup of LANES lanes looping over the 16x16 tiles, in three
+// one dispatch: `tiles`, one workgroup of LANES lanes looping over the 16x16 tiles, in three
 // phases with a barrier between them: the LSPD pixels per tile, the seed rule over the window
-// of tiles, the enclosed-hole rule (net within reach on three sides or four). Then `expand`:
-// the mask, every pixel of an assessable tile. The tile buffer holds three arrays of
-// tiles_w * tiles_h words one after another: counts, seeds, assessable tiles. A tile is half
-// a mask word wide, so its row of pixels is 16 bits of one word.
+// of tiles, the enclosed-hole rule (net within reach on three sides or four). The tile buffer
+// holds three arrays of tiles_w * tiles_h words one after another: counts, seeds, assessable
+// tiles. The mask (every pixel of an assessable tile) is not expanded on the device: the
+// evidence pass reads the assessable tiles as its gate, and the readback takes them to the
+// host, which expands them (src/gpu/stages/assessable.rs `expand`). A tile is half a mask
+// word wide, so its row of pixels is 16 bits of one word.
 
 struct Params {
     frame: Geometry,
     tiles_w: u32,
     tiles_h: u32,
-    // LSPD_k and the assessable mask in the arena, in words.
+    // LSPD_k in the arena, in words.
     lspd_offset: u32,
-    out_offset: u32,
     window: u32,
     density_permille: u32,
     occupied_permille: u32,
@@ -24,7 +25,7 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
-@group(0) @binding(1) var<storage, read_write> masks: array<u32>;
+@group(0) @binding(1) var<storage, read> masks: array<u32>;
 @group(0) @binding(2) var<storage, read> counts: array<u32>;
 @group(0) @binding(3) var<storage, read_write> tile_words: array<u32>;
 
@@ -138,20 +139,4 @@ fn tiles(@builtin(local_invocation_index) lane: u32) {
     for (var t = lane; t < n; t += LANES) {
         fill(t);
     }
-}
-
-@compute @workgroup_size(8, 8)
-fn expand(@builtin(global_invocation_id) id: vec3<u32>) {
-    let wx = id.x;
-    let y = id.y;
-    if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
-        return;
-    }
-    let row = 2u * tile_count() + (y / SIDE) * p.tiles_w;
-    let tx = 2u * wx;
-    var word = select(0u, 0xffffu, tile_words[row + tx] != 0u);
-    if (tx + 1u < p.tiles_w && tile_words[row + tx + 1u] != 0u) {
-        word |= 0xffff0000u;
-    }
-    masks[p.out_offset + y * p.frame.mask_row_words + wx] = word & valid_bits(wx, p.frame.width);
 }

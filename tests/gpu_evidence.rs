@@ -1,7 +1,9 @@
 //! The evidence stage (issue 9) on the device equals its CPU mirror bit for bit: random
 //! damage sequences, motions in every direction (also past the frame and lost), every window,
-//! frame widths around the word sizes. The motion reaches the shader through the counts
-//! buffer, as the net motion stage leaves it there in the engine's plan.
+//! frame widths around the word sizes and the tile size, gated by random assessable tiles.
+//! The motion reaches the shader through the counts buffer, as the net motion stage leaves
+//! it there in the engine's plan; the tiles as the assessable stage leaves them, which the
+//! CPU mirror takes expanded (every pixel of an assessable tile).
 
 mod common;
 
@@ -25,6 +27,7 @@ fn evidence_matches_the_cpu_mirror() {
         (37, 9),
         (64, 2),
         (70, 11),
+        (129, 40),
     ];
     for (n, &(w, h)) in sizes.iter().enumerate() {
         let window = 1 + (n as u32 % 8);
@@ -40,11 +43,14 @@ fn evidence_matches_the_cpu_mirror() {
                 confidence: (rng.next() % 1001) as u16,
                 lost: frame == 0 || rng.next().is_multiple_of(7),
             };
-            // Every other frame gated by an assessable mask (issue 13) in runs.
-            let gate = (frame % 2 == 1).then(|| {
-                let cut = (rng.next() % (w as u32 + 1)) as usize;
-                BitMask::from_fn(w, h, |x, y| (x + y) % 7 < 4 || x < cut)
+            // Every other frame gated by assessable tiles (issue 13): random, 16×16 px each.
+            let tiles = (frame % 2 == 1).then(|| {
+                let (tw, th) = (w.div_ceil(16), h.div_ceil(16));
+                (0..tw * th).map(|_| rng.next() % 3).collect::<Vec<u32>>()
             });
+            let gate = tiles
+                .as_ref()
+                .map(|t| BitMask::from_fn(w, h, |x, y| t[(y / 16) * w.div_ceil(16) + x / 16] != 0));
             let want = evidence(&p, &damage, gate.as_ref(), &m, &cpu);
             let got = run_once(
                 &ctx.device,
@@ -52,7 +58,7 @@ fn evidence_matches_the_cpu_mirror() {
                 &stage,
                 &p,
                 &damage,
-                gate.as_ref(),
+                tiles.as_deref(),
                 &m,
                 &gpu,
             )

@@ -16,8 +16,8 @@ use nettear::gpu::counts;
 use nettear::gpu::harness::{Harness, HarnessFrame, Planes};
 use nettear::gpu::plan::FrameCtx;
 use nettear::gpu::stages::{
-    appearance, assessable, foreground, frame_error, gauss, lspd, median_smooth, mesh_pitch,
-    morphology, net_difference, net_motion, pixel_masks, tmcsu_update,
+    appearance, assessable, evidence, foreground, frame_error, gauss, lspd, median_smooth,
+    mesh_pitch, morphology, net_difference, net_motion, pixel_masks, tmcsu_update,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
@@ -456,7 +456,7 @@ fn assessable_matches_its_tile_rules() {
             .map_err(gpu_err)?;
             let p = cpu::assessable::AssessParams::new(&config.assess);
             let want = cpu::assessable::assessable(&p, &lspd, pitch);
-            prop_assert_eq!(f.mask(at.assessable).map_err(gpu_err)?, want);
+            prop_assert_eq!(f.assessable().map_err(gpu_err)?, want);
             Ok(())
         },
     );
@@ -1086,6 +1086,9 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
     }
 }
 
+/// The appearance check's gate_k is judged inside the evidence pass and never written to a
+/// mask, so the test runs the stage's `tiles` pass and then the evidence pass with damage_k
+/// all set and the motion lost (net_motion off): E_k is then gate_k, pixel for pixel.
 #[test]
 fn appearance_matches_the_tile_rule() {
     // Sizes past a few tiles too, so that the reach and the frame's edges both matter.
@@ -1101,6 +1104,8 @@ fn appearance_matches_the_tile_rule() {
     );
     let mut on = Config::default();
     on.appearance.enabled = true;
+    on.motion.enabled = false;
+    assert!(on.confirm.enabled, "the evidence pass judges the gate");
     check_stage(
         "appearance",
         &on,
@@ -1124,8 +1129,17 @@ fn appearance_matches_the_tile_rule() {
                 ..FrameCtx::default()
             };
             f.run(appearance::Appearance::new, &ctx).map_err(gpu_err)?;
-            let want = cpu::appearance::appearance(&config.appearance, &planes, &fg, &damage);
-            prop_assert_eq!(f.mask(at.appearance).map_err(gpu_err)?, want);
+            // The sums are taken; every pixel now counts where the gate lets it.
+            f.write_mask(at.damage, &BitMask::new(wh.0, wh.1).not());
+            f.run(evidence::Evidence::new, &ctx).map_err(gpu_err)?;
+            let gate = cpu::appearance::appearance(&config.appearance, &planes, &fg, &damage);
+            let (w, hh) = wh;
+            let want = Plane::from_vec(
+                w,
+                hh,
+                (0..w * hh).map(|i| gate.get(i % w, i / w) as u8).collect(),
+            );
+            prop_assert_eq!(f.evidence(cur).map_err(gpu_err)?, want);
             Ok(())
         },
     );

@@ -28,7 +28,9 @@
 //! cannot be a view through the net and are rejected. B̃ is not used: on a still camera an
 //! object fixed to the net is sampled into the background like the water (README).
 //!
-//! Integer-only; `shaders/appearance.wgsl` computes the same tiles and the same mask.
+//! Integer-only; `shaders/appearance.wgsl` computes the same tile sums on the device, and the
+//! evidence pass judges the same gate from them (`shaders/appearance_gate.wgsl`), applying
+//! it per tile without writing gate_k out.
 
 use crate::config::AppearanceConfig;
 use crate::frame::{BitMask, Plane};

@@ -25,7 +25,9 @@
 //!    there touches the area's border, confirmation does not judge it: [`crate::sites`].)
 //! 3. The mask: every pixel of an assessable tile.
 //!
-//! Integer-only; `shaders/assessable.wgsl` computes the same tiles and mask on the device.
+//! Integer-only; `shaders/assessable.wgsl` computes the same tiles on the device, whose
+//! evidence pass reads them as its gate; the host expands them into the same mask
+//! (`gpu::stages::assessable::expand`).
 
 use crate::config::AssessConfig;
 use crate::frame::BitMask;
@@ -88,7 +90,7 @@ pub fn grid(w: usize, h: usize) -> (usize, usize) {
     (w.div_ceil(TILE), h.div_ceil(TILE))
 }
 
-/// Steps 1–2 from LSPD_k (the shader's `tiles` pass; [`assessable`] adds its `expand`), in
+/// Steps 1–2 from LSPD_k (the shader's `tiles` pass; [`assessable`] adds step 3), in
 /// the shader's binding order (params, the LSPD mask, the smoothed mesh pitch in 1/16 px
 /// from the counts on the device — `None` without the pitch stage or before it has one).
 pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {

@@ -420,10 +420,7 @@ impl GpuBackend {
                         mesh_pitch: mesh_pitch::decode(words, pitch_on),
                         damage: view.mask(res.arena.damage),
                         evidence: None,
-                        assessable: res
-                            .assess_tiles
-                            .is_some()
-                            .then(|| view.mask(res.arena.assessable)),
+                        assessable: view.assessable(),
                         foreground: want.foreground.then(|| view.mask(res.arena.fg)),
                         stages: None,
                     };

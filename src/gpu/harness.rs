@@ -9,7 +9,7 @@ use super::counts;
 use super::plan::{Builder, FrameCtx, Step};
 use super::resources::{MaskArena, Resources};
 use super::shader::Shaders;
-use super::stages::morphology;
+use super::stages::{assessable, evidence, morphology};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::frame::{BitMask, Plane, RgbFrame};
@@ -213,6 +213,35 @@ impl HarnessFrame<'_> {
             geo.width as usize,
             geo.height as usize,
             words,
+        ))
+    }
+
+    /// The assessable area: the stage's assessable tiles, expanded as the readback does.
+    pub fn assessable(&self) -> Result<BitMask> {
+        let geo = &self.res.geometry;
+        let (w, h) = (geo.width as usize, geo.height as usize);
+        let tiles = self.res.assess_tiles.as_ref().expect("assess.enabled");
+        let at = assessable::assessable_at(w, h);
+        let words = (assessable::tile_words(w, h) - at) as u64;
+        let bytes = self.read(tiles, at as u64 * 4, words * 4)?;
+        Ok(assessable::expand(
+            &bytemuck::pod_collect_to_vec(&bytes),
+            w,
+            h,
+        ))
+    }
+
+    /// Evidence map half `cur` (E_k of a frame run with `FrameCtx::cur` = `cur`).
+    pub fn evidence(&self, cur: usize) -> Result<Plane> {
+        let geo = &self.res.geometry;
+        let maps = self.res.evidence.as_ref().expect("confirm.enabled");
+        let bytes = geo.plane_words() as u64 * 4;
+        let words: Vec<u32> =
+            bytemuck::pod_collect_to_vec(&self.read(maps, cur as u64 * bytes, bytes)?);
+        Ok(evidence::unpack_plane(
+            &words,
+            geo.width as usize,
+            geo.height as usize,
         ))
     }
 

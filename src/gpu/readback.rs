@@ -1,5 +1,7 @@
 //! What comes back from the device per frame: the counts always, the damage mask, the
-//! evidence map E_k when confirmation is on, FG_k when asked, and with [`Want::stages`] the
+//! evidence map E_k when confirmation is on, the assessable tiles when that stage is on (one
+//! word per 16×16 tile; the host expands them into the mask, [`assessable::expand`]), FG_k
+//! when asked, and with [`Want::stages`] the
 //! whole mask arena and the filtered, background and smoothed planes, copied into one staging
 //! buffer of the frame's own and mapped once, asynchronously ([`Readback`]), so that frames
 //! in flight each have theirs.
@@ -12,6 +14,7 @@ use std::sync::{Arc, Mutex};
 
 use super::counts;
 use super::resources::{Geometry, MaskArena, Resources};
+use super::stages::assessable;
 use super::stages::evidence::unpack_plane;
 use crate::contract::{StageImages, Want};
 use crate::error::{Error, Result};
@@ -19,12 +22,13 @@ use crate::frame::{BitMask, Plane, PLANES};
 
 const COUNT_BYTES: u64 = counts::WORDS as u64 * 4;
 
-/// Bytes of a staging buffer: counts, the mask arena, both filtered halves, B and B̃, then
-/// both evidence maps where confirmation computes them.
-pub fn staging_bytes(geometry: &Geometry, arena: &MaskArena, evidence: bool) -> u64 {
-    evidence_at(geometry, arena)
-        + if evidence {
-            2 * geometry.plane_words() as u64 * 4
+/// Bytes of a staging buffer: counts, the mask arena, both filtered halves, B and B̃, both
+/// evidence maps where confirmation computes them, then the assessable tiles where that
+/// stage runs.
+pub fn staging_bytes(geometry: &Geometry, arena: &MaskArena, evidence: bool, assess: bool) -> u64 {
+    assessable_at(geometry, arena, evidence)
+        + if assess {
+            assessable_bytes(geometry)
         } else {
             0
         }
@@ -35,11 +39,28 @@ fn evidence_at(geometry: &Geometry, arena: &MaskArena) -> u64 {
     COUNT_BYTES + arena.total_words as u64 * 4 + 4 * geometry.planes_bytes()
 }
 
+/// Where the assessable tiles land in the staging buffer.
+fn assessable_at(geometry: &Geometry, arena: &MaskArena, evidence: bool) -> u64 {
+    evidence_at(geometry, arena)
+        + if evidence {
+            2 * geometry.plane_words() as u64 * 4
+        } else {
+            0
+        }
+}
+
+/// Bytes of the assessable tiles (the last third of the stage's tile buffer).
+fn assessable_bytes(geometry: &Geometry) -> u64 {
+    let (w, h) = (geometry.width as usize, geometry.height as usize);
+    (assessable::tile_words(w, h) - assessable::assessable_at(w, h)) as u64 * 4
+}
+
 /// A staging buffer for one frame in flight.
 pub fn staging(device: &wgpu::Device, res: &Resources) -> wgpu::Buffer {
+    let (evidence, assess) = (res.evidence.is_some(), res.assess_tiles.is_some());
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("staging"),
-        size: staging_bytes(&res.geometry, &res.arena, res.evidence.is_some()),
+        size: staging_bytes(&res.geometry, &res.arena, evidence, assess),
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })
@@ -54,6 +75,12 @@ pub fn record(enc: &mut wgpu::CommandEncoder, res: &Resources, staging: &wgpu::B
         let at = evidence_at(&res.geometry, &res.arena);
         let bytes = 2 * res.geometry.plane_words() as u64 * 4;
         enc.copy_buffer_to_buffer(maps, 0, staging, at, bytes);
+    }
+    if let Some(tiles) = &res.assess_tiles {
+        let geo = &res.geometry;
+        let from = assessable::assessable_at(geo.width as usize, geo.height as usize) as u64 * 4;
+        let at = assessable_at(geo, &res.arena, res.evidence.is_some());
+        enc.copy_buffer_to_buffer(tiles, from, staging, at, assessable_bytes(geo));
     }
     if want.stages {
         enc.copy_buffer_to_buffer(&res.masks, 0, staging, COUNT_BYTES, arena_bytes);
@@ -76,9 +103,6 @@ pub fn record(enc: &mut wgpu::CommandEncoder, res: &Resources, staging: &wgpu::B
             );
         };
         copy(res.arena.damage);
-        if res.assess_tiles.is_some() {
-            copy(res.arena.assessable);
-        }
         if want.foreground {
             copy(res.arena.fg);
         }
@@ -120,6 +144,20 @@ impl View<'_> {
         let start = evidence_at(geo, &self.res.arena) as usize + self.cur * map_bytes;
         let words: &[u32] = bytemuck::cast_slice(&self.bytes[start..start + map_bytes]);
         Some(unpack_plane(words, geo.width as usize, geo.height as usize))
+    }
+
+    /// The assessable area, when that stage runs: its tiles expanded.
+    pub fn assessable(&self) -> Option<BitMask> {
+        self.res.assess_tiles.as_ref()?;
+        let geo = &self.res.geometry;
+        let start = assessable_at(geo, &self.res.arena, self.res.evidence.is_some()) as usize;
+        let bytes = &self.bytes[start..start + assessable_bytes(geo) as usize];
+        let tiles: &[u32] = bytemuck::cast_slice(bytes);
+        Some(assessable::expand(
+            tiles,
+            geo.width as usize,
+            geo.height as usize,
+        ))
     }
 
     /// Plane set `i`: 0 and 1 = the filtered halves, 2 = B, 3 = B̃.

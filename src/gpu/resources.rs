@@ -89,15 +89,11 @@ pub struct MaskArena {
     pub fg: u32,
     pub fgt: u32,
     pub damage: u32,
-    /// The assessable area (written only with `assess.enabled`).
-    pub assessable: u32,
     pub tmp_a: u32,
     pub tmp_b: u32,
     pub tmp_m: u32,
     pub tmp_sd: u32,
     pub tmp_lspd: u32,
-    /// gate_k of the appearance check.
-    pub appearance: u32,
     /// SD'_k, single differencing in net coordinates (`single_difference.follow_net`).
     pub net_difference: u32,
     pub total_words: u32,
@@ -120,13 +116,11 @@ impl MaskArena {
             fg: take(1),
             fgt: take(1),
             damage: take(1),
-            assessable: take(1),
             tmp_a: take(1),
             tmp_b: take(1),
             tmp_m: take(1),
             tmp_sd: take(1),
             tmp_lspd: take(1),
-            appearance: take(1),
             net_difference: take(1),
             total_words: 0,
         };
@@ -206,13 +200,9 @@ impl Resources {
             }
         }
         let max_groups = limits.max_compute_workgroups_per_dimension;
-        // The evidence pass runs one workgroup row per frame row.
-        let rows = if config.confirm.enabled {
-            h
-        } else {
-            groups(h, 8)
-        };
-        if rows > max_groups || groups(geometry.plane_row_words, 8) > max_groups {
+        // Workgroups of 8 rows, the most along y; along x, 8 plane words (the evidence pass's
+        // 16-word workgroups fewer).
+        if groups(h, 8) > max_groups || groups(geometry.plane_row_words, 8) > max_groups {
             return Err(Error::Gpu(format!(
                 "a {width}x{height} frame needs more workgroups than this adapter allows \
                  (max_compute_workgroups_per_dimension = {max_groups})"

@@ -91,6 +91,7 @@ pub fn include_file(name: &str) -> &'static str {
         "mask_read" => include_str!("../../shaders/mask_read.wgsl"),
         "gauss4" => include_str!("../../shaders/gauss4.wgsl"),
         "colour" => include_str!("../../shaders/colour.wgsl"),
+        "appearance_gate" => include_str!("../../shaders/appearance_gate.wgsl"),
         _ => panic!("no shared shader file {name}"),
     }
 }

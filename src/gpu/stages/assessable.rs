@@ -1,11 +1,15 @@
 //! The assessable area on the device (`shaders/assessable.wgsl`, mirrored by
-//! [`crate::cpu::assessable`]): after LSPD, two passes over 16×16 tiles — one workgroup for
-//! the tile rules (LSPD per tile, the seed rule, the enclosed-hole rule, a barrier between
-//! them), then the mask into the arena
-//! ([`MaskArena::assessable`](crate::gpu::resources::MaskArena)) — which the evidence stage
-//! then reads as its gate. No pass when `assess.enabled` is false.
+//! [`crate::cpu::assessable`]): after LSPD, one pass over 16×16 tiles — one workgroup for the
+//! tile rules (LSPD per tile, the seed rule, the enclosed-hole rule, a barrier between them)
+//! — into the tile buffer ([`Resources::assess_tiles`](crate::gpu::resources::Resources)).
+//! The mask, every pixel of an assessable tile, is not expanded on the device (a dispatch
+//! saved): the evidence pass reads the assessable tiles as its gate
+//! ([`super::evidence`]), and the readback copies them to the host, where [`expand`] makes
+//! the mask every reader gets (coverage, sites, region marks, overlay, `--save assessable`).
+//! No pass when `assess.enabled` is false.
 
-use crate::cpu::assessable::{grid, AssessParams};
+use crate::cpu::assessable::{grid, AssessParams, TILE};
+use crate::frame::BitMask;
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::Geometry;
@@ -15,8 +19,8 @@ pub const DEF: StageDef = StageDef {
     name: "assessable",
     wgsl: include_str!("../../../shaders/assessable.wgsl"),
     includes: &["common"],
-    entry_points: &["tiles", "expand"],
-    bindings: &[Bind::Uniform, Bind::ReadWrite, Bind::Read, Bind::ReadWrite],
+    entry_points: &["tiles"],
+    bindings: &[Bind::Uniform, Bind::Read, Bind::Read, Bind::ReadWrite],
     consts: &[("LANES", LANES)],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
@@ -33,7 +37,6 @@ uniform! {
         pub tiles_w: u32,
         pub tiles_h: u32,
         pub lspd_offset: u32,
-        pub out_offset: u32,
         pub window: u32,
         pub density_permille: u32,
         pub occupied_permille: u32,
@@ -49,9 +52,46 @@ pub fn tile_words(width: usize, height: usize) -> u32 {
     3 * (tw * th) as u32
 }
 
-/// The stage's two passes (none when `assess.enabled` is off).
+/// Where the assessable tiles start in the tile buffer, in words (after counts and seeds).
+pub fn assessable_at(width: usize, height: usize) -> u32 {
+    2 * tile_words(width, height) / 3
+}
+
+// A tile is half a mask word wide: [`expand`] fills 16 bits per tile.
+const _: () = assert!(TILE == 16);
+
+/// The assessable mask of a `width`×`height` frame from its assessable tiles (one word per
+/// tile, row-major, 0 = not assessable): every pixel of an assessable tile, a mask word's
+/// low half from tile 2·wx and its high half from tile 2·wx + 1, padding bits 0.
+pub fn expand(tiles: &[u32], width: usize, height: usize) -> BitMask {
+    let (tw, _) = grid(width, height);
+    let stride = BitMask::stride_for(width);
+    let mut words = vec![0u32; stride * height];
+    for (y, row) in words.chunks_mut(stride.max(1)).enumerate() {
+        let tile_row = &tiles[(y / TILE) * tw..];
+        for (wx, word) in row.iter_mut().enumerate() {
+            let half = |t: usize| {
+                if t < tw && tile_row[t] != 0 {
+                    0xffff
+                } else {
+                    0
+                }
+            };
+            *word = half(2 * wx) | half(2 * wx + 1) << 16;
+        }
+        if let Some(last) = row.last_mut() {
+            *last &= match width % 32 {
+                0 => u32::MAX,
+                r => (1u32 << r) - 1,
+            };
+        }
+    }
+    BitMask::from_words(width, height, words)
+}
+
+/// The stage's pass (none when `assess.enabled` is off).
 pub struct Assessable {
-    passes: Vec<Pass>,
+    pass: Option<Pass>,
 }
 
 impl Assessable {
@@ -65,7 +105,7 @@ impl Assessable {
     pub fn with_pitch_slot(b: &Builder, pitch: Option<u32>) -> Self {
         let res = b.res;
         let Some(tiles) = &res.assess_tiles else {
-            return Self { passes: Vec::new() };
+            return Self { pass: None };
         };
         let g = res.geometry;
         let (tw, th) = grid(g.width as usize, g.height as usize);
@@ -77,7 +117,6 @@ impl Assessable {
                 tiles_w: tw as u32,
                 tiles_h: th as u32,
                 lspd_offset: res.arena.lspd,
-                out_offset: res.arena.assessable,
                 window: a.window,
                 density_permille: a.density_permille,
                 occupied_permille: a.occupied_permille,
@@ -89,36 +128,24 @@ impl Assessable {
         let n = (tw * th) as u32;
         let bufs = [&res.masks, &res.counts, tiles];
         let w = (2 * a.window as u64 + 1).pow(2);
-        let passes = vec![
-            // LSPD in, a count per tile out; the window's counts in, a seed per tile out; up
-            // to 4·fill seeds in, one word out, per tile.
-            b.pass(
-                "assessable",
-                &DEF,
-                "tiles",
-                &params,
-                &bufs,
-                [1, 1, 1],
-                g.mask_traffic() + 4 * n as u64 * (w + 4 * a.fill as u64 + 4),
-            ),
-            // A tile word per mask word in, the mask out.
-            b.pass(
-                "assessable",
-                &DEF,
-                "expand",
-                &params,
-                &bufs,
-                b.mask_groups(1),
-                2 * g.mask_traffic(),
-            ),
-        ];
-        Self { passes }
+        // LSPD in, a count per tile out; the window's counts in, a seed per tile out; up to
+        // 4·fill seeds in, one word out, per tile.
+        let pass = b.pass(
+            "assessable",
+            &DEF,
+            "tiles",
+            &params,
+            &bufs,
+            [1, 1, 1],
+            g.mask_traffic() + 4 * n as u64 * (w + 4 * a.fill as u64 + 4),
+        );
+        Self { pass: Some(pass) }
     }
 }
 
 impl Step for Assessable {
     fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
-        out.extend(&self.passes);
+        out.extend(&self.pass);
     }
 }
 
