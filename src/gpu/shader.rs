@@ -93,6 +93,7 @@ pub fn include_file(name: &str) -> &'static str {
         "colour" => include_str!("../../shaders/colour.wgsl"),
         "background_state" => include_str!("../../shaders/background_state.wgsl"),
         "pitch_masks" => include_str!("../../shaders/pitch_masks.wgsl"),
+        "appearance_gate" => include_str!("../../shaders/appearance_gate.wgsl"),
         _ => panic!("no shared shader file {name}"),
     }
 }
