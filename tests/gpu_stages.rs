@@ -1167,3 +1167,56 @@ fn appearance_matches_the_tile_rule() {
         },
     );
 }
+
+/// The appearance rule's boundary, which random planes hardly ever hit: a net of threads
+/// every 16 px, water between them and a 32×32 hole whose blue is exactly 24 above the
+/// water's (flat colours, so every tile mean is exact). The tolerance is inclusive: the
+/// hole passes at 24 and is rejected at 23, on the device as in the CPU reference.
+#[test]
+fn appearance_tolerance_is_inclusive_on_the_device() {
+    let Some(ctx) = common::gpu() else { return };
+    let (w, hh) = (96, 64);
+    let (water, inside) = ([30u8, 100, 120], [30u8, 100, 144]);
+    let hole = |x: usize, y: usize| (16..48).contains(&x) && (16..48).contains(&y);
+    let thread = |x: usize, y: usize| !hole(x, y) && (x % 16 < 2 || y % 16 < 2);
+    let planes: Vec<Plane> = (0..PLANES)
+        .map(|c| {
+            let data = (0..w * hh)
+                .map(|i| match (i % w, i / w) {
+                    (x, y) if hole(x, y) => inside[c.min(2)],
+                    (x, y) if thread(x, y) => 200,
+                    _ => water[c.min(2)],
+                })
+                .collect();
+            Plane::from_vec(w, hh, data)
+        })
+        .collect();
+    let (fg, damage) = (
+        BitMask::from_fn(w, hh, thread),
+        BitMask::from_fn(w, hh, hole),
+    );
+    for (tolerance, passes) in [(24, true), (23, false)] {
+        let mut config = Config::default();
+        config.appearance.enabled = true;
+        config.appearance.tolerance = tolerance;
+        config.motion.enabled = false;
+        let h = Harness::new(&ctx.device, &ctx.queue, &config).expect("stages compile");
+        let f = frame(&h, (w, hh), &config);
+        let at = f.arena();
+        f.write_planes(Planes::Filtered(0), &planes);
+        f.write_mask(at.fg, &fg);
+        f.write_mask(at.damage, &damage);
+        let frame_ctx = FrameCtx::default();
+        f.run(appearance::Appearance::new, &frame_ctx).unwrap();
+        f.write_mask(at.damage, &BitMask::new(w, hh).not());
+        f.run(evidence::Evidence::new, &frame_ctx).unwrap();
+        let gate = cpu::appearance::appearance(&config.appearance, &planes, &fg, &damage);
+        assert_eq!(gate.get(20, 20), passes, "CPU at tolerance {tolerance}");
+        let want = Plane::from_vec(
+            w,
+            hh,
+            (0..w * hh).map(|i| gate.get(i % w, i / w) as u8).collect(),
+        );
+        assert_eq!(f.evidence(0).unwrap(), want, "tolerance {tolerance}");
+    }
+}
