@@ -63,6 +63,8 @@ fn measured_motion(dir: &Path) -> Vec<Option<NetMotion>> {
         col("motion_confidence"),
         col("motion_lost"),
     );
+    // The roll and zoom, in the units `indicators.csv` writes them (exact to a 1/65536).
+    let (roll, zoom) = (col("motion_roll_deg"), col("motion_zoom_percent"));
     lines
         .map(|l| {
             let cells: Vec<&str> = l.split(',').collect();
@@ -72,6 +74,8 @@ fn measured_motion(dir: &Path) -> Vec<Option<NetMotion>> {
                 dy: cells[dy].parse().ok()?,
                 confidence,
                 lost: cells[lost] == "1",
+                rotation: (cells[roll].parse::<f64>().ok()?.to_radians() * 65536.0).round() as i32,
+                scale: (cells[zoom].parse::<f64>().ok()? * 65536.0 / 100.0).round() as i32,
             })
         })
         .collect()
@@ -171,13 +175,14 @@ fn main() {
                     dy: pending[1],
                     confidence: 1000,
                     lost,
+                    ..NetMotion::default()
                 },
             };
             pending = [0, 0];
             let prev = ev
                 .take()
                 .unwrap_or_else(|| Plane::new(damage.width, damage.height));
-            let p = EvidenceParams { window: c.window };
+            let p = EvidenceParams::new(c.window, damage.width, damage.height);
             let e = evidence(&p, &damage, None, &nm, &prev);
             let (labels, regions) = labelled_regions(&damage);
             let conf = tracker.step(i as u64, nm, settled[i], &e, &regions, &labels);

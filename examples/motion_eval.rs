@@ -3,7 +3,11 @@
 //! synthetic scenes (`nettear synth --scene`), every frame taken as accepted, and prints per
 //! scene the median, 95th percentile and largest error in pixels (Euclidean, integer estimate
 //! against the true displacement at the image centre), how many steps were lost, and the
-//! largest zoom and roll per step. `default` is also run at strides of 6 and 14 frames (a
+//! largest zoom and roll per step; then the error of the displacement the evidence is carried
+//! with at four points off the centre (±0.35 of the width and height: the corners of the
+//! view, where roll and zoom move the net most against the centre), by the measured
+//! similarity (translation, roll and zoom: `motion.similarity`) and by the translation alone.
+//! `default` is also run at strides of 6 and 14 frames (a
 //! stride of s moves the camera s times as far per step, with s times the zoom and roll).
 //!
 //! `cargo run --release --example motion_eval -- [WxH] [frames] [seeds] [--set k=v ...]`
@@ -21,6 +25,24 @@ fn displacement(a: &CameraPose, b: &CameraPose) -> (f64, f64) {
     (
         (c * du + s * dv) * b.pixels_per_unit,
         (-s * du + c * dv) * b.pixels_per_unit,
+    )
+}
+
+/// Displacement from pose `a` to pose `b` of the net point that `a` shows at image point `q`
+/// (pixels from the image centre).
+fn displacement_at(a: &CameraPose, b: &CameraPose, q: (f64, f64)) -> (f64, f64) {
+    // Image = ppu·R(roll)·(net − centre), R = [[c, s], [−s, c]] (as `displacement`).
+    let (ca, sa) = (a.roll.cos(), a.roll.sin());
+    let (qu, qv) = (q.0 / a.pixels_per_unit, q.1 / a.pixels_per_unit);
+    let net = (
+        a.centre[0] + ca * qu - sa * qv,
+        a.centre[1] + sa * qu + ca * qv,
+    );
+    let (du, dv) = (net.0 - b.centre[0], net.1 - b.centre[1]);
+    let (cb, sb) = (b.roll.cos(), b.roll.sin());
+    (
+        (cb * du + sb * dv) * b.pixels_per_unit - q.0,
+        (-sb * du + cb * dv) * b.pixels_per_unit - q.1,
     )
 }
 
@@ -73,8 +95,10 @@ fn main() {
         });
     let mut all: Vec<f64> = Vec::new();
     let mut all_lost = 0;
+    let (mut all_off_sim, mut all_off_shift): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
     for (name, stride) in runs {
         let (mut errs, mut lost, mut conf) = (Vec::new(), 0, Vec::new());
+        let (mut off_sim, mut off_shift) = (Vec::new(), Vec::new());
         let (mut zoom, mut roll) = (0f64, 0f64);
         for seed in 1..=seeds {
             let mut params = scene(name).unwrap();
@@ -123,6 +147,26 @@ fn main() {
                         );
                     }
                     errs.push(e);
+                    if !motion.lost {
+                        let c = net_motion::similarity_centre(w, h);
+                        let (ic, jc) = (w as f64 / 2.0, h as f64 / 2.0);
+                        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
+                            let q = (0.35 * sx * w as f64, 0.35 * sy * h as f64);
+                            let t = displacement_at(&a, &pose, q);
+                            let (u, v) = (q.0 + ic - c.0 as f64, q.1 + jc - c.1 as f64);
+                            let (m, r) = (
+                                motion.scale as f64 / 65536.0,
+                                motion.rotation as f64 / 65536.0,
+                            );
+                            let est = (
+                                motion.dx as f64 + m * u - r * v,
+                                motion.dy as f64 + r * u + m * v,
+                            );
+                            off_sim.push(((est.0 - t.0).powi(2) + (est.1 - t.1).powi(2)).sqrt());
+                            let (ex, ey) = (motion.dx as f64 - t.0, motion.dy as f64 - t.1);
+                            off_shift.push((ex * ex + ey * ey).sqrt());
+                        }
+                    }
                 }
                 if !motion.lost {
                     prior = (motion.dx, motion.dy);
@@ -135,8 +179,12 @@ fn main() {
         all_lost += lost;
         errs.sort_by(f64::total_cmp);
         conf.sort();
+        off_sim.sort_by(f64::total_cmp);
+        off_shift.sort_by(f64::total_cmp);
+        all_off_sim.extend(&off_sim);
+        all_off_shift.extend(&off_shift);
         println!(
-            "| {name} | {stride} | {} | {:.2} | {:.2} | {:.1} | {lost} | {} | {:.1} % | {:.2}° |",
+            "| {name} | {stride} | {} | {:.2} | {:.2} | {:.1} | {lost} | {} | {:.1} % | {:.2}° | {:.2} / {:.2} | {:.2} / {:.2} |",
             errs.len(),
             percentile(&errs, 0.5),
             percentile(&errs, 0.95),
@@ -144,14 +192,24 @@ fn main() {
             conf.get(conf.len() / 2).copied().unwrap_or(0),
             100.0 * zoom,
             roll.to_degrees(),
+            percentile(&off_sim, 0.5),
+            percentile(&off_sim, 0.95),
+            percentile(&off_shift, 0.5),
+            percentile(&off_shift, 0.95),
         );
     }
     all.sort_by(f64::total_cmp);
+    all_off_sim.sort_by(f64::total_cmp);
+    all_off_shift.sort_by(f64::total_cmp);
     println!(
-        "| all | | {} | {:.2} | {:.2} | {:.1} | {all_lost} | | | |",
+        "| all | | {} | {:.2} | {:.2} | {:.1} | {all_lost} | | | | {:.2} / {:.2} | {:.2} / {:.2} |",
         all.len(),
         percentile(&all, 0.5),
         percentile(&all, 0.95),
         all.last().copied().unwrap_or(f64::NAN),
+        percentile(&all_off_sim, 0.5),
+        percentile(&all_off_sim, 0.95),
+        percentile(&all_off_shift, 0.5),
+        percentile(&all_off_shift, 0.95),
     );
 }

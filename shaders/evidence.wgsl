@@ -1,12 +1,13 @@
 // Damage evidence in net coordinates (issue 9; CPU mirror src/cpu/evidence.rs):
-// E_k(x, y) = ((E_(k-1)(x - dx, y - dy) << 1) | damage_k(x, y)) & keep, a source outside the
+// E_k(x, y) = ((E_(k-1)(source(x, y)) << 1) | damage_k(x, y)) & keep, a source outside the
 // frame (or lost motion) giving 0, and damage_k counting only inside the gates of the stages
-// that run: the assessable area, the appearance check's gate_k. The motion (dx, dy, lost) is
-// the one net_motion left in the counts this frame (lost when that stage is off). One
-// invocation per evidence word (four pixels) of a 16-row tile row, its rows in a loop: the
-// source bytes come from two neighbouring words of the previous map, funnel-shifted, and the
-// four damage bits from one mask word. E_k and E_(k-1) are the two halves of `maps`, E_k in
-// half COUNT_STATE_CUR (the frame state, as for the filtered planes).
+// that run: the assessable area, the appearance check's gate_k. The motion (dx, dy, lost,
+// and the roll and zoom M about the centre c: `source`) is the one net_motion left in the
+// counts this frame (lost when that stage is off). One invocation per evidence word (four
+// pixels) of a 16-row tile row, its rows in a loop: each source byte from its own word of the
+// previous map (with M the four sources need not lie in one row or two words), and the four
+// damage bits from one mask word. E_k and E_(k-1) are the two halves of `maps`, E_k in half
+// COUNT_STATE_CUR (the frame state, as for the filtered planes).
 //
 // Both gates are per 16×16 tile, and neither is expanded to a mask: the pass reads the
 // assessable stage's tile words (assessable.wgsl `tiles`) and judges the appearance check's
@@ -38,6 +39,9 @@ struct Params {
     tolerance: u32,
     reach: u32,
     min_reference: u32,
+    // The centre c of the motion's rotation and scale.
+    centre_x: i32,
+    centre_y: i32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -71,20 +75,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 
     let dx = bitcast<i32>(counts[COUNT_MOTION_DX]);
     let dy = bitcast<i32>(counts[COUNT_MOTION_DY]);
+    let m = bitcast<i32>(counts[COUNT_MOTION_SCALE]);
+    let r = bitcast<i32>(counts[COUNT_MOTION_ROTATION]);
     let lost = p.motion == 0u || (counts[COUNT_MOTION_CONFIDENCE] >> 16u) != 0u;
-
-    // Four source bytes starting at sx0 = x0 - dx (in row y - dy).
-    let sx0 = x0 - dx;
-    var in_row = 0u;
-    for (var i = 0; i < 4; i++) {
-        let sx = sx0 + i;
-        in_row |= select(0u, 1u << u32(i), sx >= 0 && sx < i32(p.width));
-    }
-    let w0 = (sx0 - ((sx0 % 4) + 4) % 4) / 4;
-    let shift = u32(sx0 - 4 * w0);
     let map_words = p.s4 * p.height;
     let cur = counts[COUNT_STATE_CUR];
-    let last = i32(p.s4) - 1;
+    let prev = (1u - cur) * map_words;
     let keep = p.keep * 0x01010101u;
 
     // The gates of the word's tile: damage_k counts there or nowhere.
@@ -100,14 +96,21 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let gate = select(0u, 0xfu, open);
 
     for (var y = ty * TILE; y < min(ty * TILE + TILE, p.height); y++) {
-        let sy = i32(y) - dy;
-        let row_ok = !lost && sy >= 0 && sy < i32(p.height);
-        let ok = select(0u, in_row, row_ok);
-        let base = (1u - cur) * map_words + u32(clamp(sy, 0, i32(p.height) - 1)) * p.s4;
-        let a = maps[base + u32(clamp(w0, 0, last))];
-        let b = maps[base + u32(clamp(w0 + 1, 0, last))];
-        let hi = select(b << (32u - 8u * shift), 0u, shift == 0u);
-        let old = ((a >> (8u * shift)) | hi) & byte_mask(ok);
+        // The four source bytes (src/cpu/evidence.rs `source`), each from its own word.
+        let y1 = i32(y) - dy;
+        let v = y1 - p.centre_y;
+        var old = 0u;
+        for (var i = 0; i < 4; i++) {
+            let x1 = x0 + i - dx;
+            let u = x1 - p.centre_x;
+            let sx = x1 - ((m * u - r * v + 32768) >> 16u);
+            let sy = y1 - ((r * u + m * v + 32768) >> 16u);
+            let ok = !lost && sx >= 0 && sx < i32(p.width) && sy >= 0 && sy < i32(p.height);
+            let cx = u32(clamp(sx, 0, i32(p.width) - 1));
+            let cy = u32(clamp(sy, 0, i32(p.height) - 1));
+            let byte = (maps[prev + cy * p.s4 + cx / 4u] >> (8u * (cx % 4u))) & 0xffu;
+            old |= select(0u, byte, ok) << (8u * u32(i));
+        }
 
         // damage_k at x0..x0+3: four bits of one mask word, spread to bytes.
         let damage = masks[p.damage_offset + y * p.s32 + wx / 8u];

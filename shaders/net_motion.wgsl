@@ -14,7 +14,8 @@
 //   refine: one workgroup: the coarse pick (near-ties go to the shift nearest the prior), the
 //           shifts within ±2 pixels of it and of the prior at full resolution on the central
 //           half of the frame, the final pick, its confidence, the result in `counts` and the
-//           prior for the next frame.
+//           prior for the next frame; then (`motion.similarity`) the shifts within ±6 pixels
+//           of that pick on two side windows, whose difference gives the roll and zoom.
 // Shifts of a row are read from three consecutive words (`shifted`), so any dx works.
 
 struct Params {
@@ -29,11 +30,18 @@ struct Params {
     tie_permille: u32,
     min_pixels: u32,
     min_confidence: u32,
-    pad: u32,
+    // min_pixels for a side window of the similarity.
+    side_min_pixels: u32,
     // Whether there is a k−1.
     has_previous: u32,
     // Rows per band of the coarse pass.
     band_rows: u32,
+    // The similarity's side windows (src/cpu/net_motion.rs `side_windows`): first mask word of
+    // the left and the right one, words each (0: no similarity).
+    side_left: u32,
+    side_right: u32,
+    side_words: u32,
+    pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -270,6 +278,14 @@ fn coarse(@builtin(global_invocation_id) id: vec3<u32>) {
 var<workgroup> coarse_pick: vec2<i32>;
 // 3 counts for each of 25 shifts around the coarse pick, then 25 around the prior.
 var<workgroup> fine: array<atomic<u32>, 150>;
+// The final pick (x, y) and whether it is lost, for the side windows.
+var<workgroup> final_pick: vec3<i32>;
+// 3 counts for each of the 13×13 shifts of the left side window, then the right one's
+// (SIDE_RADIUS = src/cpu/net_motion.rs `SIDE_RADIUS`, checked in src/gpu/stages/net_motion.rs).
+var<workgroup> side: array<atomic<u32>, 1014>;
+const SIDE_RADIUS: i32 = 6;
+const SIDE_SPAN: u32 = 13u;
+const SIDE_SHIFTS: u32 = 169u;
 
 fn prior_shift() -> vec2<i32> {
     let at = 3u * n_shifts();
@@ -324,7 +340,14 @@ fn overlap(d: vec2<i32>) -> u32 {
 
 // Confidence in permille (src/cpu/net_motion.rs `confidence`): Dice above chance.
 fn confidence(and_: u32, a: u32, b: u32, n: u32) -> u32 {
-    if (a + b < 2u * p.min_pixels || n == 0u) {
+    if (a + b < 2u * p.min_pixels) {
+        return 0u;
+    }
+    return confidence_above(and_, a, b, n);
+}
+
+fn confidence_above(and_: u32, a: u32, b: u32, n: u32) -> u32 {
+    if (n == 0u) {
         return 0u;
     }
     let d = dice(and_, a, b);
@@ -373,6 +396,9 @@ fn refine(@builtin(local_invocation_index) lane: u32) {
     }
     for (var i = lane; i < 150u; i += WG) {
         atomicStore(&fine[i], 0u);
+    }
+    for (var i = lane; i < 6u * SIDE_SHIFTS; i += WG) {
+        atomicStore(&side[i], 0u);
     }
     // Lanes: 2 sets (around the coarse pick, around the prior) × 5 rows of shifts × 6 bands
     // of the central window's rows; each lane all 5 dx of its dy.
@@ -460,5 +486,146 @@ fn refine(@builtin(local_invocation_index) lane: u32) {
             atomicStore(&scores[at], bitcast<u32>(pick.x));
             atomicStore(&scores[at + 1u], bitcast<u32>(pick.y));
         }
+        final_pick = vec3<i32>(pick, select(0, 1, lost));
+    }
+    similarity(lane);
+}
+
+// The side windows' counts around the final pick: lanes 2 windows × 13 rows of shifts × 2
+// bands of the central window's rows, each all 13 dx of its dy (four groups of four, the
+// last with one live).
+fn side_counts(lane: u32, pick: vec2<i32>) {
+    let look = lane / (2u * SIDE_SPAN);
+    let dyi = lane % SIDE_SPAN;
+    let band = (lane % (2u * SIDE_SPAN)) / SIDE_SPAN;
+    if (look >= 2u || p.side_words == 0u) {
+        return;
+    }
+    let dy = pick.y + i32(dyi) - SIDE_RADIUS;
+    let d0 = pick.x - SIDE_RADIUS;
+    let q0 = d0 >> 5u;
+    let t = vec4<u32>(u32(d0 - 32 * q0)) + vec4<u32>(0u, 1u, 2u, 3u);
+    let live1 = vec4<bool>(true, false, false, false);
+    let wx0 = select(p.side_left, p.side_right, look == 1u);
+    let wx1 = wx0 + p.side_words;
+    let wy0 = side_rows().x;
+    let rows = side_rows().y - wy0;
+    let y0 = wy0 + band * rows / 2u;
+    let y1 = wy0 + (band + 1u) * rows / 2u;
+    var acc0 = Acc(vec4<u32>(0u), vec4<u32>(0u), vec4<u32>(0u));
+    var acc1 = acc0;
+    var acc2 = acc0;
+    var acc3 = acc0;
+    let prev = lspd_slot(1u - cur_slot());
+    let cur = lspd_slot(cur_slot());
+    for (var y = y0; y < y1; y++) {
+        let ty = i32(y) + dy;
+        if (ty < 0 || ty >= i32(p.frame.height)) {
+            continue;
+        }
+        let qs = i32(wx0) + q0;
+        var a = fetch(cur, p.frame.mask_row_words, u32(ty), qs);
+        var b = fetch(cur, p.frame.mask_row_words, u32(ty), qs + 1);
+        var va = valid_at(qs, p.frame.width);
+        var vb = valid_at(qs + 1, p.frame.width);
+        for (var wx = wx0; wx < wx1; wx++) {
+            let q = i32(wx) + q0 + 2;
+            let c = fetch(cur, p.frame.mask_row_words, u32(ty), q);
+            let vc = valid_at(q, p.frame.width);
+            let pw = history[prev + y * p.frame.mask_row_words + wx];
+            let vw = valid_bits(wx, p.frame.width);
+            acc0 = acc_word(acc0, pw, vw, a, b, c, va, vb, vc, t, vec4<bool>(true));
+            acc1 = acc_word(acc1, pw, vw, a, b, c, va, vb, vc, t + 4u, vec4<bool>(true));
+            acc2 = acc_word(acc2, pw, vw, a, b, c, va, vb, vc, t + 8u, vec4<bool>(true));
+            acc3 = acc_word(acc3, pw, vw, a, b, c, va, vb, vc, t + 12u, live1);
+            a = b;
+            b = c;
+            va = vb;
+            vb = vc;
+        }
+    }
+    let accs = array<Acc, 4>(acc0, acc1, acc2, acc3);
+    for (var k = 0u; k < SIDE_SPAN; k++) {
+        let f = 3u * (look * SIDE_SHIFTS + dyi * SIDE_SPAN + k);
+        let g = accs[k / 4u];
+        atomicAdd(&side[f], g.and_[k % 4u]);
+        atomicAdd(&side[f + 1u], g.a[k % 4u]);
+        atomicAdd(&side[f + 2u], g.b[k % 4u]);
+    }
+}
+
+// The middle SIDE_ROWS rows of the central window's (src/cpu/net_motion.rs `side_rows`).
+fn side_rows() -> vec2<u32> {
+    let w = window_rows();
+    let rows = min(w.y - w.x, SIDE_ROWS);
+    let s0 = w.x + (w.y - w.x - rows) / 2u;
+    return vec2<u32>(s0, s0 + rows);
+}
+
+// The shift of side window `look` (src/cpu/net_motion.rs `similarity`): among those within
+// tie_permille of the best Dice the nearest the central pick, then the higher Dice, then
+// the first (dy major); and its confidence: (dx, dy, conf).
+fn side_pick(look: u32, pick: vec2<i32>) -> vec3<i32> {
+    var best = 0u;
+    for (var i = 0u; i < SIDE_SHIFTS; i++) {
+        let f = 3u * (look * SIDE_SHIFTS + i);
+        best = max(best, dice(atomicLoad(&side[f]), atomicLoad(&side[f + 1u]), atomicLoad(&side[f + 2u])));
+    }
+    let floor = best - best / 1000u * p.tie_permille;
+    var pick_dist = 0xffffffffu;
+    var pick_s = 0u;
+    var at = 0u;
+    for (var i = 0u; i < SIDE_SHIFTS; i++) {
+        let f = 3u * (look * SIDE_SHIFTS + i);
+        let s = dice(atomicLoad(&side[f]), atomicLoad(&side[f + 1u]), atomicLoad(&side[f + 2u]));
+        let e = vec2<i32>(i32(i % SIDE_SPAN), i32(i / SIDE_SPAN)) - vec2<i32>(SIDE_RADIUS);
+        let dist = u32(e.x * e.x + e.y * e.y);
+        if (s >= floor && (dist < pick_dist || (dist == pick_dist && s > pick_s))) {
+            pick_dist = dist;
+            pick_s = s;
+            at = i;
+        }
+    }
+    let d = pick + vec2<i32>(i32(at % SIDE_SPAN), i32(at / SIDE_SPAN)) - vec2<i32>(SIDE_RADIUS);
+    let wx0 = select(p.side_left, p.side_right, look == 1u);
+    let wy = side_rows();
+    let n = span(32u * wx0, min(32u * (wx0 + p.side_words), p.frame.width), p.frame.width, d.x)
+        * span(wy.x, wy.y, p.frame.height, d.y);
+    let f = 3u * (look * SIDE_SHIFTS + at);
+    let conf = side_confidence(atomicLoad(&side[f]), atomicLoad(&side[f + 1u]),
+                               atomicLoad(&side[f + 2u]), n);
+    return vec3<i32>(d, i32(conf));
+}
+
+// `confidence` with the side windows' min_pixels.
+fn side_confidence(and_: u32, a: u32, b: u32, n: u32) -> u32 {
+    if (a + b < 2u * p.side_min_pixels) {
+        return 0u;
+    }
+    return confidence_above(and_, a, b, n);
+}
+
+// The similarity (src/cpu/net_motion.rs `similarity`): scale and rotation in 1/65536 from the
+// side windows' shifts, 0 within a pixel of each other, when a side is not confident or the
+// motion is lost.
+fn similarity(lane: u32) {
+    let picked = workgroupUniformLoad(&final_pick);
+    side_counts(lane, picked.xy);
+    workgroupBarrier();
+    if (lane == 0u) {
+        var scale = 0;
+        var rotation = 0;
+        if (picked.z == 0 && p.side_words != 0u) {
+            let l = side_pick(0u, picked.xy);
+            let r = side_pick(1u, picked.xy);
+            if (u32(l.z) >= p.min_confidence && u32(r.z) >= p.min_confidence) {
+                let distance = 32 * i32(p.side_right - p.side_left);
+                let d = r.xy - l.xy;
+                scale = select(d.x * 65536 / distance, 0, abs(d.x) <= 1);
+                rotation = select(d.y * 65536 / distance, 0, abs(d.y) <= 1);
+            }
+        }
+        atomicStore(&counts[COUNT_MOTION_SCALE], bitcast<u32>(scale));
+        atomicStore(&counts[COUNT_MOTION_ROTATION], bitcast<u32>(rotation));
     }
 }

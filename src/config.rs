@@ -474,6 +474,9 @@ pub struct MotionConfig {
     pub tie_permille: u32,
     pub min_texture_permille: u32,
     pub min_confidence: u32,
+    /// Also measure the net's rotation and scale change (roll, zoom) from two side windows,
+    /// and carry the confirmation's evidence with them (`cpu::net_motion::similarity`).
+    pub similarity: bool,
 }
 
 /// Mesh pitch per accepted frame (beyond the thesis, its 6.2; `cpu::mesh_pitch`).
@@ -637,6 +640,7 @@ impl Default for Config {
                 tie_permille: 20,
                 min_texture_permille: 10,
                 min_confidence: 200,
+                similarity: true,
             },
             pitch: PitchConfig::default(),
             assess: AssessConfig::default(),
@@ -1286,6 +1290,9 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "no confidence unless this permille of the central window's pixels is set, on average of both frames (default 10)"
         }
         ("motion", "min_confidence") => "motion is lost below this confidence, permille (default 200)",
+        ("motion", "similarity") => {
+            "also measure roll and zoom from two side windows and carry the evidence with them (default true)"
+        }
         ("pitch", "enabled") => "measure the mesh pitch per accepted frame (default false)",
         ("pitch", "max_lag") => "longest lag of the autocorrelation, px (fine scale up to 40, coarse up to this): pitches up to about half of it (default 192)",
         ("pitch", "min_texture_permille") => {

@@ -48,12 +48,21 @@ pub struct Counts {
 /// Displacement of the net from accepted frame k−1 to k: a net point at (x, y) in k−1 is at
 /// (x + dx, y + dy) in k. confidence in permille (0..=1000); lost = confidence below the
 /// configured minimum (or no previous frame, or motion off).
+///
+/// (dx, dy) is the displacement at the centre c of the central window
+/// (`cpu::net_motion::similarity_centre`); with `motion.similarity` the net's roll and zoom
+/// make it d(p) = (dx, dy) + M·(p − c) elsewhere, M = [[scale, −rotation], [rotation, scale]]
+/// in 1/65536 per frame (0 when not measured, lost, or within the integer shifts' jitter).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct NetMotion {
     pub dx: i32,
     pub dy: i32,
     pub confidence: u16,
     pub lost: bool,
+    /// Scale change per frame (zoom), 1/65536.
+    pub scale: i32,
+    /// Rotation per frame (roll, radians), 1/65536; positive turns +x towards +y.
+    pub rotation: i32,
 }
 
 impl NetMotion {
@@ -63,6 +72,8 @@ impl NetMotion {
         dy: 0,
         confidence: 0,
         lost: true,
+        scale: 0,
+        rotation: 0,
     };
 }
 

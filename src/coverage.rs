@@ -245,6 +245,7 @@ mod tests {
             dy,
             confidence: 1000,
             lost: false,
+            ..Default::default()
         }
     }
 

@@ -350,9 +350,8 @@ impl Confirm {
                 Plane::new(damage.width, damage.height)
             }
         };
-        let params = crate::cpu::evidence::EvidenceParams {
-            window: self.window,
-        };
+        let params =
+            crate::cpu::evidence::EvidenceParams::new(self.window, damage.width, damage.height);
         let evidence = crate::cpu::evidence::evidence(&params, damage, gate, &motion, &previous);
         let confirmation = self
             .tracker

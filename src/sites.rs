@@ -558,9 +558,10 @@ mod tests {
                 dy: net.1,
                 confidence: 1000,
                 lost: e.is_none() || lost_at.contains(&i),
+                ..NetMotion::default()
             };
             let prev = e.take().unwrap_or_else(|| Plane::new(d.width, d.height));
-            let p = EvidenceParams { window: c.window };
+            let p = EvidenceParams::new(c.window, d.width, d.height);
             let ev = evidence(&p, &d, None, &motion, &prev);
             let (labels, regions) = labelled_regions(&d);
             let conf = tracker.step(i as u64, motion, settled(i), &ev, &regions, &labels);

@@ -33,6 +33,7 @@ fn motion(clip: &SynthClip, sign: i32) -> Vec<NetMotion> {
                 dy: sign * (now[1] - applied[1]) as i32,
                 confidence: 1000,
                 lost: i == 0,
+                ..Default::default()
             };
             applied = now;
             m

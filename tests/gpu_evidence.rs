@@ -1,5 +1,6 @@
 //! The evidence stage (issue 9) on the device equals its CPU mirror bit for bit: random
-//! damage sequences, motions in every direction (also past the frame and lost), every window,
+//! damage sequences, motions in every direction (also past the frame and lost, with and
+//! without roll and zoom), every window,
 //! frame widths around the word sizes and the tile size, gated by random assessable tiles.
 //! The motion reaches the shader through the counts buffer, as the net motion stage leaves
 //! it there in the engine's plan; the tiles as the assessable stage leaves them, which the
@@ -36,12 +37,23 @@ fn evidence_matches_the_cpu_mirror() {
             // Blobs of damage: about a third of the pixels.
             let damage = BitMask::from_fn(w, h, |_, _| rng.next().is_multiple_of(3));
             let span = (w as i32 + 3).max(4);
-            let p = EvidenceParams { window };
+            let p = EvidenceParams::new(window, w, h);
+            // Roll and zoom on every other frame, up to ±0.1 (the sources of a word's bytes
+            // then lie in different words and rows).
+            let similar = |rng: &mut common::Rng| {
+                if frame % 2 == 0 {
+                    (rng.next() % 13107) as i32 - 6553
+                } else {
+                    0
+                }
+            };
             let m = NetMotion {
                 dx: (rng.next() % (2 * span as u32)) as i32 - span,
                 dy: (rng.next() % 9) as i32 - 4,
                 confidence: (rng.next() % 1001) as u16,
                 lost: frame == 0 || rng.next().is_multiple_of(7),
+                scale: similar(&mut rng),
+                rotation: similar(&mut rng),
             };
             // Every other frame gated by assessable tiles (issue 13): random, 16×16 px each.
             let tiles = (frame % 2 == 1).then(|| {
@@ -85,12 +97,13 @@ fn small_shifts_at_every_byte_offset() {
     let damage = BitMask::from_fn(w, h, |x, y| (x + 2 * y) % 5 == 0);
     for dx in -9..=9 {
         for dy in -2..=2 {
-            let p = EvidenceParams { window: 8 };
+            let p = EvidenceParams::new(8, w, h);
             let m = NetMotion {
                 dx,
                 dy,
                 confidence: 500,
                 lost: false,
+                ..Default::default()
             };
             let want = evidence(&p, &damage, None, &m, &prev);
             let got = run_once(

@@ -282,6 +282,7 @@ fn net_difference_matches_the_moved_frame_difference() {
                 dy,
                 confidence: 700,
                 lost: lost == 0,
+                ..Default::default()
             };
             f.write_planes(Planes::Filtered(cur), &current);
             f.write_planes(Planes::Filtered(1 - cur), &previous);
@@ -717,6 +718,7 @@ fn tmcsu_update_motion_aware_and_reset_match() {
                     dy: small(5),
                     confidence: if lost { 0 } else { 500 },
                     lost,
+                    ..Default::default()
                 });
             }
             let mut rng = Rng(seed | 1);
@@ -1007,6 +1009,113 @@ fn net_motion_matches_pool_coarse_refine_over_frames() {
                     min_conf,
                 );
                 prop_assert_eq!(got, want, "frame {}", k);
+                if !want.lost {
+                    prior = (want.dx, want.dy);
+                }
+                prev = Some((lspd, pooled));
+            }
+            Ok(())
+        },
+    );
+}
+
+/// The net motion's similarity (`motion.similarity`: roll and zoom from the two side
+/// windows) on the device: nets rotated and scaled about a point near the centre by up to
+/// 1° and 2 % a frame (the net motion's targets), shifted up to 30 px, with 2 % noise, at widths from the narrowest with
+/// side windows to past the central window's cap; equal to `cpu::net_motion` every frame,
+/// and at 640 wide and more the roll within 0.2° and the zoom within 0.5 % of the truth
+/// (outside the corner the CPU test documents).
+#[test]
+fn net_motion_similarity_of_rolling_and_zooming_nets() {
+    let strategy = (
+        prop_oneof![
+            Just((289usize, 96usize)),
+            Just((640, 360)),
+            Just((777, 301))
+        ],
+        any::<u32>(),
+        (-10i32..=10, -20i32..=20, -30i32..=30, 0u32..=20),
+        (0u32..=3, any::<bool>()),
+    );
+    check_stage(
+        "net_motion",
+        &Config::default(),
+        12,
+        strategy,
+        |h, (wh, seed, (roll, zoom, shift, noise), (which, diamond))| {
+            let config = Config::default();
+            let f = frame(h, wh, &config);
+            let step = f.build(net_motion::NetMotionStep::new);
+            let p = MotionParams::new(&config.motion, wh.0, wh.1);
+            prop_assert!(p.sides.is_some());
+            let mut rng = Rng(seed | 1);
+            // Frame k sees the net turned by k·roll tenths of a degree and scaled by
+            // (1 + zoom/1000)^k about (cx, cy), moved by k·shift px along x or y.
+            let (cx, cy) = (wh.0 as f64 / 2.0 + 7.0, wh.1 as f64 / 2.0 - 3.0);
+            let net = |k: i32, rng: &mut Rng| {
+                let a = (roll * k) as f64 / 10.0 * std::f64::consts::PI / 180.0;
+                let sc = (1.0 + zoom as f64 / 1000.0).powi(k);
+                let (tx, ty) = if which % 2 == 0 {
+                    ((shift * k) as f64, 0.0)
+                } else {
+                    (0.0, (shift * k) as f64)
+                };
+                BitMask::from_fn(wh.0, wh.1, |x, y| {
+                    let (u, v) = (x as f64 - cx - tx, y as f64 - cy - ty);
+                    let (nx, ny) = (
+                        (u * a.cos() + v * a.sin()) / sc,
+                        (-u * a.sin() + v * a.cos()) / sc,
+                    );
+                    let (nx, ny) = if diamond {
+                        (nx + ny, nx - ny)
+                    } else {
+                        (nx, ny)
+                    };
+                    let thread = nx.rem_euclid(19.0) < 2.5 || ny.rem_euclid(19.0) < 2.5;
+                    thread != (rng.next() % 1000 < noise)
+                })
+            };
+            let mut prev: Option<(BitMask, BitMask)> = None;
+            let mut prior = (0, 0);
+            for k in 0..3i32 {
+                let lspd = net(k, &mut rng);
+                f.write_mask(f.arena().lspd, &lspd);
+                f.write_counts(&[0; counts::WORDS as usize]);
+                let ctx = FrameCtx {
+                    cur: k as usize % 2,
+                    has_previous: k > 0,
+                    ..Default::default()
+                };
+                f.run_step(&step, &ctx).map_err(gpu_err)?;
+                let got = net_motion::decode(&f.counts().map_err(gpu_err)?, true);
+                let (want, pooled): (NetMotion, BitMask) = cpu::net_motion::net_motion(
+                    prev.as_ref().map(|(l, q)| (l, q)),
+                    &lspd,
+                    &p,
+                    prior,
+                    config.motion.min_confidence,
+                );
+                prop_assert_eq!(got, want, "frame {}", k);
+                // Within the CPU test's bounds (`similarity_measures_roll_and_zoom`: not the
+                // corner of diamonds rolling and zooming fast at once).
+                if k > 0 && wh.0 >= 640 && (!diamond || zoom.abs() <= 10 || roll.abs() <= 4) {
+                    let roll_rad = roll as f64 / 10.0 * std::f64::consts::PI / 180.0;
+                    let got_roll = want.rotation as f64 / 65536.0;
+                    let got_zoom = want.scale as f64 / 65536.0;
+                    prop_assert!(!want.lost, "{:?}", want);
+                    prop_assert!(
+                        (got_roll - roll_rad).abs() <= 0.2f64.to_radians(),
+                        "roll {} vs {:?}",
+                        roll,
+                        want
+                    );
+                    prop_assert!(
+                        (got_zoom - zoom as f64 / 1000.0).abs() <= 0.005,
+                        "zoom {} vs {:?}",
+                        zoom,
+                        want
+                    );
+                }
                 if !want.lost {
                     prior = (want.dx, want.dy);
                 }

@@ -11,7 +11,18 @@
 //! ```
 //!
 //! where a source outside the frame contributes 0 (net that just came into view has no
-//! history). When the motion is lost (no previous frame, view covered) the history restarts:
+//! history). With the net's roll and zoom measured (`motion.similarity`: M, centre c,
+//! [`crate::contract::NetMotion`]) the source is the net point that moved to (x, y), to first
+//! order in M:
+//!
+//! ```text
+//! (x', y') = (x − dx, y − dy),  (u, v) = (x', y') − c
+//! source = (x' − ⌊(scale·u − rotation·v + 2^15) / 2^16⌋, y' − ⌊(rotation·u + scale·v + 2^15) / 2^16⌋)
+//! ```
+//!
+//! (M = 0: the translation exactly). Carried by the translation alone, a tear 200 px from the
+//! centre of a view that rolls 1° a frame drifts 3.5 px a frame across its own evidence, and
+//! the confirmation, which asks for a footprint that stays put, waits for the roll to turn. When the motion is lost (no previous frame, view covered) the history restarts:
 //! E_k = damage_k. Integer-only; `shaders/evidence.wgsl` computes the same bytes, reading the
 //! motion from the counts the net motion stage left on the device.
 //!
@@ -29,6 +40,30 @@ pub const MAX_WINDOW: u32 = 8;
 pub struct EvidenceParams {
     /// Frames of history kept, 1..=[`MAX_WINDOW`].
     pub window: u32,
+    /// The centre c of the motion's rotation and scale
+    /// ([`crate::cpu::net_motion::similarity_centre`]).
+    pub centre: (i32, i32),
+}
+
+impl EvidenceParams {
+    /// For a frame of `width`×`height`.
+    pub fn new(window: u32, width: usize, height: usize) -> Self {
+        Self {
+            window,
+            centre: crate::cpu::net_motion::similarity_centre(width, height),
+        }
+    }
+}
+
+/// The pixel of E_(k−1) whose net point `motion` moved to (x, y) (module docs).
+pub fn source(p: &EvidenceParams, motion: &NetMotion, x: i32, y: i32) -> (i32, i32) {
+    let (x1, y1) = (x - motion.dx, y - motion.dy);
+    let (u, v) = (x1 - p.centre.0, y1 - p.centre.1);
+    let (m, r) = (motion.scale, motion.rotation);
+    (
+        x1 - ((m * u - r * v + (1 << 15)) >> 16),
+        y1 - ((r * u + m * v + (1 << 15)) >> 16),
+    )
 }
 
 /// E_k from damage_k and E_(k−1), in the shader's binding order (params, damage and the gate
@@ -49,7 +84,7 @@ pub fn evidence(
     let mut out = Plane::new(w, h);
     for y in 0..h {
         for x in 0..w {
-            let (sx, sy) = (x as i64 - motion.dx as i64, y as i64 - motion.dy as i64);
+            let (sx, sy) = source(p, motion, x as i32, y as i32);
             let inside = sx >= 0 && sy >= 0 && (sx as usize) < w && (sy as usize) < h;
             let old = if !motion.lost && inside {
                 previous.get(sx as usize, sy as usize)
@@ -74,11 +109,15 @@ mod tests {
             dy,
             confidence: 1000,
             lost: false,
+            ..NetMotion::default()
         }
     }
 
     fn params(window: u32) -> EvidenceParams {
-        EvidenceParams { window }
+        EvidenceParams {
+            window,
+            centre: (0, 0),
+        }
     }
 
     #[test]
@@ -93,6 +132,82 @@ mod tests {
         }
         assert_eq!(e.get(6, 3), 0b111);
         assert_eq!(e.data.iter().filter(|&&v| v != 0).count(), 1);
+    }
+
+    /// A damage blob on a net that rolls 1° a frame about the centre, 150 px out: carried
+    /// with the rotation its point keeps all its frames; by the translation alone it does not.
+    #[test]
+    fn history_follows_a_rolling_net() {
+        let (w, h) = (320, 200);
+        let c = (160, 100);
+        let theta = 1f64.to_radians();
+        let rolled = NetMotion {
+            rotation: (theta * 65536.0).round() as i32,
+            ..moved(0, 0)
+        };
+        let blob = |k: i32| {
+            let a = theta * k as f64;
+            let (bx, by) = (c.0 as f64 + 150.0 * a.cos(), c.1 as f64 + 150.0 * a.sin());
+            BitMask::from_fn(w, h, |x, y| {
+                (x as f64 - bx).powi(2) + (y as f64 - by).powi(2) <= 9.0
+            })
+        };
+        let p = EvidenceParams {
+            window: 8,
+            centre: c,
+        };
+        let (mut with, mut without) = (Plane::new(w, h), Plane::new(w, h));
+        for k in 0..6 {
+            with = evidence(&p, &blob(k), None, &rolled, &with);
+            without = evidence(&p, &blob(k), None, &moved(0, 0), &without);
+        }
+        let a = theta * 5.0;
+        let (x, y) = (
+            (c.0 as f64 + 150.0 * a.cos()).round() as usize,
+            (c.1 as f64 + 150.0 * a.sin()).round() as usize,
+        );
+        assert_eq!(with.get(x, y), 0b111111);
+        assert!(
+            without.get(x, y).count_ones() < 4,
+            "{:b}",
+            without.get(x, y)
+        );
+    }
+
+    /// `source` inverts the similarity it carries by to a pixel over a frame, for roll and
+    /// zoom up to the side windows' reach (3° and 5 % a frame) and shifts up to 40 px.
+    #[test]
+    fn the_source_inverts_the_motion() {
+        let c = (320, 180);
+        let p = EvidenceParams {
+            window: 4,
+            centre: c,
+        };
+        for (scale, rotation, dx, dy) in [
+            (0.0, 3f64.to_radians(), 0, 0),
+            (0.05, 0.0, 17, -5),
+            (-0.04, -2f64.to_radians(), -40, 33),
+        ] {
+            let m = NetMotion {
+                scale: (scale * 65536.0) as i32,
+                rotation: (rotation * 65536.0) as i32,
+                ..moved(dx, dy)
+            };
+            for y in (0..360).step_by(23) {
+                for x in (0..640).step_by(29) {
+                    let (u, v) = ((x - c.0) as f64, (y - c.1) as f64);
+                    let q = (
+                        x as f64 + dx as f64 + scale * u - rotation * v,
+                        y as f64 + dy as f64 + rotation * u + scale * v,
+                    );
+                    let (sx, sy) = source(&p, &m, q.0.round() as i32, q.1.round() as i32);
+                    assert!(
+                        (sx - x).abs() <= 1 && (sy - y).abs() <= 1,
+                        "{m:?} ({x},{y}) -> ({sx},{sy})"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

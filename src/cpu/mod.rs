@@ -305,9 +305,7 @@ impl CpuBackend {
         clock.lap("damage");
         // E_k in place of E_(k−1), carried with this frame's net motion.
         if let Some(previous) = &mut s.evidence {
-            let p = evidence::EvidenceParams {
-                window: cfg.confirm.window,
-            };
+            let p = evidence::EvidenceParams::new(cfg.confirm.window, w, h);
             // The evidence counts damage_k where the appearance check lets it (and inside
             // the assessable area).
             let gated;

@@ -81,6 +81,7 @@ mod tests {
             dy,
             confidence: 900,
             lost: false,
+            ..Default::default()
         }
     }
 

@@ -57,6 +57,11 @@ pub struct MotionParams {
     pub tie_permille: u32,
     /// Fewest set pixels (on average of both masks in the central window) for any confidence.
     pub min_pixels: u32,
+    /// The side windows of the similarity ([`similarity`]; none: `motion.similarity` off, or
+    /// the frame too narrow).
+    pub sides: Option<SideWindows>,
+    /// [`Self::min_pixels`] for one side window.
+    pub side_min_pixels: u32,
 }
 
 impl MotionParams {
@@ -65,12 +70,18 @@ impl MotionParams {
     pub fn new(cfg: &crate::config::MotionConfig, width: usize, height: usize) -> Self {
         let radius_px = (cfg.search_radius as usize * width).div_ceil(640);
         let (x0, x1, y0, y1) = central_window(width, height);
-        let window = (x1 - x0) * (y1 - y0);
+        let permille = |area: usize| (area as u64 * cfg.min_texture_permille as u64 / 1000) as u32;
+        let sides = cfg.similarity.then(|| side_windows(width)).flatten();
         Self {
             rc: (radius_px.div_ceil(CELL) as i32).min(MAX_RC),
             pool_min: cfg.pool_min,
             tie_permille: cfg.tie_permille,
-            min_pixels: (window as u64 * cfg.min_texture_permille as u64 / 1000) as u32,
+            min_pixels: permille((x1 - x0) * (y1 - y0)),
+            sides,
+            side_min_pixels: sides.map_or(0, |s| {
+                let (s0, s1) = side_rows(width, height);
+                permille(32 * s.words * (s1 - s0))
+            }),
         }
     }
 }
@@ -195,9 +206,76 @@ fn central_window(width: usize, height: usize) -> (usize, usize, usize, usize) {
     (32 * wx0, (32 * wx1).min(width), y0, y0 + rows)
 }
 
+/// The centre c of the central window, in pixels: where (dx, dy) is the displacement, and the
+/// centre of the similarity's rotation and scale.
+pub fn similarity_centre(width: usize, height: usize) -> (i32, i32) {
+    let (x0, x1, y0, y1) = central_window(width, height);
+    (((x0 + x1) / 2) as i32, ((y0 + y1) / 2) as i32)
+}
+
+/// Words of each side window of the similarity (96 px), and the distance between their
+/// centres (448 px): at 1° of roll a frame the sides' outer edges (272 px from the centre)
+/// move 4.7 px against the centre, at 2 % of zoom 5.4 px, within [`SIDE_RADIUS`]; wider
+/// apart they would leave it, and the jitter of the integer shifts (±1 px, [`similarity`])
+/// is 0.13° of roll at this distance.
+pub const SIDE_WORDS: usize = 3;
+pub const SIDE_SEPARATION_WORDS: usize = 14;
+/// Shifts of a side window scored around the central window's shift, pixels each way.
+pub const SIDE_RADIUS: i32 = 6;
+/// Rows of the side windows: the middle ones of the central window's. Roll turns the
+/// threads of a window against each other: over 96 rows 0.8° moves its top and bottom rows
+/// by ±0.7 px, over the central window's 180 rows by ±1.3 px, and a thin thread's
+/// correlation peak flattens into that of an alias (measured on clean diamond nets).
+pub const SIDE_ROWS: usize = 96;
+/// Narrowest frame with side windows, in mask words (289 px).
+pub const SIDE_MIN_WORDS: usize = 10;
+
+/// The side windows' rows: the middle [`SIDE_ROWS`] of the central window's.
+fn side_rows(width: usize, height: usize) -> (usize, usize) {
+    let (_, _, y0, y1) = central_window(width, height);
+    let rows = (y1 - y0).min(SIDE_ROWS);
+    let s0 = y0 + (y1 - y0 - rows) / 2;
+    (s0, s0 + rows)
+}
+
+/// The similarity's side windows: the first mask word of the left and the right one, their
+/// width in words; both span the middle rows of the central window's ([`SIDE_ROWS`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SideWindows {
+    pub left: usize,
+    pub right: usize,
+    pub words: usize,
+}
+
+/// Side windows of [`SIDE_WORDS`] (at most a fifth of the row) whose centres lie
+/// [`SIDE_SEPARATION_WORDS`] apart (at most the row less a window), centred in the row.
+pub fn side_windows(width: usize) -> Option<SideWindows> {
+    let stride = BitMask::stride_for(width);
+    if stride < SIDE_MIN_WORDS {
+        return None;
+    }
+    let words = SIDE_WORDS.min(stride / 5);
+    let separation = SIDE_SEPARATION_WORDS.min(stride - words);
+    let left = (stride - separation - words) / 2;
+    Some(SideWindows {
+        left,
+        right: left + separation,
+        words,
+    })
+}
+
 /// Pixels of the central window whose target under shift `d` lies inside the frame.
 fn overlap(width: usize, height: usize, d: (i32, i32)) -> u32 {
-    let (x0, x1, y0, y1) = central_window(width, height);
+    overlap_in(central_window(width, height), width, height, d)
+}
+
+/// Pixels of a window whose target under shift `d` lies inside the frame.
+fn overlap_in(
+    (x0, x1, y0, y1): (usize, usize, usize, usize),
+    width: usize,
+    height: usize,
+    d: (i32, i32),
+) -> u32 {
     let span = |lo: usize, hi: usize, size: usize, d: i32| {
         let lo = (lo as i32).max(-d);
         let hi = (hi as i32).min(size as i32 - d);
@@ -273,12 +351,79 @@ pub fn refine(
         coarse
     };
     let confidence = confidence(pick.3, overlap(w, h, (pick.1, pick.2)), p.min_pixels);
+    let lost = confidence < min_confidence;
+    let (scale, rotation) = if lost {
+        (0, 0)
+    } else {
+        similarity(prev_lspd, cur_lspd, p, (pick.1, pick.2), min_confidence)
+    };
     NetMotion {
         dx: pick.1,
         dy: pick.2,
         confidence: confidence as u16,
-        lost: confidence < min_confidence,
+        lost,
+        scale,
+        rotation,
     }
+}
+
+/// Step 3, continued: the net's rotation and scale change from the shifts of the two side
+/// windows ([`side_windows`]). Each window's shift is picked from those within
+/// [`SIDE_RADIUS`] of the central window's `shift` as the coarse pick is: among the shifts
+/// within `tie_permille` of its best Dice, the one nearest `shift`, then the higher Dice, then
+/// the first in dy-major order (a diamond mesh of pitch p repeats every (p/2, p/2), which
+/// can fall inside the search; the true shift is the nearer). Over the distance s between
+/// the windows' centres, the left's shift (lx, ly) and the right's (rx, ry) give
+/// scale = (rx − lx)·65536/s and rotation = (ry − ly)·65536/s (truncated), a difference of
+/// at most 1 px counting as 0 (the integer shifts' own jitter: a net that neither rolls nor
+/// zooms keeps the translation exactly). (0, 0) when either window's confidence is below
+/// `min_confidence` (a side covered, or out of the net) or without side windows.
+pub fn similarity(
+    prev_lspd: &BitMask,
+    cur_lspd: &BitMask,
+    p: &MotionParams,
+    shift: (i32, i32),
+    min_confidence: u32,
+) -> (i32, i32) {
+    let Some(sides) = p.sides else {
+        return (0, 0);
+    };
+    let (w, h) = (prev_lspd.width, prev_lspd.height);
+    let (y0, y1) = side_rows(w, h);
+    let look = |first: usize| {
+        let window = (32 * first, (32 * (first + sides.words)).min(w), y0, y1);
+        let scored: Vec<((i32, i32), Score)> = (-SIDE_RADIUS..=SIDE_RADIUS)
+            .flat_map(|dy| (-SIDE_RADIUS..=SIDE_RADIUS).map(move |dx| (dx, dy)))
+            .map(|(dx, dy)| {
+                let d = (shift.0 + dx, shift.1 + dy);
+                ((dx, dy), shift_score(prev_lspd, cur_lspd, d, window))
+            })
+            .collect();
+        let best = scored.iter().map(|&(_, s)| dice(s)).max().unwrap_or(0);
+        let floor = best - best / 1000 * p.tie_permille;
+        let mut pick = (u32::MAX, 0u32, (0, 0), Score::default());
+        for &((dx, dy), counts) in &scored {
+            let (s, dist) = (dice(counts), (dx * dx + dy * dy) as u32);
+            if s >= floor && (dist < pick.0 || (dist == pick.0 && s > pick.1)) {
+                pick = (dist, s, (shift.0 + dx, shift.1 + dy), counts);
+            }
+        }
+        let c = confidence(pick.3, overlap_in(window, w, h, pick.2), p.side_min_pixels);
+        (pick.2, c)
+    };
+    let ((l, lc), (r, rc)) = (look(sides.left), look(sides.right));
+    if lc < min_confidence || rc < min_confidence {
+        return (0, 0);
+    }
+    let distance = 32 * (sides.right - sides.left) as i32;
+    let per_frame = |d: i32| {
+        if d.abs() <= 1 {
+            0
+        } else {
+            d * 65536 / distance
+        }
+    };
+    (per_frame(r.0 - l.0), per_frame(r.1 - l.1))
 }
 
 /// Net motion from LSPD_{k−1} (with its pooled mask) to LSPD_k, the three steps in order.
@@ -372,7 +517,9 @@ mod tests {
         let n = (2 * p.rc + 1) as u32;
         let (w, h) = (3840u32, 2160u32);
         let (rows, words) = ((h / 2).div_ceil(6) + 1, w.div_ceil(32) / 2 + 1);
-        let iterations = 2 * (n * n + 1) + 2 * 26 + 6 + rows * (words + 1);
+        // Then the side windows: half the central rows of one window, and both picks.
+        let side = (SIDE_ROWS as u32 / 2 + 1) * (SIDE_WORDS as u32 + 1) + 4 * 170 + 14;
+        let iterations = 2 * (n * n + 1) + 2 * 26 + 6 + rows * (words + 1) + side;
         assert!(iterations < 60_000, "{iterations}");
     }
 
@@ -452,6 +599,68 @@ mod tests {
             (6, 0)
         );
         assert_eq!(run(&prev, &cur, (-10, 0)).dx, -10);
+    }
+
+    /// A net of `pitch` px threads turned by `roll` radians and scaled by `scale` about
+    /// (cx, cy), moved by `shift`.
+    fn turned(
+        w: usize,
+        h: usize,
+        roll: f64,
+        scale: f64,
+        shift: (f64, f64),
+        diamond: bool,
+    ) -> BitMask {
+        let (cx, cy) = (w as f64 / 2.0 + 7.0, h as f64 / 2.0 - 3.0);
+        BitMask::from_fn(w, h, |x, y| {
+            let (u, v) = (x as f64 - cx - shift.0, y as f64 - cy - shift.1);
+            let (c, s) = (roll.cos(), roll.sin());
+            let (nx, ny) = ((u * c + v * s) / scale, (-u * s + v * c) / scale);
+            let (nx, ny) = if diamond {
+                (nx + ny, nx - ny)
+            } else {
+                (nx, ny)
+            };
+            nx.rem_euclid(19.0) < 2.5 || ny.rem_euclid(19.0) < 2.5
+        })
+    }
+
+    /// Roll up to 1° and zoom up to 2 % a frame (the net motion's targets), square and
+    /// diamond nets of thin (2.5 px) threads, at 640×360: the similarity within 0.2° and
+    /// 0.5 % of the truth (a turn of +x towards +y is positive), except on diamonds that roll
+    /// 0.7° or more while zooming 2 %: there a side window's threads move ±1 px against each
+    /// other, the true shift's peak is as low as the ridge a diamond's threads make along
+    /// their own direction, and the roll comes out wrong (or the translation is lost). The
+    /// test keeps that corner as it fails.
+    #[test]
+    fn similarity_measures_roll_and_zoom() {
+        let (w, h) = (640, 360);
+        let mut wrong = Vec::new();
+        for diamond in [false, true] {
+            for roll_tenths in [-10, -7, -3, 0, 4, 8, 10] {
+                for zoom_permille in [-20, -8, 0, 10, 20] {
+                    let roll = (roll_tenths as f64 / 10.0).to_radians();
+                    let zoom = 1.0 + zoom_permille as f64 / 1000.0;
+                    let prev = turned(w, h, 0.0, 1.0, (0.0, 0.0), diamond);
+                    let cur = turned(w, h, roll, zoom, (3.0, -2.0), diamond);
+                    let m = run(&prev, &cur, (3, -2));
+                    let (r, z) = (m.rotation as f64 / 65536.0, m.scale as f64 / 65536.0);
+                    if (r - roll).abs() > 0.2f64.to_radians() || (z - (zoom - 1.0)).abs() > 0.005 {
+                        wrong.push(format!(
+                            "diamond {diamond} roll {roll_tenths} zoom {zoom_permille}: {m:?}"
+                        ));
+                    }
+                }
+            }
+        }
+        let corner = |w: &String| {
+            w.starts_with("diamond true")
+                && (w.contains("zoom 20:") || w.contains("zoom -20:"))
+                && ["roll -10 ", "roll -7 ", "roll 8 ", "roll 10 "]
+                    .iter()
+                    .any(|r| w.contains(r))
+        };
+        assert!(wrong.iter().all(corner), "{wrong:#?}");
     }
 
     #[test]

@@ -279,6 +279,7 @@ mod tests {
             dy: 0,
             confidence: 500,
             lost,
+            ..Default::default()
         };
         // 50 % of an 18 px pitch = 9 px.
         let t = unblock_hundredths(50, 18 * 16);
@@ -313,6 +314,7 @@ mod tests {
             dy: -1,
             confidence: 500,
             lost: false,
+            ..Default::default()
         };
         let dropped = [true, false, true, true, true];
         s.end_frame(false, &step, &dropped, &[false; PLANES]);

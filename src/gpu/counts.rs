@@ -19,6 +19,10 @@ pub const DROPPED: u32 = 13;
 pub const MOTION_DX: u32 = 18;
 pub const MOTION_DY: u32 = 19;
 pub const MOTION_CONFIDENCE: u32 = 20;
+/// The net motion's scale change and rotation (i32 bits, 1/65536 a frame; 0 without
+/// `motion.similarity`), per frame: only the evidence pass of the same frame reads them.
+pub const MOTION_SCALE: u32 = 30;
+pub const MOTION_ROTATION: u32 = 31;
 /// The mesh pitch of this frame's own measurement: pitch in 1/16 px, confidence (permille).
 pub const PITCH_FRAME: u32 = 21;
 pub const PITCH_FRAME_CONFIDENCE: u32 = 22;
@@ -100,6 +104,8 @@ pub const SLOTS: &[(&str, u32)] = &[
     ("MOTION_DX", MOTION_DX),
     ("MOTION_DY", MOTION_DY),
     ("MOTION_CONFIDENCE", MOTION_CONFIDENCE),
+    ("MOTION_SCALE", MOTION_SCALE),
+    ("MOTION_ROTATION", MOTION_ROTATION),
     ("PITCH_FRAME", PITCH_FRAME),
     ("PITCH_FRAME_CONFIDENCE", PITCH_FRAME_CONFIDENCE),
     ("BZERO", BZERO),

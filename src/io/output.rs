@@ -698,16 +698,19 @@ fn indicator_columns() -> Vec<Column> {
 }
 
 /// `frame,source,skipped,k,update,` then `<indicator>,<indicator>_mean` for every indicator,
-/// then the net motion: `motion_dx,motion_dy` in pixels, `motion_confidence` in permille and
-/// `motion_lost` (1: no motion known, the stages below held or restarted; empty on skipped
-/// frames).
+/// then the net motion: `motion_dx,motion_dy` in pixels, `motion_confidence` in permille,
+/// `motion_lost` (1: no motion known, the stages below held or restarted) and the roll and zoom
+/// the evidence is carried with (`motion.similarity`): `motion_roll_deg` in degrees and
+/// `motion_zoom_percent` in % a frame, 0 when not measured; all empty on skipped frames.
 /// `dropped_<plane>` is 100 when overshoot exclusion dropped the plane, else 0.
 pub fn csv_header() -> String {
     let mut h = String::from("frame,source,skipped,k,update");
     for (name, _) in indicator_columns() {
         write!(h, ",{name},{name}_mean").unwrap();
     }
-    h.push_str(",motion_dx,motion_dy,motion_confidence,motion_lost");
+    h.push_str(
+        ",motion_dx,motion_dy,motion_confidence,motion_lost,motion_roll_deg,motion_zoom_percent",
+    );
     h.push('\n');
     h
 }
@@ -759,8 +762,18 @@ pub fn csv_row(r: &FrameResult, pixels: u64, source: &FrameSource) -> String {
         }
     }
     match &r.net_motion {
-        Some(m) => write!(row, ",{},{},{},{}", m.dx, m.dy, m.confidence, m.lost as u8).unwrap(),
-        None => row.push_str(",,,,"),
+        Some(m) => write!(
+            row,
+            ",{},{},{},{},{:.4},{:.4}",
+            m.dx,
+            m.dy,
+            m.confidence,
+            m.lost as u8,
+            (m.rotation as f64 / 65536.0).to_degrees(),
+            m.scale as f64 * 100.0 / 65536.0
+        )
+        .unwrap(),
+        None => row.push_str(",,,,,,"),
     }
     row.push('\n');
     row
@@ -861,6 +874,9 @@ pub(crate) mod tests {
                 dy: 7,
                 confidence: 420,
                 lost: false,
+                // About 0.5° of roll and 1 % of shrinking a frame, in 1/65536.
+                rotation: 571,
+                scale: -655,
             }),
             mesh_pitch: None,
             regions: Vec::new(),
@@ -888,7 +904,7 @@ pub(crate) mod tests {
     #[test]
     fn csv_rows_match_the_header_and_skipped_rows_keep_motion() {
         let columns = csv_header().trim_end().split(',').count();
-        assert_eq!(columns, 5 + 2 * (3 + 3 * 5 + 1) + 4);
+        assert_eq!(columns, 5 + 2 * (3 + 3 * 5 + 1) + 6);
         let file = FrameSource::File("f_0.png".into());
         let accepted = csv_row(&result(0, false), 100, &file);
         assert_eq!(accepted.trim_end().split(',').count(), columns);
@@ -896,7 +912,10 @@ pub(crate) mod tests {
             accepted.starts_with("0,f_0.png,0,0,1,0.000000,0.000000,"),
             "{accepted}"
         );
-        assert!(accepted.ends_with(",-3,7,420,0\n"), "{accepted}");
+        assert!(
+            accepted.ends_with(",-3,7,420,0,0.4992,-0.9995\n"),
+            "{accepted}"
+        );
         let skipped = csv_row(&result(4, true), 100, &FrameSource::Seconds(0.4));
         let cells: Vec<&str> = skipped.trim_end().split(',').collect();
         assert_eq!(cells.len(), columns);

@@ -67,6 +67,9 @@ uniform! {
         pub tolerance: u32,
         pub reach: u32,
         pub min_reference: u32,
+        /// The centre of the motion's rotation and scale (`EvidenceParams::centre`).
+        pub centre_x: i32,
+        pub centre_y: i32,
     }
 }
 
@@ -110,6 +113,8 @@ impl Params {
             tolerance: rule.tolerance,
             reach: rule.reach,
             min_reference: rule.min_reference,
+            centre_x: p.centre.0,
+            centre_y: p.centre.1,
         }
     }
 
@@ -163,9 +168,7 @@ impl Evidence {
         let params = Params::new(
             w,
             h,
-            &EvidenceParams {
-                window: cfg.confirm.window,
-            },
+            &EvidenceParams::new(cfg.confirm.window, w, h),
             res.arena.damage,
             res.assess_tiles
                 .as_ref()
@@ -228,6 +231,8 @@ pub fn run_once(
     count_words[counts::MOTION_DY as usize] = motion.dy as u32;
     count_words[counts::MOTION_CONFIDENCE as usize] =
         motion.confidence as u32 | (motion.lost as u32) << 16;
+    count_words[counts::MOTION_SCALE as usize] = motion.scale as u32;
+    count_words[counts::MOTION_ROTATION as usize] = motion.rotation as u32;
     let init = |label: &str, contents: &[u8], usage| {
         device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(label),

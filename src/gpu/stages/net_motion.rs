@@ -10,7 +10,9 @@
 
 use crate::contract::NetMotion;
 use crate::cpu::mesh_pitch::POOL;
-use crate::cpu::net_motion::{MotionParams, CELL, WINDOW_MAX_ROWS, WINDOW_MAX_WORDS};
+use crate::cpu::net_motion::{
+    MotionParams, CELL, SIDE_RADIUS, SIDE_ROWS, WINDOW_MAX_ROWS, WINDOW_MAX_WORDS,
+};
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::{groups, Geometry};
@@ -32,6 +34,7 @@ pub const DEF: StageDef = StageDef {
     ],
     consts: &[
         ("CELL", CELL as u32),
+        ("SIDE_ROWS", SIDE_ROWS as u32),
         ("PAD", mesh_pitch::PAD),
         ("WINDOW_MAX_WORDS", WINDOW_MAX_WORDS as u32),
         ("WINDOW_MAX_ROWS", WINDOW_MAX_ROWS as u32),
@@ -43,6 +46,8 @@ pub const DEF: StageDef = StageDef {
 
 // `pool_pitch` pools the mesh pitch's cells where it pools its own.
 const _: () = assert!(CELL == POOL as usize);
+// `refine`'s side windows: its 13×13 shifts, 52 lanes and `side` counts are sized by it.
+const _: () = assert!(SIDE_RADIUS == 6);
 
 /// Rows of the pooled masks per invocation of the coarse pass.
 const BAND_ROWS: u32 = 32;
@@ -62,9 +67,15 @@ uniform! {
         pub tie_permille: u32,
         pub min_pixels: u32,
         pub min_confidence: u32,
-        pub pad: u32,
+        pub side_min_pixels: u32,
         pub has_previous: u32,
         pub band_rows: u32,
+        /// The similarity's side windows (`cpu::net_motion::side_windows`): first words and
+        /// width in words (0: none).
+        pub side_left: u32,
+        pub side_right: u32,
+        pub side_words: u32,
+        pub pad: u32,
     }
 }
 
@@ -94,9 +105,13 @@ impl NetMotionStep {
             tie_permille: mp.tie_permille,
             min_pixels: mp.min_pixels,
             min_confidence: cfg.motion.min_confidence,
-            pad: 0,
+            side_min_pixels: mp.side_min_pixels,
             has_previous: 0,
             band_rows: BAND_ROWS,
+            side_left: mp.sides.map_or(0, |s| s.left as u32),
+            side_right: mp.sides.map_or(0, |s| s.right as u32),
+            side_words: mp.sides.map_or(0, |s| s.words as u32),
+            pad: 0,
         };
         let buffer = b.uniform("net_motion params", &params);
         let mut passes = Vec::new();
@@ -143,7 +158,7 @@ impl NetMotionStep {
                 ),
                 // Both pooled masks in.
                 pass("coarse", [groups(lanes, 64), 1, 1], 2 * pooled),
-                // The central quarter of both LSPD masks in, twice.
+                // The central quarter of both LSPD masks in, twice (and the side windows).
                 pass("refine", [1, 1, 1], mask),
             ];
         }
@@ -182,5 +197,7 @@ pub fn decode(words: &[u32], enabled: bool) -> NetMotion {
         dy: words[counts::MOTION_DY as usize] as i32,
         confidence: (confidence & 0xffff) as u16,
         lost: confidence >> 16 == 1,
+        scale: words[counts::MOTION_SCALE as usize] as i32,
+        rotation: words[counts::MOTION_ROTATION as usize] as i32,
     }
 }
