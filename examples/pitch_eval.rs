@@ -78,11 +78,12 @@ fn main() {
             }
             let clip = SynthClip::new(params);
             let truth = clip.meta().mesh_pitch_px;
-            let mut history = Vec::new();
+            let mut history = mesh_pitch::PitchHistory::default();
             for (i, t) in truth.iter().enumerate() {
                 let (rgb, _) = clip.frame(i);
                 let m = lspd::lspd(&filtered_planes(&rgb, &cfg), &cfg.lspd, &cfg.gauss);
-                let r = mesh_pitch::mesh_pitch(&m, &p, &mut history);
+                // One continuous pass: the net motion would hold on every frame.
+                let r = mesh_pitch::mesh_pitch(&m, &p, &mut history, true);
                 if i < cfg.pitch.window as usize {
                     continue;
                 }

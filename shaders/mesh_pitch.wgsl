@@ -13,8 +13,9 @@
 //              direction, band), the fine scale's first: the 4 lags share the loads of A.
 //   pick:      one invocation: per scale and direction the comb of the Dice over the lags,
 //              the strongest period or its lattice partner √2 times shorter, this
-//              frame's result and the median over the last `window` frames into `counts`;
-//              then it clears the scores for the next frame.
+//              frame's result and the median over the last `window` frames (strays held
+//              off while the net motion holds) into `counts`; then it clears the scores for
+//              the next frame.
 
 struct Params {
     frame: Geometry,
@@ -32,6 +33,11 @@ struct Params {
     coarse_width: u32,
     coarse_height: u32,
     coarse_row_words: u32,
+    // Strays (src/cpu/mesh_pitch.rs `smooth`); `motion`: 1 when the net motion runs.
+    max_jump_percent: u32,
+    stray_frames: u32,
+    motion: u32,
+    pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -41,7 +47,7 @@ struct Params {
 @group(0) @binding(2) var<storage, read_write> words: array<u32>;
 // 3 counts per (scale, direction, lag), the fine scale's 4·fine_lags entries first, direction
 // major; then the history ring (pitch, confidence per frame, MAX_WINDOW entries), its next
-// slot and how many it holds.
+// slot, how many it holds, the strays in a row and their reference pitch.
 @group(0) @binding(3) var<storage, read_write> scores: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 
@@ -355,6 +361,24 @@ fn lower_median(v: ptr<function, array<u32, MAX_WINDOW>>, n: u32) -> u32 {
     return (*v)[(n - 1u) / 2u];
 }
 
+// The smoothed pitch and confidence of the ring's first `held` entries (src/cpu/mesh_pitch.rs
+// `smoothed`): the lower medians of the confident pitches and of all confidences.
+fn smoothed(ring: u32, held: u32) -> vec2<u32> {
+    var pitches: array<u32, MAX_WINDOW>;
+    var confidences: array<u32, MAX_WINDOW>;
+    var n = 0u;
+    for (var j = 0u; j < held; j++) {
+        let pitch = atomicLoad(&scores[ring + 2u * j]);
+        let conf = atomicLoad(&scores[ring + 2u * j + 1u]);
+        confidences[j] = conf;
+        if (pitch > 0u && conf >= p.min_confidence) {
+            pitches[n] = pitch;
+            n++;
+        }
+    }
+    return vec2<u32>(lower_median(&pitches, n), lower_median(&confidences, held));
+}
+
 @compute @workgroup_size(1)
 fn pick() {
     // This frame's measurement (src/cpu/mesh_pitch.rs `pick`): (length, contrast) per scale
@@ -400,30 +424,43 @@ fn pick() {
             frame = vec2<u32>(u32(best.x), (u32(best.y) * 1000u) >> 16u);
         }
     }
-    // The history ring (src/cpu/mesh_pitch.rs `smooth`).
+    // The history ring (src/cpu/mesh_pitch.rs `smooth`): its next slot, how many it holds,
+    // the strays in a row and the reference after it.
     let ring = 12u * (p.fine_lags + p.coarse_lags);
-    let head = atomicLoad(&scores[ring + 2u * MAX_WINDOW]);
-    let held = min(atomicLoad(&scores[ring + 2u * MAX_WINDOW + 1u]) + 1u, p.window);
-    atomicStore(&scores[ring + 2u * head], frame.x);
-    atomicStore(&scores[ring + 2u * head + 1u], frame.y);
-    atomicStore(&scores[ring + 2u * MAX_WINDOW], (head + 1u) % p.window);
-    atomicStore(&scores[ring + 2u * MAX_WINDOW + 1u], held);
-    var pitches: array<u32, MAX_WINDOW>;
-    var confidences: array<u32, MAX_WINDOW>;
-    var n = 0u;
-    for (var j = 0u; j < held; j++) {
-        let pitch = atomicLoad(&scores[ring + 2u * j]);
-        let conf = atomicLoad(&scores[ring + 2u * j + 1u]);
-        confidences[j] = conf;
-        if (pitch > 0u && conf >= p.min_confidence) {
-            pitches[n] = pitch;
-            n++;
-        }
+    let at = ring + 2u * MAX_WINDOW;
+    var head = atomicLoad(&scores[at]);
+    var held = atomicLoad(&scores[at + 1u]);
+    // A stray: the net motion holds and a confident pitch is more than max_jump_percent off
+    // the reference (the last smoothed pitch, kept over weak frames while the motion holds).
+    let last = atomicLoad(&scores[at + 3u]);
+    let moving = p.motion != 0u && (atomicLoad(&counts[COUNT_MOTION_CONFIDENCE]) >> 16u) == 0u;
+    let jump = max(frame.x, last) - min(frame.x, last);
+    let stray = moving && p.max_jump_percent > 0u && last > 0u && frame.x > 0u
+        && frame.y >= p.min_confidence && jump * 100u > last * p.max_jump_percent;
+    var strays = select(0u, atomicLoad(&scores[at + 2u]) + 1u, stray);
+    if (stray && strays >= p.stray_frames) {
+        // The pitch did change: start over.
+        head = 0u;
+        held = 0u;
+        strays = 0u;
+    }
+    if (strays == 0u) {
+        atomicStore(&scores[ring + 2u * head], frame.x);
+        atomicStore(&scores[ring + 2u * head + 1u], frame.y);
+        head = (head + 1u) % p.window;
+        held = min(held + 1u, p.window);
+    }
+    atomicStore(&scores[at], head);
+    atomicStore(&scores[at + 1u], held);
+    atomicStore(&scores[at + 2u], strays);
+    let result = smoothed(ring, held);
+    if (result.x > 0u || !moving) {
+        atomicStore(&scores[at + 3u], result.x);
     }
     atomicStore(&counts[COUNT_PITCH_FRAME], frame.x);
     atomicStore(&counts[COUNT_PITCH_FRAME_CONFIDENCE], frame.y);
-    atomicStore(&counts[COUNT_PITCH], lower_median(&pitches, n));
-    atomicStore(&counts[COUNT_PITCH_CONFIDENCE], lower_median(&confidences, held));
+    atomicStore(&counts[COUNT_PITCH], result.x);
+    atomicStore(&counts[COUNT_PITCH_CONFIDENCE], result.y);
     for (var i = 0u; i < ring; i++) {
         atomicStore(&scores[i], 0u);
     }

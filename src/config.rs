@@ -488,6 +488,10 @@ pub struct PitchConfig {
     pub min_texture_permille: u32,
     pub min_confidence: u32,
     pub window: u32,
+    /// While the net motion holds, a frame's pitch more than this % off the smoothed one is
+    /// a stray and not smoothed in (0: every frame counts), until `stray_frames` in a row.
+    pub max_jump_percent: u32,
+    pub stray_frames: u32,
 }
 
 impl Default for PitchConfig {
@@ -498,6 +502,8 @@ impl Default for PitchConfig {
             min_texture_permille: 10,
             min_confidence: 30,
             window: 5,
+            max_jump_percent: 25,
+            stray_frames: 30,
         }
     }
 }
@@ -1093,6 +1099,20 @@ impl PitchConfig {
                 &format!("the smoothing keeps 1 to {MAX_WINDOW} frames"),
             ));
         }
+        if self.max_jump_percent > 1000 {
+            return Err(invalid(
+                "pitch.max_jump_percent",
+                self.max_jump_percent,
+                "a percentage from 0 (every frame counts) to 1000",
+            ));
+        }
+        if self.stray_frames == 0 || self.stray_frames > 10_000 {
+            return Err(invalid(
+                "pitch.stray_frames",
+                self.stray_frames,
+                "1 to 10000 frames in a row",
+            ));
+        }
         Ok(())
     }
 }
@@ -1302,6 +1322,12 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "a frame's pitch counts in the smoothing from this confidence, permille (default 30)"
         }
         ("pitch", "window") => "frames of the smoothing median, 1 to 16 (default 5)",
+        ("pitch", "max_jump_percent") => {
+            "while the net motion holds, a frame's pitch this % off the smoothed one is a stray, not smoothed in; 0 = off (default 25)"
+        }
+        ("pitch", "stray_frames") => {
+            "after this many strays in a row the smoothing starts over from them (default 30)"
+        }
         ("background", "motion_aware") => {
             "sample without the blocking filter when the net moved enough since the last update (default false)"
         }

@@ -1148,6 +1148,68 @@ fn grid_mask(
     })
 }
 
+/// The smoothing's strays on the device (`cpu::mesh_pitch::smooth`): a run of frames whose
+/// net jumps from a pitch of 18 px to 40 px and back, the net motion held on some frames and
+/// lost on others, strays restarting the smoothing after 4 in a row: GPU = CPU every frame,
+/// and the strays were judged (some held off, one restart).
+#[test]
+fn mesh_pitch_strays_over_frames() {
+    let Some(ctx) = common::gpu() else { return };
+    let mut config = Config::default();
+    config.pitch.enabled = true;
+    config.pitch.stray_frames = 4;
+    let h = Harness::new(&ctx.device, &ctx.queue, &config).expect("stages compile");
+    let wh = (320, 200);
+    let f = frame(&h, wh, &config);
+    let motion = f.build(net_motion::NetMotionStep::new);
+    let pitch = f.build(mesh_pitch::MeshPitchStep::new);
+    let p = cpu::mesh_pitch::PitchParams::new(&config.pitch, wh.0, wh.1);
+    let mut history = cpu::mesh_pitch::PitchHistory::default();
+    let mut rng = Rng(99);
+    let (mut held_off, mut restarts) = (0, 0);
+    // (pitch, net motion held)
+    let frames = [
+        (18, false),
+        (18, true),
+        (18, true),
+        (18, true),
+        (18, true),
+        (40, true),
+        (40, true),
+        (18, true),
+        (40, false),
+        (18, true),
+        (40, true),
+        (40, true),
+        (40, true),
+        (40, true),
+        (40, true),
+        (18, true),
+    ];
+    for (k, &(mesh, held)) in frames.iter().enumerate() {
+        let lspd = grid_mask(wh.0, wh.1, mesh, 2, false, 1, &mut rng);
+        f.write_mask(f.arena().lspd, &lspd);
+        f.write_counts(&[0; counts::WORDS as usize]);
+        // The net motion's pool pass writes the stage's copies; then the motion as held or
+        // lost, as its refine would leave it.
+        f.run_step(&motion, &FrameCtx::default()).unwrap();
+        let mut words = [0u32; counts::WORDS as usize];
+        words[counts::MOTION_CONFIDENCE as usize] = if held { 500 } else { 1 << 16 };
+        f.write_counts(&words);
+        f.run_step(&pitch, &FrameCtx::default()).unwrap();
+        let got = mesh_pitch::decode(&f.counts().unwrap(), true).unwrap();
+        let before = history.frames.len();
+        let want = cpu::mesh_pitch::mesh_pitch(&lspd, &p, &mut history, held);
+        assert_eq!(got, want, "frame {k}");
+        held_off += (history.strays > 0) as u32;
+        restarts += (history.frames.len() == 1 && before > 1) as u32;
+    }
+    assert!(
+        held_off >= 3 && restarts >= 1,
+        "{held_off} held off, {restarts} restarts"
+    );
+}
+
 #[test]
 fn mesh_pitch_matches_correlate_pick_smooth() {
     let strategy = (
@@ -1193,7 +1255,7 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
         f.run(mesh_pitch::MeshPitchStep::new, &FrameCtx::default())
             .map_err(gpu_err)?;
         let p = cpu::mesh_pitch::PitchParams::new(&config.pitch, wh.0, wh.1);
-        let want = cpu::mesh_pitch::mesh_pitch(&lspd, &p, &mut Vec::new());
+        let want = cpu::mesh_pitch::mesh_pitch(&lspd, &p, &mut Default::default(), false);
         let got = mesh_pitch::decode(&f.counts().map_err(gpu_err)?, true).unwrap();
         prop_assert_eq!(got, want);
         Ok(want.frame_pitch16 > 0)

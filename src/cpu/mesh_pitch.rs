@@ -30,7 +30,12 @@
 //!    are set.
 //! 3. [`smooth`]: the last `window` frames' measurements; the pitch is the (lower) median of
 //!    those with at least `min_confidence`, the confidence the median over all of them, so a
-//!    single bad frame neither moves nor drops it.
+//!    single bad frame neither moves nor drops it. While the net motion holds (the same net
+//!    in view, its zoom at most a few % a frame) a confident pitch more than
+//!    `max_jump_percent` off the smoothed one is a *stray*: not smoothed in, until
+//!    `stray_frames` come in a row (then the smoothing starts over from the latest). A
+//!    diamond mesh turned 8–12° off the image axes (a rocking ROV) reads as 3.5–5 pitches in
+//!    the four directions for 10–20 frames at a time, with the confidence of a good frame.
 //!
 //! Pitches are in 1/16 px ([`SUBPIXEL`]), 0 = none measured.
 
@@ -84,6 +89,20 @@ pub struct PitchParams {
     pub min_pixels: u32,
     pub min_confidence: u32,
     pub window: u32,
+    pub max_jump_percent: u32,
+    pub stray_frames: u32,
+}
+
+/// What the smoothing keeps between frames: the last measurements (pitch16, confidence),
+/// oldest first, at most `window`, the strays in a row since the last counted frame, and the
+/// reference strays are judged against: the last smoothed pitch, kept over frames whose
+/// smoothing has none while the net motion holds (a few weak frames in a row must not let the
+/// next stray in), 0 after a frame without the motion.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct PitchHistory {
+    pub frames: Vec<(u32, u32)>,
+    pub strays: u32,
+    pub reference: u32,
 }
 
 impl PitchParams {
@@ -95,6 +114,8 @@ impl PitchParams {
             min_pixels: (sampled as u64 * cfg.min_texture_permille as u64 / 1000) as u32,
             min_confidence: cfg.min_confidence,
             window: cfg.window,
+            max_jump_percent: cfg.max_jump_percent,
+            stray_frames: cfg.stray_frames,
         }
     }
 }
@@ -368,31 +389,75 @@ fn lower_median(mut v: Vec<u32>) -> u32 {
     v.get(v.len().saturating_sub(1) / 2).copied().unwrap_or(0)
 }
 
-/// Step 3: `history` (the last measurements, oldest first, at most `window`) with this
-/// frame's pushed, and the smoothed result.
-pub fn smooth(history: &mut Vec<(u32, u32)>, frame: (u32, u32), p: &PitchParams) -> MeshPitch {
-    if history.len() == p.window as usize {
-        history.remove(0);
-    }
-    history.push(frame);
-    let pitches = history
+/// The smoothed pitch (lower median of the confident pitches) and confidence (lower median)
+/// of `frames`.
+fn smoothed(frames: &[(u32, u32)], p: &PitchParams) -> (u32, u32) {
+    let pitches = frames
         .iter()
         .filter(|&&(pitch, conf)| pitch > 0 && conf >= p.min_confidence)
         .map(|&(pitch, _)| pitch)
         .collect();
+    (
+        lower_median(pitches),
+        lower_median(frames.iter().map(|&(_, c)| c).collect()),
+    )
+}
+
+/// Step 3: this frame's measurement into `history` and the smoothed result. `held`: the net
+/// motion holds from the previous accepted frame (on, and not lost): only then can a frame
+/// be a stray (module docs).
+pub fn smooth(
+    history: &mut PitchHistory,
+    frame: (u32, u32),
+    p: &PitchParams,
+    held: bool,
+) -> MeshPitch {
+    let last = history.reference;
+    // |frame − last| > last · max_jump_percent / 100, in integers.
+    let stray = held
+        && p.max_jump_percent > 0
+        && last > 0
+        && frame.0 > 0
+        && frame.1 >= p.min_confidence
+        && frame.0.abs_diff(last) as u64 * 100 > last as u64 * p.max_jump_percent as u64;
+    if stray {
+        history.strays += 1;
+    } else {
+        history.strays = 0;
+    }
+    if stray && history.strays >= p.stray_frames {
+        // The pitch did change (another net, or the first lock was wrong): start over.
+        history.frames.clear();
+        history.strays = 0;
+    }
+    if history.strays == 0 {
+        if history.frames.len() == p.window as usize {
+            history.frames.remove(0);
+        }
+        history.frames.push(frame);
+    }
+    let (pitch16, confidence) = smoothed(&history.frames, p);
+    if pitch16 > 0 || !held {
+        history.reference = pitch16;
+    }
     MeshPitch {
-        pitch16: lower_median(pitches),
-        confidence: lower_median(history.iter().map(|&(_, c)| c).collect()) as u16,
+        pitch16,
+        confidence: confidence as u16,
         frame_pitch16: frame.0,
         frame_confidence: frame.1 as u16,
     }
 }
 
-/// The whole stage on one frame.
-pub fn mesh_pitch(lspd: &BitMask, p: &PitchParams, history: &mut Vec<(u32, u32)>) -> MeshPitch {
+/// The whole stage on one frame (`held`: [`smooth`]).
+pub fn mesh_pitch(
+    lspd: &BitMask,
+    p: &PitchParams,
+    history: &mut PitchHistory,
+    held: bool,
+) -> MeshPitch {
     let fine = correlate(lspd, p.fine_lags);
     let coarse = correlate(&pool(lspd), p.coarse_lags);
-    smooth(history, pick(&fine, &coarse, p), p)
+    smooth(history, pick(&fine, &coarse, p), p, held)
 }
 
 #[cfg(test)]
@@ -565,13 +630,67 @@ mod tests {
         let empty = BitMask::new(64, 64);
         assert_eq!(frame_pitch(&empty, &params(40)), (0, 0));
         let p = params(40);
-        let mut h = Vec::new();
+        let mut h = PitchHistory::default();
         for f in [(320, 300), (330, 300), (0, 0), (325, 290), (900, 10)] {
-            smooth(&mut h, f, &p);
+            smooth(&mut h, f, &p, true);
         }
-        let m = smooth(&mut h, (322, 310), &p);
+        let m = smooth(&mut h, (322, 310), &p, true);
         // Window 5: (330, 300) (0, 0) (325, 290) (900, 10) (322, 310); the weak 900 is out.
         assert_eq!((m.pitch16, m.confidence), (325, 290));
         assert_eq!((m.frame_pitch16, m.frame_confidence), (322, 310));
+    }
+
+    /// While the motion holds, confident pitches more than 25 % off are strays: the smoothed
+    /// pitch stays, until `stray_frames` of them in a row restart it; 25 % exactly counts; a
+    /// lost motion counts every frame.
+    #[test]
+    fn strays_are_held_off_until_they_persist() {
+        let p = PitchParams {
+            stray_frames: 4,
+            ..params(40)
+        };
+        let mut h = PitchHistory::default();
+        for _ in 0..5 {
+            smooth(&mut h, (320, 200), &p, true);
+        }
+        for k in 1..4 {
+            let m = smooth(&mut h, (1460, 200), &p, true);
+            assert_eq!((m.pitch16, m.frame_pitch16), (320, 1460), "stray {k}");
+            assert_eq!(h.strays, k);
+        }
+        // 25 % off is not a stray, and resets the count.
+        let m = smooth(&mut h, (400, 200), &p, true);
+        assert_eq!((m.pitch16, h.strays), (320, 0));
+        for _ in 0..3 {
+            assert_eq!(smooth(&mut h, (1460, 200), &p, true).pitch16, 320);
+        }
+        // The fourth in a row: the smoothing starts over from it.
+        let m = smooth(&mut h, (1460, 200), &p, true);
+        assert_eq!((m.pitch16, h.frames.len()), (1460, 1));
+        // Weak frames empty the smoothing but keep the reference: the next stray is one.
+        let mut h = PitchHistory::default();
+        smooth(&mut h, (320, 200), &p, true);
+        for _ in 0..4 {
+            smooth(&mut h, (320, 10), &p, true);
+        }
+        // The window holds only weak frames now.
+        assert_eq!(smooth(&mut h, (320, 10), &p, true).pitch16, 0);
+        assert_eq!(h.reference, 320);
+        assert_eq!(smooth(&mut h, (960, 200), &p, true).pitch16, 0);
+        assert_eq!(h.strays, 1);
+        // Without the motion nothing is a stray.
+        let mut h = PitchHistory::default();
+        smooth(&mut h, (320, 200), &p, true);
+        assert_eq!(smooth(&mut h, (1460, 200), &p, false).pitch16, 320);
+        assert_eq!((h.frames.len(), h.strays), (2, 0));
+        // Off: every frame counts.
+        let off = PitchParams {
+            max_jump_percent: 0,
+            ..p
+        };
+        let mut h = PitchHistory::default();
+        smooth(&mut h, (320, 200), &off, true);
+        smooth(&mut h, (1460, 200), &off, true);
+        assert_eq!(h.frames.len(), 2);
     }
 }

@@ -51,7 +51,7 @@ struct State {
     /// The last motion that was not lost ((0, 0) until one is): the next frame's prior.
     motion_prior: (i32, i32),
     /// The mesh pitch's last measurements, oldest first (when on).
-    pitch_history: Vec<(u32, u32)>,
+    pitch_history: mesh_pitch::PitchHistory,
     /// E_(k−1), the damage evidence (when confirmation is on; all 0 before the first frame).
     evidence: Option<Plane>,
     /// The motion-aware update's and the reset's state (used when `background` is on).
@@ -185,7 +185,7 @@ impl CpuBackend {
             temporal_fg: BitMask::new(w, h),
             motion_masks: None,
             motion_prior: (0, 0),
-            pitch_history: Vec::new(),
+            pitch_history: mesh_pitch::PitchHistory::default(),
             evidence: cfg.confirm.enabled.then(|| Plane::new(w, h)),
             background_state: BackgroundState::default(),
         });
@@ -219,7 +219,9 @@ impl CpuBackend {
         });
         let mesh_pitch = cfg.pitch.enabled.then(|| {
             let p = mesh_pitch::PitchParams::new(&cfg.pitch, w, h);
-            let pitch = mesh_pitch::mesh_pitch(&lspd, &p, &mut s.pitch_history);
+            // Strays are judged only while the net motion holds (the same net in view).
+            let held = !net_motion.lost;
+            let pitch = mesh_pitch::mesh_pitch(&lspd, &p, &mut s.pitch_history, held);
             clock.lap("mesh_pitch");
             pitch
         });

@@ -94,6 +94,12 @@ uniform! {
         pub coarse_width: u32,
         pub coarse_height: u32,
         pub coarse_row_words: u32,
+        /// Strays (`cpu::mesh_pitch::smooth`), judged only when `motion` (the net motion
+        /// runs) and it is not lost.
+        pub max_jump_percent: u32,
+        pub stray_frames: u32,
+        pub motion: u32,
+        pub pad: u32,
     }
 }
 
@@ -130,12 +136,17 @@ impl MeshPitchStep {
             coarse_width,
             coarse_height,
             coarse_row_words,
+            max_jump_percent: pp.max_jump_percent,
+            stray_frames: pp.stray_frames,
+            motion: cfg.motion.enabled as u32,
+            pad: 0,
         };
         let buffer = b.uniform("mesh_pitch params", &params);
         let directions = DIRECTIONS.len() as u32;
         let entries = directions * (pp.fine_lags + pp.coarse_lags);
-        // Three counts per (scale, direction, lag), then the history ring, its head and fill.
-        let score_words = 3 * entries + 2 * MAX_WINDOW + 2;
+        // Three counts per (scale, direction, lag), then the history ring, its head, fill,
+        // strays and their reference.
+        let score_words = 3 * entries + 2 * MAX_WINDOW + 4;
         let scores = b.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("mesh pitch scores"),
             size: score_words as u64 * 4,
