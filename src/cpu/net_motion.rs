@@ -16,7 +16,9 @@
 //!    ([`pick_coarse`]) and of the prior scored at full resolution on the central half of
 //!    the frame, at most 320×180 px (where zoom and roll move the net least against the
 //!    centre, whose displacement is the one reported), then the final pick and its
-//!    confidence.
+//!    confidence; then ([`similarity`], `motion.similarity`) the shifts around that pick on
+//!    two side windows, whose difference is the net's roll and zoom, for the evidence to be
+//!    carried with.
 //!
 //! A shift is scored by Dice, 2·|A∧B| / (|A| + |B|) over the overlap, in 1/65536 ([`dice`]).
 //! The net is periodic: a shift by one mesh pitch matches almost as well as the true one, so
