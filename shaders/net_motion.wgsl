@@ -275,6 +275,52 @@ fn coarse(@builtin(global_invocation_id) id: vec3<u32>) {
     }
 }
 
+// The counts of the shifts (d0 + j, dy), j in 0..16 in four groups of four, of the previous
+// LSPD's rows y0..y1, words wx0..wx1 (a window), against LSPD_k: group 0 all live, group 1
+// where `live1`, groups 2 and 3 (the last with one live) only with `four`, a literal at each
+// call, so the compiler drops them from the central window's looks, which score 5 shifts.
+fn window_counts(wx0: u32, wx1: u32, y0: u32, y1: u32, dy: i32, d0: i32, live1: vec4<bool>,
+                 four: bool) -> array<Acc, 4> {
+    let q0 = d0 >> 5u;
+    let t = vec4<u32>(u32(d0 - 32 * q0)) + vec4<u32>(0u, 1u, 2u, 3u);
+    let live3 = vec4<bool>(true, false, false, false);
+    var acc0 = Acc(vec4<u32>(0u), vec4<u32>(0u), vec4<u32>(0u));
+    var acc1 = acc0;
+    var acc2 = acc0;
+    var acc3 = acc0;
+    let prev = lspd_slot(1u - cur_slot());
+    let cur = lspd_slot(cur_slot());
+    for (var y = y0; y < y1; y++) {
+        let ty = i32(y) + dy;
+        if (ty < 0 || ty >= i32(p.frame.height)) {
+            continue;
+        }
+        let qs = i32(wx0) + q0;
+        var a = fetch(cur, p.frame.mask_row_words, u32(ty), qs);
+        var b = fetch(cur, p.frame.mask_row_words, u32(ty), qs + 1);
+        var va = valid_at(qs, p.frame.width);
+        var vb = valid_at(qs + 1, p.frame.width);
+        for (var wx = wx0; wx < wx1; wx++) {
+            let q = i32(wx) + q0 + 2;
+            let c = fetch(cur, p.frame.mask_row_words, u32(ty), q);
+            let vc = valid_at(q, p.frame.width);
+            let pw = history[prev + y * p.frame.mask_row_words + wx];
+            let vw = valid_bits(wx, p.frame.width);
+            acc0 = acc_word(acc0, pw, vw, a, b, c, va, vb, vc, t, vec4<bool>(true));
+            acc1 = acc_word(acc1, pw, vw, a, b, c, va, vb, vc, t + 4u, live1);
+            if (four) {
+                acc2 = acc_word(acc2, pw, vw, a, b, c, va, vb, vc, t + 8u, vec4<bool>(true));
+                acc3 = acc_word(acc3, pw, vw, a, b, c, va, vb, vc, t + 12u, live3);
+            }
+            a = b;
+            b = c;
+            va = vb;
+            vb = vc;
+        }
+    }
+    return array<Acc, 4>(acc0, acc1, acc2, acc3);
+}
+
 var<workgroup> coarse_pick: vec2<i32>;
 // 3 counts for each of 25 shifts around the coarse pick, then 25 around the prior.
 var<workgroup> fine: array<atomic<u32>, 150>;
@@ -410,45 +456,14 @@ fn refine(@builtin(local_invocation_index) lane: u32) {
     if (look < 2u) {
         let dy = centre.y + i32(dyi) - FINE_RADIUS;
         let d0 = centre.x - FINE_RADIUS;
-        let q0 = d0 >> 5u;
-        let t0 = u32(d0 - 32 * q0);
-        let t = vec4<u32>(t0) + vec4<u32>(0u, 1u, 2u, 3u);
-        let t4 = vec4<u32>(t0 + 4u);
-        let live4 = vec4<bool>(true, false, false, false);
-        let wx0 = window_words().x;
-        let wx1 = window_words().y;
         let wy0 = window_rows().x;
         let rows = window_rows().y - wy0;
         let y0 = wy0 + band * rows / 6u;
         let y1 = wy0 + (band + 1u) * rows / 6u;
-        var acc = Acc(vec4<u32>(0u), vec4<u32>(0u), vec4<u32>(0u));
-        var acc4 = acc;
-        let prev = lspd_slot(1u - cur_slot());
-        let cur = lspd_slot(cur_slot());
-        for (var y = y0; y < y1; y++) {
-            let ty = i32(y) + dy;
-            if (ty < 0 || ty >= i32(p.frame.height)) {
-                continue;
-            }
-            let qs = i32(wx0) + q0;
-            var a = fetch(cur, p.frame.mask_row_words, u32(ty), qs);
-            var b = fetch(cur, p.frame.mask_row_words, u32(ty), qs + 1);
-            var va = valid_at(qs, p.frame.width);
-            var vb = valid_at(qs + 1, p.frame.width);
-            for (var wx = wx0; wx < wx1; wx++) {
-                let q = i32(wx) + q0 + 2;
-                let c = fetch(cur, p.frame.mask_row_words, u32(ty), q);
-                let vc = valid_at(q, p.frame.width);
-                let pw = history[prev + y * p.frame.mask_row_words + wx];
-                let vw = valid_bits(wx, p.frame.width);
-                acc = acc_word(acc, pw, vw, a, b, c, va, vb, vc, t, vec4<bool>(true));
-                acc4 = acc_word(acc4, pw, vw, a, b, c, va, vb, vc, t4, live4);
-                a = b;
-                b = c;
-                va = vb;
-                vb = vc;
-            }
-        }
+        let counts4 = window_counts(window_words().x, window_words().y, y0, y1, dy, d0,
+                                    vec4<bool>(true, false, false, false), false);
+        let acc = counts4[0];
+        let acc4 = counts4[1];
         for (var k = 0u; k < 5u; k++) {
             let f = 75u * look + 3u * (dyi * 5u + k);
             var c = vec3<u32>(acc4.and_.x, acc4.a.x, acc4.b.x);
@@ -502,49 +517,13 @@ fn side_counts(lane: u32, pick: vec2<i32>) {
         return;
     }
     let dy = pick.y + i32(dyi) - SIDE_RADIUS;
-    let d0 = pick.x - SIDE_RADIUS;
-    let q0 = d0 >> 5u;
-    let t = vec4<u32>(u32(d0 - 32 * q0)) + vec4<u32>(0u, 1u, 2u, 3u);
-    let live1 = vec4<bool>(true, false, false, false);
     let wx0 = select(p.side_left, p.side_right, look == 1u);
-    let wx1 = wx0 + p.side_words;
     let wy0 = side_rows().x;
     let rows = side_rows().y - wy0;
     let y0 = wy0 + band * rows / 2u;
     let y1 = wy0 + (band + 1u) * rows / 2u;
-    var acc0 = Acc(vec4<u32>(0u), vec4<u32>(0u), vec4<u32>(0u));
-    var acc1 = acc0;
-    var acc2 = acc0;
-    var acc3 = acc0;
-    let prev = lspd_slot(1u - cur_slot());
-    let cur = lspd_slot(cur_slot());
-    for (var y = y0; y < y1; y++) {
-        let ty = i32(y) + dy;
-        if (ty < 0 || ty >= i32(p.frame.height)) {
-            continue;
-        }
-        let qs = i32(wx0) + q0;
-        var a = fetch(cur, p.frame.mask_row_words, u32(ty), qs);
-        var b = fetch(cur, p.frame.mask_row_words, u32(ty), qs + 1);
-        var va = valid_at(qs, p.frame.width);
-        var vb = valid_at(qs + 1, p.frame.width);
-        for (var wx = wx0; wx < wx1; wx++) {
-            let q = i32(wx) + q0 + 2;
-            let c = fetch(cur, p.frame.mask_row_words, u32(ty), q);
-            let vc = valid_at(q, p.frame.width);
-            let pw = history[prev + y * p.frame.mask_row_words + wx];
-            let vw = valid_bits(wx, p.frame.width);
-            acc0 = acc_word(acc0, pw, vw, a, b, c, va, vb, vc, t, vec4<bool>(true));
-            acc1 = acc_word(acc1, pw, vw, a, b, c, va, vb, vc, t + 4u, vec4<bool>(true));
-            acc2 = acc_word(acc2, pw, vw, a, b, c, va, vb, vc, t + 8u, vec4<bool>(true));
-            acc3 = acc_word(acc3, pw, vw, a, b, c, va, vb, vc, t + 12u, live1);
-            a = b;
-            b = c;
-            va = vb;
-            vb = vc;
-        }
-    }
-    let accs = array<Acc, 4>(acc0, acc1, acc2, acc3);
+    let accs = window_counts(wx0, wx0 + p.side_words, y0, y1, dy, pick.x - SIDE_RADIUS,
+                             vec4<bool>(true), true);
     for (var k = 0u; k < SIDE_SPAN; k++) {
         let f = 3u * (look * SIDE_SHIFTS + dyi * SIDE_SPAN + k);
         let g = accs[k / 4u];
