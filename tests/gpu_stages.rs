@@ -980,8 +980,7 @@ fn net_motion_matches_pool_coarse_refine_over_frames() {
             let p = MotionParams::new(&config.motion, wh.0, wh.1);
             let mut rng = Rng(seed | 1);
             let (mut ox, mut oy) = (0i64, 0i64);
-            let mut prev: Option<(BitMask, BitMask)> = None;
-            let mut prior = (0, 0);
+            let mut run = MotionRun::default();
             for k in 0..4usize {
                 let step_px = 1 + radius as i64 * wh.0 as i64 / 640;
                 ox += (rng.next() % (2 * step_px as u32 + 1)) as i64 - step_px;
@@ -992,27 +991,7 @@ fn net_motion_matches_pool_coarse_refine_over_frames() {
                 } else {
                     net_mask(wh.0, wh.1, pitch, (ox, oy), noise, &mut rng)
                 };
-                f.write_mask(f.arena().lspd, &lspd);
-                f.write_counts(&[0; counts::WORDS as usize]);
-                let ctx = FrameCtx {
-                    cur: k % 2,
-                    has_previous: k > 0,
-                    ..Default::default()
-                };
-                f.run_step(&step, &ctx).map_err(gpu_err)?;
-                let got = net_motion::decode(&f.counts().map_err(gpu_err)?, true);
-                let (want, pooled): (NetMotion, BitMask) = cpu::net_motion::net_motion(
-                    prev.as_ref().map(|(l, q)| (l, q)),
-                    &lspd,
-                    &p,
-                    prior,
-                    min_conf,
-                );
-                prop_assert_eq!(got, want, "frame {}", k);
-                if !want.lost {
-                    prior = (want.dx, want.dy);
-                }
-                prev = Some((lspd, pooled));
+                run.frame(&f, &step, &p, min_conf, lspd)?;
             }
             Ok(())
         },
@@ -1075,27 +1054,15 @@ fn net_motion_similarity_of_rolling_and_zooming_nets() {
                     thread != (rng.next() % 1000 < noise)
                 })
             };
-            let mut prev: Option<(BitMask, BitMask)> = None;
-            let mut prior = (0, 0);
+            let mut run = MotionRun::default();
             for k in 0..3i32 {
-                let lspd = net(k, &mut rng);
-                f.write_mask(f.arena().lspd, &lspd);
-                f.write_counts(&[0; counts::WORDS as usize]);
-                let ctx = FrameCtx {
-                    cur: k as usize % 2,
-                    has_previous: k > 0,
-                    ..Default::default()
-                };
-                f.run_step(&step, &ctx).map_err(gpu_err)?;
-                let got = net_motion::decode(&f.counts().map_err(gpu_err)?, true);
-                let (want, pooled): (NetMotion, BitMask) = cpu::net_motion::net_motion(
-                    prev.as_ref().map(|(l, q)| (l, q)),
-                    &lspd,
+                let want = run.frame(
+                    &f,
+                    &step,
                     &p,
-                    prior,
                     config.motion.min_confidence,
-                );
-                prop_assert_eq!(got, want, "frame {}", k);
+                    net(k, &mut rng),
+                )?;
                 // Within the CPU test's bounds (`similarity_measures_roll_and_zoom`: not the
                 // corner of diamonds rolling and zooming fast at once).
                 if k > 0 && wh.0 >= 640 && (!diamond || zoom.abs() <= 10 || roll.abs() <= 4) {
@@ -1116,14 +1083,56 @@ fn net_motion_similarity_of_rolling_and_zooming_nets() {
                         want
                     );
                 }
-                if !want.lost {
-                    prior = (want.dx, want.dy);
-                }
-                prev = Some((lspd, pooled));
             }
             Ok(())
         },
     );
+}
+
+/// The net motion's passes on one frame after another, with their history and prior kept
+/// on the device, against `cpu::net_motion` with the prior kept as the CPU engine keeps it
+/// (the last motion not lost).
+#[derive(Default)]
+struct MotionRun {
+    prev: Option<(BitMask, BitMask)>,
+    prior: (i32, i32),
+    k: usize,
+}
+
+impl MotionRun {
+    /// The next frame with LSPD_k `lspd`: GPU = CPU, the motion.
+    fn frame(
+        &mut self,
+        f: &HarnessFrame,
+        step: &net_motion::NetMotionStep,
+        p: &MotionParams,
+        min_confidence: u32,
+        lspd: BitMask,
+    ) -> Result<NetMotion, TestCaseError> {
+        f.write_mask(f.arena().lspd, &lspd);
+        f.write_counts(&[0; counts::WORDS as usize]);
+        let ctx = FrameCtx {
+            cur: self.k % 2,
+            has_previous: self.k > 0,
+            ..Default::default()
+        };
+        f.run_step(step, &ctx).map_err(gpu_err)?;
+        let got = net_motion::decode(&f.counts().map_err(gpu_err)?, true);
+        let (want, pooled) = cpu::net_motion::net_motion(
+            self.prev.as_ref().map(|(l, q)| (l, q)),
+            &lspd,
+            p,
+            self.prior,
+            min_confidence,
+        );
+        prop_assert_eq!(got, want, "frame {}", self.k);
+        if !want.lost {
+            self.prior = (want.dx, want.dy);
+        }
+        self.prev = Some((lspd, pooled));
+        self.k += 1;
+        Ok(want)
+    }
 }
 
 /// A net-like mask: a square or diamond grid of lines `thick` px wide every `pitch` px, with

@@ -22,7 +22,9 @@
 //!
 //! (M = 0: the translation exactly). Carried by the translation alone, a tear 200 px from the
 //! centre of a view that rolls 1° a frame drifts 3.5 px a frame across its own evidence, and
-//! the confirmation, which asks for a footprint that stays put, waits for the roll to turn. When the motion is lost (no previous frame, view covered) the history restarts:
+//! the confirmation, which asks for a footprint that stays put, waits for the roll to turn.
+//!
+//! When the motion is lost (no previous frame, view covered) the history restarts:
 //! E_k = damage_k. Integer-only; `shaders/evidence.wgsl` computes the same bytes, reading the
 //! motion from the counts the net motion stage left on the device.
 //!
@@ -175,7 +177,8 @@ mod tests {
     }
 
     /// `source` inverts the similarity it carries by to a pixel over a frame, for roll and
-    /// zoom up to the side windows' reach (3° and 5 % a frame) and shifts up to 40 px.
+    /// zoom well past the side windows' reach (up to 3° and 5 % a frame) and shifts up to
+    /// 40 px.
     #[test]
     fn the_source_inverts_the_motion() {
         let c = (320, 180);

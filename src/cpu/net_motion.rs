@@ -167,23 +167,29 @@ pub fn coarse_scores(prev: &BitMask, cur: &BitMask, rc: i32) -> Vec<Score> {
 /// The coarse pick: among the shifts within `tie_permille` of the best Dice, the one nearest
 /// `prior` (in cells), then the higher score, then the first. Returns (dx, dy) in cells.
 pub fn pick_coarse(scores: &[Score], p: &MotionParams, prior: (i32, i32)) -> (i32, i32) {
-    let n = 2 * p.rc + 1;
+    pick_near(scores, p.rc, p.tie_permille, prior)
+}
+
+/// Of the scores of every shift within `radius` each way (dy major), the index of the pick
+/// (the rule of [`pick_coarse`]) as (dx, dy).
+fn pick_near(scores: &[Score], radius: i32, tie_permille: u32, prior: (i32, i32)) -> (i32, i32) {
+    let n = 2 * radius + 1;
     let d: Vec<u32> = scores.iter().map(|&s| dice(s)).collect();
     let best = d.iter().copied().max().unwrap_or(0);
-    let floor = best - best / 1000 * p.tie_permille;
+    let floor = best - best / 1000 * tie_permille;
     let mut pick = (u32::MAX, 0, 0usize);
     for (i, &s) in d.iter().enumerate() {
         if s < floor {
             continue;
         }
-        let (dx, dy) = (i as i32 % n - p.rc, i as i32 / n - p.rc);
+        let (dx, dy) = (i as i32 % n - radius, i as i32 / n - radius);
         let dist = ((dx - prior.0).pow(2) + (dy - prior.1).pow(2)) as u32;
         if dist < pick.0 || (dist == pick.0 && s > pick.1) {
             pick = (dist, s, i);
         }
     }
     let i = pick.2 as i32;
-    (i % n - p.rc, i / n - p.rc)
+    (i % n - radius, i / n - radius)
 }
 
 /// Most mask words and rows of the central window: the central half of a 640×360 frame.
@@ -371,7 +377,7 @@ pub fn refine(
 
 /// Step 3, continued: the net's rotation and scale change from the shifts of the two side
 /// windows ([`side_windows`]). Each window's shift is picked from those within
-/// [`SIDE_RADIUS`] of the central window's `shift` as the coarse pick is: among the shifts
+/// [`SIDE_RADIUS`] of the central window's `shift` as the coarse pick is ([`pick_near`]): among the shifts
 /// within `tie_permille` of its best Dice, the one nearest `shift`, then the higher Dice, then
 /// the first in dy-major order (a diamond mesh of pitch p repeats every (p/2, p/2), which
 /// can fall inside the search; the true shift is the nearer). Over the distance s between
@@ -394,24 +400,16 @@ pub fn similarity(
     let (y0, y1) = side_rows(w, h);
     let look = |first: usize| {
         let window = (32 * first, (32 * (first + sides.words)).min(w), y0, y1);
-        let scored: Vec<((i32, i32), Score)> = (-SIDE_RADIUS..=SIDE_RADIUS)
+        let scores: Vec<Score> = (-SIDE_RADIUS..=SIDE_RADIUS)
             .flat_map(|dy| (-SIDE_RADIUS..=SIDE_RADIUS).map(move |dx| (dx, dy)))
-            .map(|(dx, dy)| {
-                let d = (shift.0 + dx, shift.1 + dy);
-                ((dx, dy), shift_score(prev_lspd, cur_lspd, d, window))
-            })
+            .map(|(dx, dy)| shift_score(prev_lspd, cur_lspd, (shift.0 + dx, shift.1 + dy), window))
             .collect();
-        let best = scored.iter().map(|&(_, s)| dice(s)).max().unwrap_or(0);
-        let floor = best - best / 1000 * p.tie_permille;
-        let mut pick = (u32::MAX, 0u32, (0, 0), Score::default());
-        for &((dx, dy), counts) in &scored {
-            let (s, dist) = (dice(counts), (dx * dx + dy * dy) as u32);
-            if s >= floor && (dist < pick.0 || (dist == pick.0 && s > pick.1)) {
-                pick = (dist, s, (shift.0 + dx, shift.1 + dy), counts);
-            }
-        }
-        let c = confidence(pick.3, overlap_in(window, w, h, pick.2), p.side_min_pixels);
-        (pick.2, c)
+        let (dx, dy) = pick_near(&scores, SIDE_RADIUS, p.tie_permille, (0, 0));
+        let n = 2 * SIDE_RADIUS + 1;
+        let counts = scores[((dy + SIDE_RADIUS) * n + dx + SIDE_RADIUS) as usize];
+        let d = (shift.0 + dx, shift.1 + dy);
+        let c = confidence(counts, overlap_in(window, w, h, d), p.side_min_pixels);
+        (d, c)
     };
     let ((l, lc), (r, rc)) = (look(sides.left), look(sides.right));
     if lc < min_confidence || rc < min_confidence {
