@@ -38,6 +38,11 @@
 //!    the frames the thesis mask misses it and through a fish passing over it. It is released
 //!    when, over at least half the window, its centre plainly moves across the net (more than
 //!    `release_drift_tenths`/10 px a frame): a slow fish that held still long enough once.
+//!    Like confirming, releasing is not judged while the footprint touches the assessable
+//!    area's border, where the gate cuts its evidence: a tear growing past the border as
+//!    the camera closes in seems to drift there. A track passes its site on to one
+//!    footprint, the one its box overlaps most: scraps of evidence beside a tear are
+//!    footprints of their own, not confirmed with it.
 //! 4. **Sites.** A confirmed track starts a site, or joins the site of the same epoch whose
 //!    net box (grown by `site_margin` px) it meets: a tear that leaves the view and comes back,
 //!    or that shows as two pieces, stays one site. Lost motion starts a new epoch (net
@@ -278,37 +283,68 @@ impl SiteTracker {
             }
         }
         let [ox, oy] = self.offset;
+        let net_boxes: Vec<[i64; 4]> = footprints
+            .iter()
+            .map(|f| {
+                let b = f.bbox;
+                [
+                    b[0] as i64 - ox,
+                    b[1] as i64 - oy,
+                    b[2] as i64 - ox,
+                    b[3] as i64 - oy,
+                ]
+            })
+            .collect();
+        // The footprint each previous track continues as: the one its box overlaps most (the
+        // first of equals). Only that one takes its site: scraps of evidence beside a tear
+        // (old damage a thread apart from this frame's) are footprints of their own, and
+        // would otherwise be confirmed with it wherever their boxes meet its box.
+        let heirs: Vec<Option<usize>> = self
+            .tracks
+            .iter()
+            .map(|t| {
+                let mut heir = None;
+                let mut best = 0;
+                for (i, nb) in net_boxes.iter().enumerate() {
+                    let o = overlap(nb, &t.net_box);
+                    if o > best {
+                        best = o;
+                        heir = Some(i);
+                    }
+                }
+                heir
+            })
+            .collect();
         let mut next = Vec::with_capacity(footprints.len());
-        for (f, s) in footprints.iter().zip(&sums) {
-            let b = f.bbox;
-            let net_box = [
-                b[0] as i64 - ox,
-                b[1] as i64 - oy,
-                b[2] as i64 - ox,
-                b[3] as i64 - oy,
-            ];
-            // The previous tracks this footprint continues: the best overlap gives its start,
-            // any confirmed one its site (the lowest id when two sites merge).
+        for (i, (net_box, s)) in net_boxes.iter().zip(&sums).enumerate() {
+            let net_box = *net_box;
+            // The previous tracks this footprint continues: the best overlap gives its start;
+            // its site is that of a confirmed track it is the heir of (the lowest id when two
+            // sites merge).
             let mut first_frame = index;
             let mut best = 0;
             let mut site: Option<u32> = None;
-            for t in &self.tracks {
+            for (t, heir) in self.tracks.iter().zip(&heirs) {
                 let o = overlap(&net_box, &t.net_box);
                 if o > 0 {
                     if o > best {
                         best = o;
                         first_frame = t.first_frame;
                     }
-                    site = match (site, t.site) {
-                        (Some(a), Some(b)) => Some(a.min(b)),
-                        (a, b) => a.or(b),
-                    };
+                    if *heir == Some(i) {
+                        site = match (site, t.site) {
+                            (Some(a), Some(b)) => Some(a.min(b)),
+                            (a, b) => a.or(b),
+                        };
+                    }
                 }
             }
             let stationary = self.stationary(s, &shifts);
             // A confirmed track that plainly moves across the net (a fish that once held
-            // still) is confirmed no longer.
-            if site.is_some() && self.drifting(s) {
+            // still) is confirmed no longer. Not judged at the assessable area's border, as
+            // for confirming: there the gate cuts the evidence frame by frame, so a tear
+            // growing past the border (a camera closing in) would seem to drift.
+            if site.is_some() && !s.at_border && self.drifting(s) {
                 site = None;
             }
             if site.is_none() && stationary {
@@ -546,6 +582,19 @@ mod tests {
         up: usize,
         damage: impl Fn(usize) -> BitMask,
     ) -> (Vec<BitMask>, Vec<Site>) {
+        run_gated(frames, net, lost_at, up, damage, |_| None)
+    }
+
+    /// As [`run_settled_from`], with the assessable area `area(frame)` (`None`: no such
+    /// stage) gating the evidence and given to the tracker, as the engines do.
+    fn run_gated(
+        frames: usize,
+        net: (i32, i32),
+        lost_at: &[usize],
+        up: usize,
+        damage: impl Fn(usize) -> BitMask,
+        area: impl Fn(usize) -> Option<BitMask>,
+    ) -> (Vec<BitMask>, Vec<Site>) {
         let settled = |i: usize| i >= up;
         let c = ConfirmConfig::default();
         let mut tracker = SiteTracker::new(&c);
@@ -562,14 +611,17 @@ mod tests {
             };
             let prev = e.take().unwrap_or_else(|| Plane::new(d.width, d.height));
             let p = EvidenceParams::new(c.window, d.width, d.height);
-            let ev = evidence(&p, &d, None, &motion, &prev);
+            let gate = area(i);
+            let ev = evidence(&p, &d, gate.as_ref(), &motion, &prev);
+            let assessed = |x: usize, y: usize| gate.as_ref().is_none_or(|g| g.get(x, y));
+            tracker.set_assessable(gate.clone());
             let (labels, regions) = labelled_regions(&d);
             let conf = tracker.step(i as u64, motion, settled(i), &ev, &regions, &labels);
             assert_eq!(conf.regions.len(), regions.len());
             for (r, s) in regions.iter().zip(&conf.regions) {
-                // A confirmed region lies in confirmed damage.
+                // A confirmed region lies in confirmed damage (where it is assessed).
                 let c = r.centroid.map(|v| v as usize);
-                if s.confirmed && d.get(c[0], c[1]) {
+                if s.confirmed && d.get(c[0], c[1]) && assessed(c[0], c[1]) {
                     assert!(conf.confirmed.get(c[0], c[1]));
                 }
             }
@@ -675,6 +727,39 @@ mod tests {
             );
             assert!(sites.is_empty());
         }
+    }
+
+    #[test]
+    fn a_slow_fish_that_held_still_is_released_once_it_swims_on() {
+        // Still for its first 8 frames (confirmed like a tear), then 5 px a frame across the
+        // still net (faster than `release_drift_tenths`), clear of the frame's edge.
+        let (conf, sites) = run(30, (0, 0), &[], |i| {
+            let x = 40 + 5 * i.saturating_sub(8) as i32;
+            BitMask::from_fn(240, 100, blob(x, 40, 44, 14))
+        });
+        assert!(conf[4].count() > 0, "held still: confirmed");
+        assert_eq!(sites.len(), 1);
+        let released = conf.iter().rposition(|m| m.count() > 0).unwrap();
+        assert!(released < 20, "still confirmed at frame {released}");
+    }
+
+    #[test]
+    fn a_tear_cut_by_the_assessable_border_stays_confirmed() {
+        // A tall tear, still on a still net, confirmed while the whole frame is assessable.
+        // From frame 8 the area's top border comes down 8 px a frame to row 80 (as when the
+        // camera closes in and the tear grows past what the hole rule keeps): the gated
+        // damage's centre moves 4 px a frame, which must not release it, and where the border
+        // cuts it the footprint is not judged again.
+        let top = |i: usize| (8 * i.saturating_sub(8)).min(80);
+        let tear = |_: usize| BitMask::from_fn(200, 140, blob(70, 20, 60, 100));
+        let area = |i: usize| Some(BitMask::from_fn(200, 140, |_, y| y >= top(i)));
+        let (conf, sites) = run_gated(30, (0, 0), &[], 0, tear, area);
+        let first = conf.iter().position(|m| m.count() > 0).unwrap();
+        assert!(first < 4, "confirmed at frame {first}");
+        for (i, m) in conf.iter().enumerate().skip(first) {
+            assert!(m.count() >= 60 * 40, "released at frame {i}");
+        }
+        assert_eq!(sites.len(), 1);
     }
 
     #[test]
