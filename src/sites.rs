@@ -744,6 +744,29 @@ mod tests {
     }
 
     #[test]
+    fn scraps_beside_a_confirmed_tear_are_not_confirmed_with_it() {
+        // An L-shaped tear moving with the net; for frames 10–12 the thesis also flags a
+        // small scrap inside the L's corner, apart from it. Its evidence is a footprint of its
+        // own within the tear's box: it is not the tear, and too small to be confirmed.
+        let (conf, sites) = run(24, (-2, 0), &[], |i| {
+            let x = 120 - 2 * i as i32;
+            BitMask::from_fn(200, 100, |px, py| {
+                blob(x, 30, 40, 10)(px, py)
+                    || blob(x, 30, 10, 40)(px, py)
+                    || ((10..13).contains(&i) && blob(x + 22, 52, 10, 10)(px, py))
+            })
+        });
+        let first = conf.iter().position(|m| m.count() > 0).unwrap();
+        assert!(first < 4, "confirmed at frame {first}");
+        for (i, m) in conf.iter().enumerate().skip(first) {
+            let x = (120 - 2 * i as i32) as usize;
+            assert!(m.get(x + 5, 35), "tear not confirmed at frame {i}");
+            assert!(!m.get(x + 27, 57), "scrap confirmed at frame {i}");
+        }
+        assert_eq!(sites.len(), 1);
+    }
+
+    #[test]
     fn a_tear_cut_by_the_assessable_border_stays_confirmed() {
         // A tall tear, still on a still net, confirmed while the whole frame is assessable.
         // From frame 8 the area's top border comes down 8 px a frame to row 80 (as when the
