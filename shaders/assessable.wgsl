@@ -19,6 +19,8 @@ struct Params {
     occupied_permille: u32,
     occupied_percent: u32,
     fill: u32,
+    // Holes up to this many mesh pitches across when the pitch is known (0: fill alone).
+    fill_pitches: u32,
     // The count slot holding the smoothed mesh pitch in 1/16 px (0 = none yet), or 0xffffffff
     // when the pitch stage does not run.
     pitch_slot: u32,
@@ -31,6 +33,8 @@ struct Params {
 
 const SIDE: u32 = 16u;
 const MAX_RADIUS: u32 = 4u;
+// MAX_HOLE / 32: the largest reach of the hole rule, in tiles.
+const MAX_FILL: u32 = 32u;
 
 fn tile_count() -> u32 {
     return p.tiles_w * p.tiles_h;
@@ -52,6 +56,18 @@ fn radius() -> u32 {
         }
     }
     return p.window;
+}
+
+// Reach of the hole rule in tiles: fill_pitches pitches when the pitch is known and that is
+// more than fill, at most MAX_FILL.
+fn reach() -> u32 {
+    if (p.pitch_slot != 0xffffffffu && p.fill_pitches > 0u) {
+        let pitch16 = counts[p.pitch_slot];
+        if (pitch16 > 0u) {
+            return max(p.fill, min((p.fill_pitches * pitch16 + 511u) / 512u, MAX_FILL));
+        }
+    }
+    return p.fill;
 }
 
 // LSPD pixels of tile t.
@@ -99,8 +115,8 @@ fn is_seed(tx: u32, ty: u32) -> bool {
     return tile_words[tile_count() + ty * p.tiles_w + tx] != 0u;
 }
 
-// The enclosed-hole rule of tile t over the seeds.
-fn fill(t: u32) {
+// The enclosed-hole rule of tile t over the seeds, within r tiles.
+fn fill(t: u32, r: u32) {
     let n = tile_count();
     let tx = t % p.tiles_w;
     let ty = t / p.tiles_w;
@@ -108,7 +124,7 @@ fn fill(t: u32) {
     var right = false;
     var up = false;
     var down = false;
-    for (var k = 1u; k <= p.fill; k++) {
+    for (var k = 1u; k <= r; k++) {
         left = left || (k <= tx && is_seed(tx - k, ty));
         right = right || (tx + k < p.tiles_w && is_seed(tx + k, ty));
         up = up || (k <= ty && is_seed(tx, ty - k));
@@ -136,7 +152,8 @@ fn tiles(@builtin(local_invocation_index) lane: u32) {
         seed(t, a);
     }
     storageBarrier();
+    let r = reach();
     for (var t = lane; t < n; t += LANES) {
-        fill(t);
+        fill(t, r);
     }
 }

@@ -386,6 +386,15 @@ pub struct AssessConfig {
     /// Largest hole with net on three or four sides that stays assessable, px across (0:
     /// none; at most 1024).
     pub max_hole: u32,
+    /// With a measured mesh pitch p, holes up to this many pitches across stay assessable
+    /// too, where that is more than `max_hole` (0: `max_hole` alone; at most 64; the reach
+    /// is capped at 1024 px): tears grow with the mesh as the camera closes in.
+    #[serde(default = "default_max_hole_pitches")]
+    pub max_hole_pitches: u32,
+}
+
+fn default_max_hole_pitches() -> u32 {
+    14
 }
 
 impl Default for AssessConfig {
@@ -397,6 +406,7 @@ impl Default for AssessConfig {
             occupied_permille: 30,
             occupied_percent: 60,
             max_hole: 256,
+            max_hole_pitches: default_max_hole_pitches(),
         }
     }
 }
@@ -429,7 +439,7 @@ impl Default for AppearanceConfig {
 
 impl AssessConfig {
     fn validate(&self) -> Result<(), ConfigError> {
-        use crate::cpu::assessable::{MAX_HOLE, MAX_WINDOW};
+        use crate::cpu::assessable::{MAX_HOLE, MAX_HOLE_PITCHES, MAX_WINDOW};
         let checks = [
             ("assess.window", self.window, 1, MAX_WINDOW, "tiles"),
             (
@@ -454,6 +464,13 @@ impl AssessConfig {
                 "%",
             ),
             ("assess.max_hole", self.max_hole, 0, MAX_HOLE, "px"),
+            (
+                "assess.max_hole_pitches",
+                self.max_hole_pitches,
+                0,
+                MAX_HOLE_PITCHES,
+                "mesh pitches",
+            ),
         ];
         for (field, v, lo, hi, unit) in checks {
             if v < lo || v > hi {
@@ -1286,6 +1303,9 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("assess", "occupied_percent") => "the window holds at least this % of occupied tiles (default 60)",
         ("assess", "max_hole") => {
             "a hole with net on three or four sides up to this many px across stays assessable; 0 = none (default 256)"
+        }
+        ("assess", "max_hole_pitches") => {
+            "with a measured mesh pitch, holes up to this many pitches across stay assessable where that is more than max_hole; 0 = max_hole alone (default 14)"
         }
         ("single_difference", "follow_net") => {
             "beyond the thesis: FG uses SD against the previous frame moved with the net motion; needs motion.enabled (default false)"

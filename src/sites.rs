@@ -40,7 +40,9 @@
 //!    `release_drift_tenths`/10 px a frame): a slow fish that held still long enough once.
 //!    Like confirming, releasing is not judged while the footprint touches the assessable
 //!    area's border, where the gate cuts its evidence: a tear growing past the border as
-//!    the camera closes in seems to drift there. A track passes its site on to one
+//!    the camera closes in seems to drift there; nor at the frame's edge when the track was
+//!    confirmed clear of it (a tear growing or moving across the edge; the thesis joins it to
+//!    its holes against the edge), while one confirmed at the edge is judged there still. A track passes its site on to one
 //!    footprint, the one its box overlaps most: scraps of evidence beside a tear are
 //!    footprints of their own, not confirmed with it.
 //! 4. **Sites.** A confirmed track starts a site, or joins the site of the same epoch whose
@@ -124,6 +126,8 @@ struct Track {
     net_box: [i64; 4],
     first_frame: u64,
     site: Option<u32>,
+    /// Confirmed while clear of the frame's edge (a tear seen whole), not at it.
+    clear: bool,
 }
 
 /// The rule's state between accepted frames.
@@ -324,6 +328,7 @@ impl SiteTracker {
             let mut first_frame = index;
             let mut best = 0;
             let mut site: Option<u32> = None;
+            let mut clear = false;
             for (t, heir) in self.tracks.iter().zip(&heirs) {
                 let o = overlap(&net_box, &t.net_box);
                 if o > 0 {
@@ -336,6 +341,7 @@ impl SiteTracker {
                             (Some(a), Some(b)) => Some(a.min(b)),
                             (a, b) => a.or(b),
                         };
+                        clear |= t.site.is_some() && t.clear;
                     }
                 }
             }
@@ -343,17 +349,25 @@ impl SiteTracker {
             // A confirmed track that plainly moves across the net (a fish that once held
             // still) is confirmed no longer. Not judged at the assessable area's border, as
             // for confirming: there the gate cuts the evidence frame by frame, so a tear
-            // growing past the border (a camera closing in) would seem to drift.
-            if site.is_some() && !s.at_border && self.drifting(s) {
+            // growing past the border (a camera closing in) would seem to drift. Nor at the
+            // frame's edge for a track confirmed clear of it: the thesis joins a tear that
+            // reaches the edge to its holes against the edge, and cut by the view it seems to
+            // drift too; one confirmed at the edge (a hole fixed in the image, confirmed on
+            // a pan) is judged there still.
+            let held = s.at_border || (s.at_edge && clear);
+            if site.is_some() && !held && self.drifting(s) {
                 site = None;
+                clear = false;
             }
             if site.is_none() && stationary {
                 site = Some(self.site_for(&net_box, index, first_frame));
+                clear = !s.at_edge;
             }
             next.push(Track {
                 net_box,
                 first_frame,
                 site,
+                clear,
             });
         }
         let site_of: Vec<Option<u32>> = next.iter().map(|t| t.site).collect();
@@ -762,6 +776,27 @@ mod tests {
             let x = (120 - 2 * i as i32) as usize;
             assert!(m.get(x + 5, 35), "tear not confirmed at frame {i}");
             assert!(!m.get(x + 27, 57), "scrap confirmed at frame {i}");
+        }
+        assert_eq!(sites.len(), 1);
+    }
+
+    #[test]
+    fn a_tear_leaving_the_view_stays_confirmed_while_the_edge_cuts_it() {
+        // The net pans 3 px a frame to the left and takes a tear out of view. Once it comes
+        // within 12 px of the edge the thesis joins it to a hole fixed against the edge, long
+        // and deeper than `edge_margin` (a disc of R > 16 fits against the edge): joined to
+        // that hole its damage's centre jumps, which must not release it.
+        let (conf, sites) = run(40, (-3, 0), &[], |i| {
+            let x0 = 80 - 3 * i as i32;
+            BitMask::from_fn(200, 140, |x, y| {
+                blob(x0, 16, 40, 16)(x, y) || (x0 <= 12 && x0 + 40 > 0 && blob(0, 0, 48, 140)(x, y))
+            })
+        });
+        let first = conf.iter().position(|m| m.count() > 0).unwrap();
+        assert!(first < 4, "confirmed at frame {first}");
+        // Confirmed in every frame in which any of it is in view (x0 + 40 > 0: to frame 39).
+        for (i, m) in conf.iter().enumerate().skip(first) {
+            assert!(m.count() > 0, "released at frame {i}");
         }
         assert_eq!(sites.len(), 1);
     }

@@ -427,7 +427,14 @@ fn assessable_matches_its_tile_rules() {
         2 => (1usize..=100, 1usize..=40),
         5 => (60usize..=360, 30usize..=240)
     ];
-    let rules = (1u32..=4, 0u32..=120, 0u32..=80, 0u32..=100, 0u32..=200);
+    let rules = (
+        1u32..=4,
+        0u32..=120,
+        0u32..=80,
+        0u32..=100,
+        0u32..=200,
+        0u32..=20,
+    );
     let pitch = prop_oneof![Just(None), (0u32..=90 * 16).prop_map(Some)];
     let strategy = (size, any::<u32>(), 4usize..=40, 0u32..=6, rules, pitch);
     check_stage(
@@ -441,6 +448,7 @@ fn assessable_matches_its_tile_rules() {
             let a = &mut config.assess;
             (a.window, a.density_permille, a.occupied_permille) = (rules.0, rules.1, rules.2);
             (a.occupied_percent, a.max_hole) = (rules.3, rules.4);
+            a.max_hole_pitches = rules.5;
             let f = frame(h, wh, &config);
             let lspd = holed_net_mask(wh.0, wh.1, net_pitch, holes, &mut Rng(seed | 1));
             let at = f.arena();

@@ -21,7 +21,10 @@
 //!    when it enters the view at the frame's edge or lies against the fading far side of an
 //!    oblique wall (net on three sides) — while a net-free band at the frame's side or beyond
 //!    the net's edge has net on one side only, and a net-free corner on two, so they are not.
-//!    `fill` = ⌈`max_hole`/32⌉ tiles: holes up to `max_hole` px across. (Where the damage
+//!    `fill` = ⌈`max_hole`/32⌉ tiles: holes up to `max_hole` px across; with a measured
+//!    pitch p, up to `max_hole_pitches`·p px where that is more, at most [`MAX_HOLE`]
+//!    ([`fill_for_pitch`]): the tears grow with the mesh as the camera closes in, and a
+//!    fixed reach left the middle of a close tear unassessed. (Where the damage
 //!    there touches the area's border, confirmation does not judge it: [`crate::sites`].)
 //! 3. The mask: every pixel of an assessable tile.
 //!
@@ -36,8 +39,10 @@ use crate::frame::BitMask;
 pub const TILE: usize = 16;
 /// Largest window radius, tiles.
 pub const MAX_WINDOW: u32 = 4;
-/// Largest `max_hole`, px.
+/// Largest `max_hole`, px, and largest reach of the hole rule.
 pub const MAX_HOLE: u32 = 1024;
+/// Largest `max_hole_pitches`.
+pub const MAX_HOLE_PITCHES: u32 = 64;
 
 /// The uniforms of `shaders/assessable.wgsl` beyond the frame's size.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -47,8 +52,10 @@ pub struct AssessParams {
     pub density_permille: u32,
     pub occupied_permille: u32,
     pub occupied_percent: u32,
-    /// Reach of the hole rule in tiles.
+    /// Reach of the hole rule in tiles, when no pitch is known.
     pub fill: u32,
+    /// Holes up to this many mesh pitches across, when a pitch is known (0: `fill` alone).
+    pub fill_pitches: u32,
 }
 
 impl AssessParams {
@@ -59,6 +66,7 @@ impl AssessParams {
             occupied_permille: c.occupied_permille,
             occupied_percent: c.occupied_percent,
             fill: c.max_hole.div_ceil(32),
+            fill_pitches: c.max_hole_pitches,
         }
     }
 }
@@ -72,6 +80,18 @@ pub fn window_for_pitch(p: &AssessParams, pitch16: Option<u32>) -> u32 {
             .div_ceil(512)
             .clamp(1, MAX_WINDOW),
         _ => p.window,
+    }
+}
+
+/// The reach of the hole rule in tiles: ⌈`fill_pitches`·p/32⌉ (at most [`MAX_HOLE`]/32)
+/// when the pitch p is known (`pitch16`: 1/16 px) and that is more than `fill`, else `fill`.
+pub fn fill_for_pitch(p: &AssessParams, pitch16: Option<u32>) -> u32 {
+    match pitch16 {
+        Some(p16) if p16 > 0 && p.fill_pitches > 0 => {
+            let by_pitch = (p.fill_pitches * p16).div_ceil(512).min(MAX_HOLE / 32);
+            p.fill.max(by_pitch)
+        }
+        _ => p.fill,
     }
 }
 
@@ -122,7 +142,7 @@ pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {
                 && 100 * occupied >= p.occupied_percent * tiles;
         }
     }
-    let r = p.fill as usize;
+    let r = fill_for_pitch(p, pitch) as usize;
     let s = |x: usize, y: usize| seed[y * tw + x];
     let assessable = (0..tw * th)
         .map(|i| {
@@ -213,6 +233,37 @@ mod tests {
         });
         let m = assessable(&p, &bay, None);
         assert!(m.get(170, 96) && !m.get(260, 96) && !m.get(260, 10));
+    }
+
+    #[test]
+    fn the_hole_rule_reaches_further_on_a_coarser_mesh() {
+        // A net seen from close up (pitch 30 px) with a tear of 300×180 px: 150 px from its
+        // middle to the net on either side (more to the nearest seed tiles), past the 128 px
+        // of max_hole = 256, but within the 14 pitches (420 px) once the pitch is known.
+        let p = params();
+        let (w, h) = (640, 360);
+        let tear = net_lspd(w, h, 30, |x, y| {
+            !((170..470).contains(&x) && (90..270).contains(&y))
+        });
+        let pitch16 = Some(30 * 16);
+        assert_eq!(fill_for_pitch(&p, None), 8);
+        assert_eq!(fill_for_pitch(&p, pitch16), 14);
+        assert!(!assessable(&p, &tear, None).get(320, 180));
+        let m = assessable(&p, &tear, pitch16);
+        let inside = (90..270).all(|y| (170..470).all(|x| m.get(x, y)));
+        assert!(inside, "the close tear is enclosed");
+        // The reach is capped at MAX_HOLE, and never below max_hole's.
+        let far = AssessParams {
+            fill_pitches: 64,
+            ..p
+        };
+        assert_eq!(fill_for_pitch(&far, Some(90 * 16)), MAX_HOLE / 32);
+        assert_eq!(fill_for_pitch(&p, Some(8 * 16)), 8);
+        let off = AssessParams {
+            fill_pitches: 0,
+            ..p
+        };
+        assert_eq!(fill_for_pitch(&off, pitch16), 8);
     }
 
     #[test]

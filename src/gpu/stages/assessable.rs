@@ -42,6 +42,7 @@ uniform! {
         pub occupied_permille: u32,
         pub occupied_percent: u32,
         pub fill: u32,
+        pub fill_pitches: u32,
         pub pitch_slot: u32,
     }
 }
@@ -122,6 +123,7 @@ impl Assessable {
                 occupied_permille: a.occupied_permille,
                 occupied_percent: a.occupied_percent,
                 fill: a.fill,
+                fill_pitches: a.fill_pitches,
                 pitch_slot: pitch.unwrap_or(counts::NONE),
             },
         );
