@@ -21,12 +21,12 @@
 //!    thesis's morphology makes holes against the edge, fixed in the image: a footprint that
 //!    reaches the edge is judged only over spans in which the net crossed the image faster
 //!    than 1.5× the drift allowed, and with half that drift, so that such a hole fails (cut by
-//!    the view, it drifts across the net at half the pan's speed) while a tear coming into view, often joined to the edge by such a hole for a few
-//!    frames, is judged on its part clear of the edge; while the camera hovers it is not
-//!    judged (a confirmed tear stays confirmed as it leaves the view). Likewise, before the
-//!    thesis's model is up (no plane's FG^T in use) its mask has holes fixed in the image: a
-//!    span is judged then only if the net crossed the image faster than the drift allowed.
-//!    A fish drifts across the net at its
+//!    the view, it drifts across the net at half the pan's speed) while a tear coming into
+//!    view, often joined to the edge by such a hole for a few frames, is judged on its part
+//!    clear of the edge; while the camera hovers it is not judged (a confirmed tear stays
+//!    confirmed as it leaves the view). Likewise, before the thesis's model is up (no plane's
+//!    FG^T in use) its mask has holes fixed in the image: a span is judged then only if the
+//!    net crossed the image faster than the drift allowed. A fish drifts across the net at its
 //!    speed relative to the net whatever its length and however long the thesis flags it; a
 //!    tear stays put up to the jitter of its outline. A per-pixel "k of the last n frames"
 //!    cannot tell them apart: a fish ℓ px long moving v px a frame covers a net point for ℓ/v
@@ -41,10 +41,10 @@
 //!    Like confirming, releasing is not judged while the footprint touches the assessable
 //!    area's border, where the gate cuts its evidence: a tear growing past the border as
 //!    the camera closes in seems to drift there; nor at the frame's edge when the track was
-//!    confirmed clear of it (a tear growing or moving across the edge; the thesis joins it to
-//!    its holes against the edge), while one confirmed at the edge is judged there still. A track passes its site on to one
-//!    footprint, the one its box overlaps most: scraps of evidence beside a tear are
-//!    footprints of their own, not confirmed with it.
+//!    confirmed clear of it (a tear growing or moving across the edge; the thesis joins it
+//!    to its holes against the edge), while one confirmed at the edge is judged there still.
+//!    A track passes its site on to one footprint, the one its box overlaps most: scraps of
+//!    evidence beside a tear are footprints of their own, not confirmed with it.
 //! 4. **Sites.** A confirmed track starts a site, or joins the site of the same epoch whose
 //!    net box (grown by `site_margin` px) it meets: a tear that leaves the view and comes back,
 //!    or that shows as two pieces, stays one site. Lost motion starts a new epoch (net
@@ -126,7 +126,8 @@ struct Track {
     net_box: [i64; 4],
     first_frame: u64,
     site: Option<u32>,
-    /// Confirmed while clear of the frame's edge (a tear seen whole), not at it.
+    /// Its site was given while its footprint was clear of the frame's edge (a tear seen
+    /// whole), not at it.
     clear: bool,
 }
 
