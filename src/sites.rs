@@ -300,18 +300,22 @@ impl SiteTracker {
                 ]
             })
             .collect();
+        // overlaps[t][i]: of previous track t's net box with footprint i's.
+        let overlaps: Vec<Vec<i64>> = self
+            .tracks
+            .iter()
+            .map(|t| net_boxes.iter().map(|nb| overlap(nb, &t.net_box)).collect())
+            .collect();
         // The footprint each previous track continues as: the one its box overlaps most (the
         // first of equals). Only that one takes its site: scraps of evidence beside a tear
         // (old damage a thread apart from this frame's) are footprints of their own, and
         // would otherwise be confirmed with it wherever their boxes meet its box.
-        let heirs: Vec<Option<usize>> = self
-            .tracks
+        let heirs: Vec<Option<usize>> = overlaps
             .iter()
-            .map(|t| {
+            .map(|row| {
                 let mut heir = None;
                 let mut best = 0;
-                for (i, nb) in net_boxes.iter().enumerate() {
-                    let o = overlap(nb, &t.net_box);
+                for (i, &o) in row.iter().enumerate() {
                     if o > best {
                         best = o;
                         heir = Some(i);
@@ -330,8 +334,8 @@ impl SiteTracker {
             let mut best = 0;
             let mut site: Option<u32> = None;
             let mut clear = false;
-            for (t, heir) in self.tracks.iter().zip(&heirs) {
-                let o = overlap(&net_box, &t.net_box);
+            for ((t, heir), row) in self.tracks.iter().zip(&heirs).zip(&overlaps) {
+                let o = row[i];
                 if o > 0 {
                     if o > best {
                         best = o;
