@@ -62,22 +62,22 @@ done
 python3 - "$work" "$out" "${clips[@]}" <<'PY'
 import json, sys
 work, out, clips = sys.argv[1], sys.argv[2], sys.argv[3:]
-T = dict(frames=0, tf=0, cf=0, after=0, covered=0, tears=0, found=0, dup=0, fs=0)
+T = dict(frames=0, tf=0, cf=0, after=0, covered=0, tears=0, found=0, dup=0, merged=0, fs=0)
 lags = []
 for c in clips:
     t = json.load(open(f"{work}/{c}/{out}/thesis.json"))
     k = json.load(open(f"{work}/{c}/{out}/confirmed_px.json"))
     s = json.load(open(f"{work}/{c}/{out}/confirmed.json"))["sites"]
     print(c, "false damage/", t["false_regions"], "confirmed", k["false_regions"], "frames", t["frames"],
-          "| tears", s["tears"], "found", s["found"], "dup", s["duplicate_sites"], "false sites", s["false_sites"],
+          "| tears", s["tears"], "found", s["found"], "dup", s["duplicate_sites"], "merged", s["merged_sites"], "false sites", s["false_sites"],
           "recall after", s.get("recall_after_confirmation"), "lag", s["latency"])
     T["frames"] += t["frames"]; T["tf"] += t["false_regions"]; T["cf"] += k["false_regions"]
     T["after"] += s["frames_after_confirmation"]; T["covered"] += s["covered_after_confirmation"]
-    T["tears"] += s["tears"]; T["found"] += s["found"]; T["dup"] += s["duplicate_sites"]; T["fs"] += s["false_sites"]
+    T["tears"] += s["tears"]; T["found"] += s["found"]; T["dup"] += s["duplicate_sites"]; T["merged"] += s["merged_sites"]; T["fs"] += s["false_sites"]
     lags += s["latency"]
 f = T["frames"]
 print(f"TOTAL {len(clips)} clips, {f} frames scored (after each warm-up): false regions/100 damage/ {100*T['tf']/f:.2f} confirmed {100*T['cf']/f:.2f} "
       f"(x{T['tf']/max(T['cf'],1):.1f} fewer); recall after conf {T['covered']/max(T['after'],1):.3f}; "
-      f"tears {T['tears']} one site {T['found']} dup {T['dup']}; false sites {T['fs']}; "
+      f"tears {T['tears']} one site {T['found']} dup {T['dup']} merged sites {T['merged']}; false sites {T['fs']}; "
       f"lag<=4 {sum(1 for l in lags if l is not None and l <= 4)}/{len(lags)} lags {lags}")
 PY

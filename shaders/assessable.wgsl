@@ -6,7 +6,10 @@
 // tiles. The mask (every pixel of an assessable tile) is not expanded on the device: the
 // evidence pass reads the assessable tiles as its gate, and the readback takes them to the
 // host, which expands them (src/gpu/stages/assessable.rs `expand`). A tile is half a mask
-// word wide, so its row of pixels is 16 bits of one word.
+// word wide, so its row of pixels is 16 bits of one word. With `inside` (assess.overshoot_inside)
+// the lane that decides a tile also counts the T_c pixels in it when it is assessable, and
+// its pixels, for the foreground's overshoot exclusion: the pass runs after the background
+// subtraction, so T_c is made by then on every frame.
 
 struct Params {
     frame: Geometry,
@@ -24,11 +27,16 @@ struct Params {
     // The count slot holding the smoothed mesh pitch in 1/16 px (0 = none yet), or 0xffffffff
     // when the pitch stage does not run.
     pitch_slot: u32,
+    // 1: count T_c and the pixels inside the area (COUNT_TEMPORAL_INSIDE, COUNT_ASSESSED).
+    inside: u32,
+    // T_0 in the arena, in words, and the words of one mask.
+    temporal_offset: u32,
+    mask_words: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> masks: array<u32>;
-@group(0) @binding(2) var<storage, read> counts: array<u32>;
+@group(0) @binding(2) var<storage, read_write> counts: array<atomic<u32>>;
 @group(0) @binding(3) var<storage, read_write> tile_words: array<u32>;
 
 const SIDE: u32 = 16u;
@@ -48,7 +56,7 @@ fn tile_area(tx: u32, ty: u32) -> u32 {
 // Window radius: about three mesh pitches when the pitch is known, else the configured one.
 fn radius() -> u32 {
     if (p.pitch_slot != 0xffffffffu) {
-        let pitch16 = counts[p.pitch_slot];
+        let pitch16 = atomicLoad(&counts[p.pitch_slot]);
         if (pitch16 > 0u) {
             let three = 3u * pitch16;
             let r = (select(0u, three - 256u, three > 256u) + 511u) / 512u;
@@ -62,7 +70,7 @@ fn radius() -> u32 {
 // more than fill, at most MAX_FILL.
 fn reach() -> u32 {
     if (p.pitch_slot != 0xffffffffu && p.fill_pitches > 0u) {
-        let pitch16 = counts[p.pitch_slot];
+        let pitch16 = atomicLoad(&counts[p.pitch_slot]);
         if (pitch16 > 0u) {
             return max(p.fill, min((p.fill_pitches * pitch16 + 511u) / 512u, MAX_FILL));
         }
@@ -134,6 +142,26 @@ fn fill(t: u32, r: u32) {
     let net = u32(left) + u32(right) + u32(up) + u32(down);
     let ok = is_seed(tx, ty) || net >= 3u;
     tile_words[2u * n + t] = select(0u, 1u, ok);
+    if (ok && p.inside != 0u) {
+        count_inside(tx, ty);
+    }
+}
+
+// T_c's pixels in the assessable tile (tx, ty), and its pixels, added to the area's counts.
+fn count_inside(tx: u32, ty: u32) {
+    atomicAdd(&counts[COUNT_ASSESSED], tile_area(tx, ty));
+    let shift = 16u * (tx % 2u);
+    let y1 = min(SIDE * ty + SIDE, p.frame.height);
+    for (var c = 0u; c < 5u; c++) {
+        var n = 0u;
+        for (var y = SIDE * ty; y < y1; y++) {
+            let word = masks[p.temporal_offset + c * p.mask_words + y * p.frame.mask_row_words + tx / 2u];
+            n += countOneBits((word >> shift) & 0xffffu);
+        }
+        if (n != 0u) {
+            atomicAdd(&counts[COUNT_TEMPORAL_INSIDE + c], n);
+        }
+    }
 }
 
 // One workgroup, so that a barrier orders the phases: storageBarrier() is a control barrier

@@ -1,7 +1,8 @@
 // Overshoot exclusion and the foreground (METHOD.md steps 6–7; mirrors
 // src/cpu/foreground.rs): T_c is dropped when count·100 > L·W·H; FG^T_k = OR of the rest,
 // FG_k = LSPD_k ∪ SD_k ∪ FG^T_k. One invocation per mask word; the first also records which
-// planes were dropped.
+// planes were dropped. With `inside` (assess.overshoot_inside) the share is of the assessable
+// area, from the counts of the assessable pass (the frame's when the area is empty).
 
 struct Params {
     frame: Geometry,
@@ -13,6 +14,7 @@ struct Params {
     temporal_offset: u32,
     fg_offset: u32,
     fgt_offset: u32,
+    inside: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -27,9 +29,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let at = y * p.frame.mask_row_words + wx;
+    let assessed = atomicLoad(&counts[COUNT_ASSESSED]);
+    let judged_inside = p.inside != 0u && assessed != 0u;
+    let pixels = select(p.pixels, assessed, judged_inside);
+    let slot = select(COUNT_TEMPORAL, COUNT_TEMPORAL_INSIDE, judged_inside);
     var fgt = 0u;
     for (var c = 0u; c < 5u; c++) {
-        let dropped = atomicLoad(&counts[COUNT_TEMPORAL + c]) * 100u > p.limit * p.pixels;
+        let dropped = atomicLoad(&counts[slot + c]) * 100u > p.limit * pixels;
         if (!dropped) {
             fgt |= masks[p.temporal_offset + c * p.mask_words + at];
         }

@@ -391,6 +391,12 @@ pub struct AssessConfig {
     /// is capped at 1024 px): tears grow with the mesh as the camera closes in.
     #[serde(default = "default_max_hole_pitches")]
     pub max_hole_pitches: u32,
+    /// Overshoot exclusion (step 6) judges each T_c by the share of the assessable area it
+    /// covers instead of the frame's (an empty area: the frame's): water beyond the net's
+    /// edge or a blurred far side matches any background and dilutes the share of a plane
+    /// whose background no longer describes the net (`cpu::assessable::inside_counts`).
+    #[serde(default)]
+    pub overshoot_inside: bool,
 }
 
 fn default_max_hole_pitches() -> u32 {
@@ -407,6 +413,7 @@ impl Default for AssessConfig {
             occupied_percent: 60,
             max_hole: 256,
             max_hole_pitches: default_max_hole_pitches(),
+            overshoot_inside: false,
         }
     }
 }
@@ -776,8 +783,11 @@ impl Config {
                     enabled: true,
                     ..d.appearance
                 },
+                // Overshoot judged on the net: water beyond its edge matches any background
+                // (README, "Assessable area and coverage").
                 assess: AssessConfig {
                     enabled: true,
+                    overshoot_inside: true,
                     ..d.assess
                 },
                 // R from the measured mesh pitch: the fixed R = 14 floods a net seen from
@@ -986,6 +996,13 @@ impl Config {
         self.confirm.validate()?;
         self.pitch.validate()?;
         self.assess.validate()?;
+        if self.assess.overshoot_inside && !self.assess.enabled {
+            return Err(invalid(
+                "assess.overshoot_inside",
+                true,
+                "needs assess.enabled = true: the share is taken of the assessable area",
+            ));
+        }
         if self.single_difference.follow_net && !self.motion.enabled {
             return Err(invalid(
                 "single_difference.follow_net",
@@ -1307,6 +1324,9 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("assess", "max_hole_pitches") => {
             "with a measured mesh pitch, holes up to this many pitches across stay assessable where that is more than max_hole; 0 = max_hole alone (default 14)"
         }
+        ("assess", "overshoot_inside") => {
+            "overshoot exclusion judges T by its share of the assessable area, not of the frame; needs assess.enabled (default false)"
+        }
         ("single_difference", "follow_net") => {
             "beyond the thesis: FG uses SD against the previous frame moved with the net motion; needs motion.enabled (default false)"
         }
@@ -1416,6 +1436,8 @@ mod tests {
                 "tmcsu.overshoot_limit_percent=101",
                 "tmcsu.overshoot_limit_percent",
             ),
+            // Judged inside an area that is not computed.
+            ("assess.overshoot_inside=true", "assess.overshoot_inside"),
         ];
         for (set, field) in cases {
             let err = Config::default()
@@ -1553,6 +1575,7 @@ mod tests {
         assert!(adaptive.confirm.enabled && adaptive.pitch.enabled);
         assert!(adaptive.background.motion_aware && adaptive.tmcsu.preservation == 0);
         assert!(adaptive.appearance.enabled && adaptive.assess.enabled);
+        assert!(adaptive.assess.overshoot_inside);
         assert_eq!(
             DamageConfig {
                 radius: thesis.damage.radius,

@@ -237,6 +237,8 @@ pub struct SiteReport {
     pub false_sites: u64,
     /// Sites beyond the first per tear, summed.
     pub duplicate_sites: u64,
+    /// Sites meeting two or more of the tears (one alert for several tears).
+    pub merged_sites: u64,
     /// Frames after each tear's confirmation in which it is ≥ [`MIN_COVERAGE_PERCENT`] %
     /// covered, over those in which it is visible.
     pub recall_after_confirmation: Option<f64>,
@@ -318,11 +320,14 @@ impl SiteEvaluator {
             ..SiteReport::default()
         };
         let mut matched = vec![false; sites.len()];
+        // Per site, the tears (visible ≥ MIN_SITE_FRAMES frames) it meets.
+        let mut tears_met = vec![0u64; sites.len()];
         let covered =
             |f: &(u64, [usize; 4], u64, u64, bool)| 100 * f.3 >= MIN_COVERAGE_PERCENT * f.2;
         for tear in &self.tears {
             let mut mine = 0u64;
-            for (s, m) in sites.iter().zip(matched.iter_mut()) {
+            let long = tear.frames.len() >= MIN_SITE_FRAMES;
+            for ((s, m), n) in sites.iter().zip(matched.iter_mut()).zip(&mut tears_met) {
                 let meets = tear
                     .frames
                     .iter()
@@ -330,9 +335,10 @@ impl SiteEvaluator {
                 if meets {
                     *m = true;
                     mine += 1;
+                    *n += long as u64;
                 }
             }
-            if tear.frames.len() < MIN_SITE_FRAMES {
+            if !long {
                 continue;
             }
             r.tears += 1;
@@ -353,6 +359,7 @@ impl SiteEvaluator {
             }
         }
         r.false_sites = matched.iter().filter(|&&m| !m).count() as u64;
+        r.merged_sites = tears_met.iter().filter(|&&n| n >= 2).count() as u64;
         r.site_recall = ratio(r.found, r.tears);
         r.recall_after_confirmation =
             ratio(r.covered_after_confirmation, r.frames_after_confirmation);
@@ -377,8 +384,8 @@ impl fmt::Display for SiteReport {
         )?;
         writeln!(
             f,
-            "sites              {} ({} false, {} duplicates)",
-            self.sites, self.false_sites, self.duplicate_sites
+            "sites              {} ({} false, {} duplicates, {} for several tears)",
+            self.sites, self.false_sites, self.duplicate_sites, self.merged_sites
         )?;
         writeln!(
             f,
@@ -580,6 +587,33 @@ mod tests {
             e.add(g, p).unwrap();
         }
         e.report()
+    }
+
+    /// One site whose box takes in two tears is one alert for both: counted as merged, while
+    /// both tears count as found; a site per tear is not.
+    #[test]
+    fn a_site_over_two_tears_is_merged() {
+        let gt = rects(100, 60, &[[5, 5, 20, 20], [60, 30, 80, 50]]);
+        let mut e = SiteEvaluator::new();
+        for _ in 0..MIN_SITE_FRAMES {
+            e.add(0, &gt, &gt).unwrap();
+        }
+        let site = |id, bbox| SiteRecord {
+            id,
+            best_frame: 0,
+            bbox,
+            confirmed_frame: 0,
+        };
+        let one = e.report(&[site(0, [5, 5, 80, 50])]);
+        assert_eq!(
+            (one.found, one.duplicate_sites, one.merged_sites),
+            (2, 0, 1)
+        );
+        let two = e.report(&[site(0, [5, 5, 20, 20]), site(1, [60, 30, 80, 50])]);
+        assert_eq!(
+            (two.found, two.duplicate_sites, two.merged_sites),
+            (2, 0, 0)
+        );
     }
 
     #[test]

@@ -469,6 +469,42 @@ fn assessable_area_and_gated_evidence() {
     }
 }
 
+/// Overshoot exclusion judged inside the assessable area (`assess.overshoot_inside`, in the
+/// adaptive preset) on a pass across the net's edge at an awkward size: equal every stage of
+/// every frame; and it acted (some plane's drop differs from the frame-judged one).
+#[test]
+fn overshoot_judged_inside_the_area() {
+    let Some(ctx) = gpu() else { return };
+    let mut params = nettear::synth::scene("net-edge").unwrap();
+    (params.width, params.height, params.frames, params.seed) = (161, 97, 40, 2);
+    let clip = nettear::synth::SynthClip::new(params);
+    let frames: Vec<RgbFrame> = clip.iter().map(|(f, _)| f).collect();
+    let config = |sets: &[&str]| {
+        Config::preset("adaptive")
+            .unwrap()
+            .with_overrides(sets)
+            .unwrap()
+    };
+    let on = config(&["damage.radius=6"]);
+    assert!(on.assess.overshoot_inside);
+    assert_parity(&ctx, &on, &frames, ALL);
+    let dropped = |config: &Config| {
+        let mut cpu = CpuBackend::new(config);
+        frames
+            .iter()
+            .filter_map(|f| match cpu.process(f, Want::default()).unwrap() {
+                BackendFrame::Accepted(a) => Some(a.counts.dropped),
+                BackendFrame::Skipped { .. } => None,
+            })
+            .collect::<Vec<_>>()
+    };
+    let off = config(&["damage.radius=6", "assess.overshoot_inside=false"]);
+    assert!(
+        dropped(&on) != dropped(&off),
+        "judged inside, nothing changed"
+    );
+}
+
 /// 30 frames of an approach (the mesh growing 2.5×) with duplicates, at an awkward size.
 fn approach_clip() -> Vec<RgbFrame> {
     let params = nettear::synth::SynthParams {

@@ -436,23 +436,39 @@ fn assessable_matches_its_tile_rules() {
         0u32..=20,
     );
     let pitch = prop_oneof![Just(None), (0u32..=90 * 16).prop_map(Some)];
-    let strategy = (size, any::<u32>(), 4usize..=40, 0u32..=6, rules, pitch);
+    let strategy = (
+        size,
+        any::<u32>(),
+        4usize..=40,
+        0u32..=6,
+        rules,
+        pitch,
+        any::<bool>(),
+    );
     check_stage(
         "assessable",
         &Config::default(),
         48,
         strategy,
-        |h, (wh, seed, net_pitch, holes, rules, pitch)| {
+        |h, (wh, seed, net_pitch, holes, rules, pitch, inside)| {
             let mut config = Config::default();
             config.assess.enabled = true;
+            config.assess.overshoot_inside = inside;
             let a = &mut config.assess;
             (a.window, a.density_permille, a.occupied_permille) = (rules.0, rules.1, rules.2);
             (a.occupied_percent, a.max_hole) = (rules.3, rules.4);
             a.max_hole_pitches = rules.5;
             let f = frame(h, wh, &config);
-            let lspd = holed_net_mask(wh.0, wh.1, net_pitch, holes, &mut Rng(seed | 1));
+            let mut rng = Rng(seed | 1);
+            let lspd = holed_net_mask(wh.0, wh.1, net_pitch, holes, &mut rng);
+            let temporal: Vec<BitMask> = (0..PLANES)
+                .map(|c| mask(wh.0, wh.1, 20 * c as u32, &mut rng))
+                .collect();
             let at = f.arena();
             f.write_mask(at.lspd, &lspd);
+            for (c, t) in temporal.iter().enumerate() {
+                f.write_mask(at.temporal + c as u32 * f.res.geometry.mask_words(), t);
+            }
             // The smoothed pitch (1/16 px) in its count slot, as the pitch stage leaves it.
             let mut words = [0; counts::WORDS as usize];
             words[counts::PITCH as usize] = pitch.unwrap_or(0);
@@ -465,7 +481,21 @@ fn assessable_matches_its_tile_rules() {
             .map_err(gpu_err)?;
             let p = cpu::assessable::AssessParams::new(&config.assess);
             let want = cpu::assessable::assessable(&p, &lspd, pitch);
-            prop_assert_eq!(f.assessable().map_err(gpu_err)?, want);
+            prop_assert_eq!(f.assessable().map_err(gpu_err)?, want.clone());
+            // The counts of T_c inside the area, only when the foreground judges them there.
+            let words = f.counts().map_err(gpu_err)?;
+            let got = cpu::assessable::InsideCounts {
+                temporal: std::array::from_fn(|c| {
+                    words[counts::TEMPORAL_INSIDE as usize + c] as u64
+                }),
+                pixels: words[counts::ASSESSED as usize] as u64,
+            };
+            let want = if inside {
+                cpu::assessable::inside_counts(&temporal, &want)
+            } else {
+                Default::default()
+            };
+            prop_assert_eq!(got, want);
             Ok(())
         },
     );
@@ -884,20 +914,26 @@ fn median_smooth_matches_the_window_median() {
 
 #[test]
 fn foreground_matches_union_and_overshoot_exclusion() {
+    // With `assess.overshoot_inside`, an area of `area` % of the frame (0: empty, judged
+    // as the frame) holding some of each T_c.
+    let inside = prop_oneof![Just(None), (0u32..=100).prop_map(Some)];
     let strategy = (
         size(),
         any::<u32>(),
         [0u32..=100, 0u32..=100, 0u32..=100],
         0u32..=100,
+        inside,
     );
     check_stage(
         "foreground",
         &Config::default(),
         24,
         strategy,
-        |h, (wh, seed, percent, limit)| {
+        |h, (wh, seed, percent, limit, area)| {
             let mut config = Config::default();
             config.tmcsu.overshoot_limit_percent = limit;
+            config.assess.enabled = area.is_some();
+            config.assess.overshoot_inside = area.is_some();
             let f = frame(h, wh, &config);
             let mut rng = Rng(seed | 1);
             let lspd = mask(wh.0, wh.1, percent[0], &mut rng);
@@ -916,10 +952,22 @@ fn foreground_matches_union_and_overshoot_exclusion() {
             for (c, t) in temporal.iter().enumerate() {
                 words[counts::TEMPORAL as usize + c] = t.count() as u32;
             }
+            // And the area's, from the assessable pass.
+            let inside = area.map(|percent| {
+                let a = mask(wh.0, wh.1, percent, &mut rng);
+                cpu::assessable::inside_counts(&temporal, &a)
+            });
+            if let Some(a) = &inside {
+                for c in 0..PLANES {
+                    words[counts::TEMPORAL_INSIDE as usize + c] = a.temporal[c] as u32;
+                }
+                words[counts::ASSESSED as usize] = a.pixels as u32;
+            }
             f.write_counts(&words);
             f.run(foreground::Foreground::new, &FrameCtx::default())
                 .map_err(gpu_err)?;
-            let (fg, fgt, dropped) = cpu::foreground::foreground(&lspd, &sd, &temporal, limit);
+            let (fg, fgt, dropped) =
+                cpu::foreground::foreground(&lspd, &sd, &temporal, limit, inside.as_ref());
             let words = f.counts().map_err(gpu_err)?;
             let got_dropped: Vec<bool> = (0..PLANES)
                 .map(|c| words[counts::DROPPED as usize + c] == 1)

@@ -33,7 +33,7 @@
 //! (`gpu::stages::assessable::expand`).
 
 use crate::config::AssessConfig;
-use crate::frame::BitMask;
+use crate::frame::{BitMask, PLANES};
 
 /// Tile side, px (half a mask word).
 pub const TILE: usize = 16;
@@ -172,6 +172,28 @@ pub fn assessable(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> BitMa
     BitMask::from_fn(lspd.width, lspd.height, |x, y| {
         t.assessable[(y / TILE) * t.width + x / TILE]
     })
+}
+
+/// What overshoot exclusion judges inside the assessable area (`assess.overshoot_inside`):
+/// the pixels of each T_c in it and its pixels.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct InsideCounts {
+    pub temporal: [u64; PLANES],
+    pub pixels: u64,
+}
+
+/// T_c ∧ A per plane and |A|, for the overshoot exclusion of step 6 judged inside the area.
+/// The shader counts them after the tile rules, once T_c is made (its pass follows the
+/// background subtraction).
+pub fn inside_counts(temporal: &[BitMask], assessable: &BitMask) -> InsideCounts {
+    InsideCounts {
+        temporal: std::array::from_fn(|c| {
+            let mut inside = temporal[c].clone();
+            inside.and_assign(assessable);
+            inside.count()
+        }),
+        pixels: assessable.count(),
+    }
 }
 
 #[cfg(test)]

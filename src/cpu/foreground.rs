@@ -1,7 +1,15 @@
 //! Overshoot exclusion and the foreground (METHOD.md steps 6–7; thesis 3.9, 3.9.3, 4.9,
 //! Fig. 3.15, 3.17): drop T_c from the OR when more than L % of its pixels are set
 //! (count·100 > L·W·H); FG^T_k = OR of the remaining T_c; FG_k = LSPD_k ∪ SD_k ∪ FG^T_k.
+//!
+//! Beyond the thesis (`assess.overshoot_inside`): the share is judged inside the assessable
+//! area, |T_c ∧ A|·100 > L·|A| (the frame's share when A is empty). The thesis's frames show
+//! net everywhere; where part of a frame shows no net (water beyond the net's edge, a
+//! blurred far side), that part matches any background and keeps the frame's share of a
+//! plane under L while its background no longer describes the net, so T_c floods the net
+//! and the tears in it (README, "Assessable area and coverage").
 
+use crate::cpu::assessable::InsideCounts;
 use crate::frame::{BitMask, PLANES};
 
 /// Whether overshoot exclusion drops a plane with `count` set pixels out of `pixels`.
@@ -10,18 +18,21 @@ pub fn overshoots(count: u64, pixels: u64, limit_percent: u32) -> bool {
     count * 100 > limit_percent as u64 * pixels
 }
 
-/// FG_k, FG^T_k and which planes were dropped.
+/// FG_k, FG^T_k and which planes were dropped; `inside`: judged inside the assessable area.
 pub fn foreground(
     lspd: &BitMask,
     single_difference: &BitMask,
     temporal: &[BitMask],
     limit_percent: u32,
+    inside: Option<&InsideCounts>,
 ) -> (BitMask, BitMask, [bool; PLANES]) {
-    let pixels = (lspd.width * lspd.height) as u64;
+    let inside = inside.filter(|a| a.pixels > 0);
+    let pixels = inside.map_or((lspd.width * lspd.height) as u64, |a| a.pixels);
     let mut dropped = [false; PLANES];
     let mut temporal_fg = BitMask::new(lspd.width, lspd.height);
     for (c, t) in temporal.iter().enumerate() {
-        dropped[c] = overshoots(t.count(), pixels, limit_percent);
+        let count = inside.map_or_else(|| t.count(), |a| a.temporal[c]);
+        dropped[c] = overshoots(count, pixels, limit_percent);
         if !dropped[c] {
             temporal_fg.or_assign(t);
         }
@@ -42,7 +53,7 @@ mod tests {
         let n = |count: usize| BitMask::from_fn(10, 10, |x, y| y * 10 + x < count);
         let temporal = vec![n(70), n(71), n(0), n(100), n(5)];
         let empty = BitMask::new(10, 10);
-        let (fg, fgt, dropped) = foreground(&empty, &empty, &temporal, 70);
+        let (fg, fgt, dropped) = foreground(&empty, &empty, &temporal, 70, None);
         assert_eq!(dropped, [false, true, false, true, false]);
         assert_eq!(fgt, n(70));
         assert_eq!(fg, n(70));
@@ -61,10 +72,27 @@ mod tests {
             empty.clone(),
             empty,
         ];
-        let (fg, _, dropped) = foreground(&a, &b, &temporal, 70);
+        let (fg, _, dropped) = foreground(&a, &b, &temporal, 70, None);
         assert_eq!(dropped, [false; 5]);
         assert_eq!(fg.count(), 5);
         assert!(fg.get(0, 1) && fg.get(7, 0) && fg.get(3, 1));
+    }
+
+    /// Judged inside the area, a plane covering 80 % of it is dropped although it covers
+    /// only 40 % of the frame; an empty area judges the frame.
+    #[test]
+    fn inside_the_area_the_share_is_of_the_area() {
+        let half = BitMask::from_fn(10, 10, |x, _| x < 5);
+        let t = BitMask::from_fn(10, 10, |x, y| x < 5 && y < 8);
+        let temporal = vec![t.clone(), t.clone(), t.clone(), t.clone(), t];
+        let empty = BitMask::new(10, 10);
+        let inside = crate::cpu::assessable::inside_counts(&temporal, &half);
+        let (_, _, frame) = foreground(&empty, &empty, &temporal, 70, None);
+        let (_, _, area) = foreground(&empty, &empty, &temporal, 70, Some(&inside));
+        assert_eq!((frame, area), ([false; 5], [true; 5]));
+        let none = crate::cpu::assessable::inside_counts(&temporal, &empty);
+        let (_, _, fallback) = foreground(&empty, &empty, &temporal, 30, Some(&none));
+        assert_eq!(fallback, [true; 5], "40 % of the frame > 30 %");
     }
 
     #[test]

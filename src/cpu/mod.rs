@@ -283,11 +283,17 @@ impl CpuBackend {
             clock.lap("subtract_ddt");
             temporal
         });
+        // Overshoot judged inside the assessable area (`assess.overshoot_inside`).
+        let inside = assessable
+            .as_ref()
+            .filter(|_| cfg.assess.overshoot_inside)
+            .map(|a| assessable::inside_counts(&temporal, a));
         let (fg, temporal_fg, dropped) = foreground::foreground(
             &lspd,
             net_sd.as_ref().unwrap_or(&sd),
             &temporal,
             t.overshoot_limit_percent,
+            inside.as_ref(),
         );
         clock.lap("foreground");
         if bg.enabled() {

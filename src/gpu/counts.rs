@@ -66,6 +66,11 @@ pub const BG_MOTION: u32 = 56;
 /// Per plane (five slots, kept): consecutive accepted frames T_c was dropped (low 16 bits)
 /// and the samples buffered since the last reset (high 16 bits).
 pub const BG_PLANE: u32 = 57;
+/// With `assess.overshoot_inside`: per plane, T_c's pixels in the assessable area (five
+/// slots), and the area's pixels (`shaders/assessable.wgsl` counts them for the foreground's
+/// overshoot exclusion).
+pub const TEMPORAL_INSIDE: u32 = 38;
+pub const ASSESSED: u32 = 43;
 /// Size of the buffer.
 pub const WORDS: u32 = 64;
 /// The per-frame slots the background's end-of-frame step reads ([`DROPPED`] to
@@ -115,6 +120,8 @@ pub const SLOTS: &[(&str, u32)] = &[
     ("BG_RESET", BG_RESET),
     ("BG_MOTION", BG_MOTION),
     ("BG_PLANE", BG_PLANE),
+    ("TEMPORAL_INSIDE", TEMPORAL_INSIDE),
+    ("ASSESSED", ASSESSED),
     ("DAMAGE_RADIUS", DAMAGE_RADIUS),
     ("DAMAGE_RADIUS_AUTO", DAMAGE_RADIUS_AUTO),
     ("STATE_CUR", STATE_CUR),
@@ -151,7 +158,7 @@ mod tests {
     /// Slot ranges do not overlap, and the kept ones lie past the cleared part.
     #[test]
     fn slots_are_disjoint_and_fit() {
-        let wide = [TEMPORAL, DROPPED, BZERO, BG_PLANE];
+        let wide = [TEMPORAL, DROPPED, TEMPORAL_INSIDE, BZERO, BG_PLANE];
         let mut used = vec![false; WORDS as usize];
         for &(name, slot) in SLOTS {
             let len = if wide.contains(&slot) { PLANES } else { 1 };

@@ -225,11 +225,12 @@ impl Plan {
                 Box::new(net_motion::NetMotionStep::new(b)),
                 Box::new(net_difference::NetDifference::new(b)),
                 Box::new(mesh_pitch::MeshPitchStep::new(b)),
-                Box::new(assessable::Assessable::new(b)),
                 Box::new(morphology::BlockingFilter::new(b)),
                 Box::new(tmcsu_update::TmcsuUpdate::new(b)),
                 Box::new(median_smooth::MedianSmooth::new(b)),
                 Box::new(pixel_masks::SubtractDdt::new(b)),
+                // After T_c is made: with `assess.overshoot_inside` it counts T_c in the area.
+                Box::new(assessable::Assessable::new(b)),
                 Box::new(foreground::Foreground::new(b)),
                 Box::new(morphology::Damage::new(b)),
                 Box::new(appearance::Appearance::new(b)),

@@ -6,7 +6,9 @@
 //! saved): the evidence pass reads the assessable tiles as its gate
 //! ([`super::evidence`]), and the readback copies them to the host, where [`expand`] makes
 //! the mask every reader gets (coverage, sites, region marks, overlay, `--save assessable`).
-//! No pass when `assess.enabled` is false.
+//! With `assess.overshoot_inside` the same pass counts T_c inside the area for the
+//! foreground's overshoot exclusion ([`crate::cpu::assessable::inside_counts`]), so it runs
+//! after the background subtraction. No pass when `assess.enabled` is false.
 
 use crate::cpu::assessable::{grid, AssessParams, TILE};
 use crate::frame::BitMask;
@@ -20,7 +22,7 @@ pub const DEF: StageDef = StageDef {
     wgsl: include_str!("../../../shaders/assessable.wgsl"),
     includes: &["common"],
     entry_points: &["tiles"],
-    bindings: &[Bind::Uniform, Bind::Read, Bind::Read, Bind::ReadWrite],
+    bindings: &[Bind::Uniform, Bind::Read, Bind::ReadWrite, Bind::ReadWrite],
     consts: &[("LANES", LANES)],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
@@ -44,6 +46,9 @@ uniform! {
         pub fill: u32,
         pub fill_pitches: u32,
         pub pitch_slot: u32,
+        pub inside: u32,
+        pub temporal_offset: u32,
+        pub mask_words: u32,
     }
 }
 
@@ -111,6 +116,7 @@ impl Assessable {
         let g = res.geometry;
         let (tw, th) = grid(g.width as usize, g.height as usize);
         let a = AssessParams::new(&b.config.assess);
+        let inside = b.config.assess.overshoot_inside;
         let params = b.uniform(
             "assessable params",
             &Params {
@@ -125,13 +131,16 @@ impl Assessable {
                 fill: a.fill,
                 fill_pitches: a.fill_pitches,
                 pitch_slot: pitch.unwrap_or(counts::NONE),
+                inside: inside as u32,
+                temporal_offset: res.arena.temporal,
+                mask_words: g.mask_words(),
             },
         );
         let n = (tw * th) as u32;
         let bufs = [&res.masks, &res.counts, tiles];
         let w = (2 * a.window as u64 + 1).pow(2);
         // LSPD in, a count per tile out; the window's counts in, a seed per tile out; up to
-        // 4·fill seeds in, one word out, per tile.
+        // 4·fill seeds in, one word out, per tile; with `inside`, the five T_c in.
         let pass = b.pass(
             "assessable",
             &DEF,
@@ -139,7 +148,7 @@ impl Assessable {
             &params,
             &bufs,
             [1, 1, 1],
-            g.mask_traffic() + 4 * n as u64 * (w + 4 * a.fill as u64 + 4),
+            (1 + 5 * inside as u64) * g.mask_traffic() + 4 * n as u64 * (w + 4 * a.fill as u64 + 4),
         );
         Self { pass: Some(pass) }
     }
@@ -158,10 +167,16 @@ impl Step for Assessable {
 #[cfg(test)]
 fn tiles_loop_iterations(width: usize, height: usize) -> u32 {
     use crate::cpu::assessable::{MAX_HOLE, MAX_WINDOW, TILE};
+    use crate::frame::PLANES;
     let (tw, th) = grid(width, height);
     let per_lane = ((tw * th) as u32).div_ceil(LANES);
     let side = 2 * MAX_WINDOW + 1;
-    let per_tile = (TILE as u32 + 1) + (side + 1) * (side + 1) + (MAX_HOLE / 32 + 1);
+    // The tile's LSPD rows; the window; the hole rule's reach; the five T_c's rows inside.
+    let per_tile = (TILE as u32 + 1)
+        + (side + 1) * (side + 1)
+        + (MAX_HOLE / 32 + 1)
+        + (PLANES as u32 + 1)
+        + PLANES as u32 * (TILE as u32 + 1);
     3 * (per_lane + 1) + per_lane * per_tile
 }
 

@@ -1,6 +1,8 @@
 //! Step 7 and overshoot exclusion on the device (`shaders/foreground.wgsl`, mirrored by
 //! `cpu::foreground`): T_c dropped where it covers more than the limit, FG^T_k = ∪ T_c, and
-//! FG_k = LSPD_k ∪ SD_k ∪ FG^T_k, counted.
+//! FG_k = LSPD_k ∪ SD_k ∪ FG^T_k, counted. With `assess.overshoot_inside` the share is of the
+//! assessable area, from the counts the assessable pass left (`counts::TEMPORAL_INSIDE`,
+//! `counts::ASSESSED`).
 
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::Geometry;
@@ -30,6 +32,8 @@ uniform! {
         pub temporal_offset: u32,
         pub fg_offset: u32,
         pub fgt_offset: u32,
+        /// 1: judge the share inside the assessable area (`assess.overshoot_inside`).
+        pub inside: u32,
     }
 }
 
@@ -57,6 +61,7 @@ impl Foreground {
                 temporal_offset: at.temporal,
                 fg_offset: at.fg,
                 fgt_offset: at.fgt,
+                inside: b.config.assess.overshoot_inside as u32,
             },
         );
         let mask = res.geometry.mask_traffic();
