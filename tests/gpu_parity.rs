@@ -728,9 +728,16 @@ fn adaptive_preset_every_stage() {
         skipped > 0 && damaged > 0,
         "skipped {skipped}, damaged {damaged}"
     );
-    let ungated = adaptive(&["appearance.enabled=false", "assess.enabled=false"]);
+    // The gates alone: the overshoot judged on the net needs the area, so both sides judge
+    // it on the frame.
+    let frame_judged = ["assess.overshoot_inside=false"];
+    let ungated = adaptive(&[
+        "appearance.enabled=false",
+        "assess.enabled=false",
+        frame_judged[0],
+    ]);
     assert!(
-        cpu_evidence(&on, &frames) != cpu_evidence(&ungated, &frames),
+        cpu_evidence(&adaptive(&frame_judged), &frames) != cpu_evidence(&ungated, &frames),
         "the gates never acted"
     );
 }
