@@ -2,7 +2,9 @@
 // src/cpu/foreground.rs): T_c is dropped when count·100 > L·W·H; FG^T_k = OR of the rest,
 // FG_k = LSPD_k ∪ SD_k ∪ FG^T_k. One invocation per mask word; the first also records which
 // planes were dropped. With `inside` (assess.overshoot_inside) the share is of the assessable
-// area, from the counts of the assessable pass (the frame's when the area is empty).
+// area, from the counts of the assessable pass (the frame's when the area is empty). With
+// SD'_k (single_difference.follow_net) FG_k takes it in place of SD_k once some plane's T_c
+// is in use (the thesis's model is up).
 
 struct Params {
     frame: Geometry,
@@ -11,6 +13,9 @@ struct Params {
     mask_words: u32,
     lspd_offset: u32,
     sd_offset: u32,
+    // SD'_k (single_difference.follow_net), taken in place of SD_k once some plane's T_c is
+    // in use; 0xffffffff: none.
+    net_sd_offset: u32,
     temporal_offset: u32,
     fg_offset: u32,
     fgt_offset: u32,
@@ -34,16 +39,19 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let pixels = select(p.pixels, assessed, judged_inside);
     let slot = select(COUNT_TEMPORAL, COUNT_TEMPORAL_INSIDE, judged_inside);
     var fgt = 0u;
+    var settled = false;
     for (var c = 0u; c < 5u; c++) {
         let dropped = atomicLoad(&counts[slot + c]) * 100u > p.limit * pixels;
         if (!dropped) {
             fgt |= masks[p.temporal_offset + c * p.mask_words + at];
         }
+        settled = settled || !dropped;
         if (wx == 0u && y == 0u) {
             atomicStore(&counts[COUNT_DROPPED + c], select(0u, 1u, dropped));
         }
     }
-    let fg = fgt | masks[p.lspd_offset + at] | masks[p.sd_offset + at];
+    let sd_at = select(p.sd_offset, p.net_sd_offset, settled && p.net_sd_offset != 0xffffffffu);
+    let fg = fgt | masks[p.lspd_offset + at] | masks[sd_at + at];
     masks[p.fgt_offset + at] = fgt;
     masks[p.fg_offset + at] = fg;
     if (fgt != 0u) {

@@ -90,8 +90,9 @@ pub struct LspdConfig {
 pub struct SingleDifferenceConfig {
     pub thresholds: PlaneThresholds,
     /// Beyond the thesis: FG_k takes SD'_k, the difference against I_(k−1) moved by the
-    /// measured net motion, instead of SD_k (`cpu::net_difference`; needs `motion.enabled`).
-    /// SD_k still serves the duplicate test, the indicators and the blocking filter.
+    /// measured net motion, instead of SD_k once some plane's T_c is in use
+    /// (`cpu::net_difference`, `cpu::foreground`; needs `motion.enabled`). SD_k still serves
+    /// the duplicate test, the indicators and the blocking filter.
     #[serde(default)]
     pub follow_net: bool,
 }
@@ -1328,7 +1329,7 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "overshoot exclusion judges T by its share of the assessable area, not of the frame; needs assess.enabled (default false)"
         }
         ("single_difference", "follow_net") => {
-            "beyond the thesis: FG uses SD against the previous frame moved with the net motion; needs motion.enabled (default false)"
+            "beyond the thesis: once the background is in use FG takes SD against the previous frame moved with the net motion; needs motion.enabled (default false)"
         }
         ("appearance", "enabled") => "reject candidates unlike the water around them before confirmation; needs confirm.enabled (default false)",
         ("appearance", "tolerance") => {

@@ -11,9 +11,15 @@ use nettear::cpu::CpuBackend;
 use nettear::synth::{SynthClip, SynthParams};
 use nettear::{Pipeline, RgbFrame, Want};
 
+/// The stage on, with the overshoot judged inside the area as in `--preset adaptive` (an
+/// empty area judges the frame).
 fn config() -> Config {
     Config::default()
-        .with_overrides(&["assess.enabled=true", "damage.radius=8"])
+        .with_overrides(&[
+            "assess.enabled=true",
+            "assess.overshoot_inside=true",
+            "damage.radius=8",
+        ])
         .unwrap()
 }
 

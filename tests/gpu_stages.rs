@@ -923,15 +923,17 @@ fn foreground_matches_union_and_overshoot_exclusion() {
         [0u32..=100, 0u32..=100, 0u32..=100],
         0u32..=100,
         inside,
+        any::<bool>(),
     );
     check_stage(
         "foreground",
         &Config::default(),
         24,
         strategy,
-        |h, (wh, seed, percent, limit, area)| {
+        |h, (wh, seed, percent, limit, area, follow)| {
             let mut config = Config::default();
             config.tmcsu.overshoot_limit_percent = limit;
+            config.single_difference.follow_net = follow;
             config.assess.enabled = area.is_some();
             config.assess.overshoot_inside = area.is_some();
             let f = frame(h, wh, &config);
@@ -941,9 +943,14 @@ fn foreground_matches_union_and_overshoot_exclusion() {
             let temporal: Vec<BitMask> = (0..PLANES)
                 .map(|_| mask(wh.0, wh.1, percent[2], &mut rng))
                 .collect();
+            // SD'_k, taken in place of SD_k once some plane is in use.
+            let net_sd = follow.then(|| mask(wh.0, wh.1, percent[1], &mut rng));
             let at = f.arena();
             f.write_mask(at.lspd, &lspd);
             f.write_mask(at.sd, &sd);
+            if let Some(m) = &net_sd {
+                f.write_mask(at.net_difference, m);
+            }
             for (c, t) in temporal.iter().enumerate() {
                 f.write_mask(at.temporal + c as u32 * f.res.geometry.mask_words(), t);
             }
@@ -966,8 +973,14 @@ fn foreground_matches_union_and_overshoot_exclusion() {
             f.write_counts(&words);
             f.run(foreground::Foreground::new, &FrameCtx::default())
                 .map_err(gpu_err)?;
-            let (fg, fgt, dropped) =
-                cpu::foreground::foreground(&lspd, &sd, &temporal, limit, inside.as_ref());
+            let (fg, fgt, dropped) = cpu::foreground::foreground(
+                &lspd,
+                &sd,
+                net_sd.as_ref(),
+                &temporal,
+                limit,
+                inside.as_ref(),
+            );
             let words = f.counts().map_err(gpu_err)?;
             let got_dropped: Vec<bool> = (0..PLANES)
                 .map(|c| words[counts::DROPPED as usize + c] == 1)

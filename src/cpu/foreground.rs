@@ -19,9 +19,13 @@ pub fn overshoots(count: u64, pixels: u64, limit_percent: u32) -> bool {
 }
 
 /// FG_k, FG^T_k and which planes were dropped; `inside`: judged inside the assessable area.
+/// `net_difference` (SD'_k, `single_difference.follow_net`) takes SD_k's place once some
+/// plane's T_c is in use: before the thesis's model is up SD_k fills the holes its mask shows
+/// in the moving net, fixed in the image, which SD'_k would leave.
 pub fn foreground(
     lspd: &BitMask,
     single_difference: &BitMask,
+    net_difference: Option<&BitMask>,
     temporal: &[BitMask],
     limit_percent: u32,
     inside: Option<&InsideCounts>,
@@ -39,7 +43,12 @@ pub fn foreground(
     }
     let mut fg = temporal_fg.clone();
     fg.or_assign(lspd);
-    fg.or_assign(single_difference);
+    let settled = dropped.iter().any(|d| !d);
+    fg.or_assign(
+        net_difference
+            .filter(|_| settled)
+            .unwrap_or(single_difference),
+    );
     (fg, temporal_fg, dropped)
 }
 
@@ -53,7 +62,7 @@ mod tests {
         let n = |count: usize| BitMask::from_fn(10, 10, |x, y| y * 10 + x < count);
         let temporal = vec![n(70), n(71), n(0), n(100), n(5)];
         let empty = BitMask::new(10, 10);
-        let (fg, fgt, dropped) = foreground(&empty, &empty, &temporal, 70, None);
+        let (fg, fgt, dropped) = foreground(&empty, &empty, None, &temporal, 70, None);
         assert_eq!(dropped, [false, true, false, true, false]);
         assert_eq!(fgt, n(70));
         assert_eq!(fg, n(70));
@@ -72,7 +81,7 @@ mod tests {
             empty.clone(),
             empty,
         ];
-        let (fg, _, dropped) = foreground(&a, &b, &temporal, 70, None);
+        let (fg, _, dropped) = foreground(&a, &b, None, &temporal, 70, None);
         assert_eq!(dropped, [false; 5]);
         assert_eq!(fg.count(), 5);
         assert!(fg.get(0, 1) && fg.get(7, 0) && fg.get(3, 1));
@@ -87,12 +96,29 @@ mod tests {
         let temporal = vec![t.clone(), t.clone(), t.clone(), t.clone(), t];
         let empty = BitMask::new(10, 10);
         let inside = crate::cpu::assessable::inside_counts(&temporal, &half);
-        let (_, _, frame) = foreground(&empty, &empty, &temporal, 70, None);
-        let (_, _, area) = foreground(&empty, &empty, &temporal, 70, Some(&inside));
+        let (_, _, frame) = foreground(&empty, &empty, None, &temporal, 70, None);
+        let (_, _, area) = foreground(&empty, &empty, None, &temporal, 70, Some(&inside));
         assert_eq!((frame, area), ([false; 5], [true; 5]));
         let none = crate::cpu::assessable::inside_counts(&temporal, &empty);
-        let (_, _, fallback) = foreground(&empty, &empty, &temporal, 30, Some(&none));
+        let (_, _, fallback) = foreground(&empty, &empty, None, &temporal, 30, Some(&none));
         assert_eq!(fallback, [true; 5], "40 % of the frame > 30 %");
+    }
+
+    /// SD'_k replaces SD_k only once some plane's T_c is in use: before the model is up
+    /// SD_k fills the holes the moving net leaves.
+    #[test]
+    fn the_net_difference_waits_for_the_model() {
+        let sd = BitMask::from_fn(8, 2, |x, _| x < 4);
+        let net_sd = BitMask::from_fn(8, 2, |x, _| x == 7);
+        let empty = BitMask::new(8, 2);
+        let full = BitMask::from_fn(8, 2, |_, _| true);
+        let flooded = vec![full.clone(), full.clone(), full.clone(), full.clone(), full];
+        let (fg, _, dropped) = foreground(&empty, &sd, Some(&net_sd), &flooded, 70, None);
+        assert_eq!((fg, dropped), (sd.clone(), [true; 5]));
+        let mut quiet = flooded.clone();
+        quiet[2] = empty.clone();
+        let (fg, _, _) = foreground(&empty, &sd, Some(&net_sd), &quiet, 70, None);
+        assert_eq!(fg, net_sd);
     }
 
     #[test]

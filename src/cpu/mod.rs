@@ -290,7 +290,8 @@ impl CpuBackend {
             .map(|a| assessable::inside_counts(&temporal, a));
         let (fg, temporal_fg, dropped) = foreground::foreground(
             &lspd,
-            net_sd.as_ref().unwrap_or(&sd),
+            &sd,
+            net_sd.as_ref(),
             &temporal,
             t.overshoot_limit_percent,
             inside.as_ref(),

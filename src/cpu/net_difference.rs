@@ -1,6 +1,7 @@
 //! Single differencing in net coordinates (beyond the thesis, its 6.4): SD'_k, the frame
 //! difference against the previous accepted frame *moved with the measured net motion*, which
-//! `single_difference.follow_net` puts in FG_k in place of SD_k.
+//! `single_difference.follow_net` puts in FG_k in place of SD_k once the thesis's model is up
+//! (`cpu::foreground`).
 //!
 //! The thesis's SD_k (step 4) marks what moved between two frames of a still camera: a fish.
 //! On a moving ROV the net itself moves across the pixels, and SD_k marks every thread's

@@ -2,7 +2,8 @@
 //! `cpu::foreground`): T_c dropped where it covers more than the limit, FG^T_k = ∪ T_c, and
 //! FG_k = LSPD_k ∪ SD_k ∪ FG^T_k, counted. With `assess.overshoot_inside` the share is of the
 //! assessable area, from the counts the assessable pass left (`counts::TEMPORAL_INSIDE`,
-//! `counts::ASSESSED`).
+//! `counts::ASSESSED`). With `single_difference.follow_net` SD'_k takes SD_k's place once
+//! some plane's T_c is in use.
 
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::Geometry;
@@ -29,6 +30,7 @@ uniform! {
         pub mask_words: u32,
         pub lspd_offset: u32,
         pub sd_offset: u32,
+        pub net_sd_offset: u32,
         pub temporal_offset: u32,
         pub fg_offset: u32,
         pub fgt_offset: u32,
@@ -52,11 +54,13 @@ impl Foreground {
                 limit: b.config.tmcsu.overshoot_limit_percent,
                 mask_words: res.geometry.mask_words(),
                 lspd_offset: at.lspd,
-                // SD'_k in place of SD_k with `single_difference.follow_net`.
-                sd_offset: if b.config.single_difference.follow_net {
+                sd_offset: at.sd,
+                // SD'_k in place of SD_k once the model is up, with
+                // `single_difference.follow_net`.
+                net_sd_offset: if b.config.single_difference.follow_net {
                     at.net_difference
                 } else {
-                    at.sd
+                    crate::gpu::counts::NONE
                 },
                 temporal_offset: at.temporal,
                 fg_offset: at.fg,

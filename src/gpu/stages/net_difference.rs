@@ -2,8 +2,9 @@
 //! mirrored by [`crate::cpu::net_difference`]): after the net motion, SD'_k from I_k, I_(k−1)
 //! and the motion `net_motion` left in the counts, into
 //! [`MaskArena::net_difference`](crate::gpu::resources::MaskArena), which the foreground then
-//! reads in place of SD_k. No pass when `single_difference.follow_net` is off. Which filtered
-//! half holds I_k the shader reads from the frame state (`counts::STATE_CUR`).
+//! reads in place of SD_k once some plane's T_c is in use. No pass when
+//! `single_difference.follow_net` is off. Which filtered half holds I_k the shader reads from
+//! the frame state (`counts::STATE_CUR`).
 
 use crate::config::PlaneThresholds;
 use crate::frame::PLANES;
