@@ -78,18 +78,21 @@ fn reach() -> u32 {
     return p.fill;
 }
 
-// LSPD pixels of tile t.
-fn count(t: u32) {
-    let tx = t % p.tiles_w;
-    let ty = t / p.tiles_w;
+// Set pixels of the mask at arena word `mask_at` in tile (tx, ty): 16 bits of a word per row.
+fn tile_bits(mask_at: u32, tx: u32, ty: u32) -> u32 {
     let shift = 16u * (tx % 2u);
     let y1 = min(SIDE * ty + SIDE, p.frame.height);
     var c = 0u;
     for (var y = SIDE * ty; y < y1; y++) {
-        let word = masks[p.lspd_offset + y * p.frame.mask_row_words + tx / 2u];
+        let word = masks[mask_at + y * p.frame.mask_row_words + tx / 2u];
         c += countOneBits((word >> shift) & 0xffffu);
     }
-    tile_words[t] = c;
+    return c;
+}
+
+// LSPD pixels of tile t.
+fn count(t: u32) {
+    tile_words[t] = tile_bits(p.lspd_offset, t % p.tiles_w, t / p.tiles_w);
 }
 
 // The seed rule of tile t over the counts of its window (radius a).
@@ -150,14 +153,8 @@ fn fill(t: u32, r: u32) {
 // T_c's pixels in the assessable tile (tx, ty), and its pixels, added to the area's counts.
 fn count_inside(tx: u32, ty: u32) {
     atomicAdd(&counts[COUNT_ASSESSED], tile_area(tx, ty));
-    let shift = 16u * (tx % 2u);
-    let y1 = min(SIDE * ty + SIDE, p.frame.height);
     for (var c = 0u; c < 5u; c++) {
-        var n = 0u;
-        for (var y = SIDE * ty; y < y1; y++) {
-            let word = masks[p.temporal_offset + c * p.mask_words + y * p.frame.mask_row_words + tx / 2u];
-            n += countOneBits((word >> shift) & 0xffffu);
-        }
+        let n = tile_bits(p.temporal_offset + c * p.mask_words, tx, ty);
         if (n != 0u) {
             atomicAdd(&counts[COUNT_TEMPORAL_INSIDE + c], n);
         }
