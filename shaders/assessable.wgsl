@@ -1,11 +1,13 @@
 // The assessable area (issue 13; CPU mirror src/cpu/assessable.rs, which states the rule), in
-// one dispatch: `tiles`, one workgroup of LANES lanes looping over the 16x16 tiles, in three
+// one dispatch: `tiles`, one workgroup of LANES lanes looping over the 16x16 tiles, in four
 // phases with a barrier between them: the LSPD pixels per tile, the seed rule over the window
-// of tiles, the enclosed-hole rule (net within reach on three sides or four). The tile buffer
-// holds three arrays of tiles_w * tiles_h words one after another: counts, seeds, assessable
-// tiles. The mask (every pixel of an assessable tile) is not expanded on the device: the
-// evidence pass reads the assessable tiles as its gate, and the readback takes them to the
-// host, which expands them (src/gpu/stages/assessable.rs `expand`). A tile is half a mask
+// of tiles, the enclosed-hole rule (net within reach on three sides or four), the same rule
+// over its own tiles on all four sides (gaps enclosed by the area). The tile buffer holds
+// four arrays of tiles_w * tiles_h words one after another: counts, seeds, filled tiles,
+// assessable tiles.
+// The mask (every pixel of an assessable tile) is not expanded on the device: the evidence
+// pass reads the assessable tiles as its gate, and the readback takes them to the host,
+// which expands them (src/gpu/stages/assessable.rs `expand`). A tile is half a mask
 // word wide, so its row of pixels is 16 bits of one word. With `inside` (assess.overshoot_inside)
 // the lane that decides a tile also counts the T_c pixels in it when it is assessable, and
 // its pixels, for the foreground's overshoot exclusion: the pass runs after the background
@@ -122,13 +124,14 @@ fn seed(t: u32, a: u32) {
     tile_words[n + t] = select(0u, 1u, ok);
 }
 
-fn is_seed(tx: u32, ty: u32) -> bool {
-    return tile_words[tile_count() + ty * p.tiles_w + tx] != 0u;
+// Tile (tx, ty) of the tile array at word `at` is set.
+fn is_set(at: u32, tx: u32, ty: u32) -> bool {
+    return tile_words[at + ty * p.tiles_w + tx] != 0u;
 }
 
-// The enclosed-hole rule of tile t over the seeds, within r tiles.
-fn fill(t: u32, r: u32) {
-    let n = tile_count();
+// How many of the four sides of tile t have a set tile of the array at word `at` within r
+// tiles.
+fn enclosed(at: u32, t: u32, r: u32) -> u32 {
     let tx = t % p.tiles_w;
     let ty = t / p.tiles_w;
     var left = false;
@@ -136,15 +139,28 @@ fn fill(t: u32, r: u32) {
     var up = false;
     var down = false;
     for (var k = 1u; k <= r; k++) {
-        left = left || (k <= tx && is_seed(tx - k, ty));
-        right = right || (tx + k < p.tiles_w && is_seed(tx + k, ty));
-        up = up || (k <= ty && is_seed(tx, ty - k));
-        down = down || (ty + k < p.tiles_h && is_seed(tx, ty + k));
+        left = left || (k <= tx && is_set(at, tx - k, ty));
+        right = right || (tx + k < p.tiles_w && is_set(at, tx + k, ty));
+        up = up || (k <= ty && is_set(at, tx, ty - k));
+        down = down || (ty + k < p.tiles_h && is_set(at, tx, ty + k));
     }
-    // Net within reach on at least three sides.
-    let net = u32(left) + u32(right) + u32(up) + u32(down);
-    let ok = is_seed(tx, ty) || net >= 3u;
+    return u32(left) + u32(right) + u32(up) + u32(down);
+}
+
+// The enclosed-hole rule of tile t over the seeds, within r tiles.
+fn fill(t: u32, r: u32) {
+    let n = tile_count();
+    let ok = is_set(n, t % p.tiles_w, t / p.tiles_w) || enclosed(n, t, r) >= 3u;
     tile_words[2u * n + t] = select(0u, 1u, ok);
+}
+
+// The same rule over the filled tiles, on all four sides: gaps enclosed by the area.
+fn close_gaps(t: u32, r: u32) {
+    let n = tile_count();
+    let tx = t % p.tiles_w;
+    let ty = t / p.tiles_w;
+    let ok = is_set(2u * n, tx, ty) || enclosed(2u * n, t, r) == 4u;
+    tile_words[3u * n + t] = select(0u, 1u, ok);
     if (ok && p.inside != 0u) {
         count_inside(tx, ty);
     }
@@ -180,5 +196,9 @@ fn tiles(@builtin(local_invocation_index) lane: u32) {
     let r = reach();
     for (var t = lane; t < n; t += LANES) {
         fill(t, r);
+    }
+    storageBarrier();
+    for (var t = lane; t < n; t += LANES) {
+        close_gaps(t, r);
     }
 }

@@ -21,6 +21,7 @@ use nettear::gpu::stages::{
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// A frame size: 1×1 in one case of eight, else up to 100×40.
 fn size() -> impl Strategy<Value = (usize, usize)> {
@@ -401,13 +402,25 @@ fn lspd_matches_median_or() {
 
 /// A net-like LSPD mask: thread edges every `pitch` px, holes (rectangles without net) and
 /// sparse noise, so every rule of the assessable stage is met somewhere and missed elsewhere.
-fn holed_net_mask(w: usize, h: usize, pitch: usize, holes: u32, rng: &mut Rng) -> BitMask {
+/// With `twins`, each hole has a twin of its height a few px to its right: two tears close
+/// together, whose unseeded rings join (the gaps of the stage's step 3).
+fn holed_net_mask(
+    w: usize,
+    h: usize,
+    pitch: usize,
+    holes: u32,
+    twins: bool,
+    rng: &mut Rng,
+) -> BitMask {
     let boxes: Vec<[usize; 4]> = (0..holes)
-        .map(|_| {
+        .flat_map(|_| {
             let (x, y) = (rng.next() as usize % w, rng.next() as usize % h);
             let (bw, bh) = (rng.next() as usize % 160, rng.next() as usize % 120);
-            [x, y, x + bw, y + bh]
+            let twin = x + bw + 4 + rng.next() as usize % 24;
+            let one = [x, y, x + bw, y + bh];
+            [Some(one), twins.then_some([twin, y, twin + bw, y + bh])]
         })
+        .flatten()
         .collect();
     BitMask::from_fn(w, h, |x, y| {
         let hole = boxes
@@ -436,6 +449,8 @@ fn assessable_matches_its_tile_rules() {
         0u32..=20,
     );
     let pitch = prop_oneof![Just(None), (0u32..=90 * 16).prop_map(Some)];
+    // Cases run, and those in which step 3 (gaps enclosed by the area) adds tiles.
+    let (ran, gaps) = (AtomicU32::new(0), AtomicU32::new(0));
     let strategy = (
         size,
         any::<u32>(),
@@ -444,13 +459,14 @@ fn assessable_matches_its_tile_rules() {
         rules,
         pitch,
         any::<bool>(),
+        any::<bool>(),
     );
     check_stage(
         "assessable",
         &Config::default(),
         48,
         strategy,
-        |h, (wh, seed, net_pitch, holes, rules, pitch, inside)| {
+        |h, (wh, seed, net_pitch, holes, rules, pitch, inside, twins)| {
             let mut config = Config::default();
             config.assess.enabled = true;
             config.assess.overshoot_inside = inside;
@@ -460,7 +476,7 @@ fn assessable_matches_its_tile_rules() {
             a.max_hole_pitches = rules.5;
             let f = frame(h, wh, &config);
             let mut rng = Rng(seed | 1);
-            let lspd = holed_net_mask(wh.0, wh.1, net_pitch, holes, &mut rng);
+            let lspd = holed_net_mask(wh.0, wh.1, net_pitch, holes, twins, &mut rng);
             let temporal: Vec<BitMask> = (0..PLANES)
                 .map(|c| mask(wh.0, wh.1, 20 * c as u32, &mut rng))
                 .collect();
@@ -480,6 +496,9 @@ fn assessable_matches_its_tile_rules() {
             )
             .map_err(gpu_err)?;
             let p = cpu::assessable::AssessParams::new(&config.assess);
+            let tiles = cpu::assessable::tiles(&p, &lspd, pitch);
+            ran.fetch_add(1, Ordering::Relaxed);
+            gaps.fetch_add((tiles.filled != tiles.assessable) as u32, Ordering::Relaxed);
             let want = cpu::assessable::assessable(&p, &lspd, pitch);
             prop_assert_eq!(f.assessable().map_err(gpu_err)?, want.clone());
             // The counts of T_c inside the area, only when the foreground judges them there.
@@ -498,6 +517,11 @@ fn assessable_matches_its_tile_rules() {
             prop_assert_eq!(got, want);
             Ok(())
         },
+    );
+    let (ran, gaps) = (ran.into_inner(), gaps.into_inner());
+    assert!(
+        ran == 0 || gaps > 0,
+        "no case of {ran} had a gap for step 3"
     );
 }
 

@@ -26,7 +26,19 @@
 //!    ([`fill_for_pitch`]): the tears grow with the mesh as the camera closes in, and a
 //!    fixed reach left the middle of a close tear unassessed. (Where the damage
 //!    there touches the area's border, confirmation does not judge it: [`crate::sites`].)
-//! 3. The mask: every pixel of an assessable tile.
+//! 3. **Gaps enclosed by the area.** The rule of step 2 once more, over step 2's tiles and
+//!    on all four sides: a tile with one of them within reach to its left, right, above and
+//!    below is assessable too. The seeds
+//!    of a tear lie only past the ring of tiles whose window takes in the tear, and the
+//!    unseeded rings of two tears close together join: a tile inside one of them may then
+//!    find a seed within reach on two sides only, a gap in the area with the area all around
+//!    it (the L-shaped tear of `dense` seed 3, 53 px from a second tear, lost one tile in
+//!    frames 2–5, and its confirmation waited for the area's border to leave it). A band
+//!    without net at the frame's side or beyond the net's edge, the fading side of an
+//!    oblique wall or a net-free corner has no area on its open side, so the reach of step 2
+//!    into it does not grow; a hole too wide for step 2 is not filled either (its middle
+//!    has step 2's rings beyond reach).
+//! 4. The mask: every pixel of an assessable tile.
 //!
 //! Integer-only; `shaders/assessable.wgsl` computes the same tiles on the device, whose
 //! evidence pass reads them as its gate; the host expands them into the same mask
@@ -95,13 +107,15 @@ pub fn fill_for_pitch(p: &AssessParams, pitch16: Option<u32>) -> u32 {
     }
 }
 
-/// The tile grid of one frame: counts, seeds and the assessable tiles, row-major.
+/// The tile grid of one frame, row-major: counts, seeds, the tiles of step 2 and the
+/// assessable tiles (step 3).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Tiles {
     pub width: usize,
     pub height: usize,
     pub counts: Vec<u32>,
     pub seed: Vec<bool>,
+    pub filled: Vec<bool>,
     pub assessable: Vec<bool>,
 }
 
@@ -110,7 +124,7 @@ pub fn grid(w: usize, h: usize) -> (usize, usize) {
     (w.div_ceil(TILE), h.div_ceil(TILE))
 }
 
-/// Steps 1–2 from LSPD_k (the shader's `tiles` pass; [`assessable`] adds step 3), in
+/// Steps 1–3 from LSPD_k (the shader's `tiles` pass; [`assessable`] adds step 4), in
 /// the shader's binding order (params, the LSPD mask, the smoothed mesh pitch in 1/16 px
 /// from the counts on the device — `None` without the pitch stage or before it has one).
 pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {
@@ -143,30 +157,37 @@ pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {
         }
     }
     let r = fill_for_pitch(p, pitch) as usize;
-    let s = |x: usize, y: usize| seed[y * tw + x];
+    let filled: Vec<bool> = (0..tw * th)
+        .map(|i| seed[i] || enclosed(&seed, tw, th, r, i) >= 3)
+        .collect();
     let assessable = (0..tw * th)
-        .map(|i| {
-            let (tx, ty) = (i % tw, i / tw);
-            // Sides with a seed within reach.
-            let sides = [
-                (1..=r.min(tx)).any(|k| s(tx - k, ty)),
-                (1..=r).take_while(|k| tx + k < tw).any(|k| s(tx + k, ty)),
-                (1..=r.min(ty)).any(|k| s(tx, ty - k)),
-                (1..=r).take_while(|k| ty + k < th).any(|k| s(tx, ty + k)),
-            ];
-            s(tx, ty) || sides.iter().filter(|&&seed| seed).count() >= 3
-        })
+        .map(|i| filled[i] || enclosed(&filled, tw, th, r, i) == 4)
         .collect();
     Tiles {
         width: tw,
         height: th,
         counts,
         seed,
+        filled,
         assessable,
     }
 }
 
-/// The assessable mask of a frame from its LSPD_k (step 3 of the module docs).
+/// Of the four sides of tile `i` of a `tw`×`th` grid (left, right, up, down, in its row and
+/// column), how many have a tile of `area` within `r` tiles.
+fn enclosed(area: &[bool], tw: usize, th: usize, r: usize, i: usize) -> usize {
+    let (tx, ty) = (i % tw, i / tw);
+    let a = |x: usize, y: usize| area[y * tw + x];
+    let sides = [
+        (1..=r.min(tx)).any(|k| a(tx - k, ty)),
+        (1..=r).take_while(|k| tx + k < tw).any(|k| a(tx + k, ty)),
+        (1..=r.min(ty)).any(|k| a(tx, ty - k)),
+        (1..=r).take_while(|k| ty + k < th).any(|k| a(tx, ty + k)),
+    ];
+    sides.iter().filter(|&&side| side).count()
+}
+
+/// The assessable mask of a frame from its LSPD_k (step 4 of the module docs).
 pub fn assessable(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> BitMask {
     let t = tiles(p, lspd, pitch);
     BitMask::from_fn(lspd.width, lspd.height, |x, y| {
@@ -258,21 +279,43 @@ mod tests {
     }
 
     #[test]
-    fn the_hole_rule_reaches_further_on_a_coarser_mesh() {
-        // A net seen from close up (pitch 30 px) with a tear of 300×180 px: 150 px from its
-        // middle to the net on either side (more to the nearest seed tiles), past the 128 px
-        // of max_hole = 256, but within the 14 pitches (420 px) once the pitch is known.
+    fn a_gap_between_two_tears_close_together_is_closed() {
+        // Two 160×48 px tears 16 px apart: the seeds lie past the ring of tiles whose window
+        // takes in either tear, so the tiles between them find seeds above and below only.
         let p = params();
-        let (w, h) = (640, 360);
+        let (w, h) = (640, 256);
+        let tears = net_lspd(w, h, 18, |x, y| {
+            let across = (96..256).contains(&x) || (272..432).contains(&x);
+            !(across && (96..144).contains(&y))
+        });
+        let t = tiles(&p, &tears, None);
+        let gaps = |area: &[bool]| area.iter().filter(|&&a| !a).count();
+        assert!(gaps(&t.filled) > 0, "step 2 leaves a gap between the tears");
+        assert_eq!(gaps(&t.assessable), 0, "step 3 closes it");
+        // The gap rule does not reach into a net-free side: it has the area on one side.
+        let side = net_lspd(w, h, 18, |x, _| x < 320);
+        let t = tiles(&p, &side, None);
+        assert_eq!(t.assessable, t.filled);
+        assert!(!t.assessable[5 * t.width + 30]);
+    }
+
+    #[test]
+    fn the_hole_rule_reaches_further_on_a_coarser_mesh() {
+        // A net seen from close up (pitch 30 px) with a tear of 300×300 px: 150 px from its
+        // middle to the net on every side (more to the nearest seed tiles), past the 128 px
+        // of max_hole = 256 for step 2, and step 3 has no tiles of step 2 near enough on all
+        // four sides either; within the 14 pitches (420 px) once the pitch is known.
+        let p = params();
+        let (w, h) = (640, 480);
         let tear = net_lspd(w, h, 30, |x, y| {
-            !((170..470).contains(&x) && (90..270).contains(&y))
+            !((170..470).contains(&x) && (90..390).contains(&y))
         });
         let pitch16 = Some(30 * 16);
         assert_eq!(fill_for_pitch(&p, None), 8);
         assert_eq!(fill_for_pitch(&p, pitch16), 14);
-        assert!(!assessable(&p, &tear, None).get(320, 180));
+        assert!(!assessable(&p, &tear, None).get(320, 240));
         let m = assessable(&p, &tear, pitch16);
-        let inside = (90..270).all(|y| (170..470).all(|x| m.get(x, y)));
+        let inside = (90..390).all(|y| (170..470).all(|x| m.get(x, y)));
         assert!(inside, "the close tear is enclosed");
         // The reach is capped at MAX_HOLE, and never below max_hole's.
         let far = AssessParams {

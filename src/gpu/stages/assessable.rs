@@ -1,6 +1,7 @@
 //! The assessable area on the device (`shaders/assessable.wgsl`, mirrored by
 //! [`crate::cpu::assessable`]): after LSPD, one pass over 16×16 tiles — one workgroup for the
-//! tile rules (LSPD per tile, the seed rule, the enclosed-hole rule, a barrier between them)
+//! tile rules (LSPD per tile, the seed rule, the enclosed-hole rule, the gaps it leaves
+//! enclosed by the area, a barrier between them)
 //! — into the tile buffer ([`Resources::assess_tiles`](crate::gpu::resources::Resources)).
 //! The mask, every pixel of an assessable tile, is not expanded on the device (a dispatch
 //! saved): the evidence pass reads the assessable tiles as its gate
@@ -52,15 +53,17 @@ uniform! {
     }
 }
 
-/// Words of the tile buffer for a `width`×`height` frame: counts, seeds, assessable tiles.
+/// Words of the tile buffer for a `width`×`height` frame: counts, seeds, filled tiles,
+/// assessable tiles.
 pub fn tile_words(width: usize, height: usize) -> u32 {
     let (tw, th) = grid(width, height);
-    3 * (tw * th) as u32
+    4 * (tw * th) as u32
 }
 
-/// Where the assessable tiles start in the tile buffer, in words (after counts and seeds).
+/// Where the assessable tiles start in the tile buffer, in words (after counts, seeds and
+/// filled tiles).
 pub fn assessable_at(width: usize, height: usize) -> u32 {
-    2 * tile_words(width, height) / 3
+    3 * tile_words(width, height) / 4
 }
 
 // A tile is half a mask word wide: [`expand`] fills 16 bits per tile.
@@ -139,8 +142,8 @@ impl Assessable {
         let n = (tw * th) as u32;
         let bufs = [&res.masks, &res.counts, tiles];
         let w = (2 * a.window as u64 + 1).pow(2);
-        // LSPD in, a count per tile out; the window's counts in, a seed per tile out; up to
-        // 4·fill seeds in, one word out, per tile; with `inside`, the five T_c in.
+        // LSPD in, a count per tile out; the window's counts in, a seed per tile out; twice up
+        // to 4·fill tiles in, one word out, per tile; with `inside`, the five T_c in.
         let pass = b.pass(
             "assessable",
             &DEF,
@@ -148,7 +151,7 @@ impl Assessable {
             &params,
             &bufs,
             [1, 1, 1],
-            (1 + 5 * inside as u64) * g.mask_traffic() + 4 * n as u64 * (w + 4 * a.fill as u64 + 4),
+            (1 + 5 * inside as u64) * g.mask_traffic() + 4 * n as u64 * (w + 8 * a.fill as u64 + 5),
         );
         Self { pass: Some(pass) }
     }
@@ -171,13 +174,14 @@ fn tiles_loop_iterations(width: usize, height: usize) -> u32 {
     let (tw, th) = grid(width, height);
     let per_lane = ((tw * th) as u32).div_ceil(LANES);
     let side = 2 * MAX_WINDOW + 1;
-    // The tile's LSPD rows; the window; the hole rule's reach; the five T_c's rows inside.
+    // The tile's LSPD rows; the window; the hole rule's reach, twice; the five T_c's rows
+    // inside.
     let per_tile = (TILE as u32 + 1)
         + (side + 1) * (side + 1)
-        + (MAX_HOLE / 32 + 1)
+        + 2 * (MAX_HOLE / 32 + 1)
         + (PLANES as u32 + 1)
         + PLANES as u32 * (TILE as u32 + 1);
-    3 * (per_lane + 1) + per_lane * per_tile
+    4 * (per_lane + 1) + per_lane * per_tile
 }
 
 #[cfg(test)]
