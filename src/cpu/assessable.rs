@@ -28,12 +28,12 @@
 //!    there touches the area's border, confirmation does not judge it: [`crate::sites`].)
 //! 3. **Gaps enclosed by the area.** The rule of step 2 once more, over step 2's tiles and
 //!    on all four sides: a tile with one of them within reach to its left, right, above and
-//!    below is assessable too. The seeds
-//!    of a tear lie only past the ring of tiles whose window takes in the tear, and the
-//!    unseeded rings of two tears close together join: a tile inside one of them may then
-//!    find a seed within reach on two sides only, a gap in the area with the area all around
-//!    it (the L-shaped tear of `dense` seed 3, 53 px from a second tear, lost one tile in
-//!    frames 2–5, and its confirmation waited for the area's border to leave it). A band
+//!    below is assessable too. The seeds of a tear lie only past the ring of tiles whose
+//!    window takes in the tear, and the unseeded rings of two tears close together join: a
+//!    tile inside one of them may then find a seed within reach on two sides only, a gap in
+//!    the area with the area all around it (the L-shaped tear of `dense` seed 3, 53 px from
+//!    a second tear, lost one tile in frames 2–5, and its confirmation waited for the area's
+//!    border to leave it). A band
 //!    without net at the frame's side or beyond the net's edge, the fading side of an
 //!    oblique wall or a net-free corner has no area on its open side, so the reach of step 2
 //!    into it does not grow; a hole too wide for step 2 is not filled either (its middle
