@@ -21,7 +21,6 @@ use nettear::gpu::stages::{
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
-use std::sync::atomic::{AtomicU32, Ordering};
 
 /// A frame size: 1×1 in one case of eight, else up to 100×40.
 fn size() -> impl Strategy<Value = (usize, usize)> {
@@ -431,6 +430,49 @@ fn holed_net_mask(
     })
 }
 
+/// One case of the assessable stage: `lspd` and the five T_c in, the area's mask and the T_c
+/// counts inside it (with `inside`) out, against the CPU mirror.
+fn assessable_case(
+    h: &Harness,
+    config: &Config,
+    lspd: &BitMask,
+    temporal: &[BitMask],
+    pitch: Option<u32>,
+) -> Result<(), TestCaseError> {
+    let f = frame(h, (lspd.width, lspd.height), config);
+    let at = f.arena();
+    f.write_mask(at.lspd, lspd);
+    for (c, t) in temporal.iter().enumerate() {
+        f.write_mask(at.temporal + c as u32 * f.res.geometry.mask_words(), t);
+    }
+    // The smoothed pitch (1/16 px) in its count slot, as the pitch stage leaves it.
+    let mut words = [0; counts::WORDS as usize];
+    words[counts::PITCH as usize] = pitch.unwrap_or(0);
+    f.write_counts(&words);
+    let slot = pitch.map(|_| counts::PITCH);
+    f.run(
+        |b| assessable::Assessable::with_pitch_slot(b, slot),
+        &FrameCtx::default(),
+    )
+    .map_err(gpu_err)?;
+    let p = cpu::assessable::AssessParams::new(&config.assess);
+    let want = cpu::assessable::assessable(&p, lspd, pitch);
+    prop_assert_eq!(f.assessable().map_err(gpu_err)?, want.clone());
+    // The counts of T_c inside the area, only when the foreground judges them there.
+    let words = f.counts().map_err(gpu_err)?;
+    let got = cpu::assessable::InsideCounts {
+        temporal: std::array::from_fn(|c| words[counts::TEMPORAL_INSIDE as usize + c] as u64),
+        pixels: words[counts::ASSESSED as usize] as u64,
+    };
+    let want = if config.assess.overshoot_inside {
+        cpu::assessable::inside_counts(temporal, &want)
+    } else {
+        Default::default()
+    };
+    prop_assert_eq!(got, want);
+    Ok(())
+}
+
 #[test]
 fn assessable_matches_its_tile_rules() {
     // Frames of up to 22×15 tiles, so that holes lie both within and beyond the hole rule's
@@ -449,8 +491,6 @@ fn assessable_matches_its_tile_rules() {
         0u32..=20,
     );
     let pitch = prop_oneof![Just(None), (0u32..=90 * 16).prop_map(Some)];
-    // Cases run, and those in which step 3 (gaps enclosed by the area) adds tiles.
-    let (ran, gaps) = (AtomicU32::new(0), AtomicU32::new(0));
     let strategy = (
         size,
         any::<u32>(),
@@ -474,55 +514,43 @@ fn assessable_matches_its_tile_rules() {
             (a.window, a.density_permille, a.occupied_permille) = (rules.0, rules.1, rules.2);
             (a.occupied_percent, a.max_hole) = (rules.3, rules.4);
             a.max_hole_pitches = rules.5;
-            let f = frame(h, wh, &config);
             let mut rng = Rng(seed | 1);
             let lspd = holed_net_mask(wh.0, wh.1, net_pitch, holes, twins, &mut rng);
             let temporal: Vec<BitMask> = (0..PLANES)
                 .map(|c| mask(wh.0, wh.1, 20 * c as u32, &mut rng))
                 .collect();
-            let at = f.arena();
-            f.write_mask(at.lspd, &lspd);
-            for (c, t) in temporal.iter().enumerate() {
-                f.write_mask(at.temporal + c as u32 * f.res.geometry.mask_words(), t);
-            }
-            // The smoothed pitch (1/16 px) in its count slot, as the pitch stage leaves it.
-            let mut words = [0; counts::WORDS as usize];
-            words[counts::PITCH as usize] = pitch.unwrap_or(0);
-            f.write_counts(&words);
-            let slot = pitch.map(|_| counts::PITCH);
-            f.run(
-                |b| assessable::Assessable::with_pitch_slot(b, slot),
-                &FrameCtx::default(),
-            )
-            .map_err(gpu_err)?;
-            let p = cpu::assessable::AssessParams::new(&config.assess);
-            let tiles = cpu::assessable::tiles(&p, &lspd, pitch);
-            ran.fetch_add(1, Ordering::Relaxed);
-            gaps.fetch_add((tiles.filled != tiles.assessable) as u32, Ordering::Relaxed);
-            let want = cpu::assessable::assessable(&p, &lspd, pitch);
-            prop_assert_eq!(f.assessable().map_err(gpu_err)?, want.clone());
-            // The counts of T_c inside the area, only when the foreground judges them there.
-            let words = f.counts().map_err(gpu_err)?;
-            let got = cpu::assessable::InsideCounts {
-                temporal: std::array::from_fn(|c| {
-                    words[counts::TEMPORAL_INSIDE as usize + c] as u64
-                }),
-                pixels: words[counts::ASSESSED as usize] as u64,
-            };
-            let want = if inside {
-                cpu::assessable::inside_counts(&temporal, &want)
-            } else {
-                Default::default()
-            };
-            prop_assert_eq!(got, want);
-            Ok(())
+            assessable_case(h, &config, &lspd, &temporal, pitch)
         },
     );
-    let (ran, gaps) = (ran.into_inner(), gaps.into_inner());
-    assert!(
-        ran == 0 || gaps > 0,
-        "no case of {ran} had a gap for step 3"
-    );
+}
+
+#[test]
+fn assessable_closes_the_gap_between_two_tears() {
+    // Two 160×48 px tears 16 px apart in a net of 18 px (`cpu::assessable`'s unit test): the
+    // tiles between them find seeds above and below only, and step 3 (gaps enclosed by the
+    // area) takes them in; a net-free bay beside them has the area on three sides only, and
+    // step 3 leaves it as step 2 does. The random cases above need not make either.
+    let Some(ctx) = common::gpu() else { return };
+    let mut config = Config::default();
+    config.assess.enabled = true;
+    config.assess.overshoot_inside = true;
+    let harness = Harness::new(&ctx.device, &ctx.queue, &config).expect("stages compile");
+    let lspd = BitMask::from_fn(640, 256, |x, y| {
+        let tear = ((96..256).contains(&x) || (272..432).contains(&x)) && (96..144).contains(&y);
+        let bay = x >= 464 && (48..208).contains(&y);
+        let thread = |v: usize| matches!(v % 18, 0 | 2);
+        !tear && !bay && (thread(x) || thread(y))
+    });
+    let p = cpu::assessable::AssessParams::new(&config.assess);
+    let tiles = cpu::assessable::tiles(&p, &lspd, None);
+    assert_ne!(tiles.filled, tiles.assessable, "step 3 has a gap to close");
+    let mut rng = Rng(7);
+    let temporal: Vec<BitMask> = (0..PLANES)
+        .map(|c| mask(640, 256, 20 * c as u32, &mut rng))
+        .collect();
+    if let Err(e) = assessable_case(&harness, &config, &lspd, &temporal, None) {
+        panic!("stage assessable differs from its CPU mirror: {e}");
+    }
 }
 
 /// Sweep chunks (rows per column invocation, words per row invocation): whole, or small.

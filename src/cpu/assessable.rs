@@ -297,6 +297,12 @@ mod tests {
         let t = tiles(&p, &side, None);
         assert_eq!(t.assessable, t.filled);
         assert!(!t.assessable[5 * t.width + 30]);
+        // Nor further into a net-free bay (net above, below and left of it) than step 2
+        // reaches: it has the area on three sides, not four (three would double the reach).
+        let bay = net_lspd(w, h, 18, |x, y| !(x >= 464 && (48..208).contains(&y)));
+        let t = tiles(&p, &bay, None);
+        assert_eq!(t.assessable, t.filled);
+        assert!(t.assessable[8 * t.width + 30] && !t.assessable[8 * t.width + 37]);
     }
 
     #[test]
