@@ -16,8 +16,8 @@
 //! replaces LSPD_k's when LSPD_k's confidence is under [`THREAD_SIGN_BELOW`] and the sign
 //! mask's is higher.
 
-use nettear::config::Config;
-use nettear::cpu::{filtered_planes, gauss, lspd, mesh_pitch};
+use nettear::config::{Config, Ddt};
+use nettear::cpu::{filtered_planes, lspd, mesh_pitch};
 use nettear::frame::{BitMask, Plane, PLANES};
 use nettear::synth::{scene, MeshKind, NetStyle, SynthClip};
 
@@ -31,10 +31,9 @@ fn thread_sign_pick(
     cfg: &Config,
     p: &mesh_pitch::PitchParams,
 ) -> (u32, u32) {
-    let blurred = gauss::gauss(v, &cfg.gauss);
-    let s = |x, y| v.get(x, y) as i32 - blurred.get(x, y) as i32;
-    let dark = BitMask::from_fn(v.width, v.height, |x, y| s(x, y) <= -2);
-    let bright = BitMask::from_fn(v.width, v.height, |x, y| s(x, y) >= 2);
+    // LSPD's sharpness mask with one side of the DDT each: S ≤ −2, S ≥ 2.
+    let dark = lspd::sharp_mask(v, Ddt::new(2, 0), &cfg.gauss);
+    let bright = lspd::sharp_mask(v, Ddt::new(0, 2), &cfg.gauss);
     let threads = if bright.count() < dark.count() {
         bright
     } else {

@@ -4,10 +4,9 @@
 // of tiles, the enclosed-hole rule (net within reach on three sides or four), the same rule
 // over its own tiles on all four sides (gaps enclosed by the area). The tile buffer holds
 // four arrays of tiles_w * tiles_h words one after another: counts, seeds, filled tiles,
-// assessable tiles.
-// The mask (every pixel of an assessable tile) is not expanded on the device: the evidence
-// pass reads the assessable tiles as its gate, and the readback takes them to the host,
-// which expands them (src/gpu/stages/assessable.rs `expand`). A tile is half a mask
+// assessable tiles. The mask (every pixel of an assessable tile) is not expanded on the
+// device: the evidence pass reads the assessable tiles as its gate, and the readback takes
+// them to the host, which expands them (src/gpu/stages/assessable.rs `expand`). A tile is half a mask
 // word wide, so its row of pixels is 16 bits of one word. With `inside` (assess.overshoot_inside)
 // the lane that decides a tile also counts the T_c pixels in it when it is assessable, and
 // its pixels, for the foreground's overshoot exclusion: the pass runs after the background

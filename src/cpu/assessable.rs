@@ -33,11 +33,10 @@
 //!    tile inside one of them may then find a seed within reach on two sides only, a gap in
 //!    the area with the area all around it (the L-shaped tear of `dense` seed 3, 53 px from
 //!    a second tear, lost one tile in frames 2–5, and its confirmation waited for the area's
-//!    border to leave it). A band
-//!    without net at the frame's side or beyond the net's edge, the fading side of an
-//!    oblique wall or a net-free corner has no area on its open side, so the reach of step 2
-//!    into it does not grow; a hole too wide for step 2 is not filled either (its middle
-//!    has step 2's rings beyond reach).
+//!    border to leave it). A band without net at the frame's side or beyond the net's
+//!    edge, the fading side of an oblique wall or a net-free corner has no area on its open
+//!    side, so the reach of step 2 into it does not grow; a hole too wide for step 2 is not
+//!    filled either (its middle has step 2's rings beyond reach).
 //! 4. The mask: every pixel of an assessable tile.
 //!
 //! Integer-only; `shaders/assessable.wgsl` computes the same tiles on the device, whose
