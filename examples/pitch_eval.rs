@@ -9,45 +9,12 @@
 //! (`RUNS=approach,default@2.5` runs only those; `NAME@S` multiplies the scene's scale by S,
 //! `NAME/diamond` or `/square` forces the mesh, `NAME/sparse` the sparse net.)
 //!
-//! `THREAD_SIGN=1` measures a candidate for small pitches, not in the product yet (README,
-//! "Mesh pitch"): a second fine-scale mask, the sign of the V plane's high-pass S = I − G⊗I
-//! on the threads' side (S ≤ −2 or S ≥ 2, whichever marks fewer pixels: the threads are
-//! narrower than the water between them), picked with LSPD_k's coarse scale; its pitch
-//! replaces LSPD_k's when LSPD_k's confidence is under [`THREAD_SIGN_BELOW`] and the sign
-//! mask's is higher.
+//! The thread mask for small pitches is on by default (`pitch.thread_sign`); `--set
+//! pitch.thread_sign=0` measures LSPD_k alone.
 
-use nettear::config::{Config, Ddt};
-use nettear::cpu::{filtered_planes, lspd, mesh_pitch};
-use nettear::frame::{BitMask, Plane, PLANES};
+use nettear::config::Config;
+use nettear::cpu::{filtered_planes, lspd, mesh_pitch, pixel_masks};
 use nettear::synth::{scene, MeshKind, NetStyle, SynthClip};
-
-/// LSPD_k's pitch confidence under which the thread-sign candidate may replace it.
-const THREAD_SIGN_BELOW: u32 = 100;
-
-/// The thread-sign candidate's frame measurement (module docs), or LSPD_k's.
-fn thread_sign_pick(
-    v: &Plane,
-    lspd: &BitMask,
-    cfg: &Config,
-    p: &mesh_pitch::PitchParams,
-) -> (u32, u32) {
-    // LSPD's sharpness mask with one side of the DDT each: S ≤ −2, S ≥ 2.
-    let dark = lspd::sharp_mask(v, Ddt::new(2, 0), &cfg.gauss);
-    let bright = lspd::sharp_mask(v, Ddt::new(0, 2), &cfg.gauss);
-    let threads = if bright.count() < dark.count() {
-        bright
-    } else {
-        dark
-    };
-    let coarse = mesh_pitch::correlate(&mesh_pitch::pool(lspd), p.coarse_lags);
-    let by_lspd = mesh_pitch::pick(&mesh_pitch::correlate(lspd, p.fine_lags), &coarse, p);
-    let by_sign = mesh_pitch::pick(&mesh_pitch::correlate(&threads, p.fine_lags), &coarse, p);
-    if by_lspd.1 < THREAD_SIGN_BELOW && by_sign.1 > by_lspd.1 {
-        by_sign
-    } else {
-        by_lspd
-    }
-}
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
@@ -69,7 +36,6 @@ fn main() {
     let mut cfg = Config::default().with_overrides(&sets).unwrap();
     cfg.pitch.enabled = true;
     let p = mesh_pitch::PitchParams::new(&cfg.pitch, w, h);
-    let thread_sign = std::env::var("THREAD_SIGN").is_ok();
     let runs: Vec<String> = std::env::var("RUNS")
         .map(|v| v.split(',').map(str::to_string).collect())
         .unwrap_or_else(|_| {
@@ -119,14 +85,11 @@ fn main() {
             for (i, t) in truth.iter().enumerate() {
                 let (rgb, _) = clip.frame(i);
                 let planes = filtered_planes(&rgb, &cfg);
-                let m = lspd::lspd(&planes, &cfg.lspd, &cfg.gauss);
+                let masks = pixel_masks::pixel_masks(&planes, None, None, &cfg);
+                let m = lspd::median_or(&masks.sharp, cfg.lspd.median_size);
+                let threads = masks.threads.as_ref().map(|[d, b]| mesh_pitch::threads(d, b));
                 // One continuous pass: the net motion would hold on every frame.
-                let r = if thread_sign {
-                    let frame = thread_sign_pick(&planes[PLANES - 1], &m, &cfg, &p);
-                    mesh_pitch::smooth(&mut history, frame, &p, true)
-                } else {
-                    mesh_pitch::mesh_pitch(&m, &p, &mut history, true)
-                };
+                let r = mesh_pitch::mesh_pitch(&m, threads, &p, &mut history, true);
                 if i < cfg.pitch.window as usize {
                     continue;
                 }

@@ -16,6 +16,11 @@
 //              frame's result and the median over the last `window` frames (strays held
 //              off while the net motion holds) into `counts`; then it clears the scores for
 //              the next frame.
+// With the thread mask (thread_lags > 0, src/cpu/mesh_pitch.rs `threads`), `pool` (or
+// `pool_pitch`) copies it too, `correlate` scores it as a third set of curves at the fine
+// scale's geometry after the pooled ones, and `pick` measures it with the pooled curves when
+// LSPD_k's confidence is under thread_sign_below, taking it when it is higher
+// (src/cpu/mesh_pitch.rs `pick_with_threads`).
 
 struct Params {
     frame: Geometry,
@@ -37,16 +42,22 @@ struct Params {
     max_jump_percent: u32,
     stray_frames: u32,
     motion: u32,
-    pad: u32,
+    // The V plane's two signs in the mask arena (NO_THREADS: no thread mask), the thread
+    // mask's lags (0: none) and the LSPD_k confidence under which it may decide.
+    threads_offset: u32,
+    thread_lags: u32,
+    thread_sign_below: u32,
+    pad0: u32,
+    pad1: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> masks: array<u32>;
-// LSPD_k's rows, then the pooled mask's, each row between PAD zero words on either side (a
-// shifted word outside the row reads 0; pitch_masks.wgsl).
+// LSPD_k's rows, then the pooled mask's (then the thread mask's), each row between PAD zero
+// words on either side (a shifted word outside the row reads 0; pitch_masks.wgsl).
 @group(0) @binding(2) var<storage, read_write> words: array<u32>;
-// 3 counts per (scale, direction, lag), the fine scale's 4·fine_lags entries first, direction
-// major; then the history ring (pitch, confidence per frame, MAX_WINDOW entries), its next
+// 3 counts per (scale, direction, lag), the fine scale's 4·fine_lags entries first, then the
+// pooled 4·coarse_lags, then the thread mask's 4·thread_lags, direction major; then the history ring (pitch, confidence per frame, MAX_WINDOW entries), its next
 // slot, how many it holds, the strays in a row and their reference pitch.
 @group(0) @binding(3) var<storage, read_write> scores: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
@@ -79,6 +90,10 @@ fn coarse_row(y: u32) -> u32 {
     return pitch_coarse_row(p.frame, p.coarse_row_words, y);
 }
 
+fn threads_row(y: u32) -> u32 {
+    return pitch_threads_row(p.frame, p.coarse_row_words, p.coarse_height, y);
+}
+
 // Word q of row y of the pooled mask (src/cpu/mesh_pitch.rs `pool`): the OR of LSPD_k's
 // words 4q..4q+3 over rows 4y..4y+3, each squeezed to 8 bits; those words copied as well.
 // Without the net motion only: with it, net_motion's `pool_pitch` writes the same words.
@@ -99,6 +114,10 @@ fn pool(@builtin(global_invocation_id) id: vec3<u32>) {
                 let w = masks[p.lspd_offset + y * p.frame.mask_row_words + q];
                 words[fine_row(y) + q] = w;
                 m |= w;
+                if (p.threads_offset != NO_THREADS) {
+                    let at = pitch_threads_source(p.frame, p.threads_offset) + y * p.frame.mask_row_words + q;
+                    words[threads_row(y) + q] = masks[at];
+                }
             }
         }
         out |= squeeze4(m) << (8u * i);
@@ -142,7 +161,8 @@ fn add_counts(entry: u32, live: bool, and_: u32, a: u32, b: u32) {
 fn correlate(@builtin(global_invocation_id) id: vec3<u32>) {
     let fine_groups = (p.fine_lags + 3u) / 4u;
     let fine = 4u * fine_groups * p.fine_bands;
-    let pooled = id.x >= fine;
+    let coarse = 4u * ((p.coarse_lags + 3u) / 4u) * p.coarse_bands;
+    let pooled = id.x >= fine && id.x < fine + coarse;
     var lags = p.fine_lags;
     var groups = fine_groups;
     var i = id.x;
@@ -165,6 +185,16 @@ fn correlate(@builtin(global_invocation_id) id: vec3<u32>) {
         first_row = coarse_row(0u);
         stride = coarse_stride();
         entry0 = 4u * p.fine_lags;
+    } else if (id.x >= fine) {
+        // The thread mask: the fine scale's geometry, its own rows and entries.
+        lags = p.thread_lags;
+        groups = (lags + 3u) / 4u;
+        i = id.x - fine - coarse;
+        if (i >= 4u * groups * p.fine_bands) {
+            return;
+        }
+        first_row = threads_row(0u);
+        entry0 = 4u * (p.fine_lags + p.coarse_lags);
     }
     let per_band = 4u * groups;
     let band = i / per_band;
@@ -327,11 +357,12 @@ fn period_within(n: u32, lo4_: u32, hi4_: u32) -> vec2<i32> {
     return vec2<i32>(lag16 / i32(harmonics), r.x);
 }
 
-// Loads the Dice of curve c (4·scale + direction) into dv; returns its number of lags.
-fn load_curve(c: u32) -> u32 {
+// Loads the Dice of curve c (4·scale + direction) into dv, the fine scale's curves from entry
+// fine0 on with fine_n lags each (LSPD_k's or the thread mask's); returns its number of lags.
+fn load_curve(c: u32, fine0: u32, fine_n: u32) -> u32 {
     let pooled = c >= 4u;
-    let n = select(p.fine_lags, p.coarse_lags, pooled);
-    let first = select(0u, 4u * p.fine_lags, pooled) + (c % 4u) * n;
+    let n = select(fine_n, p.coarse_lags, pooled);
+    let first = select(fine0, 4u * p.fine_lags, pooled) + (c % 4u) * n;
     for (var i = 0u; i < n; i++) {
         dv[i] = dice_at(first + i);
     }
@@ -379,17 +410,18 @@ fn smoothed(ring: u32, held: u32) -> vec2<u32> {
     return vec2<u32>(lower_median(&pitches, n), lower_median(&confidences, held));
 }
 
-@compute @workgroup_size(1)
-fn pick() {
-    // This frame's measurement (src/cpu/mesh_pitch.rs `pick`): (length, contrast) per scale
-    // and direction, fine first.
+// This frame's measurement from the fine curves at entry fine0 (fine_n lags each) and the
+// pooled ones (src/cpu/mesh_pitch.rs `pick`): (length, contrast) per scale and direction,
+// fine first; (pitch16, confidence).
+fn measure(fine0: u32, fine_n: u32) -> vec2<u32> {
     var frame = vec2<u32>(0u);
-    if (atomicLoad(&scores[1]) >= max(p.min_pixels, 1u)) {
+    // |A| at lag 1 along rows of the fine mask.
+    if (atomicLoad(&scores[3u * fine0 + 1u]) >= max(p.min_pixels, 1u)) {
         var periods: array<vec2<i32>, 8>;
         var top = 0;
         var t = 8u;
         for (var c = 0u; c < 8u; c++) {
-            let n = load_curve(c);
+            let n = load_curve(c, fine0, fine_n);
             let r = period_within(n, 4u * select(MIN_LAG, COARSE_MIN_LAG, c >= 4u), 2u * n);
             let length = length_of(u32(r.x), c);
             periods[c] = vec2<i32>(i32(length), r.y);
@@ -415,7 +447,7 @@ fn pick() {
                 steps16 /= select(1u, POOL, scale == 1u);
                 let t4 = steps16 / 4u;
                 let c = 4u * scale + d;
-                let n = load_curve(c);
+                let n = load_curve(c, fine0, fine_n);
                 let r = period_within(n, t4 * (8u - LATTICE_EIGHTHS) / 8u, t4 * (8u + LATTICE_EIGHTHS) / 8u);
                 if (r.y > 0 && (best.x == periods[t].x || r.y > best.y)) {
                     best = vec2<i32>(i32(length_of(u32(r.x), c)), r.y);
@@ -424,9 +456,22 @@ fn pick() {
             frame = vec2<u32>(u32(best.x), (u32(best.y) * 1000u) >> 16u);
         }
     }
+    return frame;
+}
+
+@compute @workgroup_size(1)
+fn pick() {
+    var frame = measure(0u, p.fine_lags);
+    // The thread mask's, when LSPD_k's is weak (src/cpu/mesh_pitch.rs `pick_with_threads`).
+    if (p.thread_lags > 0u && frame.y < p.thread_sign_below) {
+        let by_sign = measure(4u * (p.fine_lags + p.coarse_lags), p.thread_lags);
+        if (by_sign.y > frame.y) {
+            frame = by_sign;
+        }
+    }
     // The history ring (src/cpu/mesh_pitch.rs `smooth`): its next slot, how many it holds,
     // the strays in a row and the reference after it.
-    let ring = 12u * (p.fine_lags + p.coarse_lags);
+    let ring = 12u * (p.fine_lags + p.coarse_lags + p.thread_lags);
     let at = ring + 2u * MAX_WINDOW;
     var head = atomicLoad(&scores[at]);
     var held = atomicLoad(&scores[at + 1u]);

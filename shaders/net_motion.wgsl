@@ -41,7 +41,9 @@ struct Params {
     side_left: u32,
     side_right: u32,
     side_words: u32,
-    pad: u32,
+    // The V plane's two signs in the arena, whose thread side `pool_pitch` copies for the
+    // mesh pitch (pitch_masks.wgsl); NO_THREADS: none.
+    threads_offset: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -126,7 +128,7 @@ fn nibble_counts(x: u32) -> vec2<u32> {
 
 // Pools the pooled word at (wx, cy) into the history; with `pitch` (a literal at each entry
 // point, so the compiler drops the unused side) the mesh pitch's copies of the same 16 LSPD_k
-// words too (mesh_pitch.wgsl's `pool` for the pooled word at the same place: CELL = POOL).
+// words (and of the thread mask's) too (mesh_pitch.wgsl's `pool` for the pooled word at the same place: CELL = POOL).
 fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
     // This frame's coarse counts start at 0 (the prior after them stays).
     let row = 8u * groups.x;
@@ -157,6 +159,10 @@ fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
             history[lspd_slot(cur_slot()) + y * p.frame.mask_row_words + q] = m;
             if (pitch) {
                 pitch_words[pitch_fine_row(p.frame, y) + q] = m;
+                if (p.threads_offset != NO_THREADS) {
+                    let at = pitch_threads_source(p.frame, p.threads_offset) + y * p.frame.mask_row_words + q;
+                    pitch_words[pitch_threads_row(p.frame, p.pooled_row_words, p.pooled_height, y) + q] = masks[at];
+                }
             }
             or_ |= m;
             sum += nibble_counts(m);

@@ -4,7 +4,9 @@
 // shifted word outside the row reads 0). mesh_pitch's `correlate` reads them; they are
 // written once per frame by mesh_pitch's `pool`, or, when the net motion is on too, by
 // net_motion's `pool_pitch` with its own pooling (both pool LSPD_k in 4×4 cells: one read of
-// LSPD_k and one dispatch fewer). Prepended to both stages.
+// LSPD_k and one dispatch fewer). With the thread mask on (src/cpu/mesh_pitch.rs `threads`),
+// its rows follow, laid out as LSPD_k's, copied by the same passes from the V plane's sign
+// with fewer pixels (pixel_masks.wgsl counts both). Prepended to both stages.
 
 fn pitch_fine_stride(g: Geometry) -> u32 {
     return g.mask_row_words + 2u * PAD;
@@ -32,4 +34,18 @@ fn squeeze4(x: u32) -> u32 {
     m = (m | (m >> 3u)) & 0x03030303u;
     m = (m | (m >> 6u)) & 0x000f000fu;
     return (m | (m >> 12u)) & 0xffu;
+}
+
+// Index of word 0 of row y of the thread mask's copy (after the pooled rows).
+fn pitch_threads_row(g: Geometry, pooled_row_words: u32, pooled_height: u32, y: u32) -> u32 {
+    return (g.height + y) * pitch_fine_stride(g) + pooled_height * pitch_coarse_stride(pooled_row_words) + PAD;
+}
+
+// Where in the mask arena the thread mask is: of the V plane's S ≤ −t and S ≥ t at `offset`,
+// the one with fewer pixels (the threads are narrower than the water between them), S ≤ −t
+// on a tie (src/cpu/mesh_pitch.rs `threads`).
+fn pitch_threads_source(g: Geometry, offset: u32) -> u32 {
+    let dark = atomicLoad(&counts[COUNT_THREADS_DARK]);
+    let bright = atomicLoad(&counts[COUNT_THREADS_BRIGHT]);
+    return offset + select(0u, g.mask_row_words * g.height, bright < dark);
 }

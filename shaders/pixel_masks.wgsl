@@ -14,6 +14,9 @@
 // frame's step applied, which frame_error takes only after it (COUNT_STATE_PENDING);
 // `subtract_ddt` runs after frame_error and reads the state as it is. One invocation per
 // mask word (32 pixels), over the five planes.
+// With the mesh pitch's thread mask (thread_sign = t > 0, src/cpu/mesh_pitch.rs `threads`),
+// `main` also writes the V plane's S ≤ −t and S ≥ t at threads_offset and counts them: the
+// pitch copies the one with fewer pixels.
 
 struct Params {
     frame: Geometry,
@@ -24,8 +27,9 @@ struct Params {
     sd_offset: u32,
     sharp_offset: u32,
     temporal_offset: u32,
-    pad0: u32,
-    pad1: u32,
+    threads_offset: u32,
+    // t of the thread mask; 0: none.
+    thread_sign: u32,
     corner: u32,
     edge: u32,
     centre: u32,
@@ -108,6 +112,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let below = min(y + 1u, p.frame.height - 1u) * p.frame.plane_row_words;
     let first = wx * 8u;
     var sd = 0u;
+    var dark = 0u;
+    var bright = 0u;
     for (var c = 0u; c < 5u; c++) {
         let base = c * p.frame.plane_row_words * p.frame.height;
         var sharp = 0u;
@@ -124,7 +130,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let m = words_row3(wm, pw);
             let current = vec4<i32>(m.c);
             let blurred = gauss4(words_row3(wt, pw), m, words_row3(wb, pw), p.corner, p.edge, p.centre);
-            sharp |= bits4(ddt4(current - vec4<i32>(blurred), p.th_lspd[c].x, p.th_lspd[c].y)) << (4u * k);
+            let high = current - vec4<i32>(blurred);
+            sharp |= bits4(ddt4(high, p.th_lspd[c].x, p.th_lspd[c].y)) << (4u * k);
+            if (c == 4u && p.thread_sign != 0u) {
+                dark |= bits4(ddt4(high, p.thread_sign, 0u)) << (4u * k);
+                bright |= bits4(ddt4(high, 0u, p.thread_sign)) << (4u * k);
+            }
             let at = base + y * p.frame.plane_row_words + pw;
             if (p.has_previous != 0u) {
                 let d = current - vec4<i32>(unpack4(previous[prev_half + at]));
@@ -142,6 +153,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if (subtract) {
             store_temporal(c, wx, y, temporal & valid);
         }
+    }
+    if (p.thread_sign != 0u) {
+        let at = p.threads_offset + y * p.frame.mask_row_words + wx;
+        masks[at] = dark & valid;
+        masks[at + p.mask_words] = bright & valid;
+        atomicAdd(&counts[COUNT_THREADS_DARK], countOneBits(dark & valid));
+        atomicAdd(&counts[COUNT_THREADS_BRIGHT], countOneBits(bright & valid));
     }
     sd &= valid;
     masks[p.sd_offset + y * p.frame.mask_row_words + wx] = sd;

@@ -517,6 +517,30 @@ pub struct PitchConfig {
     /// a stray and not smoothed in (0: every frame counts), until `stray_frames` in a row.
     pub max_jump_percent: u32,
     pub stray_frames: u32,
+    /// A second fine-scale mask for small pitches: the sign of the V plane's high-pass
+    /// S = I − G⊗I, S ≤ −thread_sign or S ≥ thread_sign, whichever marks fewer pixels (the
+    /// threads); 0 = LSPD_k alone (`cpu::mesh_pitch`).
+    #[serde(default = "default_thread_sign")]
+    pub thread_sign: u32,
+    /// The thread mask's pitch replaces LSPD_k's when LSPD_k's frame confidence is below this
+    /// (permille) and the thread mask's is higher.
+    #[serde(default = "default_thread_sign_below")]
+    pub thread_sign_below: u32,
+}
+
+fn default_thread_sign() -> u32 {
+    2
+}
+
+fn default_thread_sign_below() -> u32 {
+    100
+}
+
+impl PitchConfig {
+    /// Whether the thread mask is made and correlated.
+    pub fn threads(&self) -> bool {
+        self.enabled && self.thread_sign > 0
+    }
 }
 
 impl Default for PitchConfig {
@@ -529,6 +553,8 @@ impl Default for PitchConfig {
             window: 5,
             max_jump_percent: 25,
             stray_frames: 30,
+            thread_sign: default_thread_sign(),
+            thread_sign_below: default_thread_sign_below(),
         }
     }
 }
@@ -1122,6 +1148,7 @@ impl PitchConfig {
         for (name, v) in [
             ("pitch.min_texture_permille", self.min_texture_permille),
             ("pitch.min_confidence", self.min_confidence),
+            ("pitch.thread_sign_below", self.thread_sign_below),
         ] {
             if v > 1000 {
                 return Err(invalid(name, v, "a permille from 0 to 1000"));
@@ -1139,6 +1166,13 @@ impl PitchConfig {
                 "pitch.max_jump_percent",
                 self.max_jump_percent,
                 "a percentage from 0 (every frame counts) to 1000",
+            ));
+        }
+        if self.thread_sign > 255 {
+            return Err(invalid(
+                "pitch.thread_sign",
+                self.thread_sign,
+                "a high-pass magnitude from 0 (off) to 255",
             ));
         }
         if self.stray_frames == 0 || self.stray_frames > 10_000 {
@@ -1368,6 +1402,12 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         }
         ("pitch", "stray_frames") => {
             "after this many strays in a row the smoothing starts over from them (default 30)"
+        }
+        ("pitch", "thread_sign") => {
+            "small pitches: also correlate the threads' sign of the V plane's high-pass, |S| >= this; 0 = LSPD alone (default 2)"
+        }
+        ("pitch", "thread_sign_below") => {
+            "the threads' pitch replaces LSPD's when LSPD's frame confidence is below this permille and theirs is higher (default 100)"
         }
         ("background", "motion_aware") => {
             "sample without the blocking filter when the net moved enough since the last update (default false)"

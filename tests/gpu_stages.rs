@@ -8,7 +8,7 @@ mod common;
 
 use common::Rng;
 use nettear::config::{Config, Radius};
-use nettear::contract::NetMotion;
+use nettear::contract::{MeshPitch, NetMotion};
 use nettear::cpu;
 use nettear::cpu::net_motion::MotionParams;
 use nettear::frame::{BitMask, Plane, RgbFrame, PLANES};
@@ -121,9 +121,12 @@ fn gauss_matches_colour_then_gauss() {
     );
 }
 
+/// With the mesh pitch's thread mask (`pitch.thread_sign` t > 0) also the V plane's S ≤ −t
+/// and S ≥ t and their counts.
 #[test]
 fn pixel_masks_match_sharpness_single_difference_and_subtraction() {
-    let config = Config::default();
+    let mut config = Config::default();
+    config.pitch.enabled = true;
     let strategy = (
         size(),
         any::<u32>(),
@@ -131,13 +134,16 @@ fn pixel_masks_match_sharpness_single_difference_and_subtraction() {
         any::<bool>(),
         any::<bool>(),
         0usize..2,
+        prop_oneof![Just(0u32), 1u32..=3, 4u32..=255],
     );
     check_stage(
         "pixel_masks",
         &config,
         24,
         strategy,
-        |h, (wh, seed, amp, has_previous, update, cur)| {
+        |h, (wh, seed, amp, has_previous, update, cur, thread_sign)| {
+            let mut config = config;
+            config.pitch.thread_sign = thread_sign;
             let f = frame(h, wh, &config);
             let mut rng = Rng(seed | 1);
             let (current, previous, smoothed) = (
@@ -177,6 +183,17 @@ fn pixel_masks_match_sharpness_single_difference_and_subtraction() {
                 prop_assert_eq!(
                     f.masks(at.temporal, PLANES as u32).map_err(gpu_err)?,
                     temporal
+                );
+            }
+            prop_assert_eq!(want.threads.is_some(), thread_sign > 0);
+            if let Some(threads) = want.threads {
+                prop_assert_eq!(f.masks(at.threads, 2).map_err(gpu_err)?, threads.to_vec());
+                prop_assert_eq!(
+                    [
+                        words[counts::THREADS_DARK as usize] as u64,
+                        words[counts::THREADS_BRIGHT as usize] as u64
+                    ],
+                    threads.map(|m| m.count())
                 );
             }
             Ok(())
@@ -1288,6 +1305,8 @@ fn mesh_pitch_strays_over_frames() {
     let mut config = Config::default();
     config.pitch.enabled = true;
     config.pitch.stray_frames = 4;
+    // LSPD_k's pitch alone (the thread mask has its own test).
+    config.pitch.thread_sign = 0;
     let h = Harness::new(&ctx.device, &ctx.queue, &config).expect("stages compile");
     let wh = (320, 200);
     let f = frame(&h, wh, &config);
@@ -1329,7 +1348,7 @@ fn mesh_pitch_strays_over_frames() {
         f.run_step(&pitch, &FrameCtx::default()).unwrap();
         let got = mesh_pitch::decode(&f.counts().unwrap(), true).unwrap();
         let before = history.frames.len();
-        let want = cpu::mesh_pitch::mesh_pitch(&lspd, &p, &mut history, held);
+        let want = cpu::mesh_pitch::mesh_pitch(&lspd, None, &p, &mut history, held);
         assert_eq!(got, want, "frame {k}");
         held_off += (history.strays > 0) as u32;
         restarts += (history.frames.len() == 1 && before > 1) as u32;
@@ -1340,43 +1359,65 @@ fn mesh_pitch_strays_over_frames() {
     );
 }
 
+/// GPU = CPU on random grids, with the thread mask (its two signs written as `pixel_masks`
+/// leaves them, either the sparser) or without; then on grids that have a pitch to find,
+/// one of them where only the thread mask shows it.
 #[test]
 fn mesh_pitch_matches_correlate_pick_smooth() {
     let strategy = (
-        prop_oneof![1 => Just((1usize, 1usize)), 7 => (1usize..=140, 1usize..=90)],
-        any::<u32>(),
-        4u32..=40,
-        1u32..=4,
-        any::<bool>(),
-        prop_oneof![Just(0u32), 1u32..=30, Just(100)],
-        prop_oneof![Just(4u32), 5u32..=60],
-        0u32..=300,
-        any::<bool>(),
+        (
+            prop_oneof![1 => Just((1usize, 1usize)), 7 => (1usize..=140, 1usize..=90)],
+            any::<u32>(),
+            4u32..=40,
+            1u32..=4,
+            any::<bool>(),
+            prop_oneof![Just(0u32), 1u32..=30, Just(100)],
+            prop_oneof![Just(4u32), 5u32..=60],
+            0u32..=300,
+            any::<bool>(),
+        ),
+        prop_oneof![
+            Just(None),
+            (prop_oneof![Just(100u32), Just(1000)], 4u32..=40).prop_map(Some)
+        ],
     );
     let mut config = Config::default();
     config.pitch.enabled = true;
-    // GPU = CPU on one case; whether the CPU found a pitch.
+    // GPU = CPU on one case; the CPU's result. `threads`: (thread_sign_below, the pitch of
+    // the S ≤ −t grid); the lspd argument: LSPD_k's grid, or noise of that percent.
+    #[allow(clippy::type_complexity)]
     let case = |h: &Harness,
-                (wh, seed, pitch, thick, diamond, noise, max_lag, min_confidence, motion): (
-        (usize, usize),
-        u32,
-        u32,
-        u32,
-        bool,
-        u32,
-        u32,
-        u32,
-        bool,
-    )|
-     -> Result<bool, TestCaseError> {
+                ((wh, seed, pitch, thick, diamond, noise, max_lag, min_confidence, motion), threads): (
+        ((usize, usize), u32, u32, u32, bool, u32, u32, u32, bool),
+        Option<(u32, u32)>,
+    ),
+                lspd_noise: Option<u32>|
+     -> Result<MeshPitch, TestCaseError> {
         let mut config = config;
         (config.pitch.max_lag, config.pitch.min_confidence) = (max_lag, min_confidence);
         config.motion.enabled = motion;
+        config.pitch.thread_sign = threads.map_or(0, |_| 2);
+        config.pitch.thread_sign_below = threads.map_or(100, |(below, _)| below);
         let f = frame(h, wh, &config);
         let mut rng = Rng(seed | 1);
-        let lspd = grid_mask(wh.0, wh.1, pitch, thick, diamond, noise, &mut rng);
+        let lspd = match lspd_noise {
+            Some(percent) => mask(wh.0, wh.1, percent, &mut rng),
+            None => grid_mask(wh.0, wh.1, pitch, thick, diamond, noise, &mut rng),
+        };
         f.write_mask(f.arena().lspd, &lspd);
-        f.write_counts(&[0; counts::WORDS as usize]);
+        let mut words = [0; counts::WORDS as usize];
+        // S ≤ −t a thin grid at its own pitch, S ≥ t another one: either may be sparser.
+        let signs = threads.map(|(_, tp)| {
+            let dark = grid_mask(wh.0, wh.1, tp, 1, diamond, noise, &mut rng);
+            let bright = grid_mask(wh.0, wh.1, tp + 5, 1 + tp % 3, !diamond, noise, &mut rng);
+            let at = f.arena().threads;
+            f.write_mask(at, &dark);
+            f.write_mask(at + f.res.geometry.mask_words(), &bright);
+            words[counts::THREADS_DARK as usize] = dark.count() as u32;
+            words[counts::THREADS_BRIGHT as usize] = bright.count() as u32;
+            [dark, bright]
+        });
+        f.write_counts(&words);
         // With the net motion on, its pool pass writes the stage's copies of LSPD_k.
         if motion {
             f.run(net_motion::NetMotionStep::new, &FrameCtx::default())
@@ -1385,28 +1426,44 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
         f.run(mesh_pitch::MeshPitchStep::new, &FrameCtx::default())
             .map_err(gpu_err)?;
         let p = cpu::mesh_pitch::PitchParams::new(&config.pitch, wh.0, wh.1);
-        let want = cpu::mesh_pitch::mesh_pitch(&lspd, &p, &mut Default::default(), false);
+        let thread_mask = signs
+            .as_ref()
+            .map(|[dark, bright]| cpu::mesh_pitch::threads(dark, bright));
+        let want =
+            cpu::mesh_pitch::mesh_pitch(&lspd, thread_mask, &p, &mut Default::default(), false);
         let got = mesh_pitch::decode(&f.counts().map_err(gpu_err)?, true).unwrap();
         prop_assert_eq!(got, want);
-        Ok(want.frame_pitch16 > 0)
+        Ok(want)
     };
-    check_stage("mesh_pitch", &config, 24, strategy, |h, v| {
-        case(h, v).map(|_| ())
+    check_stage("mesh_pitch", &config, 32, strategy, |h, v| {
+        case(h, v, None).map(|_| ())
     });
     // Random cases mostly have no pitch to find (tiny frames, short lag ranges, a high
     // confidence floor), so grids that have one are run too: the parity above must also
     // hold where the pick and the smoothing decide something.
     let Some(ctx) = common::gpu() else { return };
     let h = Harness::new(&ctx.device, &ctx.queue, &config).expect("stages compile");
+    let differs = |e| panic!("stage mesh_pitch differs from its CPU mirror: {e}");
     for (wh, pitch, thick, diamond, noise, motion) in [
         ((140, 90), 12, 2, false, 0, true),
         ((140, 90), 16, 3, true, 10, false),
         ((97, 64), 9, 1, false, 30, true),
         ((131, 89), 20, 2, true, 0, false),
     ] {
-        let found = case(&h, (wh, 7, pitch, thick, diamond, noise, 60, 0, motion))
-            .unwrap_or_else(|e| panic!("stage mesh_pitch differs from its CPU mirror: {e}"));
-        assert!(found, "no pitch on a {pitch} px grid at {wh:?}");
+        let v = ((wh, 7, pitch, thick, diamond, noise, 60, 0, motion), None);
+        let found = case(&h, v, None).unwrap_or_else(differs);
+        assert!(found.frame_pitch16 > 0, "no pitch on a {pitch} px grid at {wh:?}");
+    }
+    // LSPD_k a speckle (as on a net under 10 px), the thread mask a 9 px grid (the sparser
+    // side): its pitch decides, with the net motion's pool pass and with the stage's own.
+    for motion in [true, false] {
+        let v = ((200, 120), 7, 9, 1, false, 0, 60, 0, motion);
+        let got = case(&h, (v, Some((100, 9))), Some(20)).unwrap_or_else(differs);
+        assert!(
+            got.frame_pitch16.abs_diff(9 * 16) <= 14,
+            "the thread mask's 9 px grid read as {}/16 px (motion {motion})",
+            got.frame_pitch16
+        );
     }
 }
 

@@ -28,6 +28,15 @@
 //!    generator's `mesh_pitch_px`) for both. Confidence (permille) = the pitch's contrast in
 //!    thousandths of Dice; 0 when fewer than `min_texture_permille` of the sampled pixels
 //!    are set.
+//!
+//!    Small pitches: after METHOD.md's two 3×3 Gaussians LSPD_k of a net under about 10 px
+//!    is a speckle (`scripts/pitch_signal.py`: on `recede` at 7.6 px the row Dice is 0.20 at
+//!    the period against 0.15–0.17 between). The sign of the V plane's high-pass S on the
+//!    threads' side still shows it (0.59 against 0.21–0.30): with `pitch.thread_sign` = t
+//!    the [`threads`] mask (S ≤ −t or S ≥ t, whichever marks fewer pixels: the threads are
+//!    narrower than the water between them) is correlated at the fine scale too, and
+//!    [`pick_with_threads`] takes its period (with LSPD_k's coarse scale) when LSPD_k's
+//!    confidence is under `thread_sign_below` and the thread mask's is higher.
 //! 3. [`smooth`]: the last `window` frames' measurements; the pitch is the (lower) median of
 //!    those with at least `min_confidence`, the confidence the median over all of them, so a
 //!    single bad frame neither moves nor drops it. While the net motion holds (the same net
@@ -91,6 +100,9 @@ pub struct PitchParams {
     pub window: u32,
     pub max_jump_percent: u32,
     pub stray_frames: u32,
+    /// Lags of the thread mask (the fine scale's; 0: no thread mask, `pitch.thread_sign` 0).
+    pub thread_lags: u32,
+    pub thread_sign_below: u32,
 }
 
 /// What the smoothing keeps between frames: the last measurements (pitch16, confidence),
@@ -116,7 +128,23 @@ impl PitchParams {
             window: cfg.window,
             max_jump_percent: cfg.max_jump_percent,
             stray_frames: cfg.stray_frames,
+            thread_lags: if cfg.thread_sign > 0 {
+                cfg.max_lag.min(FINE_LAGS)
+            } else {
+                0
+            },
+            thread_sign_below: cfg.thread_sign_below,
         }
+    }
+}
+
+/// The thread mask of the V plane's two signs `dark` (S ≤ −t) and `bright` (S ≥ t): the one
+/// with fewer pixels, `dark` on a tie (the shader's `pitch_threads_source`).
+pub fn threads<'a>(dark: &'a BitMask, bright: &'a BitMask) -> &'a BitMask {
+    if bright.count() < dark.count() {
+        bright
+    } else {
+        dark
     }
 }
 
@@ -372,6 +400,29 @@ pub fn pick(fine: &[Score], coarse: &[Score], p: &PitchParams) -> (u32, u32) {
     (best.0, (best.1 as u32 * 1000) >> 16)
 }
 
+/// Step 2 with the thread mask (`threads`: its fine-scale counts, `None` without it):
+/// LSPD_k's [`pick`], unless its confidence is under `thread_sign_below` and the thread
+/// mask's, picked with LSPD_k's coarse scale, is higher.
+pub fn pick_with_threads(
+    fine: &[Score],
+    coarse: &[Score],
+    threads: Option<&[Score]>,
+    p: &PitchParams,
+) -> (u32, u32) {
+    let by_lspd = pick(fine, coarse, p);
+    match threads {
+        Some(threads) if by_lspd.1 < p.thread_sign_below => {
+            let by_sign = pick(threads, coarse, p);
+            if by_sign.1 > by_lspd.1 {
+                by_sign
+            } else {
+                by_lspd
+            }
+        }
+        _ => by_lspd,
+    }
+}
+
 /// The length in 1/16 px of `lag16` (1/16 lag) of curve `c` (8·scale + direction: a pooled
 /// lag is POOL px, a diagonal one √2 longer).
 fn length(lag16: u32, c: usize) -> u32 {
@@ -448,16 +499,22 @@ pub fn smooth(
     }
 }
 
-/// The whole stage on one frame (`held`: [`smooth`]).
+/// The whole stage on one frame (`threads`: the [`threads`] mask when `thread_lags` > 0;
+/// `held`: [`smooth`]).
 pub fn mesh_pitch(
     lspd: &BitMask,
+    threads: Option<&BitMask>,
     p: &PitchParams,
     history: &mut PitchHistory,
     held: bool,
 ) -> MeshPitch {
     let fine = correlate(lspd, p.fine_lags);
     let coarse = correlate(&pool(lspd), p.coarse_lags);
-    smooth(history, pick(&fine, &coarse, p), p, held)
+    let threads = threads
+        .filter(|_| p.thread_lags > 0)
+        .map(|t| correlate(t, p.thread_lags));
+    let frame = pick_with_threads(&fine, &coarse, threads.as_deref(), p);
+    smooth(history, frame, p, held)
 }
 
 #[cfg(test)]

@@ -5,10 +5,13 @@
 //! update, whose B̃ is final before the frame arrives; update frames subtract after the
 //! smoothing ([`subtract_ddt::subtract_ddt_planes`]). It runs before the duplicate test
 //! (which needs SD_k), so a skipped frame pays for its other masks too; none is state.
+//! With the mesh pitch's thread mask on (`pitch.thread_sign`), the V plane's high-pass S
+//! also gives its two signs (S ≤ −t, S ≥ t), from which the pitch takes the threads' side
+//! ([`mesh_pitch::threads`](crate::cpu::mesh_pitch::threads)).
 
-use crate::config::Config;
-use crate::cpu::{lspd, single_difference, subtract_ddt};
-use crate::frame::{BitMask, Plane};
+use crate::config::{Config, Ddt};
+use crate::cpu::{ddt, gauss, lspd, single_difference, subtract_ddt};
+use crate::frame::{BitMask, Plane, PLANES};
 
 /// What the pass makes.
 pub struct PixelMasks {
@@ -18,6 +21,9 @@ pub struct PixelMasks {
     pub single_difference: BitMask,
     /// T_c per plane, when `smoothed` was given.
     pub temporal: Option<Vec<BitMask>>,
+    /// The V plane's S ≤ −t and S ≥ t (t = `pitch.thread_sign`), when the mesh pitch
+    /// correlates the threads ([`PitchConfig::threads`](crate::config::PitchConfig::threads)).
+    pub threads: Option<[BitMask; 2]>,
 }
 
 /// The masks of I_k (`current`) against I_{k−1} (`previous`, none for the first frame) and,
@@ -47,9 +53,20 @@ pub fn pixel_masks(
     let temporal = smoothed.map(|smoothed| {
         subtract_ddt::subtract_ddt_planes(current, smoothed, &config.tmcsu.thresholds)
     });
+    let threads = config.pitch.threads().then(|| {
+        // S of the V plane, as for its sharpness mask, thresholded on one side each.
+        let (v, t) = (&current[PLANES - 1], config.pitch.thread_sign);
+        let blurred = gauss::gauss(v, &config.gauss);
+        [Ddt::new(t, 0), Ddt::new(0, t)].map(|side| {
+            BitMask::from_fn(w, h, |x, y| {
+                ddt::ddt(v.get(x, y) as i32 - blurred.get(x, y) as i32, side)
+            })
+        })
+    });
     PixelMasks {
         sharp,
         single_difference,
         temporal,
+        threads,
     }
 }

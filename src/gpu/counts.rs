@@ -26,6 +26,10 @@ pub const MOTION_ROTATION: u32 = 31;
 /// The mesh pitch of this frame's own measurement: pitch in 1/16 px, confidence (permille).
 pub const PITCH_FRAME: u32 = 21;
 pub const PITCH_FRAME_CONFIDENCE: u32 = 22;
+/// The V plane's S ≤ −t and S ≥ t pixels (`pitch.thread_sign` = t; `shaders/pixel_masks.wgsl`
+/// counts them, the mesh pitch's copy takes the side with fewer: the threads).
+pub const THREADS_DARK: u32 = 32;
+pub const THREADS_BRIGHT: u32 = 33;
 /// R of the damage disc on this frame, and 1 when it came from the mesh pitch
 /// (`damage.radius = "auto"`; `shaders/morphology.wgsl` writes both).
 pub const DAMAGE_RADIUS: u32 = 36;
@@ -113,6 +117,8 @@ pub const SLOTS: &[(&str, u32)] = &[
     ("MOTION_ROTATION", MOTION_ROTATION),
     ("PITCH_FRAME", PITCH_FRAME),
     ("PITCH_FRAME_CONFIDENCE", PITCH_FRAME_CONFIDENCE),
+    ("THREADS_DARK", THREADS_DARK),
+    ("THREADS_BRIGHT", THREADS_BRIGHT),
     ("BZERO", BZERO),
     ("PITCH", PITCH),
     ("PITCH_CONFIDENCE", PITCH_CONFIDENCE),

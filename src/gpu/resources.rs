@@ -96,6 +96,8 @@ pub struct MaskArena {
     pub tmp_lspd: u32,
     /// SD'_k, single differencing in net coordinates (`single_difference.follow_net`).
     pub net_difference: u32,
+    /// The V plane's S ≤ −t, then S ≥ t: the mesh pitch's thread mask (`pitch.thread_sign`).
+    pub threads: u32,
     pub total_words: u32,
 }
 
@@ -122,6 +124,7 @@ impl MaskArena {
             tmp_sd: take(1),
             tmp_lspd: take(1),
             net_difference: take(1),
+            threads: take(2),
             total_words: 0,
         };
         arena.total_words = next;
@@ -261,7 +264,7 @@ impl Resources {
         });
         // wgpu zero-fills it: the rows' padding words stay 0, as the correlation reads them.
         let pitch_masks = config.pitch.enabled.then(|| {
-            let words = stages::mesh_pitch::masks_words(&geometry);
+            let words = stages::mesh_pitch::masks_words(&geometry, config.pitch.threads());
             storage("mesh pitch masks", words as u64 * 4, none)
         });
         let count_bytes = counts::WORDS as u64 * 4;

@@ -10,6 +10,11 @@
 //! (`net_motion.wgsl`'s `pool_pitch`, the layout in `shaders/pitch_masks.wgsl`), and this
 //! stage records only `correlate` and `pick`: one read of LSPD_k and one dispatch fewer. The
 //! copies live in [`Resources::pitch_masks`](crate::gpu::resources::Resources) for that.
+//!
+//! With `pitch.thread_sign` the same pool pass copies the thread mask (the V plane's
+//! high-pass sign with fewer pixels, which `pixel_masks` writes and counts), `correlate`
+//! scores it as a third curve set at the fine scale's lags, and `pick` takes its period when
+//! LSPD_k's confidence is low and its own higher (`cpu::mesh_pitch::pick_with_threads`).
 
 use crate::contract::MeshPitch;
 use crate::cpu::mesh_pitch::{
@@ -45,6 +50,7 @@ pub const DEF: StageDef = StageDef {
         ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
         ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
         ("PAD", PAD),
+        ("NO_THREADS", NO_THREADS),
     ],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
@@ -63,18 +69,24 @@ fn coarse_size(g: &Geometry) -> (u32, u32, u32) {
     (width, height, width.div_ceil(32))
 }
 
+/// The thread mask's offset in the stages' params when there is none.
+pub const NO_THREADS: u32 = u32::MAX;
+
 /// Words of the stage's copies of the masks (`shaders/pitch_masks.wgsl`): LSPD_k's rows, then
-/// the pooled ones, each between PAD zero words.
-pub fn masks_words(g: &Geometry) -> u32 {
+/// the pooled ones, then (`threads`) the thread mask's, each between PAD zero words.
+pub fn masks_words(g: &Geometry, threads: bool) -> u32 {
     let (_, coarse_height, coarse_row_words) = coarse_size(g);
-    g.height * (g.mask_row_words + 2 * PAD) + coarse_height * (coarse_row_words + 2 * PAD)
+    let fine = g.height * (g.mask_row_words + 2 * PAD);
+    fine * (1 + threads as u32) + coarse_height * (coarse_row_words + 2 * PAD)
 }
 
-/// Bytes the pooling writes into the copies: LSPD_k's rows with their padding, and the pooled
-/// words.
-pub fn pool_writes(g: &Geometry) -> u64 {
+/// Bytes the pooling moves for the copies: LSPD_k's rows written with their padding, the
+/// pooled words, and (`threads`) the thread mask read and written the same way.
+pub fn pool_writes(g: &Geometry, threads: bool) -> u64 {
     let (_, coarse_height, coarse_row_words) = coarse_size(g);
-    4 * (g.height * (g.mask_row_words + 2 * PAD) + coarse_row_words * coarse_height) as u64
+    let fine = 4 * (g.height * (g.mask_row_words + 2 * PAD)) as u64;
+    let thread_copy = if threads { g.mask_traffic() + fine } else { 0 };
+    fine + 4 * (coarse_row_words * coarse_height) as u64 + thread_copy
 }
 
 uniform! {
@@ -99,7 +111,15 @@ uniform! {
         pub max_jump_percent: u32,
         pub stray_frames: u32,
         pub motion: u32,
-        pub pad: u32,
+        /// The V plane's two signs in the arena, whose thread side `pool` copies
+        /// ([`NO_THREADS`]: none).
+        pub threads_offset: u32,
+        /// Lags of the thread mask (0: none) and the LSPD_k confidence under which its pitch
+        /// may replace LSPD_k's (`cpu::mesh_pitch::pick_with_threads`).
+        pub thread_lags: u32,
+        pub thread_sign_below: u32,
+        pub pad0: u32,
+        pub pad1: u32,
     }
 }
 
@@ -139,11 +159,19 @@ impl MeshPitchStep {
             max_jump_percent: pp.max_jump_percent,
             stray_frames: pp.stray_frames,
             motion: cfg.motion.enabled as u32,
-            pad: 0,
+            threads_offset: if pp.thread_lags > 0 {
+                res.arena.threads
+            } else {
+                NO_THREADS
+            },
+            thread_lags: pp.thread_lags,
+            thread_sign_below: pp.thread_sign_below,
+            pad0: 0,
+            pad1: 0,
         };
         let buffer = b.uniform("mesh_pitch params", &params);
         let directions = DIRECTIONS.len() as u32;
-        let entries = directions * (pp.fine_lags + pp.coarse_lags);
+        let entries = directions * (pp.fine_lags + pp.coarse_lags + pp.thread_lags);
         // Three counts per (scale, direction, lag), then the history ring, its head, fill,
         // strays and their reference.
         let score_words = 3 * entries + 2 * MAX_WINDOW + 4;
@@ -157,19 +185,23 @@ impl MeshPitchStep {
             .pitch_masks
             .as_ref()
             .expect("allocated with pitch.enabled");
-        let fine_words = g.height * (g.mask_row_words + 2 * PAD);
+        let threads = pp.thread_lags > 0;
+        let fine_words = g.height * (g.mask_row_words + 2 * PAD) * (1 + threads as u32);
         let coarse_words = coarse_height * (params.coarse_row_words + 2 * PAD);
         let bufs = [&res.masks, words, &scores, &res.counts];
         let pooled = params.coarse_row_words * coarse_height;
         // LSPD_k in; its copy and the pooled mask out.
-        let pool_bytes = g.mask_traffic() + pool_writes(&g);
-        // The sampled rows of both scales, and every row once more as the shifted copy.
-        let sampled = sampled_rows * (g.mask_row_words + 2 * PAD)
+        let pool_bytes = g.mask_traffic() + pool_writes(&g, threads);
+        // The sampled rows of both scales (and the thread mask's), and every row once more as
+        // the shifted copy.
+        let sampled = sampled_rows * (g.mask_row_words + 2 * PAD) * (1 + threads as u32)
             + coarse_sampled * (params.coarse_row_words + 2 * PAD);
         let correlate_bytes = 4 * (sampled + fine_words + coarse_words) as u64;
         let groups4 = |lags: u32| lags.div_ceil(4);
         let invocations = directions
-            * (groups4(pp.fine_lags) * fine_bands + groups4(pp.coarse_lags) * coarse_bands);
+            * (groups4(pp.fine_lags) * fine_bands
+                + groups4(pp.coarse_lags) * coarse_bands
+                + groups4(pp.thread_lags) * fine_bands);
         let pass =
             |entry, groups, bytes| b.pass("mesh_pitch", &DEF, entry, &buffer, &bufs, groups, bytes);
         let mut passes = Vec::new();

@@ -36,6 +36,7 @@ pub const DEF: StageDef = StageDef {
         ("CELL", CELL as u32),
         ("SIDE_ROWS", SIDE_ROWS as u32),
         ("PAD", mesh_pitch::PAD),
+        ("NO_THREADS", mesh_pitch::NO_THREADS),
         ("WINDOW_MAX_WORDS", WINDOW_MAX_WORDS as u32),
         ("WINDOW_MAX_ROWS", WINDOW_MAX_ROWS as u32),
     ],
@@ -75,7 +76,9 @@ uniform! {
         pub side_left: u32,
         pub side_right: u32,
         pub side_words: u32,
-        pub pad: u32,
+        /// The mesh pitch's thread mask pair in the arena, copied by `pool_pitch`
+        /// ([`mesh_pitch::NO_THREADS`]: none).
+        pub threads_offset: u32,
     }
 }
 
@@ -111,7 +114,11 @@ impl NetMotionStep {
             side_left: mp.sides.map_or(0, |s| s.left as u32),
             side_right: mp.sides.map_or(0, |s| s.right as u32),
             side_words: mp.sides.map_or(0, |s| s.words as u32),
-            pad: 0,
+            threads_offset: if cfg.pitch.threads() {
+                res.arena.threads
+            } else {
+                mesh_pitch::NO_THREADS
+            },
         };
         let buffer = b.uniform("net_motion params", &params);
         let mut passes = Vec::new();
@@ -142,7 +149,7 @@ impl NetMotionStep {
             let mask = g.mask_traffic();
             let pooled = (prw * ph) as u64 * 4;
             let (pool, pitch_bytes) = match res.pitch_masks {
-                Some(_) => ("pool_pitch", mesh_pitch::pool_writes(&g)),
+                Some(_) => ("pool_pitch", mesh_pitch::pool_writes(&g, cfg.pitch.threads())),
                 None => ("pool", 0),
             };
             let lanes = n.div_ceil(16) * n * ph.div_ceil(BAND_ROWS);

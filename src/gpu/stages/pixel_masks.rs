@@ -3,7 +3,8 @@
 //! update, T_c in one pass before the duplicate test ([`PixelMasks`]); on update frames T_c
 //! after the smoothing ([`SubtractDdt`], the shader's `subtract_ddt` entry). Whether a frame
 //! updates, and which filtered half holds I_k, the shader reads from the frame state
-//! (`main`, before frame_error, with the last accepted frame's pending step applied).
+//! (`main`, before frame_error, with the last accepted frame's pending step applied). With
+//! the mesh pitch's thread mask on, `main` also writes the V plane's two high-pass signs.
 
 use crate::config::PlaneThresholds;
 use crate::frame::PLANES;
@@ -40,8 +41,10 @@ uniform! {
         pub sd_offset: u32,
         pub sharp_offset: u32,
         pub temporal_offset: u32,
-        pub pad0: u32,
-        pub pad1: u32,
+        /// The V plane's two signs for the mesh pitch's thread mask (`cpu::mesh_pitch::threads`).
+        pub threads_offset: u32,
+        /// `pitch.thread_sign` with the mesh pitch on; 0: no thread mask.
+        pub thread_sign: u32,
         pub corner: u32,
         pub edge: u32,
         pub centre: u32,
@@ -70,8 +73,12 @@ impl Params {
             sd_offset: res.arena.sd,
             sharp_offset: res.arena.sharp,
             temporal_offset: res.arena.temporal,
-            pad0: 0,
-            pad1: 0,
+            threads_offset: res.arena.threads,
+            thread_sign: if cfg.pitch.threads() {
+                cfg.pitch.thread_sign
+            } else {
+                0
+            },
             corner: g.corner,
             edge: g.edge,
             centre: g.centre,
@@ -99,6 +106,8 @@ impl PixelMasks {
         // I_k, I_{k−1} in; SD and five sharp masks out; with the subtraction (frames without
         // an update) B̃ in and five T_c out too.
         let subtraction = 5 * plane + 5 * mask;
+        // The thread mask's two signs out.
+        let threads = if p.thread_sign > 0 { 2 * mask } else { 0 };
         let pass = Pass {
             update_saves: subtraction,
             ..b.pass(
@@ -114,7 +123,7 @@ impl PixelMasks {
                     &res.counts,
                 ],
                 b.mask_groups(1),
-                10 * plane + 6 * mask + subtraction,
+                10 * plane + 6 * mask + threads + subtraction,
             )
         };
         Self { params, pass }
