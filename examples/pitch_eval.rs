@@ -87,7 +87,10 @@ fn main() {
                 let planes = filtered_planes(&rgb, &cfg);
                 let masks = pixel_masks::pixel_masks(&planes, None, None, &cfg);
                 let m = lspd::median_or(&masks.sharp, cfg.lspd.median_size);
-                let threads = masks.threads.as_ref().map(|[d, b]| mesh_pitch::threads(d, b));
+                let threads = masks
+                    .threads
+                    .as_ref()
+                    .map(|[d, b]| mesh_pitch::threads(d, b));
                 // One continuous pass: the net motion would hold on every frame.
                 let r = mesh_pitch::mesh_pitch(&m, threads, &p, &mut history, true);
                 if i < cfg.pitch.window as usize {

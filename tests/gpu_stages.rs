@@ -1359,6 +1359,10 @@ fn mesh_pitch_strays_over_frames() {
     );
 }
 
+/// A mesh pitch case: size, seed, LSPD_k's grid (pitch, thickness, diamond, noise %), the
+/// stage's max_lag and min_confidence, and whether the net motion runs.
+type GridCase = ((usize, usize), u32, u32, u32, bool, u32, u32, u32, bool);
+
 /// GPU = CPU on random grids, with the thread mask (its two signs written as `pixel_masks`
 /// leaves them, either the sparser) or without; then on grids that have a pitch to find,
 /// one of them where only the thread mask shows it.
@@ -1385,12 +1389,11 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
     config.pitch.enabled = true;
     // GPU = CPU on one case; the CPU's result. `threads`: (thread_sign_below, the pitch of
     // the S ≤ −t grid); the lspd argument: LSPD_k's grid, or noise of that percent.
-    #[allow(clippy::type_complexity)]
     let case = |h: &Harness,
-                ((wh, seed, pitch, thick, diamond, noise, max_lag, min_confidence, motion), threads): (
-        ((usize, usize), u32, u32, u32, bool, u32, u32, u32, bool),
-        Option<(u32, u32)>,
-    ),
+                (
+        (wh, seed, pitch, thick, diamond, noise, max_lag, min_confidence, motion),
+        threads,
+    ): (GridCase, Option<(u32, u32)>),
                 lspd_noise: Option<u32>|
      -> Result<MeshPitch, TestCaseError> {
         let mut config = config;
@@ -1452,7 +1455,10 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
     ] {
         let v = ((wh, 7, pitch, thick, diamond, noise, 60, 0, motion), None);
         let found = case(&h, v, None).unwrap_or_else(differs);
-        assert!(found.frame_pitch16 > 0, "no pitch on a {pitch} px grid at {wh:?}");
+        assert!(
+            found.frame_pitch16 > 0,
+            "no pitch on a {pitch} px grid at {wh:?}"
+        );
     }
     // LSPD_k a speckle (as on a net under 10 px), the thread mask a 9 px grid (the sparser
     // side): its pitch decides, with the net motion's pool pass and with the stage's own.

@@ -221,7 +221,10 @@ impl CpuBackend {
             let p = mesh_pitch::PitchParams::new(&cfg.pitch, w, h);
             // Strays are judged only while the net motion holds (the same net in view).
             let held = !net_motion.lost;
-            let threads = masks.threads.as_ref().map(|[d, b]| mesh_pitch::threads(d, b));
+            let threads = masks
+                .threads
+                .as_ref()
+                .map(|[d, b]| mesh_pitch::threads(d, b));
             let pitch = mesh_pitch::mesh_pitch(&lspd, threads, &p, &mut s.pitch_history, held);
             clock.lap("mesh_pitch");
             pitch

@@ -149,7 +149,10 @@ impl NetMotionStep {
             let mask = g.mask_traffic();
             let pooled = (prw * ph) as u64 * 4;
             let (pool, pitch_bytes) = match res.pitch_masks {
-                Some(_) => ("pool_pitch", mesh_pitch::pool_writes(&g, cfg.pitch.threads())),
+                Some(_) => (
+                    "pool_pitch",
+                    mesh_pitch::pool_writes(&g, cfg.pitch.threads()),
+                ),
                 None => ("pool", 0),
             };
             let lanes = n.div_ceil(16) * n * ph.div_ceil(BAND_ROWS);
