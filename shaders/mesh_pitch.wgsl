@@ -275,6 +275,8 @@ fn dice_at(e: u32) -> i32 {
 fn comb(n: u32, t4: u32) -> vec2<i32> {
     var contrast = 2147483647;
     var k = 0u;
+    var first = 0;
+    var second = 0;
     while (k < HARMONICS) {
         let peak_at = ((k + 1u) * t4 + 2u) / 4u;
         if (peak_at + 1u > n) {
@@ -282,8 +284,17 @@ fn comb(n: u32, t4: u32) -> vec2<i32> {
         }
         let valley_at = max(((2u * k + 1u) * t4 + 4u) / 8u, 1u);
         let peak = max(max(dv[peak_at - 2u], dv[peak_at - 1u]), dv[peak_at]);
+        if (k == 0u) {
+            first = peak;
+        } else if (k == 1u) {
+            second = peak;
+        }
         contrast = min(contrast, peak - dv[valley_at - 1u]);
         k++;
+    }
+    // A higher peak at 2t than at t: t is a half period (src/cpu/mesh_pitch.rs `comb`).
+    if (k >= 2u) {
+        contrast -= max(second - first, 0);
     }
     return vec2<i32>(contrast, i32(k));
 }

@@ -16,7 +16,12 @@
 //!    [`comb`]: a period t repeats at t and 2t and has valleys half-way, at t/2 and 3t/2, so
 //!    its contrast is the smaller (peak at k·t − valley at (k − ½)·t) of the two
 //!    ([`HARMONICS`]). That rejects the thread's own width (no peak at its double), half
-//!    periods (their peaks are valleys) and even multiples (their valleys are peaks). The
+//!    periods (their peaks are valleys) and even multiples (their valleys are peaks). Where a
+//!    mask also repeats weakly at half its period (a diamond's rows cross both thread
+//!    families, whose intercepts interleave; a mask of both edges of each thread), that
+//!    half period's valleys are real but its first peak is lower than its second: a period
+//!    repeats at t about as well as at 2t, so the contrast is lowered by the amount the
+//!    peak at 2t exceeds the one at t. The
 //!    direction's period is the shortest t (in quarter lags) whose contrast is a local
 //!    maximum with at least ¾ of the largest ([`SHORTEST_QUARTERS`]; odd multiples), refined
 //!    to 1/16 lag by a parabola through its second harmonic. A diagonal lag is √2 (181/128) pixels long. The strongest period
@@ -259,10 +264,12 @@ pub fn correlate_brute(lspd: &BitMask, max_lag: u32) -> Vec<Score> {
 /// The comb of a period of `t4` quarter lags over the Dice `d` of lags 1..=d.len():
 /// (contrast, harmonics), the contrast the smallest (peak at k·t − valley at (k − ½)·t) over
 /// k = 1..=[`HARMONICS`] while k·t + 1 is a lag, the peak the largest Dice within a lag of
-/// k·t (rounded), the valley the Dice at (k − ½)·t (rounded); `None` under two harmonics.
+/// k·t (rounded), the valley the Dice at (k − ½)·t (rounded), less the amount by which the
+/// peak at 2t exceeds the one at t (a half period's); `None` under two harmonics.
 pub fn comb(d: &[i32], t4: usize) -> Option<(i32, usize)> {
     let mut contrast = i32::MAX;
     let mut k = 0;
+    let mut peaks = [0i32; HARMONICS as usize];
     while k < HARMONICS as usize {
         let peak_at = ((k + 1) * t4 + 2) / 4;
         if peak_at + 1 > d.len() {
@@ -270,8 +277,14 @@ pub fn comb(d: &[i32], t4: usize) -> Option<(i32, usize)> {
         }
         let valley_at = ((2 * k + 1) * t4 + 4) / 8;
         let peak = d[peak_at - 2].max(d[peak_at - 1]).max(d[peak_at]);
+        peaks[k] = peak;
         contrast = contrast.min(peak - d[valley_at.max(1) - 1]);
         k += 1;
+    }
+    // A period repeats at t about as well as at 2t; a higher peak at 2t makes t a half
+    // period (module docs), its contrast lowered by the difference.
+    if k >= 2 {
+        contrast -= (peaks[1] - peaks[0]).max(0);
     }
     (k >= 2).then_some((contrast, k))
 }
@@ -645,6 +658,26 @@ mod tests {
                 "got {got}/16 px, confidence {conf}"
             );
         }
+    }
+
+    /// A half period's first peak is lower than its second: the Dice along rows of the
+    /// V plane's S ≤ −2 at frame 66 of `recede` seed 2 (`scripts/pitch_signal.py`: a diamond
+    /// of 9.8 px, rows every 13.8 px; the water along both edges of each bright thread),
+    /// which also repeats at 7 lags (0.50 against 0.82 at 14). Without the comb's
+    /// half-period rule the row period read 7.
+    #[test]
+    fn a_half_period_with_a_lower_first_peak_is_not_the_period() {
+        let dice = [
+            0.63, 0.32, 0.15, 0.16, 0.30, 0.44, 0.50, 0.42, 0.28, 0.15, 0.17, 0.36, 0.65, 0.82,
+            0.55, 0.27, 0.15, 0.19, 0.33, 0.45, 0.47, 0.39, 0.25, 0.15, 0.19, 0.40, 0.68, 0.74,
+            0.48, 0.24, 0.15, 0.21, 0.35, 0.45, 0.46, 0.37, 0.24, 0.16, 0.22, 0.44,
+        ];
+        let d: Vec<i32> = dice.iter().map(|&v| (v * 65536.0) as i32).collect();
+        let (lag16, contrast) = direction_period(&d, MIN_LAG);
+        assert!(
+            (13 * 16..=15 * 16).contains(&lag16) && contrast > 0,
+            "period {lag16}/16 lags, contrast {contrast}"
+        );
     }
 
     #[test]
