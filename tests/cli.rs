@@ -827,7 +827,8 @@ fn coverage_counts_openings_at_the_measured_pitch() {
 
 /// `damage.radius = "auto"` end to end: `indicators.csv` has R and whether it came from the
 /// pitch; on a net R is 707 permille of the smoothed pitch, on frames without a net (flat
-/// water) the fallback with `radius_auto` 0.
+/// water) the fallback with `radius_auto` 0. The net is 320×192: at 160×96 this approach
+/// shows 2–5 meshes, too few for a confident pitch on every frame.
 #[test]
 fn auto_radius_columns_follow_the_pitch_or_say_they_fell_back() {
     let root = tmp("auto-radius");
@@ -838,7 +839,7 @@ fn auto_radius_columns_follow_the_pitch_or_say_they_fell_back() {
         "--frames",
         "6",
         "--size",
-        "160x96",
+        "320x192",
         "--seed",
         "3",
         "--dup-rate",

@@ -125,19 +125,16 @@ pub struct PitchHistory {
 impl PitchParams {
     pub fn new(cfg: &crate::config::PitchConfig, width: usize, height: usize) -> Self {
         let sampled = width * height.div_ceil(ROW_STEP);
+        let fine_lags = cfg.max_lag.min(FINE_LAGS);
         Self {
-            fine_lags: cfg.max_lag.min(FINE_LAGS),
+            fine_lags,
             coarse_lags: (cfg.max_lag / POOL).min(MAX_LAGS),
             min_pixels: (sampled as u64 * cfg.min_texture_permille as u64 / 1000) as u32,
             min_confidence: cfg.min_confidence,
             window: cfg.window,
             max_jump_percent: cfg.max_jump_percent,
             stray_frames: cfg.stray_frames,
-            thread_lags: if cfg.thread_sign > 0 {
-                cfg.max_lag.min(FINE_LAGS)
-            } else {
-                0
-            },
+            thread_lags: if cfg.thread_sign > 0 { fine_lags } else { 0 },
             thread_sign_below: cfg.thread_sign_below,
         }
     }

@@ -10,7 +10,7 @@
 //! ([`mesh_pitch::threads`](crate::cpu::mesh_pitch::threads)).
 
 use crate::config::{Config, Ddt};
-use crate::cpu::{ddt, gauss, lspd, single_difference, subtract_ddt};
+use crate::cpu::{lspd, single_difference, subtract_ddt};
 use crate::frame::{BitMask, Plane, PLANES};
 
 /// What the pass makes.
@@ -54,14 +54,9 @@ pub fn pixel_masks(
         subtract_ddt::subtract_ddt_planes(current, smoothed, &config.tmcsu.thresholds)
     });
     let threads = config.pitch.threads().then(|| {
-        // S of the V plane, as for its sharpness mask, thresholded on one side each.
+        // The V plane's sharpness mask with one side of the DDT each.
         let (v, t) = (&current[PLANES - 1], config.pitch.thread_sign);
-        let blurred = gauss::gauss(v, &config.gauss);
-        [Ddt::new(t, 0), Ddt::new(0, t)].map(|side| {
-            BitMask::from_fn(w, h, |x, y| {
-                ddt::ddt(v.get(x, y) as i32 - blurred.get(x, y) as i32, side)
-            })
-        })
+        [Ddt::new(t, 0), Ddt::new(0, t)].map(|side| lspd::sharp_mask(v, side, &config.gauss))
     });
     PixelMasks {
         sharp,
