@@ -42,8 +42,8 @@ struct Params {
     max_jump_percent: u32,
     stray_frames: u32,
     motion: u32,
-    // The V plane's two signs in the mask arena (NO_THREADS: no thread mask), the thread
-    // mask's lags (0: none) and the LSPD_k confidence under which it may decide.
+    // The V plane's two signs in the mask arena, the thread mask's lags (0: no thread mask)
+    // and the LSPD_k confidence under which it may decide.
     threads_offset: u32,
     thread_lags: u32,
     thread_sign_below: u32,
@@ -57,8 +57,9 @@ struct Params {
 // words on either side (a shifted word outside the row reads 0; pitch_masks.wgsl).
 @group(0) @binding(2) var<storage, read_write> words: array<u32>;
 // 3 counts per (scale, direction, lag), the fine scale's 4·fine_lags entries first, then the
-// pooled 4·coarse_lags, then the thread mask's 4·thread_lags, direction major; then the history ring (pitch, confidence per frame, MAX_WINDOW entries), its next
-// slot, how many it holds, the strays in a row and their reference pitch.
+// pooled 4·coarse_lags, then the thread mask's 4·thread_lags, direction major; then the
+// history ring (pitch, confidence per frame, MAX_WINDOW entries), its next slot, how many it
+// holds, the strays in a row and their reference pitch.
 @group(0) @binding(3) var<storage, read_write> scores: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 
@@ -104,6 +105,7 @@ fn pool(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let cq = id.x % p.coarse_row_words;
     let cy = id.x / p.coarse_row_words;
+    let threads_at = pitch_threads_source(p.frame, p.threads_offset);
     var out = 0u;
     for (var i = 0u; i < POOL; i++) {
         let q = POOL * cq + i;
@@ -114,9 +116,8 @@ fn pool(@builtin(global_invocation_id) id: vec3<u32>) {
                 let w = masks[p.lspd_offset + y * p.frame.mask_row_words + q];
                 words[fine_row(y) + q] = w;
                 m |= w;
-                if (p.threads_offset != NO_THREADS) {
-                    let at = pitch_threads_source(p.frame, p.threads_offset) + y * p.frame.mask_row_words + q;
-                    words[threads_row(y) + q] = masks[at];
+                if (p.thread_lags > 0u) {
+                    words[threads_row(y) + q] = masks[threads_at + y * p.frame.mask_row_words + q];
                 }
             }
         }

@@ -128,7 +128,8 @@ fn nibble_counts(x: u32) -> vec2<u32> {
 
 // Pools the pooled word at (wx, cy) into the history; with `pitch` (a literal at each entry
 // point, so the compiler drops the unused side) the mesh pitch's copies of the same 16 LSPD_k
-// words (and of the thread mask's) too (mesh_pitch.wgsl's `pool` for the pooled word at the same place: CELL = POOL).
+// words (and of the thread mask's) too (mesh_pitch.wgsl's `pool` for the pooled word at the
+// same place: CELL = POOL).
 fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
     // This frame's coarse counts start at 0 (the prior after them stays).
     let row = 8u * groups.x;
@@ -141,6 +142,10 @@ fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
         return;
     }
     // The pooled word holds cells 32·wx.. : pixels 128·wx.., mask words 4·wx..4·wx + 3.
+    var threads_at = NO_THREADS;
+    if (pitch && p.threads_offset != NO_THREADS) {
+        threads_at = pitch_threads_source(p.frame, p.threads_offset);
+    }
     var word = 0u;
     var or_word = 0u;
     for (var j = 0u; j < 4u; j++) {
@@ -159,9 +164,9 @@ fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
             history[lspd_slot(cur_slot()) + y * p.frame.mask_row_words + q] = m;
             if (pitch) {
                 pitch_words[pitch_fine_row(p.frame, y) + q] = m;
-                if (p.threads_offset != NO_THREADS) {
-                    let at = pitch_threads_source(p.frame, p.threads_offset) + y * p.frame.mask_row_words + q;
-                    pitch_words[pitch_threads_row(p.frame, p.pooled_row_words, p.pooled_height, y) + q] = masks[at];
+                if (threads_at != NO_THREADS) {
+                    let row = pitch_threads_row(p.frame, p.pooled_row_words, p.pooled_height, y);
+                    pitch_words[row + q] = masks[threads_at + y * p.frame.mask_row_words + q];
                 }
             }
             or_ |= m;

@@ -156,10 +156,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     if (p.thread_sign != 0u) {
         let at = p.threads_offset + y * p.frame.mask_row_words + wx;
-        masks[at] = dark & valid;
-        masks[at + p.mask_words] = bright & valid;
-        atomicAdd(&counts[COUNT_THREADS_DARK], countOneBits(dark & valid));
-        atomicAdd(&counts[COUNT_THREADS_BRIGHT], countOneBits(bright & valid));
+        dark &= valid;
+        bright &= valid;
+        masks[at] = dark;
+        masks[at + p.mask_words] = bright;
+        atomicAdd(&counts[COUNT_THREADS_DARK], countOneBits(dark));
+        atomicAdd(&counts[COUNT_THREADS_BRIGHT], countOneBits(bright));
     }
     sd &= valid;
     masks[p.sd_offset + y * p.frame.mask_row_words + wx] = sd;

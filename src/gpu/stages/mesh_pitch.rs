@@ -50,7 +50,6 @@ pub const DEF: StageDef = StageDef {
         ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
         ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
         ("PAD", PAD),
-        ("NO_THREADS", NO_THREADS),
     ],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
@@ -69,7 +68,7 @@ fn coarse_size(g: &Geometry) -> (u32, u32, u32) {
     (width, height, width.div_ceil(32))
 }
 
-/// The thread mask's offset in the stages' params when there is none.
+/// The thread mask's offset in the net motion's params when there is none.
 pub const NO_THREADS: u32 = u32::MAX;
 
 /// Words of the stage's copies of the masks (`shaders/pitch_masks.wgsl`): LSPD_k's rows, then
@@ -111,8 +110,8 @@ uniform! {
         pub max_jump_percent: u32,
         pub stray_frames: u32,
         pub motion: u32,
-        /// The V plane's two signs in the arena, whose thread side `pool` copies
-        /// ([`NO_THREADS`]: none).
+        /// The V plane's two signs in the arena, whose thread side `pool` copies when
+        /// `thread_lags` > 0.
         pub threads_offset: u32,
         /// Lags of the thread mask (0: none) and the LSPD_k confidence under which its pitch
         /// may replace LSPD_k's (`cpu::mesh_pitch::pick_with_threads`).
@@ -159,11 +158,7 @@ impl MeshPitchStep {
             max_jump_percent: pp.max_jump_percent,
             stray_frames: pp.stray_frames,
             motion: cfg.motion.enabled as u32,
-            threads_offset: if pp.thread_lags > 0 {
-                res.arena.threads
-            } else {
-                NO_THREADS
-            },
+            threads_offset: res.arena.threads,
             thread_lags: pp.thread_lags,
             thread_sign_below: pp.thread_sign_below,
             pad0: 0,
