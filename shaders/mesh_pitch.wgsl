@@ -17,10 +17,10 @@
 //              off while the net motion holds) into `counts`; then it clears the scores for
 //              the next frame.
 // With the thread mask (thread_lags > 0, src/cpu/mesh_pitch.rs `threads`), `pool` (or
-// `pool_pitch`) copies it too, `correlate` scores it as a third set of curves at the fine
-// scale's geometry after the pooled ones, and `pick` measures it with the pooled curves when
-// LSPD_k's confidence is under thread_sign_below, taking it when it is higher
-// (src/cpu/mesh_pitch.rs `pick_with_threads`).
+// `pool_pitch`) copies it and the other sign too, `correlate` scores them as a third and a
+// fourth set of curves at the fine scale's geometry after the pooled ones, and `pick`
+// measures them with the pooled curves when LSPD_k's confidence is under thread_sign_below,
+// taking the sign's pitch when it is higher (src/cpu/mesh_pitch.rs `pick_with_threads`).
 
 struct Params {
     frame: Geometry,
@@ -53,11 +53,12 @@ struct Params {
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> masks: array<u32>;
-// LSPD_k's rows, then the pooled mask's (then the thread mask's), each row between PAD zero
+// LSPD_k's rows, then the pooled mask's (then the thread mask's and the other sign's), each row between PAD zero
 // words on either side (a shifted word outside the row reads 0; pitch_masks.wgsl).
 @group(0) @binding(2) var<storage, read_write> words: array<u32>;
 // 3 counts per (scale, direction, lag), the fine scale's 4·fine_lags entries first, then the
-// pooled 4·coarse_lags, then the thread mask's 4·thread_lags, direction major; then the
+// pooled 4·coarse_lags, then the thread mask's and the other sign's 4·thread_lags each,
+// direction major; then the
 // history ring (pitch, confidence per frame, MAX_WINDOW entries), its next slot, how many it
 // holds, the strays in a row and their reference pitch.
 @group(0) @binding(3) var<storage, read_write> scores: array<atomic<u32>>;
@@ -91,8 +92,8 @@ fn coarse_row(y: u32) -> u32 {
     return pitch_coarse_row(p.frame, p.coarse_row_words, y);
 }
 
-fn threads_row(y: u32) -> u32 {
-    return pitch_threads_row(p.frame, p.coarse_row_words, p.coarse_height, y);
+fn threads_row(side: u32, y: u32) -> u32 {
+    return pitch_threads_row(p.frame, p.coarse_row_words, p.coarse_height, side, y);
 }
 
 // Word q of row y of the pooled mask (src/cpu/mesh_pitch.rs `pool`): the OR of LSPD_k's
@@ -117,7 +118,9 @@ fn pool(@builtin(global_invocation_id) id: vec3<u32>) {
                 words[fine_row(y) + q] = w;
                 m |= w;
                 if (p.thread_lags > 0u) {
-                    words[threads_row(y) + q] = masks[threads_at + y * p.frame.mask_row_words + q];
+                    let at = y * p.frame.mask_row_words + q;
+                    words[threads_row(0u, y) + q] = masks[threads_at.x + at];
+                    words[threads_row(1u, y) + q] = masks[threads_at.y + at];
                 }
             }
         }
@@ -187,15 +190,18 @@ fn correlate(@builtin(global_invocation_id) id: vec3<u32>) {
         stride = coarse_stride();
         entry0 = 4u * p.fine_lags;
     } else if (id.x >= fine) {
-        // The thread mask: the fine scale's geometry, its own rows and entries.
+        // The thread mask, then the other sign: the fine scale's geometry, their own rows
+        // and entries.
         lags = p.thread_lags;
         groups = (lags + 3u) / 4u;
-        i = id.x - fine - coarse;
-        if (i >= 4u * groups * p.fine_bands) {
+        let per_side = 4u * groups * p.fine_bands;
+        let side = (id.x - fine - coarse) / per_side;
+        i = (id.x - fine - coarse) % per_side;
+        if (side >= 2u) {
             return;
         }
-        first_row = threads_row(0u);
-        entry0 = 4u * (p.fine_lags + p.coarse_lags);
+        first_row = threads_row(side, 0u);
+        entry0 = 4u * (p.fine_lags + p.coarse_lags + side * p.thread_lags);
     }
     let per_band = 4u * groups;
     let band = i / per_band;
@@ -474,16 +480,23 @@ fn measure(fine0: u32, fine_n: u32) -> vec2<u32> {
 @compute @workgroup_size(1)
 fn pick() {
     var frame = measure(0u, p.fine_lags);
-    // The thread mask's, when LSPD_k's is weak (src/cpu/mesh_pitch.rs `pick_with_threads`).
+    // The sign's, when LSPD_k's is weak (src/cpu/mesh_pitch.rs `pick_with_threads`): the
+    // thread mask's, or the other sign's where both are confident and it is longer.
     if (p.thread_lags > 0u && frame.y < p.thread_sign_below) {
-        let by_sign = measure(4u * (p.fine_lags + p.coarse_lags), p.thread_lags);
+        let sparser0 = 4u * (p.fine_lags + p.coarse_lags);
+        var by_sign = measure(sparser0, p.thread_lags);
+        let other = measure(sparser0 + 4u * p.thread_lags, p.thread_lags);
+        if (by_sign.y >= p.min_confidence && other.y >= p.min_confidence
+            && other.x * 100u > by_sign.x * DENSER_LONGER_PERCENT) {
+            by_sign = other;
+        }
         if (by_sign.y > frame.y) {
             frame = by_sign;
         }
     }
     // The history ring (src/cpu/mesh_pitch.rs `smooth`): its next slot, how many it holds,
     // the strays in a row and the reference after it.
-    let ring = 12u * (p.fine_lags + p.coarse_lags + p.thread_lags);
+    let ring = 12u * (p.fine_lags + p.coarse_lags + 2u * p.thread_lags);
     let at = ring + 2u * MAX_WINDOW;
     var head = atomicLoad(&scores[at]);
     var held = atomicLoad(&scores[at + 1u]);

@@ -41,7 +41,7 @@ struct Params {
     side_left: u32,
     side_right: u32,
     side_words: u32,
-    // The V plane's two signs in the arena, whose thread side `pool_pitch` copies for the
+    // The V plane's two signs in the arena, which `pool_pitch` copies for the
     // mesh pitch (pitch_masks.wgsl); NO_THREADS: none.
     threads_offset: u32,
 }
@@ -128,7 +128,7 @@ fn nibble_counts(x: u32) -> vec2<u32> {
 
 // Pools the pooled word at (wx, cy) into the history; with `pitch` (a literal at each entry
 // point, so the compiler drops the unused side) the mesh pitch's copies of the same 16 LSPD_k
-// words (and of the thread mask's) too (mesh_pitch.wgsl's `pool` for the pooled word at the
+// words (and of the V plane's two signs) too (mesh_pitch.wgsl's `pool` for the pooled word at the
 // same place: CELL = POOL).
 fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
     // This frame's coarse counts start at 0 (the prior after them stays).
@@ -142,8 +142,9 @@ fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
         return;
     }
     // The pooled word holds cells 32·wx.. : pixels 128·wx.., mask words 4·wx..4·wx + 3.
-    var threads_at = NO_THREADS;
-    if (pitch && p.threads_offset != NO_THREADS) {
+    let threads = pitch && p.threads_offset != NO_THREADS;
+    var threads_at = vec2<u32>(0u);
+    if (threads) {
         threads_at = pitch_threads_source(p.frame, p.threads_offset);
     }
     var word = 0u;
@@ -164,9 +165,12 @@ fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
             history[lspd_slot(cur_slot()) + y * p.frame.mask_row_words + q] = m;
             if (pitch) {
                 pitch_words[pitch_fine_row(p.frame, y) + q] = m;
-                if (threads_at != NO_THREADS) {
-                    let row = pitch_threads_row(p.frame, p.pooled_row_words, p.pooled_height, y);
-                    pitch_words[row + q] = masks[threads_at + y * p.frame.mask_row_words + q];
+                if (threads) {
+                    let at = y * p.frame.mask_row_words + q;
+                    let sparser = pitch_threads_row(p.frame, p.pooled_row_words, p.pooled_height, 0u, y);
+                    let denser = pitch_threads_row(p.frame, p.pooled_row_words, p.pooled_height, 1u, y);
+                    pitch_words[sparser + q] = masks[threads_at.x + at];
+                    pitch_words[denser + q] = masks[threads_at.y + at];
                 }
             }
             or_ |= m;

@@ -6,7 +6,8 @@
 // net_motion's `pool_pitch` with its own pooling (both pool LSPD_k in 4×4 cells: one read of
 // LSPD_k and one dispatch fewer). With the thread mask on (src/cpu/mesh_pitch.rs `threads`),
 // its rows follow, laid out as LSPD_k's, copied by the same passes from the V plane's sign
-// with fewer pixels (pixel_masks.wgsl counts both). Prepended to both stages.
+// with fewer pixels (pixel_masks.wgsl counts both), then the other sign's rows, laid out the
+// same. Prepended to both stages.
 
 fn pitch_fine_stride(g: Geometry) -> u32 {
     return g.mask_row_words + 2u * PAD;
@@ -36,16 +37,20 @@ fn squeeze4(x: u32) -> u32 {
     return (m | (m >> 12u)) & 0xffu;
 }
 
-// Index of word 0 of row y of the thread mask's copy (after the pooled rows).
-fn pitch_threads_row(g: Geometry, pooled_row_words: u32, pooled_height: u32, y: u32) -> u32 {
-    return (g.height + y) * pitch_fine_stride(g) + pooled_height * pitch_coarse_stride(pooled_row_words) + PAD;
+// Index of word 0 of row y of the copy of side `side` (0: the thread mask, 1: the other sign;
+// after the pooled rows).
+fn pitch_threads_row(g: Geometry, pooled_row_words: u32, pooled_height: u32, side: u32, y: u32) -> u32 {
+    return (g.height * (1u + side) + y) * pitch_fine_stride(g)
+        + pooled_height * pitch_coarse_stride(pooled_row_words) + PAD;
 }
 
-// Where in the mask arena the thread mask is: of the V plane's S ≤ −t and S ≥ t at `offset`,
-// the one with fewer pixels (the threads are narrower than the water between them), S ≤ −t
-// on a tie (src/cpu/mesh_pitch.rs `threads`).
-fn pitch_threads_source(g: Geometry, offset: u32) -> u32 {
+// Where in the mask arena the two sides are, (thread mask, other sign): of the V plane's
+// S ≤ −t and S ≥ t at `offset`, the thread mask is the one with fewer pixels (the threads
+// are narrower than the water between them), S ≤ −t on a tie (src/cpu/mesh_pitch.rs
+// `threads`).
+fn pitch_threads_source(g: Geometry, offset: u32) -> vec2<u32> {
     let dark = atomicLoad(&counts[COUNT_THREADS_DARK]);
     let bright = atomicLoad(&counts[COUNT_THREADS_BRIGHT]);
-    return offset + select(0u, g.mask_row_words * g.height, bright < dark);
+    let plane = g.mask_row_words * g.height;
+    return select(vec2<u32>(offset, offset + plane), vec2<u32>(offset + plane, offset), bright < dark);
 }

@@ -519,7 +519,8 @@ pub struct PitchConfig {
     pub stray_frames: u32,
     /// A second fine-scale mask for small pitches: the sign of the V plane's high-pass
     /// S = I − G⊗I, S ≤ −thread_sign or S ≥ thread_sign, whichever marks fewer pixels (the
-    /// threads); 0 = LSPD_k alone (`cpu::mesh_pitch`).
+    /// threads), the other sign where it is confident at a longer period; 0 = LSPD_k alone
+    /// (`cpu::mesh_pitch`).
     #[serde(default = "default_thread_sign")]
     pub thread_sign: u32,
     /// The thread mask's pitch replaces LSPD_k's when LSPD_k's frame confidence is below this
@@ -1404,7 +1405,7 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
             "after this many strays in a row the smoothing starts over from them (default 30)"
         }
         ("pitch", "thread_sign") => {
-            "small pitches: also correlate the threads' sign of the V plane's high-pass, |S| >= this; 0 = LSPD alone (default 2)"
+            "small pitches: also correlate both signs of the V plane's high-pass, |S| >= this (the sparser one, the other where confident and over 25 % longer); 0 = LSPD alone (default 2)"
         }
         ("pitch", "thread_sign_below") => {
             "the threads' pitch replaces LSPD's when LSPD's frame confidence is below this permille and theirs is higher (default 100)"

@@ -1471,6 +1471,23 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
             got.frame_pitch16
         );
     }
+    // The thread mask a diamond grid of lines 7.1 px apart, the denser sign (S ≥ t) a
+    // square 15 px grid: more than 25 % longer, its pitch decides
+    // (cpu::mesh_pitch::DENSER_LONGER_PERCENT).
+    for motion in [true, false] {
+        let v = ((200, 120), 7, 9, 1, true, 0, 60, 0, motion);
+        let got = case(&h, (v, Some((100, 10))), Some(20)).unwrap_or_else(differs);
+        assert!(
+            got.frame_pitch16.abs_diff(15 * 16) <= 24,
+            "the denser sign's 15 px grid read as {}/16 px (motion {motion})",
+            got.frame_pitch16
+        );
+    }
+    // A thread mask under the confidence floor, the other sign over it: the other may not
+    // replace it (a weak sparser side is no evidence of a fraction; found by a scan of grid
+    // pitches and floors with that condition left out of the shader).
+    let v = ((200, 120), 7, 9, 1, true, 0, 60, 10, false);
+    case(&h, (v, Some((100, 11))), Some(20)).unwrap_or_else(differs);
 }
 
 /// The appearance check's gate_k is judged inside the evidence pass and never written to a

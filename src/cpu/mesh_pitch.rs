@@ -41,7 +41,11 @@
 //!    the [`threads`] mask (S ≤ −t or S ≥ t, whichever marks fewer pixels: the threads are
 //!    narrower than the water between them) is correlated at the fine scale too, and
 //!    [`pick_with_threads`] takes its period (with LSPD_k's coarse scale) when LSPD_k's
-//!    confidence is under `thread_sign_below` and the thread mask's is higher.
+//!    confidence is under `thread_sign_below` and the thread mask's is higher. The other
+//!    sign is correlated as well: where both are confident and the other's period is more
+//!    than [`DENSER_LONGER_PERCENT`] % of the thread mask's, that period is the sign's (the
+//!    sparser side of a fine net can be the water along both edges of each thread, which
+//!    reads a fraction of the pitch).
 //! 3. [`smooth`]: the last `window` frames' measurements; the pitch is the (lower) median of
 //!    those with at least `min_confidence`, the confidence the median over all of them, so a
 //!    single bad frame neither moves nor drops it. While the net motion holds (the same net
@@ -88,6 +92,10 @@ pub const LATTICE_EIGHTHS: u32 = 1;
 pub const SHORTEST_QUARTERS: u32 = 3;
 /// The comb's contrast where it has none (below any Dice difference).
 const NO_COMB: i32 = -(1 << 30);
+/// The denser sign's period replaces the thread mask's when both are confident and it is
+/// longer than DENSER_LONGER_PERCENT % of it ([`pick_with_threads`]): the same threads seen
+/// from their other side, at the period the sparser one reads a fraction of.
+pub const DENSER_LONGER_PERCENT: u32 = 125;
 /// √2 in 1/128: the length of a diagonal lag.
 const SQRT2_128: u32 = 181;
 
@@ -140,13 +148,14 @@ impl PitchParams {
     }
 }
 
-/// The thread mask of the V plane's two signs `dark` (S ≤ −t) and `bright` (S ≥ t): the one
-/// with fewer pixels, `dark` on a tie (the shader's `pitch_threads_source`).
-pub fn threads<'a>(dark: &'a BitMask, bright: &'a BitMask) -> &'a BitMask {
+/// The V plane's two signs `dark` (S ≤ −t) and `bright` (S ≥ t) as (thread mask, the other):
+/// the thread mask is the one with fewer pixels, `dark` on a tie (the shader's
+/// `pitch_threads_source`).
+pub fn threads<'a>(dark: &'a BitMask, bright: &'a BitMask) -> (&'a BitMask, &'a BitMask) {
     if bright.count() < dark.count() {
-        bright
+        (bright, dark)
     } else {
-        dark
+        (dark, bright)
     }
 }
 
@@ -410,19 +419,28 @@ pub fn pick(fine: &[Score], coarse: &[Score], p: &PitchParams) -> (u32, u32) {
     (best.0, (best.1 as u32 * 1000) >> 16)
 }
 
-/// Step 2 with the thread mask (`threads`: its fine-scale counts, `None` without it):
-/// LSPD_k's [`pick`], unless its confidence is under `thread_sign_below` and the thread
-/// mask's, picked with LSPD_k's coarse scale, is higher.
+/// Step 2 with the thread mask (`threads`: the fine-scale counts of the thread mask and of
+/// the other sign, `None` without them): LSPD_k's [`pick`], unless its confidence is under
+/// `thread_sign_below` and the sign's, picked with LSPD_k's coarse scale, is higher. The
+/// sign's pick is the thread mask's, or the other sign's where both are confident and the
+/// other's is longer than [`DENSER_LONGER_PERCENT`] % of it.
 pub fn pick_with_threads(
     fine: &[Score],
     coarse: &[Score],
-    threads: Option<&[Score]>,
+    threads: Option<(&[Score], &[Score])>,
     p: &PitchParams,
 ) -> (u32, u32) {
     let by_lspd = pick(fine, coarse, p);
     match threads {
-        Some(threads) if by_lspd.1 < p.thread_sign_below => {
-            let by_sign = pick(threads, coarse, p);
+        Some((sparser, denser)) if by_lspd.1 < p.thread_sign_below => {
+            let mut by_sign = pick(sparser, coarse, p);
+            let other = pick(denser, coarse, p);
+            if by_sign.1 >= p.min_confidence
+                && other.1 >= p.min_confidence
+                && other.0 as u64 * 100 > by_sign.0 as u64 * DENSER_LONGER_PERCENT as u64
+            {
+                by_sign = other;
+            }
             if by_sign.1 > by_lspd.1 {
                 by_sign
             } else {
@@ -509,11 +527,11 @@ pub fn smooth(
     }
 }
 
-/// The whole stage on one frame (`threads`: the [`threads`] mask when `thread_lags` > 0;
+/// The whole stage on one frame (`threads`: the [`threads`] pair when `thread_lags` > 0;
 /// `held`: [`smooth`]).
 pub fn mesh_pitch(
     lspd: &BitMask,
-    threads: Option<&BitMask>,
+    threads: Option<(&BitMask, &BitMask)>,
     p: &PitchParams,
     history: &mut PitchHistory,
     held: bool,
@@ -522,8 +540,18 @@ pub fn mesh_pitch(
     let coarse = correlate(&pool(lspd), p.coarse_lags);
     let threads = threads
         .filter(|_| p.thread_lags > 0)
-        .map(|t| correlate(t, p.thread_lags));
-    let frame = pick_with_threads(&fine, &coarse, threads.as_deref(), p);
+        .map(|(sparser, denser)| {
+            (
+                correlate(sparser, p.thread_lags),
+                correlate(denser, p.thread_lags),
+            )
+        });
+    let frame = pick_with_threads(
+        &fine,
+        &coarse,
+        threads.as_ref().map(|(s, d)| (&s[..], &d[..])),
+        p,
+    );
     smooth(history, frame, p, held)
 }
 

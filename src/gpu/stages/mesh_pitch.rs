@@ -11,15 +11,16 @@
 //! stage records only `correlate` and `pick`: one read of LSPD_k and one dispatch fewer. The
 //! copies live in [`Resources::pitch_masks`](crate::gpu::resources::Resources) for that.
 //!
-//! With `pitch.thread_sign` the same pool pass copies the thread mask (the V plane's
-//! high-pass sign with fewer pixels, which `pixel_masks` writes and counts), `correlate`
-//! scores it as a third curve set at the fine scale's lags, and `pick` takes its period when
-//! LSPD_k's confidence is low and its own higher (`cpu::mesh_pitch::pick_with_threads`).
+//! With `pitch.thread_sign` the same pool pass copies the V plane's two high-pass signs
+//! (which `pixel_masks` writes and counts), the thread mask (the sign with fewer pixels)
+//! first, `correlate` scores them as a third and fourth curve set at the fine scale's lags,
+//! and `pick` takes the sign's period when LSPD_k's confidence is low and the sign's higher
+//! (`cpu::mesh_pitch::pick_with_threads`).
 
 use crate::contract::MeshPitch;
 use crate::cpu::mesh_pitch::{
-    PitchParams, COARSE_MIN_LAG, DIRECTIONS, HARMONICS, LATTICE_EIGHTHS, MAX_LAGS, MAX_WINDOW,
-    MIN_LAG, POOL, ROW_STEP, SHORTEST_QUARTERS, SUBPIXEL,
+    PitchParams, COARSE_MIN_LAG, DENSER_LONGER_PERCENT, DIRECTIONS, HARMONICS, LATTICE_EIGHTHS,
+    MAX_LAGS, MAX_WINDOW, MIN_LAG, POOL, ROW_STEP, SHORTEST_QUARTERS, SUBPIXEL,
 };
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
@@ -50,6 +51,7 @@ pub const DEF: StageDef = StageDef {
         ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
         ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
         ("PAD", PAD),
+        ("DENSER_LONGER_PERCENT", DENSER_LONGER_PERCENT),
     ],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
@@ -71,21 +73,28 @@ fn coarse_size(g: &Geometry) -> (u32, u32, u32) {
 /// The thread mask's offset in the net motion's params when there is none.
 pub const NO_THREADS: u32 = u32::MAX;
 
+/// Fine-scale masks the stage copies besides LSPD_k when `threads`: the thread mask and the
+/// other sign.
+fn sides(threads: bool) -> u32 {
+    2 * threads as u32
+}
+
 /// Words of the stage's copies of the masks (`shaders/pitch_masks.wgsl`): LSPD_k's rows, then
-/// the pooled ones, then (`threads`) the thread mask's, each between PAD zero words.
+/// the pooled ones, then (`threads`) the thread mask's and the other sign's, each between
+/// PAD zero words.
 pub fn masks_words(g: &Geometry, threads: bool) -> u32 {
     let (_, coarse_height, coarse_row_words) = coarse_size(g);
     let fine = g.height * (g.mask_row_words + 2 * PAD);
-    fine * (1 + threads as u32) + coarse_height * (coarse_row_words + 2 * PAD)
+    fine * (1 + sides(threads)) + coarse_height * (coarse_row_words + 2 * PAD)
 }
 
 /// Bytes the pooling moves for the copies: LSPD_k's rows written with their padding, the
-/// pooled words, and (`threads`) the thread mask read and written the same way.
+/// pooled words, and (`threads`) the two signs read and written the same way.
 pub fn pool_writes(g: &Geometry, threads: bool) -> u64 {
     let (_, coarse_height, coarse_row_words) = coarse_size(g);
     let fine = 4 * (g.height * (g.mask_row_words + 2 * PAD)) as u64;
-    let thread_copy = if threads { g.mask_traffic() + fine } else { 0 };
-    fine + 4 * (coarse_row_words * coarse_height) as u64 + thread_copy
+    let sign_copies = sides(threads) as u64 * (g.mask_traffic() + fine);
+    fine + 4 * (coarse_row_words * coarse_height) as u64 + sign_copies
 }
 
 uniform! {
@@ -110,8 +119,7 @@ uniform! {
         pub max_jump_percent: u32,
         pub stray_frames: u32,
         pub motion: u32,
-        /// The V plane's two signs in the arena, whose thread side `pool` copies when
-        /// `thread_lags` > 0.
+        /// The V plane's two signs in the arena, which `pool` copies when `thread_lags` > 0.
         pub threads_offset: u32,
         /// Lags of the thread mask (0: none) and the LSPD_k confidence under which its pitch
         /// may replace LSPD_k's (`cpu::mesh_pitch::pick_with_threads`).
@@ -166,7 +174,7 @@ impl MeshPitchStep {
         };
         let buffer = b.uniform("mesh_pitch params", &params);
         let directions = DIRECTIONS.len() as u32;
-        let entries = directions * (pp.fine_lags + pp.coarse_lags + pp.thread_lags);
+        let entries = directions * (pp.fine_lags + pp.coarse_lags + 2 * pp.thread_lags);
         // Three counts per (scale, direction, lag), then the history ring, its head, fill,
         // strays and their reference.
         let score_words = 3 * entries + 2 * MAX_WINDOW + 4;
@@ -181,22 +189,22 @@ impl MeshPitchStep {
             .as_ref()
             .expect("allocated with pitch.enabled");
         let threads = pp.thread_lags > 0;
-        let fine_words = g.height * (g.mask_row_words + 2 * PAD) * (1 + threads as u32);
+        let fine_words = g.height * (g.mask_row_words + 2 * PAD) * (1 + sides(threads));
         let coarse_words = coarse_height * (params.coarse_row_words + 2 * PAD);
         let bufs = [&res.masks, words, &scores, &res.counts];
         let pooled = params.coarse_row_words * coarse_height;
         // LSPD_k in; its copy and the pooled mask out.
         let pool_bytes = g.mask_traffic() + pool_writes(&g, threads);
-        // The sampled rows of both scales (and the thread mask's), and every row once more as
+        // The sampled rows of both scales (and of the two signs), and every row once more as
         // the shifted copy.
-        let sampled = sampled_rows * (g.mask_row_words + 2 * PAD) * (1 + threads as u32)
+        let sampled = sampled_rows * (g.mask_row_words + 2 * PAD) * (1 + sides(threads))
             + coarse_sampled * (params.coarse_row_words + 2 * PAD);
         let correlate_bytes = 4 * (sampled + fine_words + coarse_words) as u64;
         let groups4 = |lags: u32| lags.div_ceil(4);
         let invocations = directions
             * (groups4(pp.fine_lags) * fine_bands
                 + groups4(pp.coarse_lags) * coarse_bands
-                + groups4(pp.thread_lags) * fine_bands);
+                + 2 * groups4(pp.thread_lags) * fine_bands);
         let pass =
             |entry, groups, bytes| b.pass("mesh_pitch", &DEF, entry, &buffer, &bufs, groups, bytes);
         let mut passes = Vec::new();
