@@ -1460,28 +1460,24 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
             "no pitch on a {pitch} px grid at {wh:?}"
         );
     }
-    // LSPD_k a speckle (as on a net under 10 px), the thread mask a 9 px grid (the sparser
-    // side): its pitch decides, with the net motion's pool pass and with the stage's own.
-    for motion in [true, false] {
-        let v = ((200, 120), 7, 9, 1, false, 0, 60, 0, motion);
-        let got = case(&h, (v, Some((100, 9))), Some(20)).unwrap_or_else(differs);
-        assert!(
-            got.frame_pitch16.abs_diff(9 * 16) <= 14,
-            "the thread mask's 9 px grid read as {}/16 px (motion {motion})",
-            got.frame_pitch16
-        );
-    }
-    // The thread mask a diamond grid of lines 7.1 px apart, the denser sign (S ≥ t) a
-    // square 15 px grid: more than 25 % longer, its pitch decides
-    // (cpu::mesh_pitch::DENSER_LONGER_PERCENT).
-    for motion in [true, false] {
-        let v = ((200, 120), 7, 9, 1, true, 0, 60, 0, motion);
-        let got = case(&h, (v, Some((100, 10))), Some(20)).unwrap_or_else(differs);
-        assert!(
-            got.frame_pitch16.abs_diff(15 * 16) <= 24,
-            "the denser sign's 15 px grid read as {}/16 px (motion {motion})",
-            got.frame_pitch16
-        );
+    // LSPD_k a speckle (as on a net under 10 px). The thread mask (the sparser side) a 9 px
+    // grid: its pitch decides. The thread mask a diamond grid of lines 7.1 px apart, the
+    // other sign (S ≥ t) a square 15 px grid, more than 25 % longer: the other's pitch
+    // decides (cpu::mesh_pitch::DENSER_LONGER_PERCENT). Each with the net motion's pool pass
+    // and with the stage's own.
+    for (diamond, thread_pitch, want, what) in [
+        (false, 9, 9, "the thread mask's 9 px grid"),
+        (true, 10, 15, "the other sign's 15 px grid"),
+    ] {
+        for motion in [true, false] {
+            let v = ((200, 120), 7, 9, 1, diamond, 0, 60, 0, motion);
+            let got = case(&h, (v, Some((100, thread_pitch))), Some(20)).unwrap_or_else(differs);
+            assert!(
+                got.frame_pitch16.abs_diff(16 * want) <= 16 * want / 10,
+                "{what} read as {}/16 px (motion {motion})",
+                got.frame_pitch16
+            );
+        }
     }
     // A thread mask under the confidence floor, the other sign over it: the other may not
     // replace it (a weak sparser side is no evidence of a fraction; found by a scan of grid
