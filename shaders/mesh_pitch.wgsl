@@ -53,14 +53,14 @@ struct Params {
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read> masks: array<u32>;
-// LSPD_k's rows, then the pooled mask's (then the thread mask's and the other sign's), each row between PAD zero
-// words on either side (a shifted word outside the row reads 0; pitch_masks.wgsl).
+// LSPD_k's rows, then the pooled mask's (then the thread mask's and the other sign's), each
+// row between PAD zero words on either side (a shifted word outside the row reads 0;
+// pitch_masks.wgsl).
 @group(0) @binding(2) var<storage, read_write> words: array<u32>;
 // 3 counts per (scale, direction, lag), the fine scale's 4·fine_lags entries first, then the
 // pooled 4·coarse_lags, then the thread mask's and the other sign's 4·thread_lags each,
-// direction major; then the
-// history ring (pitch, confidence per frame, MAX_WINDOW entries), its next slot, how many it
-// holds, the strays in a row and their reference pitch.
+// direction major; then the history ring (pitch, confidence per frame, MAX_WINDOW entries),
+// its next slot, how many it holds, the strays in a row and their reference pitch.
 @group(0) @binding(3) var<storage, read_write> scores: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 
