@@ -167,10 +167,12 @@ fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
                 pitch_words[pitch_fine_row(p.frame, y) + q] = m;
                 if (threads) {
                     let at = y * p.frame.mask_row_words + q;
-                    let sparser = pitch_threads_row(p.frame, p.pooled_row_words, p.pooled_height, 0u, y);
-                    let denser = pitch_threads_row(p.frame, p.pooled_row_words, p.pooled_height, 1u, y);
-                    pitch_words[sparser + q] = masks[threads_at.x + at];
-                    pitch_words[denser + q] = masks[threads_at.y + at];
+                    let w = p.pooled_row_words;
+                    let h = p.pooled_height;
+                    let thread_row = pitch_threads_row(p.frame, w, h, 0u, y);
+                    let other_row = pitch_threads_row(p.frame, w, h, 1u, y);
+                    pitch_words[thread_row + q] = masks[threads_at.x + at];
+                    pitch_words[other_row + q] = masks[threads_at.y + at];
                 }
             }
             or_ |= m;

@@ -39,7 +39,9 @@ fn squeeze4(x: u32) -> u32 {
 
 // Index of word 0 of row y of the copy of side `side` (0: the thread mask, 1: the other sign;
 // after the pooled rows).
-fn pitch_threads_row(g: Geometry, pooled_row_words: u32, pooled_height: u32, side: u32, y: u32) -> u32 {
+fn pitch_threads_row(
+    g: Geometry, pooled_row_words: u32, pooled_height: u32, side: u32, y: u32
+) -> u32 {
     return (g.height * (1u + side) + y) * pitch_fine_stride(g)
         + pooled_height * pitch_coarse_stride(pooled_row_words) + PAD;
 }
@@ -52,5 +54,6 @@ fn pitch_threads_source(g: Geometry, offset: u32) -> vec2<u32> {
     let dark = atomicLoad(&counts[COUNT_THREADS_DARK]);
     let bright = atomicLoad(&counts[COUNT_THREADS_BRIGHT]);
     let plane = g.mask_row_words * g.height;
-    return select(vec2<u32>(offset, offset + plane), vec2<u32>(offset + plane, offset), bright < dark);
+    let dark_first = vec2<u32>(offset, offset + plane);
+    return select(dark_first, dark_first.yx, bright < dark);
 }
