@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! cargo run --release --example background_eval -- --scene dense-pan --seeds 1,2,3 \
-//!     [--set background.motion_aware=true ...] [--cpu]
+//!     [--preset adaptive] [--set background.motion_aware=true ...] [--cpu]
 //! ```
 //!
 //! Per seed: B defined (min over planes, % of pixels) at accepted frame 60 and at the end;
@@ -145,7 +145,7 @@ fn run(name: &str, seed: u64, frames: Option<usize>, config: &Config, cpu: bool)
 
 fn main() {
     let (mut scene_name, mut seeds, mut sets) = ("dense-pan".to_string(), vec![1, 2, 3], vec![]);
-    let (mut frames, mut cpu) = (None, false);
+    let (mut frames, mut cpu, mut preset) = (None, false, None);
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -161,10 +161,15 @@ fn main() {
             "--frames" => frames = Some(args.next().expect("--frames N").parse().expect("N")),
             "--set" => sets.push(args.next().expect("--set KEY=VALUE")),
             "--cpu" => cpu = true,
+            "--preset" => preset = Some(args.next().expect("--preset NAME")),
             other => panic!("unknown argument {other}"),
         }
     }
-    let config = Config::default().with_overrides(&sets).expect("config");
+    let base = match &preset {
+        Some(name) => Config::preset(name).expect("preset"),
+        None => Config::default(),
+    };
+    let config = base.with_overrides(&sets).expect("config");
     println!("scene {scene_name}, {:?}", config.background);
     println!(
         "seed  Bdef@60  Bdef@end  FGT all5  FGT any  fish∈FG  fish∈FGT  fish dmg  recall  false/100  rec@60  f/100@60  unblocked  resets  dropped% r g b s v"

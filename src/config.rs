@@ -111,6 +111,11 @@ pub struct TmcsuConfig {
     pub smoothing_window: u32,
     pub thresholds: PlaneThresholds,
     pub overshoot_limit_percent: u32,
+    /// T_c leaves the pixels unmarked whose background is undefined (B̃_V = 0; every plane is
+    /// updated at the same pixels); off, the thesis marks them against B = 0 and relies on the
+    /// overshoot exclusion to drop a plane that is mostly undefined.
+    #[serde(default)]
+    pub skip_undefined: bool,
 }
 
 /// Step 8: damage detection.
@@ -674,6 +679,7 @@ impl Default for Config {
                     v: Ddt::new(30, 10),
                 },
                 overshoot_limit_percent: 70,
+                skip_undefined: false,
             },
             damage: DamageConfig {
                 median_size: 3,
@@ -716,7 +722,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ),
     (
         "adaptive",
-        "the stages beyond the thesis that adapt to the scene: mesh pitch and the disc radius from it, motion-aware background update (with w_b = 0), appearance check, assessable area, and the confirmation",
+        "the stages beyond the thesis that adapt to the scene: mesh pitch and the disc radius from it, motion-aware background update (with w_b = 0 and T_S's upper threshold at 70), appearance check, assessable area, and the confirmation",
     ),
 ];
 
@@ -803,8 +809,18 @@ impl Config {
                 },
                 // The thesis's w_b = 2 copies of the old B hold back a background that comes
                 // up while the net moves (README, "Background on a moving ROV").
+                // T_S's upper side at 70, not 35: the median of the moving samples puts B̃_S
+                // between the threads' S and the water's, and at 35 the water seen through
+                // meshes and tears, 40-70 above it, was marked (README, same section).
                 tmcsu: TmcsuConfig {
                     preservation: 0,
+                    thresholds: PlaneThresholds {
+                        s: Ddt::new(d.tmcsu.thresholds.s.lower, 70),
+                        ..d.tmcsu.thresholds
+                    },
+                    // At 70 T_S no longer marks enough against an undefined B = 0 to be
+                    // dropped in the warm-up, and it marked the water there.
+                    skip_undefined: true,
                     ..d.tmcsu
                 },
                 appearance: AppearanceConfig {
@@ -1309,6 +1325,9 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("tmcsu", "overshoot_limit_percent") => {
             "overshoot exclusion: drop a plane's T_c when more than this % is set (default 70)"
         }
+        ("tmcsu", "skip_undefined") => {
+            "T_c marks no pixel whose background is undefined (smoothed B_V = 0); false: the thesis, against B = 0 (default false)"
+        }
         ("damage", "median_size") => "binary median window on FG_k before morphology (default 3)",
         ("damage", "radius") => {
             "R: disc radius in pixels a hole must hold, or \"auto\": from the mesh pitch per frame (default 14, Table 5.1)"
@@ -1616,6 +1635,14 @@ mod tests {
         let adaptive = Config::preset("adaptive").unwrap();
         assert!(adaptive.confirm.enabled && adaptive.pitch.enabled);
         assert!(adaptive.background.motion_aware && adaptive.tmcsu.preservation == 0);
+        assert!(adaptive.tmcsu.skip_undefined && !thesis.tmcsu.skip_undefined);
+        assert_eq!(
+            adaptive.tmcsu.thresholds,
+            PlaneThresholds {
+                s: Ddt::new(5, 70),
+                ..thesis.tmcsu.thresholds
+            }
+        );
         assert!(adaptive.appearance.enabled && adaptive.assess.enabled);
         assert!(adaptive.assess.overshoot_inside);
         assert_eq!(

@@ -65,6 +65,19 @@ fn planes(w: usize, h: usize, amplitude: u32, rng: &mut Rng) -> Vec<Plane> {
         .collect()
 }
 
+/// B̃_V = 0 (the background undefined) in a checker of 3×2 px cells, phase from `rng`, so
+/// that mask words mix defined and undefined pixels (`tmcsu.skip_undefined`).
+fn undefine(smoothed: &mut [Plane], rng: &mut Rng) {
+    let (v, phase) = (&mut smoothed[PLANES - 1], rng.next() as usize);
+    for y in 0..v.height {
+        for x in 0..v.width {
+            if ((x / 3) ^ (y / 2) ^ phase) & 1 == 0 {
+                v.set(x, y, 0);
+            }
+        }
+    }
+}
+
 /// A mask with about `percent` % of its pixels set, in runs (so morphology sees structure).
 fn mask(w: usize, h: usize, percent: u32, rng: &mut Rng) -> BitMask {
     let mut on = false;
@@ -122,7 +135,7 @@ fn gauss_matches_colour_then_gauss() {
 }
 
 /// With the mesh pitch's thread mask (`pitch.thread_sign` t > 0) also the V plane's S ≤ −t
-/// and S ≥ t and their counts.
+/// and S ≥ t and their counts; with `tmcsu.skip_undefined` no T_c where B̃_V = 0.
 #[test]
 fn pixel_masks_match_sharpness_single_difference_and_subtraction() {
     let mut config = Config::default();
@@ -134,23 +147,25 @@ fn pixel_masks_match_sharpness_single_difference_and_subtraction() {
         any::<bool>(),
         any::<bool>(),
         0usize..2,
-        prop_oneof![Just(0u32), 1u32..=3, 4u32..=255],
+        (prop_oneof![Just(0u32), 1u32..=3, 4u32..=255], any::<bool>()),
     );
     check_stage(
         "pixel_masks",
         &config,
         24,
         strategy,
-        |h, (wh, seed, amp, has_previous, update, cur, thread_sign)| {
+        |h, (wh, seed, amp, has_previous, update, cur, (thread_sign, skip_undefined))| {
             let mut config = config;
             config.pitch.thread_sign = thread_sign;
+            config.tmcsu.skip_undefined = skip_undefined;
             let f = frame(h, wh, &config);
             let mut rng = Rng(seed | 1);
-            let (current, previous, smoothed) = (
+            let (current, previous, mut smoothed) = (
                 planes(wh.0, wh.1, amp, &mut rng),
                 planes(wh.0, wh.1, amp, &mut rng),
                 planes(wh.0, wh.1, amp, &mut rng),
             );
+            undefine(&mut smoothed, &mut rng);
             f.write_planes(Planes::Filtered(cur), &current);
             f.write_planes(Planes::Filtered(1 - cur), &previous);
             f.write_planes(Planes::Smoothed, &smoothed);
@@ -201,6 +216,7 @@ fn pixel_masks_match_sharpness_single_difference_and_subtraction() {
     );
 }
 
+/// With `tmcsu.skip_undefined` no T_c where B̃_V = 0.
 #[test]
 fn subtract_ddt_matches_the_subtraction() {
     let config = Config::default();
@@ -208,14 +224,17 @@ fn subtract_ddt_matches_the_subtraction() {
         "subtract_ddt",
         &config,
         16,
-        (size(), any::<u32>(), 0u32..=255),
-        |h, (wh, seed, amp)| {
+        (size(), any::<u32>(), 0u32..=255, any::<bool>()),
+        |h, (wh, seed, amp, skip_undefined)| {
+            let mut config = config;
+            config.tmcsu.skip_undefined = skip_undefined;
             let f = frame(h, wh, &config);
             let mut rng = Rng(seed | 1);
-            let (current, smoothed) = (
+            let (current, mut smoothed) = (
                 planes(wh.0, wh.1, amp, &mut rng),
                 planes(wh.0, wh.1, amp, &mut rng),
             );
+            undefine(&mut smoothed, &mut rng);
             f.write_planes(Planes::Filtered(0), &current);
             f.write_planes(Planes::Smoothed, &smoothed);
             f.write_counts(&[0; counts::WORDS as usize]);
@@ -229,6 +248,7 @@ fn subtract_ddt_matches_the_subtraction() {
                 &current,
                 &smoothed,
                 &config.tmcsu.thresholds,
+                config.tmcsu.skip_undefined,
             );
             let words = f.counts().map_err(gpu_err)?;
             for (c, t) in want.iter().enumerate() {

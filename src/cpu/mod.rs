@@ -283,7 +283,12 @@ impl CpuBackend {
         }
         // T_c with the background as it stands after this frame's update.
         let temporal = masks.temporal.unwrap_or_else(|| {
-            let temporal = subtract_ddt::subtract_ddt_planes(&filtered, &s.smoothed, &t.thresholds);
+            let temporal = subtract_ddt::subtract_ddt_planes(
+                &filtered,
+                &s.smoothed,
+                &t.thresholds,
+                t.skip_undefined,
+            );
             clock.lap("subtract_ddt");
             temporal
         });

@@ -48,7 +48,8 @@ uniform! {
         pub corner: u32,
         pub edge: u32,
         pub centre: u32,
-        pub pad2: u32,
+        /// `tmcsu.skip_undefined`: T_c marks nothing where B̃_V = 0.
+        pub skip_undefined: u32,
         /// Per plane (lower, upper, 0, 0).
         pub th_sd: [[u32; 4]; PLANES],
         pub th_lspd: [[u32; 4]; PLANES],
@@ -82,7 +83,7 @@ impl Params {
             corner: g.corner,
             edge: g.edge,
             centre: g.centre,
-            pad2: 0,
+            skip_undefined: cfg.tmcsu.skip_undefined as u32,
             th_sd: thresholds(&cfg.single_difference.thresholds),
             th_lspd: thresholds(&cfg.lspd.thresholds),
             th_temporal: thresholds(&cfg.tmcsu.thresholds),
