@@ -4,7 +4,9 @@
 // planes were dropped. With `inside` (assess.overshoot_inside) the share is of the assessable
 // area, from the counts of the assessable pass (the frame's when the area is empty). With
 // SD'_k (single_difference.follow_net) FG_k takes it in place of SD_k once some plane's T_c
-// is in use (the thesis's model is up).
+// is in use (the thesis's model is up). With min_defined (tmcsu.min_defined_percent) T_c is
+// also dropped while B_c is defined for less than that % of the frame (tmcsu_update counted
+// its zeros, COUNT_BZERO).
 
 struct Params {
     frame: Geometry,
@@ -20,6 +22,7 @@ struct Params {
     fg_offset: u32,
     fgt_offset: u32,
     inside: u32,
+    min_defined: u32,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -41,7 +44,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var fgt = 0u;
     var settled = false;
     for (var c = 0u; c < 5u; c++) {
-        let dropped = atomicLoad(&counts[slot + c]) * 100u > p.limit * pixels;
+        let defined = p.pixels - atomicLoad(&counts[COUNT_BZERO + c]);
+        let dropped = atomicLoad(&counts[slot + c]) * 100u > p.limit * pixels
+            || defined * 100u < p.min_defined * p.pixels;
         if (!dropped) {
             fgt |= masks[p.temporal_offset + c * p.mask_words + at];
         }

@@ -4,8 +4,7 @@
 //   (lspd.wgsl takes their binary median and ORs them);
 // - single differencing: D = I_k − I_{k−1}, DDT, ORed over the planes → SD_k, counted for the
 //   motion indicator and the duplicate test; SD_0 = 0 (has_previous = 0);
-// - background subtraction: T_c = DDT(I_k,c − B̃_c), counted per plane; with skip_undefined
-//   (tmcsu.skip_undefined) not where B̃_V = 0, the background undefined. On frames without a
+// - background subtraction: T_c = DDT(I_k,c − B̃_c), counted per plane. On frames without a
 //   background update (k mod m ≠ 0, COUNT_STATE_PHASE ≠ 0) B̃ is already final when the frame
 //   arrives, so `main` does it too; on update frames `subtract_ddt` runs after the smoothing
 //   instead.
@@ -34,8 +33,7 @@ struct Params {
     corner: u32,
     edge: u32,
     centre: u32,
-    // tmcsu.skip_undefined.
-    skip_undefined: u32,
+    pad2: u32,
     th_sd: array<vec4<u32>, 5>,
     th_lspd: array<vec4<u32>, 5>,
     th_temporal: array<vec4<u32>, 5>,
@@ -56,16 +54,6 @@ fn find_halves(cur: u32) {
     let planes = 5u * p.frame.plane_row_words * p.frame.height;
     cur_half = cur * planes;
     prev_half = (1u - cur) * planes;
-}
-
-// Of the four pixels of plane word `at` (in plane 0's rows), those T_c may mark: with
-// skip_undefined, where B̃_V ≠ 0.
-fn defined4(at: u32) -> u32 {
-    if (p.skip_undefined == 0u) {
-        return 15u;
-    }
-    let v = 4u * p.frame.plane_row_words * p.frame.height;
-    return bits4(unpack4(smoothed[v + at]) != vec4<u32>(0u));
 }
 
 // T_c of the mask word at (wx, y), written and counted.
@@ -155,8 +143,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             }
             if (subtract) {
                 let d = current - vec4<i32>(unpack4(smoothed[at]));
-                let marked = bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y));
-                temporal |= (marked & defined4(at - base)) << (4u * k);
+                temporal |= bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y)) << (4u * k);
             }
             wt = slide(wt, base + above, pw);
             wm = slide(wm, base + y * p.frame.plane_row_words, pw);
@@ -202,8 +189,7 @@ fn subtract_ddt(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         let at = base + y * p.frame.plane_row_words + pw;
         let d = vec4<i32>(unpack4(planes_in[cur_half + at])) - vec4<i32>(unpack4(smoothed[at]));
-        let marked = bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y));
-        temporal |= (marked & defined4(at - base)) << (4u * k);
+        temporal |= bits4(ddt4(d, p.th_temporal[c].x, p.th_temporal[c].y)) << (4u * k);
     }
     store_temporal(c, wx, y, temporal & valid_bits(wx, p.frame.width));
 }

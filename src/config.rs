@@ -111,11 +111,11 @@ pub struct TmcsuConfig {
     pub smoothing_window: u32,
     pub thresholds: PlaneThresholds,
     pub overshoot_limit_percent: u32,
-    /// T_c leaves the pixels unmarked whose background is undefined (B̃_V = 0; every plane is
-    /// updated at the same pixels); off, the thesis marks them against B = 0 and relies on the
-    /// overshoot exclusion to drop a plane that is mostly undefined.
+    /// Overshoot exclusion also drops T_c while B_c is defined (≠ 0) for less than this % of
+    /// the frame; 0 = never (the thesis, which subtracts B = 0 there and counts on the
+    /// overshoot to drop a plane that is mostly undefined).
     #[serde(default)]
-    pub skip_undefined: bool,
+    pub min_defined_percent: u32,
 }
 
 /// Step 8: damage detection.
@@ -679,7 +679,7 @@ impl Default for Config {
                     v: Ddt::new(30, 10),
                 },
                 overshoot_limit_percent: 70,
-                skip_undefined: false,
+                min_defined_percent: 0,
             },
             damage: DamageConfig {
                 median_size: 3,
@@ -820,7 +820,7 @@ impl Config {
                     },
                     // At 70 T_S no longer marks enough against an undefined B = 0 to be
                     // dropped in the warm-up, and it marked the water there.
-                    skip_undefined: true,
+                    min_defined_percent: 50,
                     ..d.tmcsu
                 },
                 appearance: AppearanceConfig {
@@ -980,6 +980,13 @@ impl Config {
             return Err(invalid(
                 "tmcsu.overshoot_limit_percent",
                 t.overshoot_limit_percent,
+                "a percentage from 0 to 100",
+            ));
+        }
+        if t.min_defined_percent > 100 {
+            return Err(invalid(
+                "tmcsu.min_defined_percent",
+                t.min_defined_percent,
                 "a percentage from 0 to 100",
             ));
         }
@@ -1325,8 +1332,8 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("tmcsu", "overshoot_limit_percent") => {
             "overshoot exclusion: drop a plane's T_c when more than this % is set (default 70)"
         }
-        ("tmcsu", "skip_undefined") => {
-            "T_c marks no pixel whose background is undefined (smoothed B_V = 0); false: the thesis, against B = 0 (default false)"
+        ("tmcsu", "min_defined_percent") => {
+            "overshoot exclusion: also drop T_c while B_c is defined for less than this % of the frame; 0 = never, the thesis (default 0)"
         }
         ("damage", "median_size") => "binary median window on FG_k before morphology (default 3)",
         ("damage", "radius") => {
@@ -1497,6 +1504,7 @@ mod tests {
                 "tmcsu.overshoot_limit_percent=101",
                 "tmcsu.overshoot_limit_percent",
             ),
+            ("tmcsu.min_defined_percent=101", "tmcsu.min_defined_percent"),
             // Judged inside an area that is not computed.
             ("assess.overshoot_inside=true", "assess.overshoot_inside"),
         ];
@@ -1635,7 +1643,13 @@ mod tests {
         let adaptive = Config::preset("adaptive").unwrap();
         assert!(adaptive.confirm.enabled && adaptive.pitch.enabled);
         assert!(adaptive.background.motion_aware && adaptive.tmcsu.preservation == 0);
-        assert!(adaptive.tmcsu.skip_undefined && !thesis.tmcsu.skip_undefined);
+        assert_eq!(
+            (
+                adaptive.tmcsu.min_defined_percent,
+                thesis.tmcsu.min_defined_percent
+            ),
+            (50, 0)
+        );
         assert_eq!(
             adaptive.tmcsu.thresholds,
             PlaneThresholds {

@@ -45,18 +45,6 @@ pub struct Counts {
     pub radius_auto: bool,
 }
 
-impl Counts {
-    /// The thesis's model is up: some plane's T_c is in use (not dropped by the overshoot
-    /// exclusion) while its background is defined (B_c ≠ 0) for at least half of the
-    /// frame's `pixels`. Before that the thesis mask's holes are fixed in the image. The
-    /// second half matters where a plane's DDT cannot mark what an undefined B_c = 0 leaves:
-    /// T_S with its upper threshold at 70 (`--preset adaptive`) marks no thread of S < 70
-    /// against B = 0 and is kept from frame 0.
-    pub fn model_up(&self, pixels: u64) -> bool {
-        (0..PLANES).any(|c| !self.dropped[c] && 2 * self.background_zero[c] <= pixels)
-    }
-}
-
 /// Displacement of the net from accepted frame k−1 to k: a net point at (x, y) in k−1 is at
 /// (x + dx, y + dy) in k. confidence in permille (0..=1000); lost = confidence below the
 /// configured minimum (or no previous frame, or motion off).
@@ -203,33 +191,5 @@ pub trait Backend {
         }
         self.submit(frame, want)?;
         self.receive()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_model_is_up_with_a_plane_in_use_over_a_defined_background() {
-        let pixels = 100;
-        let counts = |zero: [u64; PLANES], dropped: [bool; PLANES]| Counts {
-            background_zero: zero,
-            dropped,
-            ..Counts::default()
-        };
-        // Every plane dropped (the thesis's warm-up): not up, however defined.
-        assert!(!counts([0; PLANES], [true; PLANES]).model_up(pixels));
-        // A plane in use whose background is undefined for more than half the frame: not up.
-        let mut dropped = [true; PLANES];
-        dropped[3] = false;
-        assert!(!counts([51; PLANES], dropped).model_up(pixels));
-        // Half defined is enough; another plane's definition does not count.
-        assert!(counts([50; PLANES], dropped).model_up(pixels));
-        let mut zero = [100; PLANES];
-        zero[0] = 0;
-        assert!(!counts(zero, dropped).model_up(pixels));
-        zero[3] = 0;
-        assert!(counts(zero, dropped).model_up(pixels));
     }
 }

@@ -323,7 +323,8 @@ impl Confirm {
         labels: &[u32],
     ) -> Result<(NetMotion, Confirmation)> {
         let (measured, engine, damage) = (a.net_motion, a.evidence.as_ref(), &a.damage);
-        let settled = a.counts.model_up((damage.width * damage.height) as u64);
+        // The thesis's model is up once FG^T is in use in some plane.
+        let settled = !a.counts.dropped.iter().all(|&d| d);
         // The assessable area gates this frame's judgement (where that stage runs).
         self.tracker.set_assessable(a.assessable.clone());
         let gate = a.assessable.as_ref();

@@ -25,8 +25,7 @@
 //!    view, often joined to the edge by such a hole for a few frames, is judged on its part
 //!    clear of the edge; while the camera hovers it is not judged (a confirmed tear stays
 //!    confirmed as it leaves the view). Likewise, before the thesis's model is up (no plane's
-//!    T_c in use over a background defined for half the frame) its mask has holes fixed in
-//!    the image: a span is judged then only if the
+//!    FG^T in use) its mask has holes fixed in the image: a span is judged then only if the
 //!    net crossed the image faster than the drift allowed. A fish drifts across the net at its
 //!    speed relative to the net whatever its length and however long the thesis flags it; a
 //!    tear stays put up to the jitter of its outline. A per-pixel "k of the last n frames"
@@ -143,7 +142,7 @@ pub struct SiteTracker {
     sites: Vec<Site>,
     /// The motion of the epoch's last `window` − 1 frames, newest first.
     recent: Vec<[i64; 2]>,
-    /// Bit j: the thesis's model was up ([`crate::contract::Counts::model_up`]) j frames ago.
+    /// Bit j: the thesis's model was up (FG^T in use) j frames ago.
     settled: u8,
     /// The next frame's assessable area ([`SiteTracker::set_assessable`]).
     assessable: Option<BitMask>,
@@ -199,7 +198,7 @@ impl SiteTracker {
 
     /// Confirms frame `index` from its evidence map E_k (already carried with `motion`), its
     /// damage regions and their label image ([`labelled_regions`] of damage_k). `settled`:
-    /// the thesis's model is up in this frame ([`crate::contract::Counts::model_up`]).
+    /// the thesis's model is up in this frame (FG^T in use in some plane, not dropped).
     /// Where the assessable stage runs, the next [`SiteTracker::step`] judges with the
     /// frame's assessable area: a footprint touching its border is not judged.
     pub fn step(

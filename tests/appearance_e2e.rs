@@ -106,3 +106,35 @@ fn an_intact_net_with_objects_has_no_site() {
     let (regions, pixels, s) = run(&p, &objects, true);
     assert_eq!((regions, pixels, s.sites), (0, 0, 0));
 }
+
+/// `--preset adaptive` on the intact net of seed 2 at 640×360, its first 20 frames: while the
+/// background is still undefined for most pixels, T_S (upper threshold 70) marks no thread
+/// against B = 0, so the overshoot exclusion keeps it, and it marked the water there: FG then
+/// covered every mesh opening, the appearance check's only "water" was a plate's own corners,
+/// and the plate was confirmed at frame 3 (a false site). `tmcsu.min_defined_percent` (50 in
+/// the preset) drops a plane while its background is defined for less than half the frame.
+#[test]
+fn the_adaptive_preset_confirms_no_object_while_its_background_comes_up() {
+    let p = SynthParams {
+        frames: 20,
+        seed: 2,
+        ..scene("attached-intact").unwrap()
+    };
+    let sites = |sets: &[&str]| {
+        let cfg = Config::preset("adaptive")
+            .unwrap()
+            .with_overrides(sets)
+            .unwrap();
+        let clip = SynthClip::new(p.clone());
+        let mut pipeline = Pipeline::new(Box::new(CpuBackend::new(&cfg)), &cfg);
+        for i in 0..clip.len() {
+            pipeline.process(&clip.frame(i).0, Want::default()).unwrap();
+        }
+        pipeline.sites().len()
+    };
+    assert_eq!(sites(&[]), 0);
+    assert!(
+        sites(&["tmcsu.min_defined_percent=0"]) > 0,
+        "the plate is not confirmed without the stage: the test no longer tests it"
+    );
+}

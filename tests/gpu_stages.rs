@@ -65,19 +65,6 @@ fn planes(w: usize, h: usize, amplitude: u32, rng: &mut Rng) -> Vec<Plane> {
         .collect()
 }
 
-/// B̃_V = 0 (the background undefined) in a checker of 3×2 px cells, phase from `rng`, so
-/// that mask words mix defined and undefined pixels (`tmcsu.skip_undefined`).
-fn undefine(smoothed: &mut [Plane], rng: &mut Rng) {
-    let (v, phase) = (&mut smoothed[PLANES - 1], rng.next() as usize);
-    for y in 0..v.height {
-        for x in 0..v.width {
-            if ((x / 3) ^ (y / 2) ^ phase) & 1 == 0 {
-                v.set(x, y, 0);
-            }
-        }
-    }
-}
-
 /// A mask with about `percent` % of its pixels set, in runs (so morphology sees structure).
 fn mask(w: usize, h: usize, percent: u32, rng: &mut Rng) -> BitMask {
     let mut on = false;
@@ -135,7 +122,7 @@ fn gauss_matches_colour_then_gauss() {
 }
 
 /// With the mesh pitch's thread mask (`pitch.thread_sign` t > 0) also the V plane's S ≤ −t
-/// and S ≥ t and their counts; with `tmcsu.skip_undefined` no T_c where B̃_V = 0.
+/// and S ≥ t and their counts.
 #[test]
 fn pixel_masks_match_sharpness_single_difference_and_subtraction() {
     let mut config = Config::default();
@@ -147,25 +134,23 @@ fn pixel_masks_match_sharpness_single_difference_and_subtraction() {
         any::<bool>(),
         any::<bool>(),
         0usize..2,
-        (prop_oneof![Just(0u32), 1u32..=3, 4u32..=255], any::<bool>()),
+        prop_oneof![Just(0u32), 1u32..=3, 4u32..=255],
     );
     check_stage(
         "pixel_masks",
         &config,
         24,
         strategy,
-        |h, (wh, seed, amp, has_previous, update, cur, (thread_sign, skip_undefined))| {
+        |h, (wh, seed, amp, has_previous, update, cur, thread_sign)| {
             let mut config = config;
             config.pitch.thread_sign = thread_sign;
-            config.tmcsu.skip_undefined = skip_undefined;
             let f = frame(h, wh, &config);
             let mut rng = Rng(seed | 1);
-            let (current, previous, mut smoothed) = (
+            let (current, previous, smoothed) = (
                 planes(wh.0, wh.1, amp, &mut rng),
                 planes(wh.0, wh.1, amp, &mut rng),
                 planes(wh.0, wh.1, amp, &mut rng),
             );
-            undefine(&mut smoothed, &mut rng);
             f.write_planes(Planes::Filtered(cur), &current);
             f.write_planes(Planes::Filtered(1 - cur), &previous);
             f.write_planes(Planes::Smoothed, &smoothed);
@@ -216,7 +201,6 @@ fn pixel_masks_match_sharpness_single_difference_and_subtraction() {
     );
 }
 
-/// With `tmcsu.skip_undefined` no T_c where B̃_V = 0.
 #[test]
 fn subtract_ddt_matches_the_subtraction() {
     let config = Config::default();
@@ -224,17 +208,14 @@ fn subtract_ddt_matches_the_subtraction() {
         "subtract_ddt",
         &config,
         16,
-        (size(), any::<u32>(), 0u32..=255, any::<bool>()),
-        |h, (wh, seed, amp, skip_undefined)| {
-            let mut config = config;
-            config.tmcsu.skip_undefined = skip_undefined;
+        (size(), any::<u32>(), 0u32..=255),
+        |h, (wh, seed, amp)| {
             let f = frame(h, wh, &config);
             let mut rng = Rng(seed | 1);
-            let (current, mut smoothed) = (
+            let (current, smoothed) = (
                 planes(wh.0, wh.1, amp, &mut rng),
                 planes(wh.0, wh.1, amp, &mut rng),
             );
-            undefine(&mut smoothed, &mut rng);
             f.write_planes(Planes::Filtered(0), &current);
             f.write_planes(Planes::Smoothed, &smoothed);
             f.write_counts(&[0; counts::WORDS as usize]);
@@ -248,7 +229,6 @@ fn subtract_ddt_matches_the_subtraction() {
                 &current,
                 &smoothed,
                 &config.tmcsu.thresholds,
-                config.tmcsu.skip_undefined,
             );
             let words = f.counts().map_err(gpu_err)?;
             for (c, t) in want.iter().enumerate() {
@@ -1012,16 +992,17 @@ fn foreground_matches_union_and_overshoot_exclusion() {
         [0u32..=100, 0u32..=100, 0u32..=100],
         0u32..=100,
         inside,
-        any::<bool>(),
+        (any::<bool>(), prop_oneof![Just(0u32), 0u32..=100]),
     );
     check_stage(
         "foreground",
         &Config::default(),
         24,
         strategy,
-        |h, (wh, seed, percent, limit, area, follow)| {
+        |h, (wh, seed, percent, limit, area, (follow, min_defined))| {
             let mut config = Config::default();
             config.tmcsu.overshoot_limit_percent = limit;
+            config.tmcsu.min_defined_percent = min_defined;
             config.single_difference.follow_net = follow;
             config.assess.enabled = area.is_some();
             config.assess.overshoot_inside = area.is_some();
@@ -1048,6 +1029,13 @@ fn foreground_matches_union_and_overshoot_exclusion() {
             for (c, t) in temporal.iter().enumerate() {
                 words[counts::TEMPORAL as usize + c] = t.count() as u32;
             }
+            // And B_c's zeros, from tmcsu_update: anywhere from none to all.
+            let pixels = (wh.0 * wh.1) as u64;
+            let background_zero: [u64; PLANES] =
+                std::array::from_fn(|_| rng.next() as u64 % (pixels + 1));
+            for (c, &z) in background_zero.iter().enumerate() {
+                words[counts::BZERO as usize + c] = z as u32;
+            }
             // And the area's, from the assessable pass.
             let inside = area.map(|percent| {
                 let a = mask(wh.0, wh.1, percent, &mut rng);
@@ -1069,6 +1057,8 @@ fn foreground_matches_union_and_overshoot_exclusion() {
                 &temporal,
                 limit,
                 inside.as_ref(),
+                &background_zero,
+                min_defined,
             );
             let words = f.counts().map_err(gpu_err)?;
             let got_dropped: Vec<bool> = (0..PLANES)

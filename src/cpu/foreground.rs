@@ -8,6 +8,13 @@
 //! blurred far side), that part matches any background and keeps the frame's share of a
 //! plane under L while its background no longer describes the net, so T_c floods the net
 //! and the tears in it (README, "Assessable area and coverage").
+//!
+//! Beyond the thesis (`tmcsu.min_defined_percent`): T_c is also dropped while B_c is defined
+//! (≠ 0) for less than that share of the frame. The thesis subtracts B = 0 where B is
+//! undefined, which marks every pixel at least the upper threshold bright, and so drops a
+//! mostly undefined plane by its overshoot; a plane whose DDT marks too little against 0 (T_S
+//! with its upper threshold at 70, `--preset adaptive`) was kept and marked the water where
+//! B was still undefined (README, "Background on a moving ROV").
 
 use crate::cpu::assessable::InsideCounts;
 use crate::frame::{BitMask, PLANES};
@@ -18,7 +25,9 @@ pub fn overshoots(count: u64, pixels: u64, limit_percent: u32) -> bool {
     count * 100 > limit_percent as u64 * pixels
 }
 
-/// FG_k, FG^T_k and which planes were dropped; `inside`: judged inside the assessable area.
+/// FG_k, FG^T_k and which planes were dropped; `inside`: judged inside the assessable area;
+/// `background_zero`: per plane the pixels with B_c = 0, and T_c is dropped while they are
+/// more than (100 − `min_defined_percent`) % of the frame.
 /// `net_difference` (SD'_k, `single_difference.follow_net`) takes SD_k's place once some
 /// plane's T_c is in use: before the thesis's model is up SD_k fills the holes its mask shows
 /// in the moving net, fixed in the image, which SD'_k would leave.
@@ -29,14 +38,19 @@ pub fn foreground(
     temporal: &[BitMask],
     limit_percent: u32,
     inside: Option<&InsideCounts>,
+    background_zero: &[u64; PLANES],
+    min_defined_percent: u32,
 ) -> (BitMask, BitMask, [bool; PLANES]) {
+    let frame = (lspd.width * lspd.height) as u64;
     let inside = inside.filter(|a| a.pixels > 0);
-    let pixels = inside.map_or((lspd.width * lspd.height) as u64, |a| a.pixels);
+    let pixels = inside.map_or(frame, |a| a.pixels);
     let mut dropped = [false; PLANES];
     let mut temporal_fg = BitMask::new(lspd.width, lspd.height);
     for (c, t) in temporal.iter().enumerate() {
         let count = inside.map_or_else(|| t.count(), |a| a.temporal[c]);
-        dropped[c] = overshoots(count, pixels, limit_percent);
+        let defined = frame - background_zero[c];
+        dropped[c] = overshoots(count, pixels, limit_percent)
+            || defined * 100 < min_defined_percent as u64 * frame;
         if !dropped[c] {
             temporal_fg.or_assign(t);
         }
@@ -62,7 +76,8 @@ mod tests {
         let n = |count: usize| BitMask::from_fn(10, 10, |x, y| y * 10 + x < count);
         let temporal = vec![n(70), n(71), n(0), n(100), n(5)];
         let empty = BitMask::new(10, 10);
-        let (fg, fgt, dropped) = foreground(&empty, &empty, None, &temporal, 70, None);
+        let (fg, fgt, dropped) =
+            foreground(&empty, &empty, None, &temporal, 70, None, &[0; PLANES], 0);
         assert_eq!(dropped, [false, true, false, true, false]);
         assert_eq!(fgt, n(70));
         assert_eq!(fg, n(70));
@@ -81,7 +96,7 @@ mod tests {
             empty.clone(),
             empty,
         ];
-        let (fg, _, dropped) = foreground(&a, &b, None, &temporal, 70, None);
+        let (fg, _, dropped) = foreground(&a, &b, None, &temporal, 70, None, &[0; PLANES], 0);
         assert_eq!(dropped, [false; 5]);
         assert_eq!(fg.count(), 5);
         assert!(fg.get(0, 1) && fg.get(7, 0) && fg.get(3, 1));
@@ -96,11 +111,29 @@ mod tests {
         let temporal = vec![t.clone(), t.clone(), t.clone(), t.clone(), t];
         let empty = BitMask::new(10, 10);
         let inside = crate::cpu::assessable::inside_counts(&temporal, &half);
-        let (_, _, frame) = foreground(&empty, &empty, None, &temporal, 70, None);
-        let (_, _, area) = foreground(&empty, &empty, None, &temporal, 70, Some(&inside));
+        let (_, _, frame) = foreground(&empty, &empty, None, &temporal, 70, None, &[0; PLANES], 0);
+        let (_, _, area) = foreground(
+            &empty,
+            &empty,
+            None,
+            &temporal,
+            70,
+            Some(&inside),
+            &[0; PLANES],
+            0,
+        );
         assert_eq!((frame, area), ([false; 5], [true; 5]));
         let none = crate::cpu::assessable::inside_counts(&temporal, &empty);
-        let (_, _, fallback) = foreground(&empty, &empty, None, &temporal, 30, Some(&none));
+        let (_, _, fallback) = foreground(
+            &empty,
+            &empty,
+            None,
+            &temporal,
+            30,
+            Some(&none),
+            &[0; PLANES],
+            0,
+        );
         assert_eq!(fallback, [true; 5], "40 % of the frame > 30 %");
     }
 
@@ -113,11 +146,29 @@ mod tests {
         let empty = BitMask::new(8, 2);
         let full = BitMask::from_fn(8, 2, |_, _| true);
         let flooded = vec![full.clone(), full.clone(), full.clone(), full.clone(), full];
-        let (fg, _, dropped) = foreground(&empty, &sd, Some(&net_sd), &flooded, 70, None);
+        let (fg, _, dropped) = foreground(
+            &empty,
+            &sd,
+            Some(&net_sd),
+            &flooded,
+            70,
+            None,
+            &[0; PLANES],
+            0,
+        );
         assert_eq!((fg, dropped), (sd.clone(), [true; 5]));
         let mut quiet = flooded.clone();
         quiet[2] = empty.clone();
-        let (fg, _, _) = foreground(&empty, &sd, Some(&net_sd), &quiet, 70, None);
+        let (fg, _, _) = foreground(
+            &empty,
+            &sd,
+            Some(&net_sd),
+            &quiet,
+            70,
+            None,
+            &[0; PLANES],
+            0,
+        );
         assert_eq!(fg, net_sd);
     }
 
@@ -125,5 +176,33 @@ mod tests {
     fn limit_zero_drops_any_set_plane_and_hundred_none() {
         assert!(overshoots(1, 100, 0) && !overshoots(0, 100, 0));
         assert!(!overshoots(100, 100, 100));
+    }
+
+    /// With `min_defined_percent` a plane is dropped while its background is defined for
+    /// less than that share of the frame, however little of it T_c marks; exactly at the
+    /// share it is kept, and 0 drops nothing for it.
+    #[test]
+    fn a_plane_whose_background_is_mostly_undefined_is_dropped() {
+        let empty = BitMask::new(10, 10);
+        let temporal = vec![empty.clone(); PLANES];
+        // B_c = 0 at 51, 50, 0, 100 and 49 of the 100 pixels.
+        let zero = [51, 50, 0, 100, 49];
+        let (_, _, dropped) = foreground(&empty, &empty, None, &temporal, 70, None, &zero, 50);
+        assert_eq!(dropped, [true, false, false, true, false]);
+        let (_, _, dropped) = foreground(&empty, &empty, None, &temporal, 70, None, &zero, 0);
+        assert_eq!(dropped, [false; PLANES]);
+        // The overshoot still drops on its own.
+        let full = BitMask::from_fn(10, 10, |_, _| true);
+        let (_, _, dropped) = foreground(
+            &empty,
+            &empty,
+            None,
+            &vec![full; PLANES],
+            70,
+            None,
+            &[0; PLANES],
+            50,
+        );
+        assert_eq!(dropped, [true; PLANES]);
     }
 }

@@ -283,12 +283,7 @@ impl CpuBackend {
         }
         // T_c with the background as it stands after this frame's update.
         let temporal = masks.temporal.unwrap_or_else(|| {
-            let temporal = subtract_ddt::subtract_ddt_planes(
-                &filtered,
-                &s.smoothed,
-                &t.thresholds,
-                t.skip_undefined,
-            );
+            let temporal = subtract_ddt::subtract_ddt_planes(&filtered, &s.smoothed, &t.thresholds);
             clock.lap("subtract_ddt");
             temporal
         });
@@ -297,6 +292,7 @@ impl CpuBackend {
             .as_ref()
             .filter(|_| cfg.assess.overshoot_inside)
             .map(|a| assessable::inside_counts(&temporal, a));
+        let background_zero = std::array::from_fn(|c| s.background[c].count_eq(0));
         let (fg, temporal_fg, dropped) = foreground::foreground(
             &lspd,
             &sd,
@@ -304,6 +300,8 @@ impl CpuBackend {
             &temporal,
             t.overshoot_limit_percent,
             inside.as_ref(),
+            &background_zero,
+            t.min_defined_percent,
         );
         clock.lap("foreground");
         if bg.enabled() {
@@ -346,7 +344,7 @@ impl CpuBackend {
             single_difference: sd.count(),
             foreground: fg.count(),
             damage: damage.count(),
-            background_zero: std::array::from_fn(|c| s.background[c].count_eq(0)),
+            background_zero,
             temporal: std::array::from_fn(|c| temporal[c].count()),
             dropped,
             temporal_foreground: temporal_fg.count(),

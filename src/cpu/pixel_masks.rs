@@ -51,12 +51,7 @@ pub fn pixel_masks(
         },
     );
     let temporal = smoothed.map(|smoothed| {
-        subtract_ddt::subtract_ddt_planes(
-            current,
-            smoothed,
-            &config.tmcsu.thresholds,
-            config.tmcsu.skip_undefined,
-        )
+        subtract_ddt::subtract_ddt_planes(current, smoothed, &config.tmcsu.thresholds)
     });
     let threads = config.pitch.threads().then(|| {
         // The V plane's sharpness mask with one side of the DDT each.

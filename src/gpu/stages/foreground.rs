@@ -3,7 +3,8 @@
 //! FG_k = LSPD_k ∪ SD_k ∪ FG^T_k, counted. With `assess.overshoot_inside` the share is of the
 //! assessable area, from the counts the assessable pass left (`counts::TEMPORAL_INSIDE`,
 //! `counts::ASSESSED`). With `single_difference.follow_net` SD'_k takes SD_k's place once
-//! some plane's T_c is in use.
+//! some plane's T_c is in use. With `tmcsu.min_defined_percent` a plane is also dropped while
+//! its B_c is defined for less than that share of the frame (`counts::BZERO`).
 
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::Geometry;
@@ -36,6 +37,8 @@ uniform! {
         pub fgt_offset: u32,
         /// 1: judge the share inside the assessable area (`assess.overshoot_inside`).
         pub inside: u32,
+        /// `tmcsu.min_defined_percent`: also dropped while B_c is defined for less.
+        pub min_defined: u32,
     }
 }
 
@@ -66,6 +69,7 @@ impl Foreground {
                 fg_offset: at.fg,
                 fgt_offset: at.fgt,
                 inside: b.config.assess.overshoot_inside as u32,
+                min_defined: b.config.tmcsu.min_defined_percent,
             },
         );
         let mask = res.geometry.mask_traffic();

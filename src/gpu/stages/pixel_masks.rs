@@ -48,8 +48,7 @@ uniform! {
         pub corner: u32,
         pub edge: u32,
         pub centre: u32,
-        /// `tmcsu.skip_undefined`: T_c marks nothing where B̃_V = 0.
-        pub skip_undefined: u32,
+        pub pad2: u32,
         /// Per plane (lower, upper, 0, 0).
         pub th_sd: [[u32; 4]; PLANES],
         pub th_lspd: [[u32; 4]; PLANES],
@@ -83,7 +82,7 @@ impl Params {
             corner: g.corner,
             edge: g.edge,
             centre: g.centre,
-            skip_undefined: cfg.tmcsu.skip_undefined as u32,
+            pad2: 0,
             th_sd: thresholds(&cfg.single_difference.thresholds),
             th_lspd: thresholds(&cfg.lspd.thresholds),
             th_temporal: thresholds(&cfg.tmcsu.thresholds),
