@@ -1055,10 +1055,9 @@ fn foreground_matches_union_and_overshoot_exclusion() {
                 &sd,
                 net_sd.as_ref(),
                 &temporal,
-                limit,
+                cpu::foreground::Overshoot::new(&config.tmcsu),
                 inside.as_ref(),
                 &background_zero,
-                min_defined,
             );
             let words = f.counts().map_err(gpu_err)?;
             let got_dropped: Vec<bool> = (0..PLANES)

@@ -16,8 +16,27 @@
 //! with its upper threshold at 70, `--preset adaptive`) was kept and marked the water where
 //! B was still undefined (README, "Background on a moving ROV").
 
+use crate::config::TmcsuConfig;
 use crate::cpu::assessable::InsideCounts;
 use crate::frame::{BitMask, PLANES};
+
+/// The overshoot exclusion's limits, in percent: of T_c's share
+/// (`tmcsu.overshoot_limit_percent`) and of B_c's defined share (`tmcsu.min_defined_percent`,
+/// 0 = none).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Overshoot {
+    pub limit_percent: u32,
+    pub min_defined_percent: u32,
+}
+
+impl Overshoot {
+    pub fn new(t: &TmcsuConfig) -> Self {
+        Self {
+            limit_percent: t.overshoot_limit_percent,
+            min_defined_percent: t.min_defined_percent,
+        }
+    }
+}
 
 /// Whether overshoot exclusion drops a plane with `count` set pixels out of `pixels`.
 #[inline]
@@ -36,10 +55,9 @@ pub fn foreground(
     single_difference: &BitMask,
     net_difference: Option<&BitMask>,
     temporal: &[BitMask],
-    limit_percent: u32,
+    limits: Overshoot,
     inside: Option<&InsideCounts>,
     background_zero: &[u64; PLANES],
-    min_defined_percent: u32,
 ) -> (BitMask, BitMask, [bool; PLANES]) {
     let frame = (lspd.width * lspd.height) as u64;
     let inside = inside.filter(|a| a.pixels > 0);
@@ -49,8 +67,8 @@ pub fn foreground(
     for (c, t) in temporal.iter().enumerate() {
         let count = inside.map_or_else(|| t.count(), |a| a.temporal[c]);
         let defined = frame - background_zero[c];
-        dropped[c] = overshoots(count, pixels, limit_percent)
-            || defined * 100 < min_defined_percent as u64 * frame;
+        dropped[c] = overshoots(count, pixels, limits.limit_percent)
+            || defined * 100 < limits.min_defined_percent as u64 * frame;
         if !dropped[c] {
             temporal_fg.or_assign(t);
         }
@@ -70,14 +88,28 @@ pub fn foreground(
 mod tests {
     use super::*;
 
+    fn lim(limit_percent: u32, min_defined_percent: u32) -> Overshoot {
+        Overshoot {
+            limit_percent,
+            min_defined_percent,
+        }
+    }
+
     #[test]
     fn drops_exactly_the_planes_over_the_limit() {
         // 10×10 = 100 pixels, L = 70: 70 set stays, 71 set is dropped.
         let n = |count: usize| BitMask::from_fn(10, 10, |x, y| y * 10 + x < count);
         let temporal = vec![n(70), n(71), n(0), n(100), n(5)];
         let empty = BitMask::new(10, 10);
-        let (fg, fgt, dropped) =
-            foreground(&empty, &empty, None, &temporal, 70, None, &[0; PLANES], 0);
+        let (fg, fgt, dropped) = foreground(
+            &empty,
+            &empty,
+            None,
+            &temporal,
+            lim(70, 0),
+            None,
+            &[0; PLANES],
+        );
         assert_eq!(dropped, [false, true, false, true, false]);
         assert_eq!(fgt, n(70));
         assert_eq!(fg, n(70));
@@ -96,7 +128,7 @@ mod tests {
             empty.clone(),
             empty,
         ];
-        let (fg, _, dropped) = foreground(&a, &b, None, &temporal, 70, None, &[0; PLANES], 0);
+        let (fg, _, dropped) = foreground(&a, &b, None, &temporal, lim(70, 0), None, &[0; PLANES]);
         assert_eq!(dropped, [false; 5]);
         assert_eq!(fg.count(), 5);
         assert!(fg.get(0, 1) && fg.get(7, 0) && fg.get(3, 1));
@@ -111,16 +143,23 @@ mod tests {
         let temporal = vec![t.clone(), t.clone(), t.clone(), t.clone(), t];
         let empty = BitMask::new(10, 10);
         let inside = crate::cpu::assessable::inside_counts(&temporal, &half);
-        let (_, _, frame) = foreground(&empty, &empty, None, &temporal, 70, None, &[0; PLANES], 0);
+        let (_, _, frame) = foreground(
+            &empty,
+            &empty,
+            None,
+            &temporal,
+            lim(70, 0),
+            None,
+            &[0; PLANES],
+        );
         let (_, _, area) = foreground(
             &empty,
             &empty,
             None,
             &temporal,
-            70,
+            lim(70, 0),
             Some(&inside),
             &[0; PLANES],
-            0,
         );
         assert_eq!((frame, area), ([false; 5], [true; 5]));
         let none = crate::cpu::assessable::inside_counts(&temporal, &empty);
@@ -129,10 +168,9 @@ mod tests {
             &empty,
             None,
             &temporal,
-            30,
+            lim(30, 0),
             Some(&none),
             &[0; PLANES],
-            0,
         );
         assert_eq!(fallback, [true; 5], "40 % of the frame > 30 %");
     }
@@ -151,10 +189,9 @@ mod tests {
             &sd,
             Some(&net_sd),
             &flooded,
-            70,
+            lim(70, 0),
             None,
             &[0; PLANES],
-            0,
         );
         assert_eq!((fg, dropped), (sd.clone(), [true; 5]));
         let mut quiet = flooded.clone();
@@ -164,10 +201,9 @@ mod tests {
             &sd,
             Some(&net_sd),
             &quiet,
-            70,
+            lim(70, 0),
             None,
             &[0; PLANES],
-            0,
         );
         assert_eq!(fg, net_sd);
     }
@@ -187,9 +223,9 @@ mod tests {
         let temporal = vec![empty.clone(); PLANES];
         // B_c = 0 at 51, 50, 0, 100 and 49 of the 100 pixels.
         let zero = [51, 50, 0, 100, 49];
-        let (_, _, dropped) = foreground(&empty, &empty, None, &temporal, 70, None, &zero, 50);
+        let (_, _, dropped) = foreground(&empty, &empty, None, &temporal, lim(70, 50), None, &zero);
         assert_eq!(dropped, [true, false, false, true, false]);
-        let (_, _, dropped) = foreground(&empty, &empty, None, &temporal, 70, None, &zero, 0);
+        let (_, _, dropped) = foreground(&empty, &empty, None, &temporal, lim(70, 0), None, &zero);
         assert_eq!(dropped, [false; PLANES]);
         // The overshoot still drops on its own.
         let full = BitMask::from_fn(10, 10, |_, _| true);
@@ -198,10 +234,9 @@ mod tests {
             &empty,
             None,
             &vec![full; PLANES],
-            70,
+            lim(70, 50),
             None,
             &[0; PLANES],
-            50,
         );
         assert_eq!(dropped, [true; PLANES]);
     }

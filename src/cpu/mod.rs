@@ -298,10 +298,9 @@ impl CpuBackend {
             &sd,
             net_sd.as_ref(),
             &temporal,
-            t.overshoot_limit_percent,
+            foreground::Overshoot::new(t),
             inside.as_ref(),
             &background_zero,
-            t.min_defined_percent,
         );
         clock.lap("foreground");
         if bg.enabled() {
