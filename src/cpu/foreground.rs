@@ -95,6 +95,26 @@ mod tests {
         }
     }
 
+    /// The planes dropped, with LSPD_k and SD_k empty.
+    fn dropped(
+        temporal: &[BitMask],
+        limits: Overshoot,
+        inside: Option<&InsideCounts>,
+        background_zero: &[u64; PLANES],
+    ) -> [bool; PLANES] {
+        let empty = BitMask::new(temporal[0].width, temporal[0].height);
+        foreground(
+            &empty,
+            &empty,
+            None,
+            temporal,
+            limits,
+            inside,
+            background_zero,
+        )
+        .2
+    }
+
     #[test]
     fn drops_exactly_the_planes_over_the_limit() {
         // 10×10 = 100 pixels, L = 70: 70 set stays, 71 set is dropped.
@@ -143,35 +163,11 @@ mod tests {
         let temporal = vec![t.clone(), t.clone(), t.clone(), t.clone(), t];
         let empty = BitMask::new(10, 10);
         let inside = crate::cpu::assessable::inside_counts(&temporal, &half);
-        let (_, _, frame) = foreground(
-            &empty,
-            &empty,
-            None,
-            &temporal,
-            lim(70, 0),
-            None,
-            &[0; PLANES],
-        );
-        let (_, _, area) = foreground(
-            &empty,
-            &empty,
-            None,
-            &temporal,
-            lim(70, 0),
-            Some(&inside),
-            &[0; PLANES],
-        );
+        let frame = dropped(&temporal, lim(70, 0), None, &[0; PLANES]);
+        let area = dropped(&temporal, lim(70, 0), Some(&inside), &[0; PLANES]);
         assert_eq!((frame, area), ([false; 5], [true; 5]));
         let none = crate::cpu::assessable::inside_counts(&temporal, &empty);
-        let (_, _, fallback) = foreground(
-            &empty,
-            &empty,
-            None,
-            &temporal,
-            lim(30, 0),
-            Some(&none),
-            &[0; PLANES],
-        );
+        let fallback = dropped(&temporal, lim(30, 0), Some(&none), &[0; PLANES]);
         assert_eq!(fallback, [true; 5], "40 % of the frame > 30 %");
     }
 
@@ -223,21 +219,13 @@ mod tests {
         let temporal = vec![empty.clone(); PLANES];
         // B_c = 0 at 51, 50, 0, 100 and 49 of the 100 pixels.
         let zero = [51, 50, 0, 100, 49];
-        let (_, _, dropped) = foreground(&empty, &empty, None, &temporal, lim(70, 50), None, &zero);
-        assert_eq!(dropped, [true, false, false, true, false]);
-        let (_, _, dropped) = foreground(&empty, &empty, None, &temporal, lim(70, 0), None, &zero);
-        assert_eq!(dropped, [false; PLANES]);
+        let got = dropped(&temporal, lim(70, 50), None, &zero);
+        assert_eq!(got, [true, false, false, true, false]);
+        let got = dropped(&temporal, lim(70, 0), None, &zero);
+        assert_eq!(got, [false; PLANES]);
         // The overshoot still drops on its own.
         let full = BitMask::from_fn(10, 10, |_, _| true);
-        let (_, _, dropped) = foreground(
-            &empty,
-            &empty,
-            None,
-            &vec![full; PLANES],
-            lim(70, 50),
-            None,
-            &[0; PLANES],
-        );
-        assert_eq!(dropped, [true; PLANES]);
+        let got = dropped(&vec![full; PLANES], lim(70, 50), None, &[0; PLANES]);
+        assert_eq!(got, [true; PLANES]);
     }
 }
