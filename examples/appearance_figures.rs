@@ -16,7 +16,7 @@
 use nettear::cpu::CpuBackend;
 use nettear::eval::{Evaluator, SiteEvaluator, SiteRecord};
 use nettear::regions::labelled_regions;
-use nettear::synth::{scene, SynthClip};
+use nettear::synth::{scene, shows, SynthClip};
 use nettear::{BitMask, Config, Pipeline, Want};
 
 /// Frames of background warm-up left out of the scores (as in `tests/synth_eval.rs`).
@@ -99,13 +99,7 @@ fn main() {
             (params.plates, params.buoys, params.tether) = (0, 0, false);
             let bare = SynthClip::new(params);
             let objects: Vec<BitMask> = (0..clip.len())
-                .map(|i| {
-                    let (a, b) = (clip.frame(i).0, bare.frame(i).0);
-                    BitMask::from_fn(a.width, a.height, |x, y| {
-                        let (p, q) = (a.pixel(x, y), b.pixel(x, y));
-                        (0..3).any(|c| p[c].abs_diff(q[c]) >= 10)
-                    })
-                })
+                .map(|i| shows(&clip.frame(i).0, &bare.frame(i).0, 10))
                 .collect();
             for ((_, v), t) in variants.iter().zip(&mut tallies) {
                 let cfg = base.with_overrides(v).unwrap();

@@ -18,16 +18,8 @@ use nettear::contract::{Backend, BackendFrame, Want};
 use nettear::cpu::CpuBackend;
 use nettear::eval::Evaluator;
 use nettear::gpu::{GpuBackend, GpuContext};
-use nettear::synth::{scene, SynthClip};
-use nettear::{BitMask, Config, RgbFrame};
-
-/// Pixels where the fish change the frame by at least 16 in some channel: the visible bodies.
-fn fish_mask(with: &RgbFrame, without: &RgbFrame) -> BitMask {
-    BitMask::from_fn(with.width, with.height, |x, y| {
-        let i = 3 * (y * with.width + x);
-        (0..3).any(|c| with.data[i + c].abs_diff(without.data[i + c]) >= 16)
-    })
-}
+use nettear::synth::{scene, shows, SynthClip};
+use nettear::{BitMask, Config};
 
 fn and_count(a: &BitMask, b: &BitMask) -> u64 {
     let mut n = 0;
@@ -113,7 +105,8 @@ fn run(name: &str, seed: u64, frames: Option<usize>, config: &Config, cpu: bool)
             for (n, &d) in dropped.iter_mut().zip(&a.counts.dropped) {
                 *n += d as u64;
             }
-            let body = fish_mask(&frame, &plain.frame(i).0);
+            // The visible fish bodies: where the fish change the frame by 16 or more.
+            let body = shows(&frame, &plain.frame(i).0, 16);
             fish += body.count();
             fish_fg += and_count(&body, a.foreground.as_ref().expect("wanted"));
             let stages = a.stages.as_ref().expect("wanted");

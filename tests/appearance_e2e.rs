@@ -9,7 +9,7 @@
 use nettear::cpu::CpuBackend;
 use nettear::eval::{SiteEvaluator, SiteRecord, SiteReport};
 use nettear::regions::{labelled_regions, UNLABELLED};
-use nettear::synth::{scene, SynthClip, SynthParams};
+use nettear::synth::{scene, shows, SynthClip, SynthParams};
 use nettear::{BitMask, Config, Pipeline, Want};
 
 /// The scene at 320×240 over `frames` frames.
@@ -33,13 +33,7 @@ fn objects(p: &SynthParams) -> Vec<BitMask> {
         ..p.clone()
     });
     (0..clip.len())
-        .map(|i| {
-            let (a, b) = (clip.frame(i).0, bare.frame(i).0);
-            BitMask::from_fn(a.width, a.height, |x, y| {
-                let (p, q) = (a.pixel(x, y), b.pixel(x, y));
-                (0..3).any(|c| p[c].abs_diff(q[c]) >= 10)
-            })
-        })
+        .map(|i| shows(&clip.frame(i).0, &bare.frame(i).0, 10))
         .collect()
 }
 

@@ -12,8 +12,8 @@
 
 use nettear::contract::{Backend, BackendFrame, Want};
 use nettear::cpu::CpuBackend;
-use nettear::synth::{scene, SynthClip, SynthParams};
-use nettear::{BitMask, Config, RgbFrame};
+use nettear::synth::{scene, shows, SynthClip, SynthParams};
+use nettear::Config;
 
 /// Accepted frames from which the background must be up.
 const UP_BY: u64 = 60;
@@ -27,14 +27,6 @@ struct Figures {
     /// Visible fish body pixels from [`UP_BY`] on, and those of them in FG_k.
     fish: u64,
     fish_in_fg: u64,
-}
-
-/// Pixels where the fish change the frame by at least 16 in some channel: the visible bodies.
-fn fish_bodies(with: &RgbFrame, without: &RgbFrame) -> BitMask {
-    BitMask::from_fn(with.width, with.height, |x, y| {
-        let i = 3 * (y * with.width + x);
-        (0..3).any(|c| with.data[i + c].abs_diff(without.data[i + c]) >= 16)
-    })
 }
 
 fn run(params: SynthParams, config: &Config) -> Figures {
@@ -72,7 +64,8 @@ fn run(params: SynthParams, config: &Config) -> Figures {
         if a.k >= UP_BY {
             f.after += 1;
             f.all_planes += a.counts.dropped.iter().all(|&d| !d) as u64;
-            let body = fish_bodies(&frame, &plain.frame(i).0);
+            // The visible fish bodies: where the fish change the frame by 16 or more.
+            let body = shows(&frame, &plain.frame(i).0, 16);
             let fg = a.foreground.as_ref().expect("wanted");
             f.fish += body.count();
             f.fish_in_fg += (0..body.height)

@@ -491,3 +491,14 @@ impl Edge {
         (p[0] - self.point[0]) * self.normal[0] + (p[1] - self.point[1]) * self.normal[1] < 0.0
     }
 }
+
+/// Where an element shows: the pixels where a frame rendered with it (`with`) and the same
+/// frame rendered without it (`without`, the clip with that knob off) differ by at least `min`
+/// in some channel. What the figures and tests score a stage on (fish bodies, objects fixed
+/// to the net).
+pub fn shows(with: &RgbFrame, without: &RgbFrame, min: u8) -> BitMask {
+    BitMask::from_fn(with.width, with.height, |x, y| {
+        let (p, q) = (with.pixel(x, y), without.pixel(x, y));
+        (0..3).any(|c| p[c].abs_diff(q[c]) >= min)
+    })
+}

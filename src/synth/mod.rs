@@ -123,7 +123,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 
 pub use attach::{AttachmentInfo, AttachmentKind};
-pub use clip::SynthClip;
+pub use clip::{shows, SynthClip};
 pub use scene::{scene, SCENES};
 pub use write::write_clip;
 

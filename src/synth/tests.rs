@@ -466,3 +466,18 @@ fn a_missing_texture_is_an_error_naming_the_file() {
     assert!(e.contains("/nonexistent/net.png"), "{e}");
     let _ = fs::remove_dir_all(&out);
 }
+
+#[test]
+fn shows_marks_the_pixels_that_differ_by_at_least_min() {
+    let base = RgbFrame::new(3, 1, vec![10; 9]);
+    let mut with = base.clone();
+    with.data[1] = 26; // pixel 0, G: +16
+    with.data[8] = 0; // pixel 2, B: −10
+    let m = super::shows(&with, &base, 16);
+    assert_eq!(
+        (0..3).map(|x| m.get(x, 0)).collect::<Vec<_>>(),
+        [true, false, false]
+    );
+    assert_eq!(super::shows(&with, &base, 10).count(), 2);
+    assert_eq!(super::shows(&base, &base, 1).count(), 0);
+}
