@@ -278,15 +278,24 @@ impl SiteEvaluator {
                 covered[l as usize] += 1;
             }
         }
-        // Components of one tear in this frame: those meeting the same tear's last box.
+        // Components of one tear in this frame: those meeting the same tear's last box. A
+        // component meeting several goes to the oldest: a piece of a tear cut off for a frame
+        // (a fish over it) starts a track of its own, and the tear must not continue as that
+        // one when the piece joins it again.
         let mut now: Vec<(usize, [usize; 4], u64, u64)> = Vec::new();
         for (c, cov) in comps.iter().zip(&covered) {
             let tear = self
                 .last
                 .iter()
-                .find(|(_, b)| boxes_meet(b, &c.bbox))
+                .filter(|(_, b)| boxes_meet(b, &c.bbox))
                 .map(|&(t, _)| t)
-                .or_else(|| now.iter().find(|n| boxes_meet(&n.1, &c.bbox)).map(|n| n.0));
+                .min()
+                .or_else(|| {
+                    now.iter()
+                        .filter(|n| boxes_meet(&n.1, &c.bbox))
+                        .map(|n| n.0)
+                        .min()
+                });
             let tear = tear.unwrap_or_else(|| {
                 self.tears.push(TrueTear::default());
                 self.tears.len() - 1
@@ -614,6 +623,32 @@ mod tests {
             (two.found, two.duplicate_sites, two.merged_sites),
             (2, 0, 0)
         );
+    }
+
+    /// A piece of a tear cut off for one frame (a fish over the tear) and joined again the
+    /// next is one tear, not a second one that the tear then continues as (`rolling` seed 1
+    /// scored 3 tears for 2): the joined component goes to the older track.
+    #[test]
+    fn a_piece_cut_off_for_a_frame_stays_part_of_its_tear() {
+        let (w, h) = (100, 60);
+        let tear = rects(w, h, &[[10, 20, 40, 50]]);
+        let cut = rects(w, h, &[[10, 20, 40, 50], [12, 10, 16, 14]]);
+        let joined = rects(w, h, &[[10, 10, 40, 50]]);
+        let mut e = SiteEvaluator::new();
+        let frames = [tear.clone(), tear, cut]
+            .into_iter()
+            .chain(std::iter::repeat_n(joined, MIN_SITE_FRAMES));
+        for (i, gt) in frames.enumerate() {
+            e.add(i as u64, &gt, &gt).unwrap();
+        }
+        let site = SiteRecord {
+            id: 0,
+            best_frame: 0,
+            bbox: [10, 20, 40, 50],
+            confirmed_frame: 0,
+        };
+        let r = e.report(&[site]);
+        assert_eq!((r.tears, r.found, r.false_sites), (1, 1, 0));
     }
 
     #[test]
