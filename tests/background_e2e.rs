@@ -68,10 +68,9 @@ fn run(params: SynthParams, config: &Config) -> Figures {
             let body = shows(&frame, &plain.frame(i).0, 16);
             let fg = a.foreground.as_ref().expect("wanted");
             f.fish += body.count();
-            f.fish_in_fg += (0..body.height)
-                .flat_map(|y| (0..body.width).map(move |x| (x, y)))
-                .filter(|&(x, y)| body.get(x, y) && fg.get(x, y))
-                .count() as u64;
+            let mut in_fg = body;
+            in_fg.and_assign(fg);
+            f.fish_in_fg += in_fg.count();
         }
     }
     f
