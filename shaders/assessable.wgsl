@@ -96,7 +96,8 @@ fn count(t: u32) {
     tile_words[t] = tile_bits(p.lspd_offset, t % p.tiles_w, t / p.tiles_w);
 }
 
-// The seed rule of tile t over the counts of its window (radius a).
+// The seed rule of tile t over the counts of its window (radius a), and its own where the
+// frame cuts the window.
 fn seed(t: u32, a: u32) {
     let n = tile_count();
     let tx = t % p.tiles_w;
@@ -118,8 +119,12 @@ fn seed(t: u32, a: u32) {
         }
     }
     let window_tiles = (x1 - x0) * (y1 - y0);
+    // Where the frame cuts the window, the tile itself occupied too (src/cpu/assessable.rs,
+    // step 1).
+    let cut = tx < a || ty < a || tx + a >= p.tiles_w || ty + a >= p.tiles_h;
+    let own = 1000u * tile_words[t] >= p.occupied_permille * tile_area(tx, ty);
     let ok = 1000u * sum >= p.density_permille * pixels
-        && 100u * occupied >= p.occupied_percent * window_tiles;
+        && 100u * occupied >= p.occupied_percent * window_tiles && (own || !cut);
     tile_words[n + t] = select(0u, 1u, ok);
 }
 

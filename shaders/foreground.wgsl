@@ -3,8 +3,8 @@
 // FG_k = LSPD_k ∪ SD_k ∪ FG^T_k. One invocation per mask word; the first also records which
 // planes were dropped. With `inside` (assess.overshoot_inside) the share is of the assessable
 // area, from the counts of the assessable pass (the frame's when the area is empty). With
-// SD'_k (single_difference.follow_net) FG_k takes it in place of SD_k once some plane's T_c
-// is in use (the thesis's model is up). With min_defined (tmcsu.min_defined_percent) T_c is
+// SD'_k (single_difference.follow_net, net_difference.wgsl, computed here and kept) FG_k
+// takes it in place of SD_k once every plane's T_c is in use (the thesis's model is up). With min_defined (tmcsu.min_defined_percent) T_c is
 // also dropped while B_c is defined for less than that % of the frame (tmcsu_update counted
 // its zeros, COUNT_BZERO).
 
@@ -15,19 +15,22 @@ struct Params {
     mask_words: u32,
     lspd_offset: u32,
     sd_offset: u32,
-    // SD'_k (single_difference.follow_net), taken in place of SD_k once some plane's T_c is
-    // in use; 0xffffffff: none.
-    net_sd_offset: u32,
     temporal_offset: u32,
     fg_offset: u32,
     fgt_offset: u32,
     inside: u32,
     min_defined: u32,
+    pad: vec2<u32>,
+    // SD'_k (single_difference.follow_net), taken in place of SD_k once every plane's T_c is
+    // in use; out_offset 0xffffffff: none.
+    nd: NetDifference,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
 @group(0) @binding(1) var<storage, read_write> masks: array<u32>;
 @group(0) @binding(2) var<storage, read_write> counts: array<atomic<u32>>;
+// The filtered planes, both halves (net_difference.wgsl).
+@group(0) @binding(3) var<storage, read> filtered: array<u32>;
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -42,7 +45,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let pixels = select(p.pixels, assessed, judged_inside);
     let slot = select(COUNT_TEMPORAL, COUNT_TEMPORAL_INSIDE, judged_inside);
     var fgt = 0u;
-    var settled = false;
+    var settled = true;
     for (var c = 0u; c < 5u; c++) {
         let defined = p.pixels - atomicLoad(&counts[COUNT_BZERO + c]);
         let dropped = atomicLoad(&counts[slot + c]) * 100u > p.limit * pixels
@@ -50,13 +53,18 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if (!dropped) {
             fgt |= masks[p.temporal_offset + c * p.mask_words + at];
         }
-        settled = settled || !dropped;
+        settled = settled && !dropped;
         if (wx == 0u && y == 0u) {
             atomicStore(&counts[COUNT_DROPPED + c], select(0u, 1u, dropped));
         }
     }
-    let sd_at = select(p.sd_offset, p.net_sd_offset, settled && p.net_sd_offset != 0xffffffffu);
-    let fg = fgt | masks[p.lspd_offset + at] | masks[sd_at + at];
+    var sd = masks[p.sd_offset + at];
+    if (p.nd.out_offset != 0xffffffffu) {
+        let net_sd = net_difference(p.nd, wx, y, sd);
+        masks[p.nd.out_offset + at] = net_sd;
+        sd = select(sd, net_sd, settled);
+    }
+    let fg = fgt | masks[p.lspd_offset + at] | sd;
     masks[p.fgt_offset + at] = fgt;
     masks[p.fg_offset + at] = fg;
     if (fgt != 0u) {

@@ -10,7 +10,8 @@
 // Beyond the thesis ([background], mirrors cpu::tmcsu_update::BackgroundState): with
 // motion_aware the sample ignores the blocking filter when the net's displacement since the
 // last update frame (kept in COUNT_BG_MOTION, plus this frame's motion) reaches
-// unblock_percent of a mesh pitch; with reset_after a plane whose T_c was dropped that many
+// unblock_percent of a mesh pitch, and with shortest_half such an unblocked update takes the
+// middle of the shortest half of the samples instead of their median; with reset_after a plane whose T_c was dropped that many
 // frames in a row with a full buffer (COUNT_BG_PLANE) starts again from B = 0 and only this
 // frame's sample. Those slots, and the functions that read them, are in
 // background_state.wgsl: frame_error's `main` steps them after each accepted frame.
@@ -29,6 +30,8 @@ struct Params {
     reset_after: u32,
     // The mesh pitch until one is measured, 1/16 px (background.fallback_pitch).
     fallback_pitch16: u32,
+    // background.shortest_half (0/1).
+    shortest_half: u32,
 }
 
 // The mesh pitch the threshold is measured in, 1/16 px: the smoothed measured pitch once
@@ -52,6 +55,37 @@ fn moving() -> bool {
 @group(0) @binding(3) var<storage, read_write> ring: array<u32>;
 @group(0) @binding(4) var<storage, read_write> background: array<u32>;
 @group(0) @binding(5) var<storage, read_write> counts: array<atomic<u32>>;
+
+// The samples sorted, four pixels at once (`shortest_half`).
+var<private> sorted: array<vec4<u32>, SHORTEST_HALF_SAMPLES>;
+
+// The middle of the shortest half of the len samples, this frame's `sample` and the ring's
+// len − 1 before it (cpu::tmcsu_update::shortest_half): sorted by insertion (each sample
+// carried up through the sorted ones, the smaller kept in place), then the first window of
+// len/2 + 1 consecutive ones with the smallest range, and its lower middle element.
+fn shortest_half(sample: vec4<u32>, ring_at: u32, slot: u32, len: u32, plane_words: u32) -> vec4<u32> {
+    sorted[0] = sample;
+    for (var i = 1u; i < len; i++) {
+        let j = select(slot - i, slot + p.slots - i, i > slot);
+        var v = unpack4(ring[ring_at + j * plane_words]);
+        for (var k = 0u; k < i; k++) {
+            let s = sorted[k];
+            sorted[k] = min(s, v);
+            v = max(s, v);
+        }
+        sorted[i] = v;
+    }
+    let h = len / 2u + 1u;
+    var best = sorted[h - 1u] - sorted[0];
+    var value = sorted[(h - 1u) / 2u];
+    for (var i = 1u; i + h <= len; i++) {
+        let range = sorted[i + h - 1u] - sorted[i];
+        let shorter = range < best;
+        best = select(best, range, shorter);
+        value = select(value, sorted[i + (h - 1u) / 2u], shorter);
+    }
+    return value;
+}
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -87,36 +121,40 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let b = unpack4(old);
     let sample = select(unpack4(image), b, keep);
     ring[ring_at + slot * plane_words] = pack4(sample);
-    // The lower median of the len samples and w_b copies of the old B, four pixels at once:
-    // the largest v with count(values < v) ≤ (count − 1)/2, found from the top two bits at a
-    // time (three candidates per sweep), so the ring is swept four times rather than eight.
-    let wanted = vec4<u32>((len + p.preservation - 1u) / 2u);
-    let one = vec4<u32>(1u);
-    let zero = vec4<u32>(0u);
-    var median = zero;
-    for (var shift = 6i; shift >= 0; shift -= 2) {
-        let c1 = median | vec4<u32>(1u << u32(shift));
-        let c2 = median | vec4<u32>(2u << u32(shift));
-        let c3 = median | vec4<u32>(3u << u32(shift));
-        let w = vec4<u32>(p.preservation);
-        // The old B's copies and the new sample (from registers), then the ring's others.
-        var n1 = select(zero, w, b < c1) + select(zero, one, sample < c1);
-        var n2 = select(zero, w, b < c2) + select(zero, one, sample < c2);
-        var n3 = select(zero, w, b < c3) + select(zero, one, sample < c3);
-        // The len − 1 samples before this one, newest first (all of the ring once full).
-        for (var i = 1u; i < len; i++) {
-            let j = select(slot - i, slot + p.slots - i, i > slot);
-            let v = unpack4(ring[ring_at + j * plane_words]);
-            n1 += select(zero, one, v < c1);
-            n2 += select(zero, one, v < c2);
-            n3 += select(zero, one, v < c3);
+    var estimate = vec4<u32>(0u);
+    if (unblocked && p.shortest_half != 0u) {
+        estimate = shortest_half(sample, ring_at, slot, len, plane_words);
+    } else {
+        // The lower median of the len samples and w_b copies of the old B, four pixels at once:
+        // the largest v with count(values < v) ≤ (count − 1)/2, found from the top two bits at a
+        // time (three candidates per sweep), so the ring is swept four times rather than eight.
+        let wanted = vec4<u32>((len + p.preservation - 1u) / 2u);
+        let one = vec4<u32>(1u);
+        let zero = vec4<u32>(0u);
+        for (var shift = 6i; shift >= 0; shift -= 2) {
+            let c1 = estimate | vec4<u32>(1u << u32(shift));
+            let c2 = estimate | vec4<u32>(2u << u32(shift));
+            let c3 = estimate | vec4<u32>(3u << u32(shift));
+            let w = vec4<u32>(p.preservation);
+            // The old B's copies and the new sample (from registers), then the ring's others.
+            var n1 = select(zero, w, b < c1) + select(zero, one, sample < c1);
+            var n2 = select(zero, w, b < c2) + select(zero, one, sample < c2);
+            var n3 = select(zero, w, b < c3) + select(zero, one, sample < c3);
+            // The len − 1 samples before this one, newest first (all of the ring once full).
+            for (var i = 1u; i < len; i++) {
+                let j = select(slot - i, slot + p.slots - i, i > slot);
+                let v = unpack4(ring[ring_at + j * plane_words]);
+                n1 += select(zero, one, v < c1);
+                n2 += select(zero, one, v < c2);
+                n3 += select(zero, one, v < c3);
+            }
+            estimate = select(estimate, c1, n1 <= wanted);
+            estimate = select(estimate, c2, n2 <= wanted);
+            estimate = select(estimate, c3, n3 <= wanted);
         }
-        median = select(median, c1, n1 <= wanted);
-        median = select(median, c2, n2 <= wanted);
-        median = select(median, c3, n3 <= wanted);
     }
     let inside = vec4<u32>(x0) + lanes < vec4<u32>(p.frame.width);
-    let value = select(b, median, !keep & inside);
+    let value = select(b, estimate, !keep & inside);
     let zeros = dot(select(vec4<u32>(0u), vec4<u32>(1u), (value == vec4<u32>(0u)) & inside), vec4<u32>(1u));
     background[at] = pack4(value);
     if (zeros != 0u) {

@@ -90,7 +90,7 @@ pub struct LspdConfig {
 pub struct SingleDifferenceConfig {
     pub thresholds: PlaneThresholds,
     /// Beyond the thesis: FG_k takes SD'_k, the difference against I_(k−1) moved by the
-    /// measured net motion, instead of SD_k once some plane's T_c is in use
+    /// measured net motion, instead of SD_k once every plane's T_c is in use
     /// (`cpu::net_difference`, `cpu::foreground`; needs `motion.enabled`). SD_k still serves
     /// the duplicate test, the indicators and the blocking filter.
     #[serde(default)]
@@ -582,7 +582,14 @@ pub struct BackgroundConfig {
     /// Reset B_c (and its samples) on the next update frame once T_c was dropped in this many
     /// consecutive accepted frames with a full buffer; 0 = never (the thesis).
     pub reset_after: u32,
+    /// An update that samples unblocked (the net moving) takes the middle of the shortest half
+    /// of the samples (the water's cluster) instead of their median
+    /// ([`crate::cpu::tmcsu_update::shortest_half`]).
+    pub shortest_half: bool,
 }
+
+/// Most samples `background.shortest_half` sorts (the shader's private array).
+pub const SHORTEST_HALF_SAMPLES: u32 = 16;
 
 impl Default for BackgroundConfig {
     fn default() -> Self {
@@ -591,6 +598,7 @@ impl Default for BackgroundConfig {
             unblock_motion_percent: 25,
             fallback_pitch: 18,
             reset_after: 0,
+            shortest_half: false,
         }
     }
 }
@@ -803,8 +811,11 @@ impl Config {
                     enabled: true,
                     ..d.pitch
                 },
+                // The shortest half: the median of the moving samples leans to the threads
+                // (README, "Background on a moving ROV").
                 background: BackgroundConfig {
                     motion_aware: true,
+                    shortest_half: true,
                     ..d.background
                 },
                 // The thesis's w_b = 2 copies of the old B hold back a background that comes
@@ -839,6 +850,12 @@ impl Config {
                 damage: DamageConfig {
                     radius: Radius::Auto,
                     ..d.damage
+                },
+                // SD against the previous frame moved with the net: on a fast pan SD_k covers
+                // a tear's water (README, "SD in net coordinates").
+                single_difference: SingleDifferenceConfig {
+                    follow_net: true,
+                    ..d.single_difference
                 },
                 ..d
             }),
@@ -1043,7 +1060,7 @@ impl Config {
             ));
         }
         self.damage.validate(&self.pitch)?;
-        self.background.validate(&self.motion)?;
+        self.background.validate(&self.motion, &self.tmcsu)?;
         self.confirm.validate()?;
         self.pitch.validate()?;
         self.assess.validate()?;
@@ -1256,7 +1273,7 @@ fn merge(base: &mut toml::Value, over: toml::Table, prefix: &str) -> Result<(), 
 
 impl BackgroundConfig {
     /// Refuses values the device cannot hold, and motion awareness without the motion.
-    fn validate(&self, motion: &MotionConfig) -> Result<(), ConfigError> {
+    fn validate(&self, motion: &MotionConfig, tmcsu: &TmcsuConfig) -> Result<(), ConfigError> {
         if self.motion_aware && !motion.enabled {
             return Err(invalid(
                 "background.motion_aware",
@@ -1284,6 +1301,29 @@ impl BackgroundConfig {
                 self.reset_after,
                 "0 (never) to 1000 frames",
             ));
+        }
+        if self.shortest_half {
+            if !self.motion_aware {
+                return Err(invalid(
+                    "background.shortest_half",
+                    true,
+                    "applies to the motion-aware update (background.motion_aware = true)",
+                ));
+            }
+            if tmcsu.preservation != 0 {
+                return Err(invalid(
+                    "background.shortest_half",
+                    true,
+                    "takes the samples alone (tmcsu.preservation = 0)",
+                ));
+            }
+            if tmcsu.buffer_size > SHORTEST_HALF_SAMPLES {
+                return Err(invalid(
+                    "background.shortest_half",
+                    true,
+                    &format!("sorts at most {SHORTEST_HALF_SAMPLES} samples (tmcsu.buffer_size)"),
+                ));
+            }
         }
         Ok(())
     }
@@ -1446,6 +1486,9 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         ("background", "reset_after") => {
             "reset B_c after T_c was dropped this many accepted frames in a row; 0 = never (default 0)"
         }
+        ("background", "shortest_half") => {
+            "an unblocked (moving) update takes the middle of the shortest half of the samples, not their median; needs motion_aware, tmcsu.preservation = 0, tmcsu.buffer_size <= 16 (default false)"
+        }
         _ => return None,
     })
 }
@@ -1543,6 +1586,7 @@ mod tests {
             ("background.fallback_pitch=0", "background.fallback_pitch"),
             ("background.fallback_pitch=256", "background.fallback_pitch"),
             ("background.reset_after=1001", "background.reset_after"),
+            ("background.shortest_half=true", "background.shortest_half"),
         ];
         for (set, field) in cases {
             let err = Config::default()
@@ -1551,6 +1595,25 @@ mod tests {
                 .to_string();
             assert!(err.contains(field), "{set}: {err}");
         }
+        // The shortest half: with the motion-aware update, w_b = 0 and at most 16 samples.
+        let moving = [
+            "background.motion_aware=true",
+            "background.shortest_half=true",
+        ];
+        let on = Config::default().with_overrides(&moving);
+        assert!(on.is_err(), "w_b = 2 by default");
+        let mut sets = moving.to_vec();
+        sets.push("tmcsu.preservation=0");
+        assert!(Config::default().with_overrides(&sets).is_ok());
+        sets.push("tmcsu.buffer_size=17");
+        let err = Config::default()
+            .with_overrides(&sets)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("background.shortest_half") && err.contains("16"),
+            "{err}"
+        );
         let err = Config::default()
             .with_overrides(&["background.motion_aware=true", "motion.enabled=false"])
             .unwrap_err()
@@ -1643,6 +1706,7 @@ mod tests {
         let adaptive = Config::preset("adaptive").unwrap();
         assert!(adaptive.confirm.enabled && adaptive.pitch.enabled);
         assert!(adaptive.background.motion_aware && adaptive.tmcsu.preservation == 0);
+        assert!(adaptive.background.shortest_half && adaptive.single_difference.follow_net);
         assert_eq!(
             (
                 adaptive.tmcsu.min_defined_percent,

@@ -17,7 +17,7 @@ use nettear::gpu::harness::{Harness, HarnessFrame, Planes};
 use nettear::gpu::plan::FrameCtx;
 use nettear::gpu::stages::{
     appearance, assessable, evidence, foreground, frame_error, gauss, lspd, median_smooth,
-    mesh_pitch, morphology, net_difference, net_motion, pixel_masks, tmcsu_update,
+    mesh_pitch, morphology, net_motion, pixel_masks, tmcsu_update,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestCaseError, TestRunner};
@@ -313,8 +313,8 @@ fn net_difference_matches_the_moved_frame_difference() {
                 cur,
                 ..Default::default()
             };
-            f.run(net_difference::NetDifference::new, &ctx)
-                .map_err(gpu_err)?;
+            // The foreground pass computes SD'_k (no pass of its own).
+            f.run(foreground::Foreground::new, &ctx).map_err(gpu_err)?;
             let want = cpu::net_difference::net_difference(
                 &current,
                 &previous,
@@ -763,6 +763,7 @@ fn tmcsu_update_matches_over_several_updates() {
                         &mut buffers[c],
                         &mut background[c],
                         preservation,
+                        false,
                     );
                 }
                 let words = f.counts().map_err(gpu_err)?;
@@ -791,27 +792,38 @@ fn tmcsu_update_matches_over_several_updates() {
 /// lost), accumulated displacement near the threshold and dropped streaks near `reset_after`
 /// in the counts slots; the update's unblock and reset decisions, B and its counts, then the
 /// kept slots after the end of an update frame and of a frame without one (the background
-/// state's step, which the next frame's frame_error takes).
+/// state's step, which the next frame's frame_error takes); with `shortest_half` (and w_b = 0)
+/// the unblocked updates' shortest half, up to its 16 samples.
 #[test]
 fn tmcsu_update_motion_aware_and_reset_match() {
     let strategy = (
         size(),
         any::<u32>(),
-        (1u32..=6, 0u32..=3, 2usize..=6),
-        (any::<bool>(), 0u32..=3),
+        (1u32..=16, 0u32..=3, 2usize..=6),
+        (any::<bool>(), 0u32..=3, any::<bool>()),
     );
     check_stage(
         "tmcsu_update",
         &Config::default(),
         16,
         strategy,
-        |h, (wh, seed, (slots, preservation, updates), (motion_aware, reset_after))| {
+        |h,
+         (
+            wh,
+            seed,
+            (slots, preservation, updates),
+            (motion_aware, reset_after, shortest_half),
+        )| {
             let mut config = Config::default();
+            // The shortest half takes the samples alone, from the motion-aware update.
+            let preservation = if shortest_half { 0 } else { preservation };
             (config.tmcsu.buffer_size, config.tmcsu.preservation) = (slots, preservation);
             let bg = &mut config.background;
             (bg.motion_aware, bg.reset_after, bg.fallback_pitch) = (motion_aware, reset_after, 8);
+            bg.shortest_half = shortest_half;
             let bg = config.background;
             let f = frame(h, wh, &config);
+            let amplitude = if seed % 2 == 0 { 4 } else { 60 };
             let mut rng = Rng(seed | 1);
             let mut buffers = vec![cpu::tmcsu_update::SampleBuffer::new(slots as usize); PLANES];
             let mut background = vec![Plane::new(wh.0, wh.1); PLANES];
@@ -831,7 +843,9 @@ fn tmcsu_update_motion_aware_and_reset_match() {
             let mut rng = Rng(seed | 1);
             for pushes in 0..updates as u64 {
                 let cur = pushes as usize % 2;
-                let filtered = planes(wh.0, wh.1, 60, &mut rng);
+                // Small noise on some seeds: samples close together, so that the shortest
+                // half's windows tie (the first is taken).
+                let filtered = planes(wh.0, wh.1, amplitude, &mut rng);
                 let blocking = mask(wh.0, wh.1, 30, &mut rng);
                 f.write_planes(Planes::Filtered(cur), &filtered);
                 f.write_mask(f.arena().blocking, &blocking);
@@ -889,6 +903,7 @@ fn tmcsu_update_motion_aware_and_reset_match() {
                         &mut buffers[c],
                         &mut background[c],
                         preservation,
+                        bg.shortest_half,
                     );
                 }
                 let got = f.counts().map_err(gpu_err)?;
@@ -1013,22 +1028,42 @@ fn foreground_matches_union_and_overshoot_exclusion() {
             let temporal: Vec<BitMask> = (0..PLANES)
                 .map(|_| mask(wh.0, wh.1, percent[2], &mut rng))
                 .collect();
-            // SD'_k, taken in place of SD_k once some plane is in use.
-            let net_sd = follow.then(|| mask(wh.0, wh.1, percent[1], &mut rng));
+            // SD'_k, which the pass computes from both frames and the net motion, taken in
+            // place of SD_k once every plane is in use.
             let at = f.arena();
+            let motion = NetMotion {
+                dx: (rng.next() % 41) as i32 - 20,
+                dy: (rng.next() % 21) as i32 - 10,
+                confidence: 700,
+                lost: rng.next().is_multiple_of(5),
+                ..Default::default()
+            };
+            let net_sd = follow.then(|| {
+                let current = planes(wh.0, wh.1, 60, &mut rng);
+                let previous = planes(wh.0, wh.1, 60, &mut rng);
+                f.write_planes(Planes::Filtered(0), &current);
+                f.write_planes(Planes::Filtered(1), &previous);
+                cpu::net_difference::net_difference(
+                    &current,
+                    &previous,
+                    &sd,
+                    &motion,
+                    &config.single_difference.thresholds,
+                )
+            });
             f.write_mask(at.lspd, &lspd);
             f.write_mask(at.sd, &sd);
-            if let Some(m) = &net_sd {
-                f.write_mask(at.net_difference, m);
-            }
             for (c, t) in temporal.iter().enumerate() {
                 f.write_mask(at.temporal + c as u32 * f.res.geometry.mask_words(), t);
             }
-            // T_c's counts come from the passes that made T_c.
+            // T_c's counts come from the passes that made T_c, the motion from net_motion.
             let mut words = [0; counts::WORDS as usize];
             for (c, t) in temporal.iter().enumerate() {
                 words[counts::TEMPORAL as usize + c] = t.count() as u32;
             }
+            words[counts::MOTION_DX as usize] = motion.dx as u32;
+            words[counts::MOTION_DY as usize] = motion.dy as u32;
+            words[counts::MOTION_CONFIDENCE as usize] = 700 | (motion.lost as u32) << 16;
             // And B_c's zeros, from tmcsu_update: anywhere from none to all.
             let pixels = (wh.0 * wh.1) as u64;
             let background_zero: [u64; PLANES] =
@@ -1068,6 +1103,9 @@ fn foreground_matches_union_and_overshoot_exclusion() {
             prop_assert_eq!(words[counts::FGT as usize] as u64, fgt.count());
             prop_assert_eq!(f.mask(at.fg).map_err(gpu_err)?, fg);
             prop_assert_eq!(f.mask(at.fgt).map_err(gpu_err)?, fgt);
+            if let Some(m) = net_sd {
+                prop_assert_eq!(f.mask(at.net_difference).map_err(gpu_err)?, m);
+            }
             Ok(())
         },
     );

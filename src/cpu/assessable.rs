@@ -11,7 +11,12 @@
 //!    of its pixels *and* at least `occupied_percent` % of its tiles are occupied (c(u) ≥
 //!    `occupied_permille` of a(u)). A mesh spreads its edges evenly over the window; one sharp
 //!    object (a fish's outline, a plate) fills a few tiles only, blurred or dark water and an
-//!    out-of-focus net none. The window (80 px by default) is a few mesh pitches wide; with a
+//!    out-of-focus net none. Where the frame's border cuts the window, the window holds only
+//!    its tiles in the frame, and the tile must also be occupied itself: at the frame's side
+//!    the band of open water past the net's edge had two occupied columns of the three left
+//!    in its window and was a seed (with SD in net coordinates nothing else covers that band,
+//!    and `net-edge` seed 2 confirmed it as a site); a tear entering the view there is filled
+//!    by step 2 instead. The window (80 px by default) is a few mesh pitches wide; with a
 //!    measured pitch p the window is ⌈(3p − 16)/32⌉ tiles (1..=[`MAX_WINDOW`]) instead, about
 //!    three pitches ([`window_for_pitch`]; the smoothed pitch of `shaders/mesh_pitch.wgsl`,
 //!    when `pitch.enabled`).
@@ -151,8 +156,12 @@ pub fn tiles(p: &AssessParams, lspd: &BitMask, pitch: Option<u32>) -> Tiles {
                     occupied += (1000 * c >= p.occupied_permille * n) as u32;
                 }
             }
+            // Where the frame cuts the window, the tile must show net itself.
+            let cut = tx < a || ty < a || tx + a >= tw || ty + a >= th;
+            let own = 1000 * counts[ty * tw + tx] >= p.occupied_permille * area(tx, ty);
             seed[ty * tw + tx] = 1000 * sum >= p.density_permille * pixels
-                && 100 * occupied >= p.occupied_percent * tiles;
+                && 100 * occupied >= p.occupied_percent * tiles
+                && (own || !cut);
         }
     }
     let r = fill_for_pitch(p, pitch) as usize;
@@ -230,6 +239,19 @@ mod tests {
             let edge = |v: usize| matches!(v % pitch, 0 | 2);
             keep(x, y) && (edge(x) || edge(y))
         })
+    }
+
+    /// Open water past the net's edge at the frame's side is not assessed: where the frame
+    /// cuts its window a seed must be occupied itself. The net ends 24 px before the frame's
+    /// right edge; the last tile's window holds two occupied columns of three, which alone
+    /// made it a seed.
+    #[test]
+    fn no_seed_past_the_nets_edge_at_the_frames_side() {
+        let p = params();
+        let side = net_lspd(320, 192, 18, |x, _| x < 296);
+        let m = assessable(&p, &side, None);
+        assert!(m.get(290, 100));
+        assert!((304..320).all(|x| !m.get(x, 100)), "water past the edge");
     }
 
     #[test]

@@ -47,9 +47,11 @@ pub fn overshoots(count: u64, pixels: u64, limit_percent: u32) -> bool {
 /// FG_k, FG^T_k and which planes were dropped; `inside`: judged inside the assessable area;
 /// `background_zero`: per plane the pixels with B_c = 0, and T_c is dropped while they are
 /// more than (100 − `min_defined_percent`) % of the frame.
-/// `net_difference` (SD'_k, `single_difference.follow_net`) takes SD_k's place once some
+/// `net_difference` (SD'_k, `single_difference.follow_net`) takes SD_k's place once every
 /// plane's T_c is in use: before the thesis's model is up SD_k fills the holes its mask shows
-/// in the moving net, fixed in the image, which SD'_k would leave.
+/// in the moving net, fixed in the image, which SD'_k would leave (with one plane up and the
+/// others still undefined or overshooting, `dense` seed 5's first frames confirmed two such
+/// holes as sites).
 pub fn foreground(
     lspd: &BitMask,
     single_difference: &BitMask,
@@ -75,7 +77,7 @@ pub fn foreground(
     }
     let mut fg = temporal_fg.clone();
     fg.or_assign(lspd);
-    let settled = dropped.iter().any(|d| !d);
+    let settled = dropped.iter().all(|d| !d);
     fg.or_assign(
         net_difference
             .filter(|_| settled)
@@ -171,7 +173,7 @@ mod tests {
         assert_eq!(fallback, [true; 5], "40 % of the frame > 30 %");
     }
 
-    /// SD'_k replaces SD_k only once some plane's T_c is in use: before the model is up
+    /// SD'_k replaces SD_k only once every plane's T_c is in use: before the model is up
     /// SD_k fills the holes the moving net leaves.
     #[test]
     fn the_net_difference_waits_for_the_model() {
@@ -190,8 +192,19 @@ mod tests {
             &[0; PLANES],
         );
         assert_eq!((fg, dropped), (sd.clone(), [true; 5]));
-        let mut quiet = flooded.clone();
-        quiet[2] = empty.clone();
+        let mut one_up = flooded.clone();
+        one_up[2] = empty.clone();
+        let (fg, _, _) = foreground(
+            &empty,
+            &sd,
+            Some(&net_sd),
+            &one_up,
+            lim(70, 0),
+            None,
+            &[0; PLANES],
+        );
+        assert_eq!(fg, sd, "one plane in use of five");
+        let quiet = vec![empty.clone(); PLANES];
         let (fg, _, _) = foreground(
             &empty,
             &sd,

@@ -271,6 +271,7 @@ impl CpuBackend {
                     &mut s.buffers[c],
                     &mut s.background[c],
                     t.preservation,
+                    bg.shortest_half,
                 );
                 changed[c] = s.background[c] != before;
             }

@@ -16,6 +16,13 @@
 //!   update frame samples without the blocking filter when the net's measured displacement
 //!   since the last update frame ([`BackgroundState::moving`]: the sum of the accepted frames'
 //!   net motion, lost frames counting 0) is at least `unblock_motion_percent` of a mesh pitch.
+//! - **The shortest half while moving** (`shortest_half`). Unblocked, the samples of a
+//!   pixel are the water and the threads at different places of the net, and after the
+//!   blur the threads and their edges spread over a range of values on one side of the
+//!   water: on a dense net the median then leans to them (B̃ between the water and the
+//!   threads, and the water through the meshes and tears is marked by T_c). The middle of the
+//!   shortest window holding a majority of the sorted samples ([`shortest_half`], the
+//!   "shorth") is the water's tight cluster whichever side the threads are on.
 //! - **Reset after persistent overshoot.** The thesis drops an overshooting T_c; when B_c is
 //!   wrong (a scene or light change, a model built while blocked) it stays dropped for good.
 //!   Once T_c was dropped in `reset_after` consecutive accepted frames and the plane's buffer
@@ -161,15 +168,37 @@ pub fn lower_median(values: &mut [u8]) -> u8 {
     values[(values.len() - 1) / 2]
 }
 
+/// The middle of the shortest half: of the sorted values, the first window of
+/// ⌊len/2⌋ + 1 consecutive ones (a majority) with the smallest range, and its lower middle
+/// element.
+pub fn shortest_half(values: &mut [u8]) -> u8 {
+    values.sort_unstable();
+    let h = values.len() / 2 + 1;
+    let mut best = 0;
+    for i in 1..=values.len() - h {
+        if values[i + h - 1] - values[i] < values[best + h - 1] - values[best] {
+            best = i;
+        }
+    }
+    values[best + (h - 1) / 2]
+}
+
 /// One update of one plane's background (call only when k mod m = 0); `blocking` is `None`
-/// when the motion-aware update samples unblocked.
+/// when the motion-aware update samples unblocked, and then `shortest_half` takes
+/// [`shortest_half`] in place of the median.
 pub fn tmcsu_update(
     filtered: &Plane,
     blocking: Option<&BitMask>,
     buffer: &mut SampleBuffer,
     background: &mut Plane,
     preservation: u32,
+    shortest_half: bool,
 ) {
+    let estimate = if shortest_half && blocking.is_none() {
+        self::shortest_half
+    } else {
+        lower_median
+    };
     let (w, h) = (filtered.width, filtered.height);
     let blocked = |x, y| blocking.is_some_and(|b| b.get(x, y));
     let mut sample = Plane::new(w, h);
@@ -196,7 +225,7 @@ pub fn tmcsu_update(
                 background.get(x, y),
                 preservation as usize,
             ));
-            background.set(x, y, lower_median(&mut values));
+            background.set(x, y, estimate(&mut values));
         }
     }
 }
@@ -207,6 +236,47 @@ mod tests {
 
     fn flat(v: u8) -> Plane {
         Plane::from_vec(2, 1, vec![v; 2])
+    }
+
+    /// Threads darker than the water (118–122), spread by the blur: the median leans to them
+    /// (119, the water's low end), the shortest half is inside the water's cluster; with them
+    /// brighter the same from the other side; the first window on a tie; one and two samples.
+    #[test]
+    fn shortest_half_is_the_water_cluster_on_either_side() {
+        let mut dark = [40, 70, 95, 118, 120, 120, 121, 122, 119, 121];
+        assert_eq!(lower_median(&mut dark.clone()), 119);
+        assert_eq!(shortest_half(&mut dark), 120);
+        let mut bright = [200, 170, 145, 122, 120, 120, 119, 118, 121, 119];
+        assert_eq!(lower_median(&mut bright.clone()), 120);
+        assert_eq!(shortest_half(&mut bright), 119);
+        // Windows of 3 with ranges 3, 3 and 2: the last, [4, 5, 6].
+        assert_eq!(shortest_half(&mut [1, 2, 4, 5, 6]), 5);
+        // [10, 12] and [12, 14] tie at 2: the first, its lower middle.
+        assert_eq!(shortest_half(&mut [10, 12, 14]), 10);
+        assert_eq!(shortest_half(&mut [7]), 7);
+        assert_eq!(shortest_half(&mut [9, 3]), 3);
+    }
+
+    /// Against the definition over all multisets of small values and lengths 1..=6.
+    #[test]
+    fn shortest_half_matches_its_definition() {
+        fn definition(v: &[u8]) -> u8 {
+            let mut s = v.to_vec();
+            s.sort();
+            let h = s.len() / 2 + 1;
+            let range = |i: usize| s[i + h - 1] - s[i];
+            let min = (0..=s.len() - h).map(range).min().unwrap();
+            let first = (0..=s.len() - h).find(|&i| range(i) == min).unwrap();
+            s[first + (h - 1) / 2]
+        }
+        for len in 1..=6u32 {
+            for code in 0..5u32.pow(len) {
+                let v: Vec<u8> = (0..len)
+                    .map(|i| (code / 5u32.pow(i) % 5 * 3) as u8)
+                    .collect();
+                assert_eq!(shortest_half(&mut v.clone()), definition(&v), "{v:?}");
+            }
+        }
     }
 
     #[test]
@@ -240,7 +310,7 @@ mod tests {
         let mut buf = SampleBuffer::new(10);
         let mut bg = Plane::new(2, 1);
         for expect in [0, 0, 100] {
-            tmcsu_update(&flat(100), Some(&no_block), &mut buf, &mut bg, 2);
+            tmcsu_update(&flat(100), Some(&no_block), &mut buf, &mut bg, 2, false);
             assert_eq!(bg.get(0, 0), expect);
         }
     }
@@ -250,7 +320,7 @@ mod tests {
         let mut buf = SampleBuffer::new(10);
         let mut bg = flat(40);
         let block = BitMask::from_fn(2, 1, |x, _| x == 1);
-        tmcsu_update(&flat(200), Some(&block), &mut buf, &mut bg, 0);
+        tmcsu_update(&flat(200), Some(&block), &mut buf, &mut bg, 0, false);
         // Unblocked pixel: median of {200} = 200. Blocked pixel kept 40 and pushed 40.
         assert_eq!(bg.data, vec![200, 40]);
         let pushed: Vec<u8> = buf.samples().next().unwrap().data.clone();
@@ -263,12 +333,12 @@ mod tests {
         let mut buf = SampleBuffer::new(10);
         let mut bg = flat(10);
         // Samples {50} + 2 × {10} → sorted {10,10,50} → 10.
-        tmcsu_update(&flat(50), Some(&no_block), &mut buf, &mut bg, 2);
+        tmcsu_update(&flat(50), Some(&no_block), &mut buf, &mut bg, 2, false);
         assert_eq!(bg.get(0, 0), 10);
         // Samples {50,50} + {10,10} → lower middle 10; third 50 → {10,10,50,50,50} → 50.
-        tmcsu_update(&flat(50), Some(&no_block), &mut buf, &mut bg, 2);
+        tmcsu_update(&flat(50), Some(&no_block), &mut buf, &mut bg, 2, false);
         assert_eq!(bg.get(0, 0), 10);
-        tmcsu_update(&flat(50), Some(&no_block), &mut buf, &mut bg, 2);
+        tmcsu_update(&flat(50), Some(&no_block), &mut buf, &mut bg, 2, false);
         assert_eq!(bg.get(0, 0), 50);
     }
 

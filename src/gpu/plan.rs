@@ -21,7 +21,7 @@ use super::resources::{groups, Resources};
 use super::shader::{Shaders, StageDef, Uniform};
 use super::stages::{
     appearance, assessable, evidence, foreground, frame_error, gauss, lspd, median_smooth,
-    mesh_pitch, morphology, net_difference, net_motion, pixel_masks, tmcsu_update,
+    mesh_pitch, morphology, net_motion, pixel_masks, tmcsu_update,
 };
 use crate::config::Config;
 use crate::contract::Want;
@@ -223,7 +223,6 @@ impl Plan {
             gated: vec![
                 Box::new(lspd::Lspd::new(b)),
                 Box::new(net_motion::NetMotionStep::new(b)),
-                Box::new(net_difference::NetDifference::new(b)),
                 Box::new(mesh_pitch::MeshPitchStep::new(b)),
                 Box::new(morphology::BlockingFilter::new(b)),
                 Box::new(tmcsu_update::TmcsuUpdate::new(b)),

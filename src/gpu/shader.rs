@@ -94,6 +94,7 @@ pub fn include_file(name: &str) -> &'static str {
         "background_state" => include_str!("../../shaders/background_state.wgsl"),
         "pitch_masks" => include_str!("../../shaders/pitch_masks.wgsl"),
         "appearance_gate" => include_str!("../../shaders/appearance_gate.wgsl"),
+        "net_difference" => include_str!("../../shaders/net_difference.wgsl"),
         _ => panic!("no shared shader file {name}"),
     }
 }

@@ -35,7 +35,6 @@ pub const STAGES: &[StageDef] = &[
     appearance::DEF,
     evidence::DEF,
     net_motion::DEF,
-    net_difference::DEF,
     mesh_pitch::DEF,
 ];
 

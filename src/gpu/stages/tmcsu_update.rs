@@ -1,7 +1,9 @@
 //! Step 6's selective background update on the device (`shaders/tmcsu_update.wgsl`,
 //! mirrored by `cpu::tmcsu_update`): on update frames each plane's sample goes into its ring
 //! buffer and unblocked pixels of B_c take the lower median of the samples and w_b copies of
-//! the old B_c. One pass per group of planes whose rings share a buffer.
+//! the old B_c (with `background.shortest_half`, an update unblocked by the net's motion the
+//! middle of the shortest half of the samples). One pass per group of planes whose rings share
+//! a buffer.
 //!
 //! With `[background]` on ([`crate::cpu::tmcsu_update`]), the update decides on the device
 //! whether the net moved enough to sample unblocked and which planes it resets, from kept
@@ -10,6 +12,7 @@
 //! the frame state's ([`super::frame_error`]; it was a one-invocation pass after the
 //! foreground, one dispatch per accepted frame).
 
+use crate::config::SHORTEST_HALF_SAMPLES;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::Geometry;
 use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
@@ -27,7 +30,7 @@ pub const DEF: StageDef = StageDef {
         Bind::ReadWrite,
         Bind::ReadWrite,
     ],
-    consts: &[],
+    consts: &[("SHORTEST_HALF_SAMPLES", SHORTEST_HALF_SAMPLES)],
     uniforms: || vec![Params::layout(), Geometry::layout()],
     constants: no_constants,
     zero_workgroup_memory: true,
@@ -50,6 +53,8 @@ uniform! {
         pub reset_after: u32,
         /// The mesh pitch the threshold is measured in until one is measured, 1/16 px.
         pub fallback_pitch16: u32,
+        /// background.shortest_half (0/1).
+        pub shortest_half: u32,
     }
 }
 
@@ -66,6 +71,7 @@ impl Params {
             unblock_percent: bg.unblock_motion_percent,
             reset_after: bg.reset_after,
             fallback_pitch16: bg.pitch16(),
+            shortest_half: bg.shortest_half as u32,
         }
     }
 }
