@@ -742,9 +742,9 @@ fn adaptive_preset_every_stage() {
     );
 }
 
-/// SD in net coordinates (`single_difference.follow_net`) with the adaptive preset on a
+/// SD in net coordinates (`single_difference.follow_net`, on in the adaptive preset) on a
 /// panned dense net at an awkward size: equal every stage of every frame; and it acted (FG_k
-/// differs from the one with SD_k in some frame).
+/// differs from the one with SD_k, `follow_net=false`, in some frame).
 #[test]
 fn net_difference_on_a_panned_net() {
     let Some(ctx) = gpu() else { return };
@@ -780,7 +780,11 @@ fn net_difference_on_a_panned_net() {
             .collect::<Vec<_>>()
     };
     assert!(
-        foreground(&on) != foreground(&config(&sets[..1])),
+        foreground(&on)
+            != foreground(&config(&[
+                "damage.radius=8",
+                "single_difference.follow_net=false"
+            ])),
         "SD in net coordinates never changed FG"
     );
 }
