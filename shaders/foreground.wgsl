@@ -4,9 +4,9 @@
 // planes were dropped. With `inside` (assess.overshoot_inside) the share is of the assessable
 // area, from the counts of the assessable pass (the frame's when the area is empty). With
 // SD'_k (single_difference.follow_net, net_difference.wgsl, computed here and kept) FG_k
-// takes it in place of SD_k once every plane's T_c is in use (the thesis's model is up). With min_defined (tmcsu.min_defined_percent) T_c is
-// also dropped while B_c is defined for less than that % of the frame (tmcsu_update counted
-// its zeros, COUNT_BZERO).
+// takes it in place of SD_k once every plane's T_c is in use (the thesis's model is up).
+// With min_defined (tmcsu.min_defined_percent) T_c is also dropped while B_c is defined for
+// less than that % of the frame (tmcsu_update counted its zeros, COUNT_BZERO).
 
 struct Params {
     frame: Geometry,

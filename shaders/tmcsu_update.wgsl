@@ -11,9 +11,9 @@
 // motion_aware the sample ignores the blocking filter when the net's displacement since the
 // last update frame (kept in COUNT_BG_MOTION, plus this frame's motion) reaches
 // unblock_percent of a mesh pitch, and with shortest_half such an unblocked update takes the
-// middle of the shortest half of the samples instead of their median; with reset_after a plane whose T_c was dropped that many
-// frames in a row with a full buffer (COUNT_BG_PLANE) starts again from B = 0 and only this
-// frame's sample. Those slots, and the functions that read them, are in
+// middle of the shortest half of the samples instead of their median; with reset_after a
+// plane whose T_c was dropped that many frames in a row with a full buffer (COUNT_BG_PLANE)
+// starts again from B = 0 and only this frame's sample. Those slots, and the functions that read them, are in
 // background_state.wgsl: frame_error's `main` steps them after each accepted frame.
 
 struct Params {

@@ -44,7 +44,11 @@ fn motion(clip: &SynthClip, sign: i32) -> Vec<NetMotion> {
 /// Runs the clip with the true motion times `sign` as the oracle, or (`None`) with the
 /// motion the engine measures.
 fn run(params: SynthParams, sign: Option<i32>) -> Scores {
-    let cfg = Config::default();
+    run_with(params, sign, Config::default())
+}
+
+/// [`run`] with configuration `cfg`.
+fn run_with(params: SynthParams, sign: Option<i32>, cfg: Config) -> Scores {
     let clip = SynthClip::new(params);
     let mut pipeline = Pipeline::new(Box::new(CpuBackend::new(&cfg)), &cfg);
     if let Some(sign) = sign {
@@ -62,7 +66,7 @@ fn run(params: SynthParams, sign: Option<i32>) -> Scores {
         let c = r
             .confirmation
             .as_ref()
-            .expect("confirmation is on by default");
+            .expect("confirmation is on by default and in the adaptive preset");
         assert_eq!(c.regions.len(), r.regions.len());
         sites.add(i as u64, &truth, &c.confirmed).unwrap();
         if i >= WARMUP {
@@ -140,4 +144,37 @@ fn measured_motion_meets_the_same_bounds() {
     let s = run(scene(4, 0), None);
     assert_eq!(s.sites.sites, 0);
     assert_eq!(s.confirmed_false, 0);
+}
+
+/// A pan of 40 px a frame at 640×360 (`fast-pan` seed 1, dark threads) under `--preset
+/// adaptive`, with the measured motion: both tears one site each, confirmed within 4 frames
+/// of full view. Before the shortest half of the moving samples and SD in net coordinates
+/// the L-shaped tear waited 7 frames (B̃ leaned to the dark threads, T_c covered the tear)
+/// and the vertical one had no site (SD_k covered 43 % of it); the control without SD in net
+/// coordinates still misses the vertical one.
+#[test]
+fn a_fast_pan_gives_both_tears_a_site_under_the_adaptive_preset() {
+    let params = SynthParams {
+        seed: 1,
+        ..nettear::synth::scene("fast-pan").unwrap()
+    };
+    let adaptive = Config::preset("adaptive").unwrap();
+    let s = run_with(params.clone(), None, adaptive);
+    assert_eq!(s.sites.tears, 2);
+    assert_eq!(s.sites.site_recall, Some(1.0));
+    assert_eq!((s.sites.duplicate_sites, s.sites.false_sites), (0, 0));
+    assert!(
+        s.sites
+            .latency
+            .iter()
+            .all(|l| matches!(l, Some(d) if *d <= 4)),
+        "{:?}",
+        s.sites.latency
+    );
+    assert_eq!(s.confirmed_false, 0);
+    let sd_k = adaptive
+        .with_overrides(&["single_difference.follow_net=false"])
+        .unwrap();
+    let control = run_with(params, None, sd_k);
+    assert!(control.sites.site_recall < Some(1.0), "SD_k hides a tear");
 }

@@ -18,8 +18,8 @@
 //! has no previous frame). The net and the water seen through a tear cancel; what moves
 //! relative to the net (a fish, drifting debris) remains. When the motion is lost (the first
 //! frame, a covered view, `motion.enabled` off) the shift is (0, 0) and SD'_k = SD_k.
-//! Integer-only; `shaders/net_difference.wgsl` computes the same mask, reading the motion
-//! from the counts the net motion stage left on the device.
+//! Integer-only; `shaders/net_difference.wgsl` computes the same mask in the foreground pass,
+//! reading the motion from the counts the net motion stage left on the device.
 
 use crate::config::PlaneThresholds;
 use crate::contract::NetMotion;
