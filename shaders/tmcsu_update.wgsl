@@ -13,8 +13,9 @@
 // unblock_percent of a mesh pitch, and with shortest_half such an unblocked update takes the
 // middle of the shortest half of the samples instead of their median; with reset_after a
 // plane whose T_c was dropped that many frames in a row with a full buffer (COUNT_BG_PLANE)
-// starts again from B = 0 and only this frame's sample. Those slots, and the functions that read them, are in
-// background_state.wgsl: frame_error's `main` steps them after each accepted frame.
+// starts again from B = 0 and only this frame's sample. Those slots, and the functions that
+// read them, are in background_state.wgsl: frame_error's `main` steps them after each
+// accepted frame.
 
 struct Params {
     frame: Geometry,
@@ -125,9 +126,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (unblocked && p.shortest_half != 0u) {
         estimate = shortest_half(sample, ring_at, slot, len, plane_words);
     } else {
-        // The lower median of the len samples and w_b copies of the old B, four pixels at once:
-        // the largest v with count(values < v) ≤ (count − 1)/2, found from the top two bits at a
-        // time (three candidates per sweep), so the ring is swept four times rather than eight.
+        // The lower median of the len samples and w_b copies of the old B, four pixels at
+        // once: the largest v with count(values < v) ≤ (count − 1)/2, found from the top two
+        // bits at a time (three candidates per sweep), so the ring is swept four times rather
+        // than eight.
         let wanted = vec4<u32>((len + p.preservation - 1u) / 2u);
         let one = vec4<u32>(1u);
         let zero = vec4<u32>(0u);

@@ -3,8 +3,9 @@
 //! FG_k = LSPD_k ∪ SD_k ∪ FG^T_k, counted. With `assess.overshoot_inside` the share is of the
 //! assessable area, from the counts the assessable pass left (`counts::TEMPORAL_INSIDE`,
 //! `counts::ASSESSED`). With `single_difference.follow_net` the pass computes SD'_k too
-//! ([`super::net_difference`]) and takes it in place of SD_k once every plane's T_c is in use. With `tmcsu.min_defined_percent` a plane is also dropped while
-//! its B_c is defined for less than that share of the frame (`counts::BZERO`).
+//! ([`super::net_difference`]) and takes it in place of SD_k once every plane's T_c is in
+//! use. With `tmcsu.min_defined_percent` a plane is also dropped while its B_c is defined for
+//! less than that share of the frame (`counts::BZERO`).
 
 use super::net_difference::NetDifference;
 use crate::frame::PLANES;
