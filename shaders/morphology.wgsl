@@ -8,7 +8,10 @@
 //   binary median of one mask instead, computed on the fly (the damage chain's first pass).
 // `row_cover`: per row, pixel x′ with distance g ≤ r covers [x′ − w(g), x′ + w(g)],
 //   w(g) = ⌊√(r² − g²)⌋; two sweeps find the covered pixels; optionally complemented and
-//   counted. Erosion = NOT dilate(NOT X), closing and opening chain these.
+//   counted. Erosion = NOT dilate(NOT X), closing and opening chain these. A job may dilate by
+//   D ⊕ D instead (`sum`: the disc added to itself, extent 2r, its half widths from the
+//   table's second part): the damage chain's two middle erosions are one such (src/cpu/
+//   morphology.rs `erode_twice`).
 // `median`: the binary median of one mask (damage chain windows over 3×3).
 //
 // The distance plane dominates the traffic, so it is as narrow as the cap allows: 4 bits a
@@ -26,6 +29,7 @@
 // src/config.rs), and a `record_radius` job's column pass records it in the counts.
 
 struct Job {
+    // The shape's extent: the disc's radius, or twice it for D ⊕ D (`sum`).
     r: u32,
     cap: u32,
     // Bits per distance (4 or 8), distance words per row, the plane's first word.
@@ -45,6 +49,11 @@ struct Job {
     auto_radius: u32,
     // 1: invocation 0 of the column pass records r in COUNT_DAMAGE_RADIUS.
     record_radius: u32,
+    // The shape's half widths start at discs[table]; sum = 1: D ⊕ D.
+    table: u32,
+    sum: u32,
+    pad0: u32,
+    pad1: u32,
 }
 
 struct Params {
@@ -70,7 +79,8 @@ struct Params {
 @group(0) @binding(1) var<storage, read_write> masks: array<u32>;
 @group(0) @binding(2) var<storage, read_write> dist: array<u32>;
 @group(0) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
-// w(g) = floor(sqrt(r^2 - g^2)) at r * DISC_ROW + g, every r up to MAX_RADIUS.
+// w(g) = floor(sqrt(r^2 - g^2)) at r * DISC_ROW + g, every r up to MAX_RADIUS; then D ⊕ D's
+// half widths for g up to 2r at SUM_AT + r * SUM_ROW + g.
 @group(0) @binding(4) var<storage, read> discs: array<u32>;
 
 // R of this frame from the smoothed mesh pitch (1/16 px) and its confidence, and 1 when it
@@ -91,8 +101,10 @@ fn auto_radius() -> vec2<u32> {
 fn job_at(z: u32) -> Job {
     var job = p.jobs[z];
     if (job.auto_radius != 0u) {
-        job.r = auto_radius().x;
+        let r = auto_radius().x;
+        job.r = select(r, 2u * r, job.sum != 0u);
         job.cap = job.r + 1u;
+        job.table = select(r * DISC_ROW, SUM_AT + r * SUM_ROW, job.sum != 0u);
     }
     return job;
 }
@@ -290,7 +302,7 @@ fn column_distance_median(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 fn half_width(job: Job, g: u32) -> u32 {
-    return discs[job.r * DISC_ROW + g];
+    return discs[job.table + g];
 }
 
 // Row passes split each row into chunks of `row_chunk_words` mask words, one invocation each

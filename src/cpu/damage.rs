@@ -5,13 +5,15 @@
 //! ([`crate::config::DamageConfig::scale`]; README, "Mesh-scale radius").
 
 use crate::config::DamageConfig;
-use crate::cpu::morphology::{binary_median, close, open};
+use crate::cpu::morphology::{binary_median, dilate, erode_twice};
 use crate::frame::BitMask;
 
 /// damage_k from FG_k with the disc of radius `radius`.
 pub fn damage(foreground: &BitMask, cfg: &DamageConfig, radius: u32) -> BitMask {
     let m = binary_median(foreground, cfg.median_size);
-    open(&close(&m, radius), radius).not()
+    // open(close(M)) = dilate(erode(erode(dilate(M)))): the closing's erosion and the
+    // opening's are one erosion by D ⊕ D, as on the device (three dilations, not four).
+    dilate(&erode_twice(&dilate(&m, radius), radius), radius).not()
 }
 
 #[cfg(test)]
@@ -101,6 +103,27 @@ mod tests {
             }
         }
         assert!(flooded > 0 && missed > 0, "{flooded} {missed}");
+    }
+
+    #[test]
+    fn damage_is_the_opening_of_the_closing() {
+        // METHOD.md's definition, literally, on random foregrounds around the nets' density.
+        use crate::cpu::morphology::{close, open};
+        let cfg = Config::default().damage;
+        let mut seed = 0x9e37_79b9u32;
+        for (w, h, r) in [(40, 30, 3), (61, 47, 5), (90, 70, 14), (33, 80, 9)] {
+            for density in [3, 6, 8] {
+                let fg = BitMask::from_fn(w, h, |_, _| {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 17;
+                    seed ^= seed << 5;
+                    seed % 10 < density
+                });
+                let m = binary_median(&fg, cfg.median_size);
+                let want = open(&close(&m, r), r).not();
+                assert_eq!(damage(&fg, &cfg, r), want, "{w}x{h} r{r} density {density}");
+            }
+        }
     }
 
     #[test]

@@ -10,10 +10,13 @@
 //!   g ≤ r covers [x′ − w(g), x′ + w(g)] where w(g) = ⌊√(r² − g²)⌋ is the disc's half width at
 //!   height g, and two sweeps find the covered pixels. The GPU shader runs the same two passes.
 //!   The brute-force definition checks it in the tests.
+//! * Eroding twice by the disc D is eroding once by D ⊕ D, exactly, borders included
+//!   ([`erode_twice`]): the same two passes with D ⊕ D's half widths, whose extent is 2r.
+//!   The damage step (close, then open, with the same disc) meets in two such erosions.
 //! * The binary median of an odd s×s window is set when at least (s² + 1)/2 pixels are set
 //!   (**pinned**: 5 of 9 for 3×3). It is a filter, so it reads outside pixels replicated.
 
-use crate::disc::disc_half_widths;
+use crate::disc::{disc_half_widths, disc_sum_half_widths};
 use crate::frame::BitMask;
 
 /// Vertical distance from each pixel to the nearest set pixel of its column, capped at
@@ -37,10 +40,11 @@ pub fn column_distance(mask: &BitMask, cap: u32) -> Vec<u32> {
     dist
 }
 
-/// Second dilation pass: a pixel is set when some x′ in its row with column distance g ≤ r
-/// lies within the disc's half width w(g).
-pub fn row_cover(dist: &[u32], width: usize, height: usize, r: u32) -> BitMask {
-    let half = disc_half_widths(r);
+/// Second dilation pass: a pixel is set when some x′ in its row with column distance
+/// g ≤ r lies within the shape's half width `half[g]`, r = `half.len() − 1` (the shape's
+/// extent: the disc's radius, or 2r for D ⊕ D).
+pub fn row_cover(dist: &[u32], width: usize, height: usize, half: &[u32]) -> BitMask {
+    let r = half.len() as u32 - 1;
     let mut out = BitMask::new(width, height);
     for y in 0..height {
         let row = &dist[y * width..(y + 1) * width];
@@ -68,12 +72,35 @@ pub fn row_cover(dist: &[u32], width: usize, height: usize, r: u32) -> BitMask {
     out
 }
 
+/// Dilation by the symmetric shape with half widths `half` (non-increasing in g, so that a
+/// column's nearest set pixel decides); outside pixels count as 0.
+fn dilate_by(mask: &BitMask, half: &[u32]) -> BitMask {
+    let extent = half.len() as u32 - 1;
+    row_cover(
+        &column_distance(mask, extent + 1),
+        mask.width,
+        mask.height,
+        half,
+    )
+}
+
 /// Dilation by the disc of radius r; outside pixels count as 0.
 pub fn dilate(mask: &BitMask, r: u32) -> BitMask {
     if r == 0 {
         return mask.clone();
     }
-    row_cover(&column_distance(mask, r + 1), mask.width, mask.height, r)
+    dilate_by(mask, &disc_half_widths(r))
+}
+
+/// erode(erode(X, r), r), as one erosion by D ⊕ D. With outside pixels counting as 1 the two
+/// agree at the borders too: where a pixel p's D ⊕ D reaches an unset z, p + a = z − b with
+/// a, b in D, and moving a and b's coordinates towards each other's side (D is symmetric and
+/// shrinks towards its axes) puts p + a between p and z, so inside the image.
+pub fn erode_twice(mask: &BitMask, r: u32) -> BitMask {
+    if r == 0 {
+        return mask.clone();
+    }
+    dilate_by(&mask.not(), &disc_sum_half_widths(r)).not()
 }
 
 /// Erosion by the disc of radius r; outside pixels count as 1.
@@ -216,6 +243,52 @@ mod tests {
     }
 
     #[test]
+    fn the_discs_sum_is_every_a_plus_b() {
+        for r in 0..=9 {
+            let d = brute::disc(r);
+            let mut sum = std::collections::BTreeSet::new();
+            for a in &d {
+                for b in &d {
+                    sum.insert((a.0 + b.0, a.1 + b.1));
+                }
+            }
+            let half = disc_sum_half_widths(r);
+            let from_half: std::collections::BTreeSet<(isize, isize)> = (0..=2 * r as isize)
+                .flat_map(|g| {
+                    let w = half[g as usize] as isize;
+                    (-w..=w).flat_map(move |dx| [(dx, g), (dx, -g)])
+                })
+                .collect();
+            assert_eq!(from_half, sum, "radius {r}");
+            assert!(
+                half.windows(2).all(|p| p[0] >= p[1]),
+                "radius {r}: {half:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn eroding_twice_is_one_erosion_by_the_sum_at_all_small_sizes() {
+        let mut seed = 0x2545_f491u32;
+        for w in 1..=9 {
+            for h in 1..=9 {
+                for density in [2, 5, 9] {
+                    let m = BitMask::from_fn(w, h, |_, _| {
+                        seed ^= seed << 13;
+                        seed ^= seed >> 17;
+                        seed ^= seed << 5;
+                        seed % 10 < density
+                    });
+                    for r in 0..=4 {
+                        let twice = brute::erode(&brute::erode(&m, r), r);
+                        assert_eq!(erode_twice(&m, r), twice, "{w}x{h} density {density} r{r}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn median_majority_and_borders() {
         // A lone pixel vanishes.
         let mut m = BitMask::new(5, 5);
@@ -245,6 +318,11 @@ mod tests {
         fn dilate_and_erode_match_definition(m in mask_strategy(24), r in 0u32..8) {
             prop_assert_eq!(dilate(&m, r), brute::dilate(&m, r));
             prop_assert_eq!(erode(&m, r), brute::erode(&m, r));
+        }
+
+        #[test]
+        fn erode_twice_matches_two_erosions(m in mask_strategy(40), r in 0u32..10) {
+            prop_assert_eq!(erode_twice(&m, r), erode(&erode(&m, r), r));
         }
 
         #[test]

@@ -17,7 +17,7 @@
 use wgpu::util::DeviceExt;
 
 use crate::config::{Config, Radius, MAX_RADIUS};
-use crate::disc::disc_half_widths;
+use crate::disc::{disc_half_widths, disc_sum_half_widths};
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::{groups, Geometry};
@@ -27,6 +27,10 @@ use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
 pub const JOBS: usize = 3;
 /// Entries per radius in the disc table: w(g) for g = 0..=127 (`config::MAX_RADIUS`).
 pub const DISC_ROW: usize = 128;
+/// Where the table of D ⊕ D's half widths starts (after every disc's), and its entries per
+/// radius: W(g) for g = 0..=2r.
+pub const SUM_AT: usize = (MAX_RADIUS as usize + 1) * DISC_ROW;
+pub const SUM_ROW: usize = 2 * DISC_ROW;
 
 pub const DEF: StageDef = StageDef {
     name: "morphology",
@@ -45,7 +49,12 @@ pub const DEF: StageDef = StageDef {
         Bind::ReadWrite,
         Bind::Read,
     ],
-    consts: &[("JOBS", JOBS as u32), ("DISC_ROW", DISC_ROW as u32)],
+    consts: &[
+        ("JOBS", JOBS as u32),
+        ("DISC_ROW", DISC_ROW as u32),
+        ("SUM_AT", SUM_AT as u32),
+        ("SUM_ROW", SUM_ROW as u32),
+    ],
     uniforms: || vec![Params::layout(), Geometry::layout(), Job::layout()],
     constants: no_constants,
     zero_workgroup_memory: true,
@@ -73,6 +82,7 @@ pub fn sweep_chunks(cpu_adapter: bool, geo: &Geometry) -> (u32, u32) {
 uniform! {
     /// One dilation (or, for `median`, one binary median) of a dispatch.
     pub struct Job {
+        /// The shape's extent: the disc's radius, or twice it for D ⊕ D (`sum`).
         pub r: u32,
         /// r + 1: distances are capped there.
         pub cap: u32,
@@ -99,6 +109,12 @@ uniform! {
         /// 1: invocation 0 of the column pass records r (and whether it is auto) in
         /// `counts::DAMAGE_RADIUS` (the damage chain's first job).
         pub record_radius: u32,
+        /// The shape's half widths: their first entry in the disc table.
+        pub table: u32,
+        /// 1: the shape is D ⊕ D, the disc added to itself (an auto job doubles its R).
+        pub sum: u32,
+        pub pad0: u32,
+        pub pad1: u32,
     }
 }
 
@@ -125,19 +141,23 @@ uniform! {
 }
 
 /// The disc table: w(g) = ⌊√(r² − g²)⌋ at `r * DISC_ROW + g` for every r ≤ `MAX_RADIUS` and
-/// g ≤ r (0 beyond).
+/// g ≤ r (0 beyond), then D ⊕ D's half widths at `SUM_AT + r * SUM_ROW + g` for g ≤ 2r.
 fn disc_table() -> Vec<u32> {
-    let mut t = vec![0; (MAX_RADIUS as usize + 1) * DISC_ROW];
+    let mut t = vec![0; SUM_AT + (MAX_RADIUS as usize + 1) * SUM_ROW];
     for r in 0..=MAX_RADIUS {
         for (g, w) in disc_half_widths(r).into_iter().enumerate() {
             t[r as usize * DISC_ROW + g] = w;
+        }
+        for (g, w) in disc_sum_half_widths(r).into_iter().enumerate() {
+            t[SUM_AT + r as usize * SUM_ROW + g] = w;
         }
     }
     t
 }
 
-/// One dilation by a disc: the OR of up to three input masks (complemented for erosion)
-/// into `out` (optionally complemented, its set pixels added to counts slot `count`).
+/// One dilation by a disc (or by D ⊕ D, `sum`): the OR of up to three input masks
+/// (complemented for erosion) into `out` (optionally complemented, its set pixels added to
+/// counts slot `count`).
 #[derive(Clone, Copy, Debug)]
 struct Dilation {
     inputs: [u32; 3],
@@ -150,6 +170,7 @@ struct Dilation {
     /// R from the device (`damage.radius = "auto"`); `r` is then `MAX_RADIUS` for sizing.
     auto: bool,
     record: bool,
+    sum: bool,
 }
 
 impl Dilation {
@@ -166,6 +187,7 @@ impl Dilation {
             count: counts::NONE,
             auto: false,
             record: false,
+            sum: false,
         }
     }
 }
@@ -198,7 +220,8 @@ pub fn distance_words(config: &Config, width: u32, height: u32) -> u32 {
     [
         inner_words,
         plane(tm.close_blocking),
-        plane(config.damage.largest_radius()),
+        // The damage chain's erosion by D ⊕ D reaches twice its radius.
+        plane(2 * config.damage.largest_radius()),
     ]
     .into_iter()
     .max()
@@ -275,10 +298,14 @@ impl<'a, 'b> Sweeps<'a, 'b> {
         let mut params = self.base;
         let (mut next, mut col_bytes, mut row_bytes) = (0, 0, 0);
         for (i, j) in jobs.iter().enumerate() {
-            let dbits = dist_bits(j.r);
+            let (extent, table) = match j.sum {
+                false => (j.r, j.r as usize * DISC_ROW),
+                true => (2 * j.r, SUM_AT + j.r as usize * SUM_ROW),
+            };
+            let dbits = dist_bits(extent);
             params.jobs[i] = Job {
-                r: j.r,
-                cap: j.r + 1,
+                r: extent,
+                cap: extent + 1,
                 dbits,
                 dwords: self.base.column_groups * dbits / 4,
                 dist_at: next,
@@ -292,9 +319,11 @@ impl<'a, 'b> Sweeps<'a, 'b> {
                 count_slot: j.count,
                 auto_radius: j.auto as u32,
                 record_radius: j.record as u32,
+                table: table as u32,
+                sum: j.sum as u32,
                 ..bytemuck::Zeroable::zeroed()
             };
-            next += dist_words(j.r, geo.width, geo.height);
+            next += dist_words(extent, geo.width, geo.height);
             let dist_plane = plane * dbits as u64 / 8;
             col_bytes += j.n_in as u64 * mask + 3 * dist_plane;
             row_bytes += 2 * dist_plane + 3 * mask;
@@ -432,16 +461,17 @@ impl Damage {
             record: true,
             ..job(first_in, false, t_a, false)
         };
+        // open(close(M)) = dil(ero(ero(dil(M)))), and the two erosions are one by D ⊕ D
+        // (`cpu::morphology::erode_twice`): three dilations, two dispatches fewer.
+        let eroded = Dilation {
+            sum: true,
+            ..job(t_a, true, t_b, true)
+        };
         let opened = Dilation {
             count: counts::DAMAGE,
-            ..job(t_a, false, at.damage, true)
+            ..job(t_b, false, at.damage, true)
         };
-        for (column, job) in [
-            (first_col, first),
-            (col, job(t_a, true, t_b, true)),
-            (col, job(t_b, true, t_a, true)),
-            (col, opened),
-        ] {
+        for (column, job) in [(first_col, first), (col, eroded), (col, opened)] {
             passes.extend(sweeps.dilations("damage", column, &[job]));
         }
         Self { passes }
