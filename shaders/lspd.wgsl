@@ -1,6 +1,7 @@
 // Step 3, LSPD (METHOD.md; mirrors src/cpu/lspd.rs): the binary median of each plane's
 // sharpness mask (made by pixel_masks.wgsl), ORed over the planes → LSPD_k, counted. One
-// invocation per mask word.
+// invocation per mask word; the word itself is lspd_word.wgsl's. Recorded only with the net
+// motion off: otherwise net_motion.wgsl's pool pass makes LSPD_k as it pools it.
 
 struct Params {
     frame: Geometry,
@@ -21,11 +22,7 @@ fn median_or(@builtin(global_invocation_id) id: vec3<u32>) {
     if (wx >= p.frame.mask_row_words || y >= p.frame.height) {
         return;
     }
-    var word = 0u;
-    for (var c = 0u; c < 5u; c++) {
-        let base = p.sharp_offset + c * p.mask_words;
-        word |= binary_median_word(base, p.frame.width, p.frame.height, p.frame.mask_row_words, wx, y, p.median_size);
-    }
+    let word = lspd_word(p.frame, p.sharp_offset, p.mask_words, p.median_size, wx, y);
     masks[p.lspd_offset + y * p.frame.mask_row_words + wx] = word;
     if (word != 0u) {
         atomicAdd(&counts[COUNT_LSPD], countOneBits(word));

@@ -1,8 +1,10 @@
 // Net motion (beyond the thesis, its 6.4; mirrors src/cpu/net_motion.rs): the shift that best
 // overlays LSPD_{k−1} on LSPD_k, coarse to fine, decided on the device. Three entry points,
 // one dispatch each (all indirect: a skipped frame runs none):
-//   pool:   LSPD_k copied into the history slot `cur` (the frame state's COUNT_STATE_CUR, as
-//           for the filtered planes) and pooled into cells of 4×4 pixels
+//   pool:   LSPD_k made (lspd_word.wgsl, from the five sharpness masks: the LSPD stage
+//           records no pass of its own then), written and counted, copied into the history
+//           slot `cur` (the frame state's COUNT_STATE_CUR, as for the filtered planes) and
+//           pooled into cells of 4×4 pixels
 //           (set when at least pool_min are set), one invocation per pooled word; the
 //           coarse counts cleared. With the mesh pitch on, its entry point `pool_pitch`
 //           takes the place of `pool` and also writes the mesh pitch's copies of LSPD_k
@@ -21,6 +23,10 @@
 struct Params {
     frame: Geometry,
     lspd_offset: u32,
+    // The five sharpness masks LSPD_k is made from, mask_words apart, and its median size.
+    sharp_offset: u32,
+    mask_words: u32,
+    median_size: u32,
     // The pooled masks: width, height (cells), words per row.
     pooled_width: u32,
     pooled_height: u32,
@@ -47,7 +53,7 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
-@group(0) @binding(1) var<storage, read> masks: array<u32>;
+@group(0) @binding(1) var<storage, read_write> masks: array<u32>;
 // LSPD history (two frames), then the pooled history (two frames).
 @group(0) @binding(2) var<storage, read_write> history: array<u32>;
 // 3 counts per coarse shift (dy major), then the prior (dx, dy as i32 bits).
@@ -149,6 +155,7 @@ fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
     }
     var word = 0u;
     var or_word = 0u;
+    var lspd_count = 0u;
     for (var j = 0u; j < 4u; j++) {
         let q = 4u * wx + j;
         if (q >= p.frame.mask_row_words) {
@@ -161,7 +168,9 @@ fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
             if (y >= p.frame.height) {
                 break;
             }
-            let m = masks[p.lspd_offset + y * p.frame.mask_row_words + q];
+            let m = lspd_word(p.frame, p.sharp_offset, p.mask_words, p.median_size, q, y);
+            masks[p.lspd_offset + y * p.frame.mask_row_words + q] = m;
+            lspd_count += countOneBits(m);
             history[lspd_slot(cur_slot()) + y * p.frame.mask_row_words + q] = m;
             if (pitch) {
                 pitch_words[pitch_fine_row(p.frame, y) + q] = m;
@@ -186,6 +195,9 @@ fn pool_word(id: vec3<u32>, groups: vec3<u32>, pitch: bool) {
             word |= select(0u, 1u, e >= p.pool_min) << (8u * j + 2u * i);
             word |= select(0u, 1u, o >= p.pool_min) << (8u * j + 2u * i + 1u);
         }
+    }
+    if (lspd_count != 0u) {
+        atomicAdd(&counts[COUNT_LSPD], lspd_count);
     }
     history[pooled_slot(cur_slot()) + cy * p.pooled_row_words + wx] = word & valid_bits(wx, p.pooled_width);
     if (pitch) {

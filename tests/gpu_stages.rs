@@ -377,6 +377,9 @@ impl nettear::gpu::plan::Step for Gate {
     }
 }
 
+/// LSPD_k from the five sharpness masks: by the LSPD stage's pass with the net motion off,
+/// and by the net motion's pool pass with it on (which leaves the history and pooled masks
+/// to the net motion's tests).
 #[test]
 fn lspd_matches_median_or() {
     let strategy = (
@@ -384,15 +387,17 @@ fn lspd_matches_median_or() {
         any::<u32>(),
         0u32..=100,
         prop_oneof![Just(1u32), Just(3), Just(5), Just(7)],
+        any::<bool>(),
     );
     check_stage(
         "lspd",
         &Config::default(),
         24,
         strategy,
-        |h, (wh, seed, percent, median)| {
+        |h, (wh, seed, percent, median, motion)| {
             let mut config = Config::default();
             config.lspd.median_size = median;
+            config.motion.enabled = motion;
             let f = frame(h, wh, &config);
             let mut rng = Rng(seed | 1);
             let sharp: Vec<BitMask> = (0..PLANES)
@@ -403,8 +408,12 @@ fn lspd_matches_median_or() {
                 f.write_mask(at.sharp + c as u32 * f.res.geometry.mask_words(), m);
             }
             f.write_counts(&[0; counts::WORDS as usize]);
-            f.run(lspd::Lspd::new, &FrameCtx::default())
-                .map_err(gpu_err)?;
+            if motion {
+                f.run(net_motion::NetMotionStep::new, &FrameCtx::default())
+            } else {
+                f.run(lspd::Lspd::new, &FrameCtx::default())
+            }
+            .map_err(gpu_err)?;
             let want = cpu::lspd::median_or(&sharp, median);
             prop_assert_eq!(
                 f.counts().map_err(gpu_err)?[counts::LSPD as usize] as u64,
@@ -1113,6 +1122,26 @@ fn foreground_matches_union_and_overshoot_exclusion() {
 
 /// A net-like LSPD mask seen through a window at (ox, oy): threads every `pitch` px both
 /// ways, with `noise` ‰ of pixels flipped (fish, algae, flicker).
+/// Writes LSPD_k `lspd` as the LSPD stage leaves it and as the net motion's pool pass makes
+/// it: the mask itself, and the sharpness masks it is made from under `lspd_as_written`'s
+/// config (plane 0 the mask, the others empty, a median of size 1).
+fn write_lspd(f: &HarnessFrame, lspd: &BitMask) {
+    let at = f.arena();
+    f.write_mask(at.lspd, lspd);
+    let empty = BitMask::new(lspd.width, lspd.height);
+    for c in 0..PLANES {
+        let plane = if c == 0 { lspd } else { &empty };
+        f.write_mask(at.sharp + c as u32 * f.res.geometry.mask_words(), plane);
+    }
+}
+
+/// A config under which the sharpness masks `write_lspd` writes make LSPD_k as written.
+fn lspd_as_written() -> Config {
+    let mut config = Config::default();
+    config.lspd.median_size = 1;
+    config
+}
+
 fn net_mask(
     w: usize,
     h: usize,
@@ -1152,7 +1181,7 @@ fn net_motion_matches_pool_coarse_refine_over_frames() {
             (radius, pool_min, tie, texture, min_conf),
             (pitch, noise, blank, with_pitch),
         )| {
-            let mut config = Config::default();
+            let mut config = lspd_as_written();
             // With the mesh pitch on, the pool pass writes its copies too (`pool_pitch`).
             config.pitch.enabled = with_pitch;
             config.motion.search_radius = radius;
@@ -1207,7 +1236,7 @@ fn net_motion_similarity_of_rolling_and_zooming_nets() {
         12,
         strategy,
         |h, (wh, seed, (roll, zoom, shift, noise), (which, diamond))| {
-            let config = Config::default();
+            let config = lspd_as_written();
             let f = frame(h, wh, &config);
             let step = f.build(net_motion::NetMotionStep::new);
             let p = MotionParams::new(&config.motion, wh.0, wh.1);
@@ -1294,7 +1323,7 @@ impl MotionRun {
         min_confidence: u32,
         lspd: BitMask,
     ) -> Result<NetMotion, TestCaseError> {
-        f.write_mask(f.arena().lspd, &lspd);
+        write_lspd(f, &lspd);
         f.write_counts(&[0; counts::WORDS as usize]);
         let ctx = FrameCtx {
             cur: self.k % 2,
@@ -1349,7 +1378,7 @@ fn grid_mask(
 #[test]
 fn mesh_pitch_strays_over_frames() {
     let Some(ctx) = common::gpu() else { return };
-    let mut config = Config::default();
+    let mut config = lspd_as_written();
     config.pitch.enabled = true;
     config.pitch.stray_frames = 4;
     // LSPD_k's pitch alone (the thread mask has its own test).
@@ -1384,7 +1413,7 @@ fn mesh_pitch_strays_over_frames() {
     ];
     for (k, &(mesh, held)) in frames.iter().enumerate() {
         let lspd = grid_mask(wh.0, wh.1, mesh, 2, false, 1, &mut rng);
-        f.write_mask(f.arena().lspd, &lspd);
+        write_lspd(&f, &lspd);
         f.write_counts(&[0; counts::WORDS as usize]);
         // The net motion's pool pass writes the stage's copies; then the motion as held or
         // lost, as its refine would leave it.
@@ -1432,7 +1461,7 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
             (prop_oneof![Just(100u32), Just(1000)], 4u32..=40).prop_map(Some)
         ],
     );
-    let mut config = Config::default();
+    let mut config = lspd_as_written();
     config.pitch.enabled = true;
     // GPU = CPU on one case; the CPU's result. `threads`: (thread_sign_below, the pitch of
     // the S ≤ −t grid); the lspd argument: LSPD_k's grid, or noise of that percent.
@@ -1454,7 +1483,7 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
             Some(percent) => mask(wh.0, wh.1, percent, &mut rng),
             None => grid_mask(wh.0, wh.1, pitch, thick, diamond, noise, &mut rng),
         };
-        f.write_mask(f.arena().lspd, &lspd);
+        write_lspd(&f, &lspd);
         let mut words = [0; counts::WORDS as usize];
         // S ≤ −t a thin grid at its own pitch, S ≥ t another one: either may be sparser.
         let signs = threads.map(|(_, tp)| {

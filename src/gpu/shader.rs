@@ -95,6 +95,7 @@ pub fn include_file(name: &str) -> &'static str {
         "pitch_masks" => include_str!("../../shaders/pitch_masks.wgsl"),
         "appearance_gate" => include_str!("../../shaders/appearance_gate.wgsl"),
         "net_difference" => include_str!("../../shaders/net_difference.wgsl"),
+        "lspd_word" => include_str!("../../shaders/lspd_word.wgsl"),
         _ => panic!("no shared shader file {name}"),
     }
 }

@@ -1,5 +1,8 @@
 //! Step 3's last part on the device (`shaders/lspd.wgsl`, mirrored by `cpu::lspd::median_or`):
-//! the binary median of each plane's sharpness mask, ORed into LSPD_k and counted.
+//! the binary median of each plane's sharpness mask, ORed into LSPD_k and counted. A pass of
+//! its own only with the net motion off: otherwise the net motion's pool pass, which reads
+//! LSPD_k right after it is made, makes it ([`super::net_motion`]; the word is
+//! `shaders/lspd_word.wgsl` for both).
 
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::Geometry;
@@ -8,7 +11,7 @@ use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
 pub const DEF: StageDef = StageDef {
     name: "lspd",
     wgsl: include_str!("../../../shaders/lspd.wgsl"),
-    includes: &["common", "mask_read"],
+    includes: &["common", "mask_read", "lspd_word"],
     entry_points: &["median_or"],
     bindings: &[Bind::Uniform, Bind::ReadWrite, Bind::ReadWrite],
     consts: &[],
@@ -28,7 +31,7 @@ uniform! {
 }
 
 pub struct Lspd {
-    pass: Pass,
+    pass: Option<Pass>,
 }
 
 impl Lspd {
@@ -47,21 +50,23 @@ impl Lspd {
         let mask = res.geometry.mask_traffic();
         Self {
             // Five sharp masks in, LSPD out.
-            pass: b.pass(
-                "lspd",
-                &DEF,
-                "median_or",
-                &params,
-                &[&res.masks, &res.counts],
-                b.mask_groups(1),
-                5 * mask + mask,
-            ),
+            pass: (!b.config.motion.enabled).then(|| {
+                b.pass(
+                    "lspd",
+                    &DEF,
+                    "median_or",
+                    &params,
+                    &[&res.masks, &res.counts],
+                    b.mask_groups(1),
+                    5 * mask + mask,
+                )
+            }),
         }
     }
 }
 
 impl Step for Lspd {
     fn passes<'a>(&'a self, _frame: &FrameCtx, out: &mut Vec<&'a Pass>) {
-        out.push(&self.pass);
+        out.extend(&self.pass);
     }
 }

@@ -3,6 +3,11 @@
 //! mask, then one workgroup picks, refines at full resolution and writes the result into the
 //! counts (and the prior for the next frame) — three dispatches, no CPU round trip.
 //!
+//! The pool pass also makes LSPD_k (`shaders/lspd_word.wgsl`, the LSPD stage's word, from the
+//! five sharpness masks), so with the net motion on the LSPD stage records no pass
+//! ([`super::lspd`]): the pass that reads LSPD_k right after it is made computes it instead,
+//! one dispatch fewer every frame.
+//!
 //! With the mesh pitch on, the pool pass is the shader's `pool_pitch`, which also writes the
 //! mesh pitch's copies of LSPD_k ([`super::mesh_pitch`], `shaders/pitch_masks.wgsl`): both
 //! stages pool LSPD_k in 4×4 cells right after it is made, so one pass reads it for both and
@@ -22,11 +27,11 @@ use crate::gpu::stages::mesh_pitch;
 pub const DEF: StageDef = StageDef {
     name: "net_motion",
     wgsl: include_str!("../../../shaders/net_motion.wgsl"),
-    includes: &["common", "pitch_masks"],
+    includes: &["common", "mask_read", "lspd_word", "pitch_masks"],
     entry_points: &["pool", "pool_pitch", "coarse", "refine"],
     bindings: &[
         Bind::Uniform,
-        Bind::Read,
+        Bind::ReadWrite,
         Bind::ReadWrite,
         Bind::ReadWrite,
         Bind::ReadWrite,
@@ -58,6 +63,10 @@ uniform! {
         pub frame: Geometry,
         /// LSPD_k in the mask arena.
         pub lspd_offset: u32,
+        /// The five sharpness masks LSPD_k is made from (`mask_words` apart) and its median.
+        pub sharp_offset: u32,
+        pub mask_words: u32,
+        pub median_size: u32,
         /// The pooled masks: width, height (cells), words per row.
         pub pooled_width: u32,
         pub pooled_height: u32,
@@ -100,6 +109,9 @@ impl NetMotionStep {
         let params = Params {
             frame: g,
             lspd_offset: res.arena.lspd,
+            sharp_offset: res.arena.sharp,
+            mask_words: g.mask_words(),
+            median_size: cfg.lspd.median_size,
             pooled_width: pw,
             pooled_height: ph,
             pooled_row_words: prw,
@@ -160,11 +172,12 @@ impl NetMotionStep {
                 b.pass("net_motion", &DEF, entry, &buffer, &bufs, groups, bytes)
             };
             passes = vec![
-                // LSPD_k in, its copy and pooled mask out (and the mesh pitch's).
+                // The five sharpness masks in, LSPD_k, its copy and pooled mask out (and the
+                // mesh pitch's).
                 pass(
                     pool,
                     [groups(prw, 8), groups(ph, 8), 1],
-                    2 * mask + pooled + pitch_bytes,
+                    7 * mask + pooled + pitch_bytes,
                 ),
                 // Both pooled masks in.
                 pass("coarse", [groups(lanes, 64), 1, 1], 2 * pooled),
