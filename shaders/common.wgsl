@@ -68,3 +68,14 @@ fn ddt4(f: vec4<i32>, lower: u32, upper: u32) -> vec4<bool> {
 fn bits4(b: vec4<bool>) -> u32 {
     return dot(select(vec4<u32>(0u), vec4<u32>(1u, 2u, 4u, 8u), b), vec4<u32>(1u));
 }
+
+// num·65536/den for num ≤ den < 2^24, in two 8-bit steps (src/cpu/net_motion.rs `ratio16`):
+// the net motion's Dice and the mesh pitch's.
+fn ratio16(num: u32, den: u32) -> u32 {
+    if (den == 0u) {
+        return 0u;
+    }
+    let hi = (num << 8u) / den;
+    let rem = (num << 8u) % den;
+    return (hi << 8u) | ((rem << 8u) / den);
+}

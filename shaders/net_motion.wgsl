@@ -13,7 +13,8 @@
 //   coarse: every shift of up to rc cells each way over the whole pooled masks: |A∧B|, |A|,
 //           |B| of the overlap, added into `scores`; one
 //           invocation per 16 shifts of dx, one dy and one band of rows.
-//   refine: one workgroup: the coarse pick (near-ties go to the shift nearest the prior), the
+//   refine: one workgroup (`refine_pick` with the mesh pitch on: then the mesh pitch's pick
+//           after it, pitch_pick.wgsl): the coarse pick (near-ties go to the shift nearest the prior), the
 //           shifts within ±2 pixels of it and of the prior at full resolution on the central
 //           half of the frame, the final pick, its confidence, the result in `counts` and the
 //           prior for the next frame; then (`motion.similarity`) the shifts within ±6 pixels
@@ -50,6 +51,9 @@ struct Params {
     // The V plane's two signs in the arena, which `pool_pitch` copies for the
     // mesh pitch (pitch_masks.wgsl); NO_THREADS: none.
     threads_offset: u32,
+    pad0: u32,
+    // The mesh pitch's pick, which `refine_pick` runs (pitch_pick.wgsl).
+    pitch: PitchPick,
 }
 
 @group(0) @binding(0) var<uniform> p: Params;
@@ -62,6 +66,9 @@ struct Params {
 // The mesh pitch's copies of LSPD_k (pitch_masks.wgsl), written by `pool_pitch` only (a
 // placeholder word without the mesh pitch).
 @group(0) @binding(5) var<storage, read_write> pitch_words: array<u32>;
+// The mesh pitch's scores (its correlate pass's counts, then its history ring), which
+// `refine_pick` picks from; a placeholder word without the mesh pitch.
+@group(0) @binding(6) var<storage, read_write> pitch_scores: array<atomic<u32>>;
 
 const FINE_RADIUS: i32 = 2;
 const WG: u32 = 64u;
@@ -108,16 +115,6 @@ fn shifted(a: u32, b: u32, c: u32, t: vec4<u32>) -> vec4<u32> {
     let s = t & vec4<u32>(31u);
     let joined = (lo_word >> s) | (hi_word << (vec4<u32>(32u) - s));
     return select(joined, lo_word, s == vec4<u32>(0u));
-}
-
-// num·65536/den for num ≤ den < 2^24, in two 8-bit steps (src/cpu/net_motion.rs `ratio16`).
-fn ratio16(num: u32, den: u32) -> u32 {
-    if (den == 0u) {
-        return 0u;
-    }
-    let hi = (num << 8u) / den;
-    let rem = (num << 8u) % den;
-    return (hi << 8u) | ((rem << 8u) / den);
 }
 
 fn dice(and_: u32, a: u32, b: u32) -> u32 {
@@ -440,6 +437,23 @@ fn confidence_above(and_: u32, a: u32, b: u32, n: u32) -> u32 {
 
 @compute @workgroup_size(64)
 fn refine(@builtin(local_invocation_index) lane: u32) {
+    refine_lanes(lane);
+}
+
+// `refine`, then the mesh pitch's pick (pitch_pick.wgsl), which needs this frame's motion
+// (whether it holds) and the mesh pitch's correlate pass, recorded between `coarse` and this
+// one: the pick needs no dispatch of its own.
+@compute @workgroup_size(64)
+fn refine_pick(@builtin(local_invocation_index) lane: u32) {
+    refine_lanes(lane);
+    storageBarrier();
+    if (lane == 0u) {
+        pk = p.pitch;
+        pitch_pick();
+    }
+}
+
+fn refine_lanes(lane: u32) {
     let n = u32(2 * p.rc + 1);
     if (lane == 0u) {
         // The coarse pick (src/cpu/net_motion.rs `pick_coarse`), the prior in cells.

@@ -1374,20 +1374,22 @@ fn grid_mask(
 /// The smoothing's strays on the device (`cpu::mesh_pitch::smooth`): a run of frames whose
 /// net jumps from a pitch of 18 px to 40 px and back, the net motion held on some frames and
 /// lost on others, strays restarting the smoothing after 4 in a row: GPU = CPU every frame,
-/// and the strays were judged (some held off, one restart).
+/// and the strays were judged (some held off, one restart). The pick runs in the net
+/// motion's `refine_pick`, after the motion it judges by: here without a confidence floor,
+/// so the motion holds exactly on the frames run with a previous one.
 #[test]
 fn mesh_pitch_strays_over_frames() {
     let Some(ctx) = common::gpu() else { return };
     let mut config = lspd_as_written();
     config.pitch.enabled = true;
     config.pitch.stray_frames = 4;
+    config.motion.min_confidence = 0;
     // LSPD_k's pitch alone (the thread mask has its own test).
     config.pitch.thread_sign = 0;
     let h = Harness::new(&ctx.device, &ctx.queue, &config).expect("stages compile");
     let wh = (320, 200);
     let f = frame(&h, wh, &config);
-    let motion = f.build(net_motion::NetMotionStep::new);
-    let pitch = f.build(mesh_pitch::MeshPitchStep::new);
+    let step = f.build(net_motion::NetMotionStep::new);
     let p = cpu::mesh_pitch::PitchParams::new(&config.pitch, wh.0, wh.1);
     let mut history = cpu::mesh_pitch::PitchHistory::default();
     let mut rng = Rng(99);
@@ -1415,14 +1417,16 @@ fn mesh_pitch_strays_over_frames() {
         let lspd = grid_mask(wh.0, wh.1, mesh, 2, false, 1, &mut rng);
         write_lspd(&f, &lspd);
         f.write_counts(&[0; counts::WORDS as usize]);
-        // The net motion's pool pass writes the stage's copies; then the motion as held or
-        // lost, as its refine would leave it.
-        f.run_step(&motion, &FrameCtx::default()).unwrap();
-        let mut words = [0u32; counts::WORDS as usize];
-        words[counts::MOTION_CONFIDENCE as usize] = if held { 500 } else { 1 << 16 };
-        f.write_counts(&words);
-        f.run_step(&pitch, &FrameCtx::default()).unwrap();
-        let got = mesh_pitch::decode(&f.counts().unwrap(), true).unwrap();
+        let frame = FrameCtx {
+            cur: k % 2,
+            has_previous: held,
+            ..Default::default()
+        };
+        f.run_step(&step, &frame).unwrap();
+        let words = f.counts().unwrap();
+        let motion = net_motion::decode(&words, true);
+        assert_eq!(motion.lost, !held, "frame {k}: {motion:?}");
+        let got = mesh_pitch::decode(&words, true).unwrap();
         let before = history.frames.len();
         let want = cpu::mesh_pitch::mesh_pitch(&lspd, None, &p, &mut history, held);
         assert_eq!(got, want, "frame {k}");
@@ -1497,7 +1501,8 @@ fn mesh_pitch_matches_correlate_pick_smooth() {
             [dark, bright]
         });
         f.write_counts(&words);
-        // With the net motion on, its pool pass writes the stage's copies of LSPD_k.
+        // With the net motion on, its step runs the stage (the pool pass writes the copies,
+        // `refine_pick` picks; the motion is lost, without a previous frame).
         if motion {
             f.run(net_motion::NetMotionStep::new, &FrameCtx::default())
                 .map_err(gpu_err)?;

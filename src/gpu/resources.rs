@@ -161,6 +161,9 @@ pub struct Resources {
     /// The mesh pitch's copies of LSPD_k (`pitch.enabled` only; `shaders/pitch_masks.wgsl`):
     /// here rather than in its stage because the net motion's pool pass writes them too.
     pub pitch_masks: Option<wgpu::Buffer>,
+    /// The mesh pitch's scores (`pitch.enabled` only): its correlation counts, then its
+    /// history ring; here because the net motion's `refine_pick` runs its pick.
+    pub pitch_scores: Option<wgpu::Buffer>,
     pub counts: wgpu::Buffer,
     pub args: wgpu::Buffer,
     /// Bytes of device memory held by these buffers.
@@ -267,6 +270,11 @@ impl Resources {
             let words = stages::mesh_pitch::masks_words(&geometry, config.pitch.threads());
             storage("mesh pitch masks", words as u64 * 4, none)
         });
+        // Zero-filled too: the correlation adds into it, the pick clears it after reading.
+        let pitch_scores = config.pitch.enabled.then(|| {
+            let words = stages::mesh_pitch::score_words(config, &geometry);
+            storage("mesh pitch scores", words as u64 * 4, none)
+        });
         let count_bytes = counts::WORDS as u64 * 4;
         let counts = storage("counts", count_bytes, none);
         let args = storage(
@@ -289,6 +297,7 @@ impl Resources {
             assess_tiles,
             appearance_tiles,
             pitch_masks,
+            pitch_scores,
             counts,
             args,
             device_bytes,

@@ -96,6 +96,7 @@ pub fn include_file(name: &str) -> &'static str {
         "appearance_gate" => include_str!("../../shaders/appearance_gate.wgsl"),
         "net_difference" => include_str!("../../shaders/net_difference.wgsl"),
         "lspd_word" => include_str!("../../shaders/lspd_word.wgsl"),
+        "pitch_pick" => include_str!("../../shaders/pitch_pick.wgsl"),
         _ => panic!("no shared shader file {name}"),
     }
 }

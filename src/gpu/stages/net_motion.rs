@@ -8,13 +8,20 @@
 //! ([`super::lspd`]): the pass that reads LSPD_k right after it is made computes it instead,
 //! one dispatch fewer every frame.
 //!
-//! With the mesh pitch on, the pool pass is the shader's `pool_pitch`, which also writes the
-//! mesh pitch's copies of LSPD_k ([`super::mesh_pitch`], `shaders/pitch_masks.wgsl`): both
-//! stages pool LSPD_k in 4×4 cells right after it is made, so one pass reads it for both and
-//! the mesh pitch records no pool pass of its own.
+//! With the mesh pitch on, this step runs that stage too ([`super::mesh_pitch`], which then
+//! records no pass), in one dispatch instead of three:
+//! * the pool pass is the shader's `pool_pitch`, which also writes the mesh pitch's copies of
+//!   LSPD_k (`shaders/pitch_masks.wgsl`): both stages pool LSPD_k in 4×4 cells right after it
+//!   is made, so one pass reads it for both;
+//! * the mesh pitch's `correlate` runs after `coarse`;
+//! * the last pass is `refine_pick`: the refine, then the mesh pitch's pick
+//!   (`shaders/pitch_pick.wgsl`), which needs to know whether this frame's motion holds.
 
 use crate::contract::NetMotion;
-use crate::cpu::mesh_pitch::POOL;
+use crate::cpu::mesh_pitch::{
+    COARSE_MIN_LAG, DENSER_LONGER_PERCENT, HARMONICS, LATTICE_EIGHTHS, MAX_LAGS, MAX_WINDOW,
+    MIN_LAG, POOL, SHORTEST_QUARTERS, SUBPIXEL,
+};
 use crate::cpu::net_motion::{
     MotionParams, CELL, SIDE_RADIUS, SIDE_ROWS, WINDOW_MAX_ROWS, WINDOW_MAX_WORDS,
 };
@@ -27,10 +34,17 @@ use crate::gpu::stages::mesh_pitch;
 pub const DEF: StageDef = StageDef {
     name: "net_motion",
     wgsl: include_str!("../../../shaders/net_motion.wgsl"),
-    includes: &["common", "mask_read", "lspd_word", "pitch_masks"],
-    entry_points: &["pool", "pool_pitch", "coarse", "refine"],
+    includes: &[
+        "common",
+        "mask_read",
+        "lspd_word",
+        "pitch_masks",
+        "pitch_pick",
+    ],
+    entry_points: &["pool", "pool_pitch", "coarse", "refine", "refine_pick"],
     bindings: &[
         Bind::Uniform,
+        Bind::ReadWrite,
         Bind::ReadWrite,
         Bind::ReadWrite,
         Bind::ReadWrite,
@@ -44,8 +58,25 @@ pub const DEF: StageDef = StageDef {
         ("NO_THREADS", mesh_pitch::NO_THREADS),
         ("WINDOW_MAX_WORDS", WINDOW_MAX_WORDS as u32),
         ("WINDOW_MAX_ROWS", WINDOW_MAX_ROWS as u32),
+        // The mesh pitch's pick (`refine_pick`), sized as in its own stage.
+        ("MIN_LAG", MIN_LAG),
+        ("COARSE_MIN_LAG", COARSE_MIN_LAG),
+        ("POOL", POOL),
+        ("MAX_LAGS", MAX_LAGS),
+        ("HARMONICS", HARMONICS),
+        ("MAX_WINDOW", MAX_WINDOW),
+        ("SUBPIXEL", SUBPIXEL),
+        ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
+        ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
+        ("DENSER_LONGER_PERCENT", DENSER_LONGER_PERCENT),
     ],
-    uniforms: || vec![Params::layout(), Geometry::layout()],
+    uniforms: || {
+        vec![
+            Params::layout(),
+            Geometry::layout(),
+            mesh_pitch::PitchPick::layout(),
+        ]
+    },
     constants: no_constants,
     zero_workgroup_memory: true,
 };
@@ -88,6 +119,9 @@ uniform! {
         /// The mesh pitch's thread mask pair in the arena, copied by `pool_pitch`
         /// ([`mesh_pitch::NO_THREADS`]: none).
         pub threads_offset: u32,
+        pub pad0: u32,
+        /// The mesh pitch's pick, which `refine_pick` runs.
+        pub pitch: mesh_pitch::PitchPick,
     }
 }
 
@@ -131,6 +165,8 @@ impl NetMotionStep {
             } else {
                 mesh_pitch::NO_THREADS
             },
+            pad0: 0,
+            pitch: mesh_pitch::PitchPick::new(cfg, &g),
         };
         let buffer = b.uniform("net_motion params", &params);
         let mut passes = Vec::new();
@@ -148,24 +184,33 @@ impl NetMotionStep {
             let n = (2 * mp.rc + 1) as u32;
             // Three counts per coarse shift, then the prior.
             let scores = storage("motion scores", 3 * n * n + 2);
-            // `pool` leaves binding 5 alone: a placeholder word without the mesh pitch.
+            // `pool` and `refine` leave bindings 5 and 6 alone: placeholder words without
+            // the mesh pitch.
             let placeholder;
-            let pitch_masks = match &res.pitch_masks {
-                Some(buffer) => buffer,
-                None => {
-                    placeholder = storage("no mesh pitch masks", 1);
-                    &placeholder
+            let (pitch_masks, pitch_scores) = match (&res.pitch_masks, &res.pitch_scores) {
+                (Some(masks), Some(scores)) => (masks, scores),
+                _ => {
+                    placeholder = storage("no mesh pitch", 1);
+                    (&placeholder, &placeholder)
                 }
             };
-            let bufs = [&res.masks, &history, &scores, &res.counts, pitch_masks];
+            let bufs = [
+                &res.masks,
+                &history,
+                &scores,
+                &res.counts,
+                pitch_masks,
+                pitch_scores,
+            ];
             let mask = g.mask_traffic();
             let pooled = (prw * ph) as u64 * 4;
-            let (pool, pitch_bytes) = match res.pitch_masks {
-                Some(_) => (
+            let pitch = cfg.pitch.enabled;
+            let (pool, pitch_bytes) = match pitch {
+                true => (
                     "pool_pitch",
                     mesh_pitch::pool_writes(&g, cfg.pitch.threads()),
                 ),
-                None => ("pool", 0),
+                false => ("pool", 0),
             };
             let lanes = n.div_ceil(16) * n * ph.div_ceil(BAND_ROWS);
             let pass = |entry, groups, bytes| {
@@ -181,9 +226,20 @@ impl NetMotionStep {
                 ),
                 // Both pooled masks in.
                 pass("coarse", [groups(lanes, 64), 1, 1], 2 * pooled),
-                // The central quarter of both LSPD masks in, twice (and the side windows).
-                pass("refine", [1, 1, 1], mask),
             ];
+            if pitch {
+                passes.push(mesh_pitch::correlate_pass(b));
+            }
+            // The central quarter of both LSPD masks in, twice (and the side windows); the
+            // mesh pitch's scores read and cleared.
+            passes.push(match pitch {
+                true => pass(
+                    "refine_pick",
+                    [1, 1, 1],
+                    mask + mesh_pitch::pick_bytes(&params.pitch),
+                ),
+                false => pass("refine", [1, 1, 1], mask),
+            });
         }
         Self {
             params,
