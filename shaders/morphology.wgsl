@@ -79,8 +79,9 @@ struct Params {
 @group(0) @binding(1) var<storage, read_write> masks: array<u32>;
 @group(0) @binding(2) var<storage, read_write> dist: array<u32>;
 @group(0) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
-// w(g) = floor(sqrt(r^2 - g^2)) at r * DISC_ROW + g, every r up to MAX_RADIUS; then D ⊕ D's
-// half widths for g up to 2r at SUM_AT + r * SUM_ROW + g.
+// One byte an entry, four to a word (the first in the low byte): w(g) = floor(sqrt(r^2 - g^2))
+// at byte r * DISC_ROW + g, every r up to MAX_RADIUS; then D ⊕ D's half widths for g up to 2r
+// at byte SUM_AT + r * SUM_ROW + g.
 @group(0) @binding(4) var<storage, read> discs: array<u32>;
 
 // R of this frame from the smoothed mesh pitch (1/16 px) and its confidence, and 1 when it
@@ -302,7 +303,8 @@ fn column_distance_median(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 fn half_width(job: Job, g: u32) -> u32 {
-    return discs[job.table + g];
+    let i = job.table + g;
+    return (discs[i >> 2u] >> ((i & 3u) * 8u)) & 0xffu;
 }
 
 // Row passes split each row into chunks of `row_chunk_words` mask words, one invocation each

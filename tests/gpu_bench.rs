@@ -19,13 +19,14 @@ fn gpu_bench_reports_stages_dispatches_and_memory() {
     let gpu = &report.results[0];
     assert_eq!(gpu.backend, "gpu");
     assert!(gpu.adapter.is_some());
-    // 17 dispatches every frame (gauss, pixel_masks, frame_error, lspd, 3 for the net motion,
-    // foreground, 8 for the damage chain, evidence; the frame state's step is taken by the
-    // next frame's frame_error), 12 more on update frames (8 blocking filter, tmcsu_update,
-    // 2 smoothing, subtract_ddt), 1 frame in m = 5: 19.4 on average, and no more. Counted
-    // from the passes that ran, so a pass added or lost shows here.
+    // 14 dispatches every frame (gauss, pixel_masks, frame_error, 3 for the net motion, whose
+    // pool pass makes LSPD_k, foreground, 6 for the damage chain's three dilations, evidence;
+    // the frame state's step is taken by the next frame's frame_error), 12 more on update
+    // frames (8 blocking filter, tmcsu_update, 2 smoothing, subtract_ddt), 1 frame in m = 5:
+    // 16.4 on average, and no more. Counted from the passes that ran, so a pass added or lost
+    // shows here.
     let d = gpu.dispatches_per_frame.unwrap();
-    assert!((d - 19.4).abs() < 1e-9, "{d}");
+    assert!((d - 16.4).abs() < 1e-9, "{d}");
     // The shaders' compulsory traffic: 64.525 bytes per pixel per frame at 1280×720, 64.55625
     // at this size (mask bytes round up; the net motion adds 3/8 + its pooled masks, the
     // evidence 2 + 1/8: E_(k−1) in, E_k out, damage_k in), and no more.
@@ -37,7 +38,6 @@ fn gpu_bench_reports_stages_dispatches_and_memory() {
         "gauss",
         "pixel_masks",
         "frame_error",
-        "lspd",
         "blocking filter",
         "tmcsu_update",
         "median_smooth",
@@ -49,6 +49,8 @@ fn gpu_bench_reports_stages_dispatches_and_memory() {
     ] {
         assert!(names.contains(&stage), "{stage} in {names:?}");
     }
+    // With the net motion on, its pool pass makes LSPD_k: the LSPD stage runs no pass.
+    assert!(!names.contains(&"lspd"), "{names:?}");
     let json = serde_json::to_value(&report).unwrap();
     for field in [
         "backend",

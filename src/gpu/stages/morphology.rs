@@ -31,6 +31,9 @@ pub const DISC_ROW: usize = 128;
 /// radius: W(g) for g = 0..=2r.
 pub const SUM_AT: usize = (MAX_RADIUS as usize + 1) * DISC_ROW;
 pub const SUM_ROW: usize = 2 * DISC_ROW;
+// D ⊕ D's half widths fit the table's bytes, and the table whole words.
+const _: () =
+    assert!(2 * MAX_RADIUS <= 255 && (SUM_AT + (MAX_RADIUS as usize + 1) * SUM_ROW) % 4 == 0);
 
 pub const DEF: StageDef = StageDef {
     name: "morphology",
@@ -140,16 +143,18 @@ uniform! {
     }
 }
 
-/// The disc table: w(g) = ⌊√(r² − g²)⌋ at `r * DISC_ROW + g` for every r ≤ `MAX_RADIUS` and
-/// g ≤ r (0 beyond), then D ⊕ D's half widths at `SUM_AT + r * SUM_ROW + g` for g ≤ 2r.
-fn disc_table() -> Vec<u32> {
-    let mut t = vec![0; SUM_AT + (MAX_RADIUS as usize + 1) * SUM_ROW];
+/// The disc table, one byte an entry (four to a word, the first in the low byte: 48 KiB,
+/// inside the smallest storage binding a device may have): w(g) = ⌊√(r² − g²)⌋ at byte
+/// `r * DISC_ROW + g` for every r ≤ `MAX_RADIUS` and g ≤ r (0 beyond), then D ⊕ D's half
+/// widths (at most 2·MAX_RADIUS = 254) at byte `SUM_AT + r * SUM_ROW + g` for g ≤ 2r.
+fn disc_table() -> Vec<u8> {
+    let mut t = vec![0u8; SUM_AT + (MAX_RADIUS as usize + 1) * SUM_ROW];
     for r in 0..=MAX_RADIUS {
         for (g, w) in disc_half_widths(r).into_iter().enumerate() {
-            t[r as usize * DISC_ROW + g] = w;
+            t[r as usize * DISC_ROW + g] = w as u8;
         }
         for (g, w) in disc_sum_half_widths(r).into_iter().enumerate() {
-            t[SUM_AT + r as usize * SUM_ROW + g] = w;
+            t[SUM_AT + r as usize * SUM_ROW + g] = w as u8;
         }
     }
     t
@@ -248,7 +253,7 @@ impl<'a, 'b> Sweeps<'a, 'b> {
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("morphology discs"),
-                contents: bytemuck::cast_slice(&disc_table()),
+                contents: &disc_table(),
                 usage: wgpu::BufferUsages::STORAGE,
             });
         Self {
