@@ -32,8 +32,9 @@ pub const DISC_ROW: usize = 128;
 pub const SUM_AT: usize = (MAX_RADIUS as usize + 1) * DISC_ROW;
 pub const SUM_ROW: usize = 2 * DISC_ROW;
 // D ⊕ D's half widths fit the table's bytes, and the table whole words.
-const _: () =
-    assert!(2 * MAX_RADIUS <= 255 && (SUM_AT + (MAX_RADIUS as usize + 1) * SUM_ROW) % 4 == 0);
+const _: () = assert!(
+    2 * MAX_RADIUS <= 255 && (SUM_AT + (MAX_RADIUS as usize + 1) * SUM_ROW).is_multiple_of(4)
+);
 
 pub const DEF: StageDef = StageDef {
     name: "morphology",
