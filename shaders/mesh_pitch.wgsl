@@ -8,7 +8,8 @@
 //              bounds test). With the net motion on, net_motion's `pool_pitch` writes them
 //              while it pools LSPD_k for itself, and this pass is not recorded.
 //   correlate: for each scale, direction, lag and band of sampled rows (one in each block of
-//              ROW_STEP rows of that scale), |A∧B|, |A|, |B| of the scale's mask against itself
+//              ROW_STEP rows at the fine scale, every row at the coarse: COARSE_ROW_STEP),
+//              |A∧B|, |A|, |B| of the scale's mask against itself
 //              shifted by the lag, added into `pitch_scores`; one invocation per (group of 4 lags,
 //              direction, band), the fine scale's first: the 4 lags share the loads of A.
 //   pick:      one invocation (pitch_pick.wgsl; with the net motion on, net_motion.wgsl's
@@ -206,10 +207,12 @@ fn correlate(@builtin(global_invocation_id) id: vec3<u32>) {
     var and_ = vec4<u32>(0u);
     var a = vec4<u32>(0u);
     var b = vec4<u32>(0u);
+    // The coarse scale samples every row (COARSE_ROW_STEP): its mask is small.
+    let step = select(ROW_STEP, COARSE_ROW_STEP, pooled);
     for (var r = 0u; r < p.band_rows; r++) {
         // src/cpu/mesh_pitch.rs `sampled_row`.
         let j = band * p.band_rows + r;
-        let y = ROW_STEP * j + (((j * 2654435761u) >> 16u) & (ROW_STEP - 1u));
+        let y = step * j + (((j * 2654435761u) >> 16u) & (step - 1u));
         let ty = vec4<u32>(y) + dy;
         // The sampled rows grow with r: once a lag's shifted row leaves the mask, it is out.
         let live = is_lag & (ty < vec4<u32>(height));

@@ -229,7 +229,9 @@ fn measure(fine0: u32, fine_n: u32) -> vec2<u32> {
                 let c = 4u * scale + d;
                 let n = load_curve(c, fine0, fine_n);
                 let r = period_within(n, t4 * (8u - LATTICE_EIGHTHS) / 8u, t4 * (8u + LATTICE_EIGHTHS) / 8u);
-                if (r.y > 0 && (best.x == periods[t].x || r.y > best.y)) {
+                // A partner needs 1/PARTNER_SHARE of the strongest contrast.
+                if (r.y > 0 && r.y * i32(PARTNER_SHARE) >= periods[t].y
+                    && (best.x == periods[t].x || r.y > best.y)) {
                     best = vec2<i32>(i32(length_of(u32(r.x), c)), r.y);
                 }
             }

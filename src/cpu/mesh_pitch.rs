@@ -6,7 +6,8 @@
 //!
 //! 1. [`correlate`]: for each of four directions (rows, columns and both diagonals) and each
 //!    lag, the overlap counts |A∧B|, |A|, |B| of a mask against itself shifted by the lag, A
-//!    over one row in each block of [`ROW_STEP`] (popcounts of ANDed mask words, as the net
+//!    over one row in each block of [`ROW_STEP`] (every row at the coarse scale:
+//!    [`COARSE_ROW_STEP`]; popcounts of ANDed mask words, as the net
 //!    motion scores its shifts). Two scales: LSPD_k itself, lags 1..=[`PitchParams::fine_lags`]
 //!    (periods up to about 20 px), and its [`pool`]ed copy (each bit the OR of a
 //!    [`POOL`]×[`POOL`] block), lags 1..=[`PitchParams::coarse_lags`] pooled pixels. A coarse
@@ -28,8 +29,8 @@
 //!    (largest contrast over scales and directions) decides, with its lattice partner: a
 //!    square mesh repeats along rows and columns every pitch and along the diagonals every √2
 //!    pitches, a diamond mesh the other way round, so when a direction of the other family
-//!    at the same scale has a period √2 times shorter (within [`LATTICE_EIGHTHS`]/8, positive
-//!    contrast) that one is the pitch: the distance between parallel threads (the synthetic
+//!    at the same scale has a period √2 times shorter (within [`LATTICE_EIGHTHS`]/8, with at
+//!    least 1/[`PARTNER_SHARE`] of the strongest contrast) that one is the pitch: the distance between parallel threads (the synthetic
 //!    generator's `mesh_pitch_px`) for both. Confidence (permille) = the pitch's contrast in
 //!    thousandths of Dice; 0 when fewer than `min_texture_permille` of the sampled pixels
 //!    are set.
@@ -67,6 +68,10 @@ pub const DIRECTIONS: [(i32, i32); 4] = [(1, 0), (0, 1), (1, 1), (-1, 1)];
 /// A of the autocorrelation is one row in each block of ROW_STEP rows ([`sampled_row`]; B
 /// any row): an eighth of the work, the same period (a power of 2).
 pub const ROW_STEP: usize = 8;
+/// The coarse scale's A is every row of the pooled mask: it has 1/16 of LSPD_k's pixels, and
+/// a coarse mesh has few periods in the frame, so one row in 8 left its curves noisy
+/// (README "Mesh pitch").
+pub const COARSE_ROW_STEP: usize = 1;
 /// Smallest lag a period can have at the fine scale (below, the threads' own width
 /// dominates), and at the coarse scale in pooled pixels.
 pub const MIN_LAG: u32 = 3;
@@ -87,6 +92,11 @@ pub const SUBPIXEL: u32 = 16;
 /// The strongest period's lattice partner (along the other family of directions, √2 times
 /// shorter) may be off by LATTICE_EIGHTHS/8.
 pub const LATTICE_EIGHTHS: u32 = 1;
+/// ... and needs at least 1/PARTNER_SHARE of the strongest period's contrast: a diamond's
+/// rows, flat at its pitch/√2, have a speck of contrast there once every row is sampled
+/// (`finds_square_and_diamond_pitches`: 80 px read as 66 px); a real partner has 1/4 of it
+/// or less (the same test's 37 px diamond), so 8.
+pub const PARTNER_SHARE: i32 = 8;
 /// A direction's period is the shortest local maximum of the comb's contrast with at least
 /// SHORTEST_QUARTERS/4 of the largest.
 pub const SHORTEST_QUARTERS: u32 = 3;
@@ -168,11 +178,12 @@ pub fn pool(lspd: &BitMask) -> BitMask {
     })
 }
 
-/// The sampled row of block `j`: at a pseudo-random offset in the block, so that the sampled
-/// rows meet every phase of the mesh (rows at a fixed step would see only some phases of a
-/// mesh whose pitch is a multiple of the step, and bias its period).
-pub fn sampled_row(j: usize) -> usize {
-    ROW_STEP * j + (((j as u32).wrapping_mul(2654435761) >> 16) as usize & (ROW_STEP - 1))
+/// The sampled row of block `j` of `step` rows (a power of 2): at a pseudo-random offset in
+/// the block, so that the sampled rows meet every phase of the mesh (rows at a fixed step
+/// would see only some phases of a mesh whose pitch is a multiple of the step, and bias its
+/// period). Step 1 is every row.
+pub fn sampled_row(j: usize, step: usize) -> usize {
+    step * j + (((j as u32).wrapping_mul(2654435761) >> 16) as usize & (step - 1))
 }
 
 /// Bits t..t+31 (t in 0..32) of the 64-bit run a | b << 32.
@@ -200,9 +211,10 @@ fn valid_bits(q: i64, width: usize) -> u32 {
 }
 
 /// Step 1: the counts of every direction and lag, direction major: entry
-/// `d * max_lag + (L − 1)`. Word by word, as the shader does ([`correlate_brute`] is the
-/// definition).
-pub fn correlate(lspd: &BitMask, max_lag: u32) -> Vec<Score> {
+/// `d * max_lag + (L − 1)`, A over one row in each block of `step` ([`ROW_STEP`] at the fine
+/// scale, [`COARSE_ROW_STEP`] at the coarse). Word by word, as the shader does
+/// ([`correlate_brute`] is the definition).
+pub fn correlate(lspd: &BitMask, max_lag: u32, step: usize) -> Vec<Score> {
     let (w, h, stride) = (lspd.width, lspd.height, lspd.stride);
     let word = |y: usize, q: i64| {
         if q < 0 || q >= stride as i64 {
@@ -217,7 +229,10 @@ pub fn correlate(lspd: &BitMask, max_lag: u32) -> Vec<Score> {
             let (dx, dy) = (sx * lag, sy * lag);
             let (q0, t) = (dx.div_euclid(32) as i64, dx.rem_euclid(32) as u32);
             let mut s = Score::default();
-            for y in (0..h.div_ceil(ROW_STEP)).map(sampled_row) {
+            for y in (0..h.div_ceil(step)).map(|j| sampled_row(j, step)) {
+                if y >= h {
+                    continue;
+                }
                 let ty = y + dy as usize;
                 if ty >= h {
                     continue;
@@ -239,13 +254,13 @@ pub fn correlate(lspd: &BitMask, max_lag: u32) -> Vec<Score> {
 }
 
 /// The definition of [`correlate`], pixel by pixel.
-pub fn correlate_brute(lspd: &BitMask, max_lag: u32) -> Vec<Score> {
+pub fn correlate_brute(lspd: &BitMask, max_lag: u32, step: usize) -> Vec<Score> {
     let (w, h) = (lspd.width as i32, lspd.height as i32);
     let mut out = Vec::new();
     for (sx, sy) in DIRECTIONS {
         for lag in 1..=max_lag as i32 {
             let mut s = Score::default();
-            for y in (0..lspd.height.div_ceil(ROW_STEP)).map(|j| sampled_row(j) as i32) {
+            for y in (0..lspd.height.div_ceil(step)).map(|j| sampled_row(j, step) as i32) {
                 if y >= h {
                     continue;
                 }
@@ -412,7 +427,7 @@ pub fn pick(fine: &[Score], coarse: &[Score], p: &PitchParams) -> (u32, u32) {
         let eighths = LATTICE_EIGHTHS as usize;
         let (lo4, hi4) = (t4 * (8 - eighths) / 8, t4 * (8 + eighths) / 8);
         let (lag16, c) = period_within(&curves[scale * n + d], lo4, hi4);
-        if c > 0 && (best.0 == periods[t].0 || c > best.1) {
+        if c > 0 && c * PARTNER_SHARE >= contrast && (best.0 == periods[t].0 || c > best.1) {
             best = (length(lag16, 8 * scale + d), c);
         }
     }
@@ -536,14 +551,14 @@ pub fn mesh_pitch(
     history: &mut PitchHistory,
     held: bool,
 ) -> MeshPitch {
-    let fine = correlate(lspd, p.fine_lags);
-    let coarse = correlate(&pool(lspd), p.coarse_lags);
+    let fine = correlate(lspd, p.fine_lags, ROW_STEP);
+    let coarse = correlate(&pool(lspd), p.coarse_lags, COARSE_ROW_STEP);
     let threads = threads
         .filter(|_| p.thread_lags > 0)
         .map(|(sparser, denser)| {
             (
-                correlate(sparser, p.thread_lags),
-                correlate(denser, p.thread_lags),
+                correlate(sparser, p.thread_lags, ROW_STEP),
+                correlate(denser, p.thread_lags, ROW_STEP),
             )
         });
     let frame = pick_with_threads(
@@ -620,8 +635,8 @@ mod tests {
     /// This frame's (pitch, confidence) of `m`.
     fn frame_pitch(m: &BitMask, p: &PitchParams) -> (u32, u32) {
         pick(
-            &correlate(m, p.fine_lags),
-            &correlate(&pool(m), p.coarse_lags),
+            &correlate(m, p.fine_lags, ROW_STEP),
+            &correlate(&pool(m), p.coarse_lags, COARSE_ROW_STEP),
             p,
         )
     }
@@ -669,9 +684,8 @@ mod tests {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
         /// The target of issue "Beyond the thesis, 2": within 10 % over 8–80 px. The first
         /// version (one scale, the first prominent peak) reported the thread's width on the
-        /// coarse meshes here. Open: 5 seeds per pitch, the square meshes from 24.5 to 55 px
-        /// are right in only 2–3 of 5 (e.g. 77.3 px read as 45.3: noise in the diagonals
-        /// passes for a lattice partner), the diamonds at 16 and 80 px in none (README "Mesh
+        /// coarse meshes here. Open: its 24 cases pass since the coarse scale samples every
+        /// row, but 400 do not (a 21.8 px square read as 65.5 px, 3 pitches: README "Mesh
         /// pitch").
         #[test]
         #[ignore = "open: fails for some pitches and seeds (README, Mesh pitch)"]
@@ -716,11 +730,13 @@ mod tests {
                 (seed >> 33).is_multiple_of(3)
             });
             for lag in [1, 5, 40, 80] {
-                assert_eq!(
-                    correlate(&m, lag),
-                    correlate_brute(&m, lag),
-                    "{w}x{h} lag {lag}"
-                );
+                for step in [ROW_STEP, COARSE_ROW_STEP, 2] {
+                    assert_eq!(
+                        correlate(&m, lag, step),
+                        correlate_brute(&m, lag, step),
+                        "{w}x{h} lag {lag} step {step}"
+                    );
+                }
             }
         }
     }

@@ -26,8 +26,9 @@
 use crate::config::Config;
 use crate::contract::MeshPitch;
 use crate::cpu::mesh_pitch::{
-    PitchParams, COARSE_MIN_LAG, DENSER_LONGER_PERCENT, DIRECTIONS, HARMONICS, LATTICE_EIGHTHS,
-    MAX_LAGS, MAX_WINDOW, MIN_LAG, POOL, ROW_STEP, SHORTEST_QUARTERS, SUBPIXEL,
+    PitchParams, COARSE_MIN_LAG, COARSE_ROW_STEP, DENSER_LONGER_PERCENT, DIRECTIONS, HARMONICS,
+    LATTICE_EIGHTHS, MAX_LAGS, MAX_WINDOW, MIN_LAG, PARTNER_SHARE, POOL, ROW_STEP,
+    SHORTEST_QUARTERS, SUBPIXEL,
 };
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
@@ -48,6 +49,8 @@ pub const DEF: StageDef = StageDef {
     ],
     consts: &[
         ("ROW_STEP", ROW_STEP as u32),
+        ("COARSE_ROW_STEP", COARSE_ROW_STEP as u32),
+        ("PARTNER_SHARE", PARTNER_SHARE as u32),
         ("MIN_LAG", MIN_LAG),
         ("COARSE_MIN_LAG", COARSE_MIN_LAG),
         ("POOL", POOL),
@@ -211,7 +214,7 @@ fn passes(b: &Builder, entries: &[&str]) -> Vec<Pass> {
     let sampled_rows = g.height.div_ceil(ROW_STEP as u32);
     let fine_bands = sampled_rows.div_ceil(BAND_ROWS);
     let (coarse_width, coarse_height, coarse_row_words) = coarse_size(&g);
-    let coarse_sampled = coarse_height.div_ceil(ROW_STEP as u32);
+    let coarse_sampled = coarse_height.div_ceil(COARSE_ROW_STEP as u32);
     let coarse_bands = coarse_sampled.div_ceil(BAND_ROWS);
     let params = Params {
         frame: g,

@@ -20,7 +20,7 @@
 use crate::contract::NetMotion;
 use crate::cpu::mesh_pitch::{
     COARSE_MIN_LAG, DENSER_LONGER_PERCENT, HARMONICS, LATTICE_EIGHTHS, MAX_LAGS, MAX_WINDOW,
-    MIN_LAG, POOL, SHORTEST_QUARTERS, SUBPIXEL,
+    MIN_LAG, PARTNER_SHARE, POOL, SHORTEST_QUARTERS, SUBPIXEL,
 };
 use crate::cpu::net_motion::{
     MotionParams, CELL, SIDE_RADIUS, SIDE_ROWS, WINDOW_MAX_ROWS, WINDOW_MAX_WORDS,
@@ -69,6 +69,7 @@ pub const DEF: StageDef = StageDef {
         ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
         ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
         ("DENSER_LONGER_PERCENT", DENSER_LONGER_PERCENT),
+        ("PARTNER_SHARE", PARTNER_SHARE as u32),
     ],
     uniforms: || {
         vec![
