@@ -84,6 +84,26 @@ pub fn no_constants(_: &Config) -> Vec<(&'static str, f64)> {
     Vec::new()
 }
 
+/// `a` then `b`, for a stage's [`StageDef::consts`] that holds an include's list too (`N` =
+/// A + B, checked when the constant is evaluated).
+pub const fn concat_consts<const A: usize, const B: usize, const N: usize>(
+    a: [(&'static str, u32); A],
+    b: [(&'static str, u32); B],
+) -> [(&'static str, u32); N] {
+    assert!(A + B == N, "N must be A + B");
+    let mut out = [("", 0); N];
+    let mut i = 0;
+    while i < A {
+        out[i] = a[i];
+        i += 1;
+    }
+    while i < N {
+        out[i] = b[i - A];
+        i += 1;
+    }
+    out
+}
+
 /// A shared WGSL file a stage may include.
 pub fn include_file(name: &str) -> &'static str {
     match name {

@@ -33,7 +33,32 @@ use crate::cpu::mesh_pitch::{
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::{groups, Geometry};
-use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
+use crate::gpu::shader::{concat_consts, no_constants, uniform, Bind, StageDef, Uniform};
+
+/// The constants `shaders/pitch_pick.wgsl` reads, for each stage that includes it (this one
+/// and the net motion, whose `refine_pick` runs the pick).
+pub const PICK_CONSTS: [(&str, u32); 11] = [
+    ("MIN_LAG", MIN_LAG),
+    ("COARSE_MIN_LAG", COARSE_MIN_LAG),
+    ("POOL", POOL),
+    ("MAX_LAGS", MAX_LAGS),
+    ("HARMONICS", HARMONICS),
+    ("MAX_WINDOW", MAX_WINDOW),
+    ("SUBPIXEL", SUBPIXEL),
+    ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
+    ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
+    ("DENSER_LONGER_PERCENT", DENSER_LONGER_PERCENT),
+    ("PARTNER_SHARE", PARTNER_SHARE as u32),
+];
+
+const CONSTS: [(&str, u32); 14] = concat_consts(
+    [
+        ("ROW_STEP", ROW_STEP as u32),
+        ("COARSE_ROW_STEP", COARSE_ROW_STEP as u32),
+        ("PAD", PAD),
+    ],
+    PICK_CONSTS,
+);
 
 pub const DEF: StageDef = StageDef {
     name: "mesh_pitch",
@@ -47,22 +72,7 @@ pub const DEF: StageDef = StageDef {
         Bind::ReadWrite,
         Bind::ReadWrite,
     ],
-    consts: &[
-        ("ROW_STEP", ROW_STEP as u32),
-        ("COARSE_ROW_STEP", COARSE_ROW_STEP as u32),
-        ("PARTNER_SHARE", PARTNER_SHARE as u32),
-        ("MIN_LAG", MIN_LAG),
-        ("COARSE_MIN_LAG", COARSE_MIN_LAG),
-        ("POOL", POOL),
-        ("MAX_LAGS", MAX_LAGS),
-        ("HARMONICS", HARMONICS),
-        ("MAX_WINDOW", MAX_WINDOW),
-        ("SUBPIXEL", SUBPIXEL),
-        ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
-        ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
-        ("PAD", PAD),
-        ("DENSER_LONGER_PERCENT", DENSER_LONGER_PERCENT),
-    ],
+    consts: &CONSTS,
     uniforms: || vec![Params::layout(), Geometry::layout(), PitchPick::layout()],
     constants: no_constants,
     zero_workgroup_memory: true,

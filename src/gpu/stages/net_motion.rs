@@ -18,18 +18,28 @@
 //!   (`shaders/pitch_pick.wgsl`), which needs to know whether this frame's motion holds.
 
 use crate::contract::NetMotion;
-use crate::cpu::mesh_pitch::{
-    COARSE_MIN_LAG, DENSER_LONGER_PERCENT, HARMONICS, LATTICE_EIGHTHS, MAX_LAGS, MAX_WINDOW,
-    MIN_LAG, PARTNER_SHARE, POOL, SHORTEST_QUARTERS, SUBPIXEL,
-};
+use crate::cpu::mesh_pitch::POOL;
 use crate::cpu::net_motion::{
     MotionParams, CELL, SIDE_RADIUS, SIDE_ROWS, WINDOW_MAX_ROWS, WINDOW_MAX_WORDS,
 };
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
 use crate::gpu::resources::{groups, Geometry};
-use crate::gpu::shader::{no_constants, uniform, Bind, StageDef, Uniform};
+use crate::gpu::shader::{concat_consts, no_constants, uniform, Bind, StageDef, Uniform};
 use crate::gpu::stages::mesh_pitch;
+
+// With the mesh pitch's pick (`refine_pick`), sized as in its own stage.
+const CONSTS: [(&str, u32); 17] = concat_consts(
+    [
+        ("CELL", CELL as u32),
+        ("SIDE_ROWS", SIDE_ROWS as u32),
+        ("PAD", mesh_pitch::PAD),
+        ("NO_THREADS", mesh_pitch::NO_THREADS),
+        ("WINDOW_MAX_WORDS", WINDOW_MAX_WORDS as u32),
+        ("WINDOW_MAX_ROWS", WINDOW_MAX_ROWS as u32),
+    ],
+    mesh_pitch::PICK_CONSTS,
+);
 
 pub const DEF: StageDef = StageDef {
     name: "net_motion",
@@ -51,26 +61,7 @@ pub const DEF: StageDef = StageDef {
         Bind::ReadWrite,
         Bind::ReadWrite,
     ],
-    consts: &[
-        ("CELL", CELL as u32),
-        ("SIDE_ROWS", SIDE_ROWS as u32),
-        ("PAD", mesh_pitch::PAD),
-        ("NO_THREADS", mesh_pitch::NO_THREADS),
-        ("WINDOW_MAX_WORDS", WINDOW_MAX_WORDS as u32),
-        ("WINDOW_MAX_ROWS", WINDOW_MAX_ROWS as u32),
-        // The mesh pitch's pick (`refine_pick`), sized as in its own stage.
-        ("MIN_LAG", MIN_LAG),
-        ("COARSE_MIN_LAG", COARSE_MIN_LAG),
-        ("POOL", POOL),
-        ("MAX_LAGS", MAX_LAGS),
-        ("HARMONICS", HARMONICS),
-        ("MAX_WINDOW", MAX_WINDOW),
-        ("SUBPIXEL", SUBPIXEL),
-        ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
-        ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
-        ("DENSER_LONGER_PERCENT", DENSER_LONGER_PERCENT),
-        ("PARTNER_SHARE", PARTNER_SHARE as u32),
-    ],
+    consts: &CONSTS,
     uniforms: || {
         vec![
             Params::layout(),
