@@ -108,17 +108,12 @@ mod tests {
     #[test]
     fn damage_is_the_opening_of_the_closing() {
         // METHOD.md's definition, literally, on random foregrounds around the nets' density.
-        use crate::cpu::morphology::{close, open};
+        use crate::cpu::morphology::{brute::xorshift_mask, close, open};
         let cfg = Config::default().damage;
         let mut seed = 0x9e37_79b9u32;
         for (w, h, r) in [(40, 30, 3), (61, 47, 5), (90, 70, 14), (33, 80, 9)] {
             for density in [3, 6, 8] {
-                let fg = BitMask::from_fn(w, h, |_, _| {
-                    seed ^= seed << 13;
-                    seed ^= seed >> 17;
-                    seed ^= seed << 5;
-                    seed % 10 < density
-                });
+                let fg = xorshift_mask(w, h, &mut seed, |s| s % 10 < density);
                 let m = binary_median(&fg, cfg.median_size);
                 let want = open(&close(&m, r), r).not();
                 assert_eq!(damage(&fg, &cfg, r), want, "{w}x{h} r{r} density {density}");

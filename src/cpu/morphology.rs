@@ -142,6 +142,22 @@ pub(crate) mod brute {
     //! The definitions, pixel by pixel, to check the fast algorithms against.
     use crate::frame::BitMask;
 
+    /// A `w`×`h` test mask from the xorshift32 stream `seed` (advanced once a pixel,
+    /// row-major): set where `keep` holds for the state.
+    pub fn xorshift_mask(
+        w: usize,
+        h: usize,
+        seed: &mut u32,
+        keep: impl Fn(u32) -> bool,
+    ) -> BitMask {
+        BitMask::from_fn(w, h, |_, _| {
+            *seed ^= *seed << 13;
+            *seed ^= *seed >> 17;
+            *seed ^= *seed << 5;
+            keep(*seed)
+        })
+    }
+
     pub fn disc(r: u32) -> Vec<(isize, isize)> {
         let r = r as isize;
         let mut d = Vec::new();
@@ -228,12 +244,7 @@ mod tests {
         let mut seed = 0x9e37_79b9u32;
         for w in 1..=9 {
             for h in 1..=9 {
-                let m = BitMask::from_fn(w, h, |_, _| {
-                    seed ^= seed << 13;
-                    seed ^= seed >> 17;
-                    seed ^= seed << 5;
-                    seed.is_multiple_of(3)
-                });
+                let m = brute::xorshift_mask(w, h, &mut seed, |s| s.is_multiple_of(3));
                 for r in 0..=4 {
                     assert_eq!(dilate(&m, r), brute::dilate(&m, r), "dilate {w}x{h} r{r}");
                     assert_eq!(erode(&m, r), brute::erode(&m, r), "erode {w}x{h} r{r}");
@@ -273,12 +284,7 @@ mod tests {
         for w in 1..=9 {
             for h in 1..=9 {
                 for density in [2, 5, 9] {
-                    let m = BitMask::from_fn(w, h, |_, _| {
-                        seed ^= seed << 13;
-                        seed ^= seed >> 17;
-                        seed ^= seed << 5;
-                        seed % 10 < density
-                    });
+                    let m = brute::xorshift_mask(w, h, &mut seed, |s| s % 10 < density);
                     for r in 0..=4 {
                         let twice = brute::erode(&brute::erode(&m, r), r);
                         assert_eq!(erode_twice(&m, r), twice, "{w}x{h} density {density} r{r}");
