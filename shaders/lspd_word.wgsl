@@ -4,7 +4,8 @@
 // by net_motion.wgsl, whose pool pass makes LSPD_k itself when the net motion is on (one
 // pass fewer); both read the includer's `masks`.
 
-fn lspd_word(g: Geometry, sharp_offset: u32, mask_words: u32, median_size: u32, wx: u32, y: u32) -> u32 {
+fn lspd_word(g: Geometry, sharp_offset: u32, mask_words: u32, median_size: u32, wx: u32,
+             y: u32) -> u32 {
     var word = 0u;
     for (var c = 0u; c < 5u; c++) {
         let base = sharp_offset + c * mask_words;

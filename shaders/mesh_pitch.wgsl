@@ -13,8 +13,8 @@
 //              shifted by the lag, added into `pitch_scores`; one invocation per (group of 4 lags,
 //              direction, band), the fine scale's first: the 4 lags share the loads of A.
 //   pick:      one invocation (pitch_pick.wgsl; with the net motion on, net_motion.wgsl's
-//              `refine_pick` runs it instead): per scale and direction the comb of the Dice over the lags,
-//              the strongest period or its lattice partner √2 times shorter, this
+//              `refine_pick` runs it instead): per scale and direction the comb of the Dice
+//              over the lags, the strongest period or its lattice partner √2 times shorter, this
 //              frame's result and the median over the last `window` frames (strays held
 //              off while the net motion holds) into `counts`; then it clears the pitch_scores for
 //              the next frame.

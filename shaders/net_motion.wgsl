@@ -14,8 +14,8 @@
 //           |B| of the overlap, added into `scores`; one
 //           invocation per 16 shifts of dx, one dy and one band of rows.
 //   refine: one workgroup (`refine_pick` with the mesh pitch on: then the mesh pitch's pick
-//           after it, pitch_pick.wgsl): the coarse pick (near-ties go to the shift nearest the prior), the
-//           shifts within ±2 pixels of it and of the prior at full resolution on the central
+//           after it, pitch_pick.wgsl): the coarse pick (near-ties go to the shift nearest
+//           the prior), the shifts within ±2 pixels of it and of the prior at full resolution on the central
 //           half of the frame, the final pick, its confidence, the result in `counts` and the
 //           prior for the next frame; then (`motion.similarity`) the shifts within ±6 pixels
 //           of that pick on two side windows, whose difference gives the roll and zoom.
