@@ -93,10 +93,18 @@ fn main() {
                     .map(|[d, b]| mesh_pitch::threads(d, b));
                 // One continuous pass: the net motion would hold on every frame.
                 let r = mesh_pitch::mesh_pitch(&m, threads, &p, &mut history, true);
+                let t = t.unwrap();
+                if std::env::var("VERBOSE").is_ok() {
+                    eprintln!(
+                        "{run} seed {seed} frame {i}: true {t:.2} smoothed {:?} frame {:?} conf {}",
+                        r.pitch_px(),
+                        r.frame_pitch_px(),
+                        r.frame_confidence
+                    );
+                }
                 if i < cfg.pitch.window as usize {
                     continue;
                 }
-                let t = t.unwrap();
                 (lo, hi) = (lo.min(t), hi.max(t));
                 n += 1;
                 confs.push(r.confidence as f64);
@@ -105,14 +113,6 @@ fn main() {
                     errs.push((px - t).abs() / t);
                 } else {
                     errs.push(1.0);
-                }
-                if std::env::var("VERBOSE").is_ok() {
-                    eprintln!(
-                        "{run} seed {seed} frame {i}: true {t:.2} smoothed {:?} frame {:?} conf {}",
-                        r.pitch_px(),
-                        r.frame_pitch_px(),
-                        r.frame_confidence
-                    );
                 }
             }
         }

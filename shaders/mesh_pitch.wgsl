@@ -51,7 +51,8 @@ struct Params {
 // 3 counts per (scale, direction, lag), the fine scale's 4·fine_lags entries first, then the
 // pooled 4·coarse_lags, then the thread mask's and the other sign's 4·thread_lags each,
 // direction major; then the history ring (pitch, confidence per frame, MAX_WINDOW entries),
-// its next slot, how many it holds, the strays in a row and their reference pitch.
+// its next slot, how many it holds, the frames held off in a row, the strays' reference
+// pitch and the challenger (its pitch, how many; src/cpu/mesh_pitch.rs `PitchHistory`).
 @group(0) @binding(3) var<storage, read_write> pitch_scores: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 

@@ -260,26 +260,46 @@ fn pitch_pick() {
         }
     }
     // The history ring (src/cpu/mesh_pitch.rs `smooth`): its next slot, how many it holds,
-    // the strays in a row and the reference after it.
+    // the frames held off in a row, the reference and the challenger after it.
     let ring = 12u * (pk.fine_lags + pk.coarse_lags + 2u * pk.thread_lags);
     let at = ring + 2u * MAX_WINDOW;
     var head = atomicLoad(&pitch_scores[at]);
     var held = atomicLoad(&pitch_scores[at + 1u]);
-    // A stray: the net motion holds and a confident pitch is more than max_jump_percent off
-    // the reference (the last smoothed pitch, kept over weak frames while the motion holds).
+    // Held off while the net motion holds: a stray (a confident pitch more than
+    // max_jump_percent off the reference, the last smoothed pitch) or a weak frame.
     let last = atomicLoad(&pitch_scores[at + 3u]);
     let moving = pk.motion != 0u && (atomicLoad(&counts[COUNT_MOTION_CONFIDENCE]) >> 16u) == 0u;
+    let weak = frame.x == 0u || frame.y < pk.min_confidence;
     let jump = max(frame.x, last) - min(frame.x, last);
-    let stray = moving && pk.max_jump_percent > 0u && last > 0u && frame.x > 0u
-        && frame.y >= pk.min_confidence && jump * 100u > last * pk.max_jump_percent;
-    var strays = select(0u, atomicLoad(&pitch_scores[at + 2u]) + 1u, stray);
-    if (stray && strays >= pk.stray_frames) {
-        // The pitch did change: start over.
+    let stray = !weak && last > 0u && jump * 100u > last * pk.max_jump_percent;
+    let hold_off = moving && pk.max_jump_percent > 0u && (stray || weak);
+    var held_off = select(0u, atomicLoad(&pitch_scores[at + 2u]) + 1u, hold_off);
+    // The challenger: the strays in a row more confident than the smoothing, within
+    // max_jump_percent of the first of them (its pitch, how many).
+    var first = atomicLoad(&pitch_scores[at + 4u]);
+    var challengers = atomicLoad(&pitch_scores[at + 5u]);
+    if (hold_off && stray && frame.y > smoothed(ring, held).y) {
+        let off = max(frame.x, first) - min(frame.x, first);
+        if (challengers > 0u && off * 100u <= first * pk.max_jump_percent) {
+            challengers++;
+        } else {
+            first = frame.x;
+            challengers = 1u;
+        }
+    } else if (!hold_off || stray) {
+        first = 0u;
+        challengers = 0u;
+    }
+    let restart = hold_off && (held_off >= pk.stray_frames || challengers >= CHALLENGER_FRAMES);
+    if (restart) {
+        // The pitch did change, or is gone, or a first lock was wrong: start over.
         head = 0u;
         held = 0u;
-        strays = 0u;
+        held_off = 0u;
+        first = 0u;
+        challengers = 0u;
     }
-    if (strays == 0u) {
+    if (held_off == 0u) {
         atomicStore(&pitch_scores[ring + 2u * head], frame.x);
         atomicStore(&pitch_scores[ring + 2u * head + 1u], frame.y);
         head = (head + 1u) % pk.window;
@@ -287,9 +307,11 @@ fn pitch_pick() {
     }
     atomicStore(&pitch_scores[at], head);
     atomicStore(&pitch_scores[at + 1u], held);
-    atomicStore(&pitch_scores[at + 2u], strays);
+    atomicStore(&pitch_scores[at + 2u], held_off);
+    atomicStore(&pitch_scores[at + 4u], first);
+    atomicStore(&pitch_scores[at + 5u], challengers);
     let result = smoothed(ring, held);
-    if (result.x > 0u || !moving) {
+    if (result.x > 0u || !moving || restart) {
         atomicStore(&pitch_scores[at + 3u], result.x);
     }
     atomicStore(&counts[COUNT_PITCH_FRAME], frame.x);

@@ -519,7 +519,9 @@ pub struct PitchConfig {
     pub min_confidence: u32,
     pub window: u32,
     /// While the net motion holds, a frame's pitch more than this % off the smoothed one is
-    /// a stray and not smoothed in (0: every frame counts), until `stray_frames` in a row.
+    /// a stray and, like a frame without a confident pitch, not smoothed in (0: every frame
+    /// counts), until `stray_frames` in a row, or `CHALLENGER_FRAMES` strays in a row more
+    /// confident than the smoothing and close to each other (`cpu::mesh_pitch::smooth`).
     pub max_jump_percent: u32,
     pub stray_frames: u32,
     /// A second fine-scale mask for small pitches: the sign of the V plane's high-pass
@@ -1465,10 +1467,10 @@ fn field_doc(section: &str, key: &str) -> Option<&'static str> {
         }
         ("pitch", "window") => "frames of the smoothing median, 1 to 16 (default 5)",
         ("pitch", "max_jump_percent") => {
-            "while the net motion holds, a frame's pitch this % off the smoothed one is a stray, not smoothed in; 0 = off (default 25)"
+            "while the net motion holds, a frame's pitch this % off the smoothed one is a stray, not smoothed in (nor is a frame without a confident pitch); 0 = off (default 25)"
         }
         ("pitch", "stray_frames") => {
-            "after this many strays in a row the smoothing starts over from them (default 30)"
+            "after this many frames held off in a row (strays, frames without a confident pitch) the smoothing starts over from the latest; 5 more confident strays close to each other start it over sooner (default 30)"
         }
         ("pitch", "thread_sign") => {
             "small pitches: also correlate both signs of the V plane's high-pass, |S| >= this (the sparser one, the other where confident and over 25 % longer); 0 = LSPD alone (default 2)"

@@ -1371,18 +1371,19 @@ fn grid_mask(
     })
 }
 
-/// The smoothing's strays on the device (`cpu::mesh_pitch::smooth`): a run of frames whose
-/// net jumps from a pitch of 18 px to 40 px and back, the net motion held on some frames and
-/// lost on others, strays restarting the smoothing after 4 in a row: GPU = CPU every frame,
-/// and the strays were judged (some held off, one restart). The pick runs in the net
-/// motion's `refine_pick`, after the motion it judges by: here without a confidence floor,
-/// so the motion holds exactly on the frames run with a previous one.
-#[test]
-fn mesh_pitch_strays_over_frames() {
-    let Some(ctx) = common::gpu() else { return };
+/// Runs the net motion's step, with the mesh pitch's pick in its `refine_pick`, over
+/// `frames` (LSPD_k's grid pitch, 0 for no net; noise %; the net motion held) with
+/// `stray_frames`, checking GPU = CPU every frame; the CPU history after each frame and
+/// whether it restarted there. Without a confidence floor the motion holds exactly on the
+/// frames run with a previous one.
+fn pitch_over_frames(
+    frames: &[(u32, u32, bool)],
+    stray_frames: u32,
+) -> Option<Vec<(MeshPitch, cpu::mesh_pitch::PitchHistory, bool)>> {
+    let ctx = common::gpu()?;
     let mut config = lspd_as_written();
     config.pitch.enabled = true;
-    config.pitch.stray_frames = 4;
+    config.pitch.stray_frames = stray_frames;
     config.motion.min_confidence = 0;
     // LSPD_k's pitch alone (the thread mask has its own test).
     config.pitch.thread_sign = 0;
@@ -1393,28 +1394,12 @@ fn mesh_pitch_strays_over_frames() {
     let p = cpu::mesh_pitch::PitchParams::new(&config.pitch, wh.0, wh.1);
     let mut history = cpu::mesh_pitch::PitchHistory::default();
     let mut rng = Rng(99);
-    let (mut held_off, mut restarts) = (0, 0);
-    // (pitch, net motion held)
-    let frames = [
-        (18, false),
-        (18, true),
-        (18, true),
-        (18, true),
-        (18, true),
-        (40, true),
-        (40, true),
-        (18, true),
-        (40, false),
-        (18, true),
-        (40, true),
-        (40, true),
-        (40, true),
-        (40, true),
-        (40, true),
-        (18, true),
-    ];
-    for (k, &(mesh, held)) in frames.iter().enumerate() {
-        let lspd = grid_mask(wh.0, wh.1, mesh, 2, false, 1, &mut rng);
+    let mut out = Vec::new();
+    for (k, &(mesh, noise, held)) in frames.iter().enumerate() {
+        let lspd = match mesh {
+            0 => BitMask::new(wh.0, wh.1),
+            _ => grid_mask(wh.0, wh.1, mesh, 2, false, noise, &mut rng),
+        };
         write_lspd(&f, &lspd);
         f.write_counts(&[0; counts::WORDS as usize]);
         let frame = FrameCtx {
@@ -1427,16 +1412,92 @@ fn mesh_pitch_strays_over_frames() {
         let motion = net_motion::decode(&words, true);
         assert_eq!(motion.lost, !held, "frame {k}: {motion:?}");
         let got = mesh_pitch::decode(&words, true).unwrap();
-        let before = history.frames.len();
+        let before = (history.frames.len(), history.held_off);
         let want = cpu::mesh_pitch::mesh_pitch(&lspd, None, &p, &mut history, held);
         assert_eq!(got, want, "frame {k}");
-        held_off += (history.strays > 0) as u32;
-        restarts += (history.frames.len() == 1 && before > 1) as u32;
+        // The window emptied and refilled with this frame.
+        let restarted =
+            history.held_off == 0 && history.frames.len() == 1 && (before.0 > 1 || before.1 > 0);
+        out.push((got, history.clone(), restarted));
     }
+    Some(out)
+}
+
+/// The smoothing's strays on the device (`cpu::mesh_pitch::smooth`): a run of frames whose
+/// net jumps from a pitch of 18 px to 40 px and back or is gone, the net motion held on some
+/// frames and lost on others, strays and weak frames restarting the smoothing after 4 in a
+/// row: GPU = CPU every frame, and the frames were judged (some held off, weak ones among
+/// them, two restarts).
+#[test]
+fn mesh_pitch_strays_over_frames() {
+    // (pitch, noise %, net motion held)
+    let frames = [
+        (18, 1, false),
+        (18, 1, true),
+        (18, 1, true),
+        (18, 1, true),
+        (18, 1, true),
+        (40, 1, true),
+        (40, 1, true),
+        (18, 1, true),
+        (40, 1, false),
+        (18, 1, true),
+        (40, 1, true),
+        (40, 1, true),
+        (40, 1, true),
+        (40, 1, true),
+        (40, 1, true),
+        (18, 1, true),
+        // No net: weak frames, held off while the motion holds, until 4 in a row start
+        // over with no pitch.
+        (0, 1, true),
+        (0, 1, true),
+        (0, 1, true),
+        (0, 1, true),
+        (40, 1, true),
+        (0, 1, false),
+        (18, 1, true),
+    ];
+    let Some(run) = pitch_over_frames(&frames, 4) else {
+        return;
+    };
+    let held_off = run.iter().filter(|(_, h, _)| h.held_off > 0).count();
+    let restarts = run.iter().filter(|(_, _, r)| *r).count();
+    let weak_held = (frames.iter().zip(&run))
+        .filter(|((mesh, _, held), (got, _, _))| *mesh == 0 && *held && got.pitch16 > 0)
+        .count();
     assert!(
-        held_off >= 3 && restarts >= 1,
-        "{held_off} held off, {restarts} restarts"
+        held_off >= 3 && restarts >= 2 && weak_held >= 1,
+        "{held_off} held off, {restarts} restarts, {weak_held} weak frames held off"
     );
+}
+
+/// A wrong first lock (a noisy 40 px net, less confident) is replaced by the next frames'
+/// clean 18 px net after CHALLENGER_FRAMES strays more confident than it, long before
+/// `stray_frames`; a less confident run of strays is not a challenger.
+#[test]
+fn mesh_pitch_challenger_replaces_a_first_lock() {
+    let n = cpu::mesh_pitch::CHALLENGER_FRAMES as usize;
+    let mut frames = vec![(40, 4, false), (40, 4, true)];
+    frames.extend(std::iter::repeat_n((18, 1, true), n + 2));
+    let Some(run) = pitch_over_frames(&frames, 30) else {
+        return;
+    };
+    let restarted: Vec<usize> = (run.iter().enumerate())
+        .filter(|(_, (_, _, r))| *r)
+        .map(|(k, _)| k)
+        .collect();
+    assert_eq!(restarted, [1 + n], "{run:?}");
+    let last = run.last().unwrap().0.pitch16 as f64 / 16.0;
+    assert!((last - 18.0).abs() < 1.0, "{last}");
+    // The other way round the strays are less confident: held off, no restart.
+    let mut frames = vec![(18, 1, false), (18, 1, true)];
+    frames.extend(std::iter::repeat_n((40, 4, true), n + 2));
+    let Some(run) = pitch_over_frames(&frames, 30) else {
+        return;
+    };
+    assert!(run.iter().all(|(_, _, r)| !r), "{run:?}");
+    assert_eq!(run.last().unwrap().1.held_off, n as u32 + 2);
 }
 
 /// A mesh pitch case: size, seed, LSPD_k's grid (pitch, thickness, diamond, noise %), the

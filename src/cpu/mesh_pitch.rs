@@ -50,11 +50,17 @@
 //! 3. [`smooth`]: the last `window` frames' measurements; the pitch is the (lower) median of
 //!    those with at least `min_confidence`, the confidence the median over all of them, so a
 //!    single bad frame neither moves nor drops it. While the net motion holds (the same net
-//!    in view, its zoom at most a few % a frame) a confident pitch more than
-//!    `max_jump_percent` off the smoothed one is a *stray*: not smoothed in, until
-//!    `stray_frames` come in a row (then the smoothing starts over from the latest). A
-//!    diamond mesh turned 8–12° off the image axes (a rocking ROV) reads as 3.5–5 pitches in
-//!    the four directions for 10–20 frames at a time, with the confidence of a good frame.
+//!    in view, its zoom at most a few % a frame) a frame is *held off*, not smoothed in, when
+//!    its confident pitch is more than `max_jump_percent` off the smoothed one (a *stray*: a
+//!    diamond mesh turned 8–12° off the image axes, a rocking ROV, reads as 3.5–5 pitches in
+//!    the four directions for 10–20 frames at a time, with the confidence of a good frame) or
+//!    when it has no confident pitch (a *weak* frame says nothing about a net still in view,
+//!    and must not age the confident frames out of the window); after `stray_frames` held off
+//!    in a row the smoothing starts over from the latest, and sooner, after
+//!    [`CHALLENGER_FRAMES`], when that many strays in a row are each more confident than the
+//!    smoothing and within `max_jump_percent` of the first of them (a *challenger*: the
+//!    rocking scene, turned on its first frames, locks on 3.5–5 pitches, and the right pitch,
+//!    more confident, was held off for 30 frames).
 //!
 //! Pitches are in 1/16 px ([`SUBPIXEL`]), 0 = none measured.
 
@@ -108,6 +114,10 @@ const NO_COMB: i32 = -(1 << 30);
 pub const DENSER_LONGER_PERCENT: u32 = 125;
 /// √2 in 1/128: the length of a diagonal lag.
 const SQRT2_128: u32 = 181;
+/// Strays in a row more confident than the smoothing and close to each other that start
+/// the smoothing over (module docs): the smoothing's window, so that a challenger has as
+/// many frames behind it as the pitch it replaces.
+pub const CHALLENGER_FRAMES: u32 = 5;
 
 /// The per-frame-size parameters of the stage (the shader's `Params`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -129,15 +139,18 @@ pub struct PitchParams {
 }
 
 /// What the smoothing keeps between frames: the last measurements (pitch16, confidence),
-/// oldest first, at most `window`, the strays in a row since the last counted frame, and the
-/// reference strays are judged against: the last smoothed pitch, kept over frames whose
-/// smoothing has none while the net motion holds (a few weak frames in a row must not let the
-/// next stray in), 0 after a frame without the motion.
+/// oldest first, at most `window`, the frames held off in a row since the last counted one
+/// (strays and weak frames while the net motion holds), and the reference strays are judged
+/// against: the last smoothed pitch, kept over frames whose smoothing has none while the net
+/// motion holds, 0 after a frame without the motion, reset when the smoothing starts over.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct PitchHistory {
     pub frames: Vec<(u32, u32)>,
-    pub strays: u32,
+    pub held_off: u32,
     pub reference: u32,
+    /// The strays in a row more confident than the smoothing, within `max_jump_percent` of
+    /// the first of them: (its pitch, how many).
+    pub challenger: (u32, u32),
 }
 
 impl PitchParams {
@@ -498,8 +511,8 @@ fn smoothed(frames: &[(u32, u32)], p: &PitchParams) -> (u32, u32) {
 }
 
 /// Step 3: this frame's measurement into `history` and the smoothed result. `held`: the net
-/// motion holds from the previous accepted frame (on, and not lost): only then can a frame
-/// be a stray (module docs).
+/// motion holds from the previous accepted frame (on, and not lost): only then is a frame
+/// held off, a stray or weak (module docs).
 pub fn smooth(
     history: &mut PitchHistory,
     frame: (u32, u32),
@@ -507,31 +520,44 @@ pub fn smooth(
     held: bool,
 ) -> MeshPitch {
     let last = history.reference;
+    let weak = frame.0 == 0 || frame.1 < p.min_confidence;
     // |frame − last| > last · max_jump_percent / 100, in integers.
-    let stray = held
-        && p.max_jump_percent > 0
+    let stray = !weak
         && last > 0
-        && frame.0 > 0
-        && frame.1 >= p.min_confidence
         && frame.0.abs_diff(last) as u64 * 100 > last as u64 * p.max_jump_percent as u64;
-    if stray {
-        history.strays += 1;
+    let hold_off = held && p.max_jump_percent > 0 && (stray || weak);
+    if hold_off {
+        history.held_off += 1;
     } else {
-        history.strays = 0;
+        history.held_off = 0;
     }
-    if stray && history.strays >= p.stray_frames {
-        // The pitch did change (another net, or the first lock was wrong): start over.
+    // The challenger: strays in a row, each more confident than the smoothing now.
+    let (_, now) = smoothed(&history.frames, p);
+    if hold_off && stray && frame.1 > now {
+        let (first, n) = history.challenger;
+        let along = n > 0
+            && frame.0.abs_diff(first) as u64 * 100 <= first as u64 * p.max_jump_percent as u64;
+        history.challenger = if along { (first, n + 1) } else { (frame.0, 1) };
+    } else if !hold_off || stray {
+        history.challenger = (0, 0);
+    }
+    let restart = hold_off
+        && (history.held_off >= p.stray_frames || history.challenger.1 >= CHALLENGER_FRAMES);
+    if restart {
+        // The pitch did change (another net, or the first lock was wrong) or is gone (no
+        // confident pitch for that long): start over.
         history.frames.clear();
-        history.strays = 0;
+        history.held_off = 0;
+        history.challenger = (0, 0);
     }
-    if history.strays == 0 {
+    if history.held_off == 0 {
         if history.frames.len() == p.window as usize {
             history.frames.remove(0);
         }
         history.frames.push(frame);
     }
     let (pitch16, confidence) = smoothed(&history.frames, p);
-    if pitch16 > 0 || !held {
+    if pitch16 > 0 || !held || restart {
         history.reference = pitch16;
     }
     MeshPitch {
@@ -761,19 +787,29 @@ mod tests {
         let empty = BitMask::new(64, 64);
         assert_eq!(frame_pitch(&empty, &params(40)), (0, 0));
         let p = params(40);
+        let frames = [
+            (320, 300),
+            (330, 300),
+            (0, 0),
+            (325, 290),
+            (900, 10),
+            (322, 310),
+        ];
+        // Without the net motion every frame is smoothed in. Window 5: (330, 300) (0, 0)
+        // (325, 290) (900, 10) (322, 310); the weak 900 is out of the pitch's median.
         let mut h = PitchHistory::default();
-        for f in [(320, 300), (330, 300), (0, 0), (325, 290), (900, 10)] {
-            smooth(&mut h, f, &p, true);
-        }
-        let m = smooth(&mut h, (322, 310), &p, true);
-        // Window 5: (330, 300) (0, 0) (325, 290) (900, 10) (322, 310); the weak 900 is out.
+        let m = frames.map(|f| smooth(&mut h, f, &p, false))[5];
         assert_eq!((m.pitch16, m.confidence), (325, 290));
         assert_eq!((m.frame_pitch16, m.frame_confidence), (322, 310));
+        // With it the weak frames are held off: (320, 300) (330, 300) (325, 290) (322, 310).
+        let mut h = PitchHistory::default();
+        let m = frames.map(|f| smooth(&mut h, f, &p, true))[5];
+        assert_eq!((m.pitch16, m.confidence, h.frames.len()), (322, 300, 4));
     }
 
-    /// While the motion holds, confident pitches more than 25 % off are strays: the smoothed
-    /// pitch stays, until `stray_frames` of them in a row restart it; 25 % exactly counts; a
-    /// lost motion counts every frame.
+    /// While the motion holds, confident pitches more than 25 % off are strays and weak
+    /// frames are held off too: the smoothed pitch stays, until `stray_frames` of them in a
+    /// row restart it; 25 % exactly counts; a lost motion counts every frame.
     #[test]
     fn strays_are_held_off_until_they_persist() {
         let p = PitchParams {
@@ -787,33 +823,67 @@ mod tests {
         for k in 1..4 {
             let m = smooth(&mut h, (1460, 200), &p, true);
             assert_eq!((m.pitch16, m.frame_pitch16), (320, 1460), "stray {k}");
-            assert_eq!(h.strays, k);
+            assert_eq!(h.held_off, k);
         }
         // 25 % off is not a stray, and resets the count.
         let m = smooth(&mut h, (400, 200), &p, true);
-        assert_eq!((m.pitch16, h.strays), (320, 0));
+        assert_eq!((m.pitch16, h.held_off), (320, 0));
         for _ in 0..3 {
             assert_eq!(smooth(&mut h, (1460, 200), &p, true).pitch16, 320);
         }
         // The fourth in a row: the smoothing starts over from it.
         let m = smooth(&mut h, (1460, 200), &p, true);
         assert_eq!((m.pitch16, h.frames.len()), (1460, 1));
-        // Weak frames empty the smoothing but keep the reference: the next stray is one.
+        // Weak frames are held off too: the pitch and its confidence stay, and a stray after
+        // them counts on; `stray_frames` of them in a row start over with no pitch.
+        let mut h = PitchHistory::default();
+        smooth(&mut h, (320, 200), &p, true);
+        for k in 1..3 {
+            let m = smooth(&mut h, (320, 10), &p, true);
+            assert_eq!((m.pitch16, m.confidence, h.held_off), (320, 200, k));
+        }
+        assert_eq!(smooth(&mut h, (960, 200), &p, true).pitch16, 320);
+        let m = smooth(&mut h, (0, 0), &p, true);
+        assert_eq!((m.pitch16, h.frames.len(), h.reference), (0, 1, 0));
+        // Started over, no stray: the next confident pitch is the pitch.
+        assert_eq!(smooth(&mut h, (960, 200), &p, true).pitch16, 960);
+        // Weak frames without the motion drop it: the window holds only them.
         let mut h = PitchHistory::default();
         smooth(&mut h, (320, 200), &p, true);
         for _ in 0..4 {
-            smooth(&mut h, (320, 10), &p, true);
+            smooth(&mut h, (320, 10), &p, false);
         }
-        // The window holds only weak frames now.
-        assert_eq!(smooth(&mut h, (320, 10), &p, true).pitch16, 0);
-        assert_eq!(h.reference, 320);
-        assert_eq!(smooth(&mut h, (960, 200), &p, true).pitch16, 0);
-        assert_eq!(h.strays, 1);
+        assert_eq!(smooth(&mut h, (320, 10), &p, false).pitch16, 0);
+        assert_eq!(h.reference, 0);
+        // Strays more confident than the smoothing and within 25 % of the first of them
+        // start it over after CHALLENGER_FRAMES; a less confident one, or one further off,
+        // breaks the run, a weak frame does not.
+        let long = PitchParams {
+            stray_frames: 30,
+            ..p
+        };
+        let mut h = PitchHistory::default();
+        smooth(&mut h, (1460, 100), &long, true);
+        smooth(&mut h, (320, 150), &long, true);
+        smooth(&mut h, (320, 90), &long, true);
+        assert_eq!(h.challenger, (0, 0));
+        smooth(&mut h, (320, 150), &long, true);
+        smooth(&mut h, (500, 150), &long, true);
+        assert_eq!(h.challenger, (500, 1));
+        smooth(&mut h, (320, 150), &long, true);
+        smooth(&mut h, (320, 10), &long, true);
+        assert_eq!(h.challenger, (320, 1));
+        for k in 2..CHALLENGER_FRAMES {
+            let m = smooth(&mut h, (300 + 20 * (k % 2), 150), &long, true);
+            assert_eq!((m.pitch16, h.challenger), (1460, (320, k)));
+        }
+        let m = smooth(&mut h, (330, 150), &long, true);
+        assert_eq!((m.pitch16, h.frames.len(), h.challenger), (330, 1, (0, 0)));
         // Without the motion nothing is a stray.
         let mut h = PitchHistory::default();
         smooth(&mut h, (320, 200), &p, true);
         assert_eq!(smooth(&mut h, (1460, 200), &p, false).pitch16, 320);
-        assert_eq!((h.frames.len(), h.strays), (2, 0));
+        assert_eq!((h.frames.len(), h.held_off), (2, 0));
         // Off: every frame counts.
         let off = PitchParams {
             max_jump_percent: 0,

@@ -26,9 +26,9 @@
 use crate::config::Config;
 use crate::contract::MeshPitch;
 use crate::cpu::mesh_pitch::{
-    PitchParams, COARSE_MIN_LAG, COARSE_ROW_STEP, DENSER_LONGER_PERCENT, DIRECTIONS, HARMONICS,
-    LATTICE_EIGHTHS, MAX_LAGS, MAX_WINDOW, MIN_LAG, PARTNER_SHARE, POOL, ROW_STEP,
-    SHORTEST_QUARTERS, SUBPIXEL,
+    PitchParams, CHALLENGER_FRAMES, COARSE_MIN_LAG, COARSE_ROW_STEP, DENSER_LONGER_PERCENT,
+    DIRECTIONS, HARMONICS, LATTICE_EIGHTHS, MAX_LAGS, MAX_WINDOW, MIN_LAG, PARTNER_SHARE, POOL,
+    ROW_STEP, SHORTEST_QUARTERS, SUBPIXEL,
 };
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
@@ -37,13 +37,14 @@ use crate::gpu::shader::{concat_consts, no_constants, uniform, Bind, StageDef, U
 
 /// The constants `shaders/pitch_pick.wgsl` reads, for each stage that includes it (this one
 /// and the net motion, whose `refine_pick` runs the pick).
-pub const PICK_CONSTS: [(&str, u32); 11] = [
+pub const PICK_CONSTS: [(&str, u32); 12] = [
     ("MIN_LAG", MIN_LAG),
     ("COARSE_MIN_LAG", COARSE_MIN_LAG),
     ("POOL", POOL),
     ("MAX_LAGS", MAX_LAGS),
     ("HARMONICS", HARMONICS),
     ("MAX_WINDOW", MAX_WINDOW),
+    ("CHALLENGER_FRAMES", CHALLENGER_FRAMES),
     ("SUBPIXEL", SUBPIXEL),
     ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
     ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
@@ -51,7 +52,7 @@ pub const PICK_CONSTS: [(&str, u32); 11] = [
     ("PARTNER_SHARE", PARTNER_SHARE as u32),
 ];
 
-const CONSTS: [(&str, u32); 14] = concat_consts(
+const CONSTS: [(&str, u32); 15] = concat_consts(
     [
         ("ROW_STEP", ROW_STEP as u32),
         ("COARSE_ROW_STEP", COARSE_ROW_STEP as u32),
@@ -160,11 +161,12 @@ impl PitchPick {
     }
 
     /// u32 words of the scores buffer: three counts per (scale, direction, lag), then the
-    /// history ring, its head, fill, strays and their reference.
+    /// history ring, its head, fill, frames held off, the strays' reference and the
+    /// challenger (pitch, count).
     fn score_words(&self) -> u32 {
         let entries =
             DIRECTIONS.len() as u32 * (self.fine_lags + self.coarse_lags + 2 * self.thread_lags);
-        3 * entries + 2 * MAX_WINDOW + 4
+        3 * entries + 2 * MAX_WINDOW + 6
     }
 }
 
