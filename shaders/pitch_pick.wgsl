@@ -59,6 +59,15 @@ fn comb(n: u32, t4: u32) -> vec2<i32> {
             second = peak;
         }
         contrast = min(contrast, peak - dv[valley_at - 1u]);
+        // The window's largest must be a local maximum, not the top of a slope rising on
+        // past its edge.
+        let rises_below = dv[peak_at - 2u] == peak && peak_at >= 3u
+            && dv[max(peak_at, 3u) - 3u] > peak;
+        let rises_above = dv[peak_at - 2u] < peak && dv[peak_at - 1u] < peak && peak_at + 1u < n
+            && dv[min(peak_at + 1u, MAX_LAGS - 1u)] > peak;
+        if (rises_below || rises_above) {
+            contrast = min(contrast, 0);
+        }
         k++;
     }
     // A higher peak at 2t than at t: t is a half period (src/cpu/mesh_pitch.rs `comb`).

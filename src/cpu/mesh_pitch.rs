@@ -22,8 +22,10 @@
 //!    families, whose intercepts interleave; a mask of both edges of each thread), that
 //!    half period's valleys are real but its first peak is lower than its second: a period
 //!    repeats at t about as well as at 2t, so the contrast is lowered by the amount the
-//!    peak at 2t exceeds the one at t. The
-//!    direction's period is the shortest t (in quarter lags) whose contrast is a local
+//!    peak at 2t exceeds the one at t. A harmonic's peak must be a local maximum of the
+//!    curve: where little of the view is net the Dice falls slowly from the peak of the
+//!    threads' two edges, and the top of a window on that slope passed for a peak (a 80 px
+//!    diamond seen mostly through one tear read as 16–20 px). The direction's period is the shortest t (in quarter lags) whose contrast is a local
 //!    maximum with at least ¾ of the largest ([`SHORTEST_QUARTERS`]; odd multiples), refined
 //!    to 1/16 lag by a parabola through its second harmonic. A diagonal lag is √2 (181/128) pixels long. The strongest period
 //!    (largest contrast over scales and directions) decides, with its lattice partner: a
@@ -299,7 +301,10 @@ pub fn correlate_brute(lspd: &BitMask, max_lag: u32, step: usize) -> Vec<Score> 
 /// (contrast, harmonics), the contrast the smallest (peak at k·t − valley at (k − ½)·t) over
 /// k = 1..=[`HARMONICS`] while k·t + 1 is a lag, the peak the largest Dice within a lag of
 /// k·t (rounded), the valley the Dice at (k − ½)·t (rounded), less the amount by which the
-/// peak at 2t exceeds the one at t (a half period's); `None` under two harmonics.
+/// peak at 2t exceeds the one at t (a half period's); at most 0 where a harmonic's peak is
+/// not a local maximum of `d` (the first largest at the window's lower edge with a larger
+/// Dice a lag below, or the largest only at its upper edge with a larger one a lag above);
+/// `None` under two harmonics.
 pub fn comb(d: &[i32], t4: usize) -> Option<(i32, usize)> {
     let mut contrast = i32::MAX;
     let mut k = 0;
@@ -313,6 +318,15 @@ pub fn comb(d: &[i32], t4: usize) -> Option<(i32, usize)> {
         let peak = d[peak_at - 2].max(d[peak_at - 1]).max(d[peak_at]);
         peaks[k] = peak;
         contrast = contrast.min(peak - d[valley_at.max(1) - 1]);
+        // The largest Dice of the window must be a local maximum of the curve, not the top
+        // of a slope that rises on past the window's edge: no peak, no period.
+        let rises_below = d[peak_at - 2] == peak && peak_at >= 3 && d[peak_at - 3] > peak;
+        let rises_above = d[peak_at - 2] < peak
+            && d[peak_at - 1] < peak
+            && d.get(peak_at + 1).is_some_and(|&v| v > peak);
+        if rises_below || rises_above {
+            contrast = contrast.min(0);
+        }
         k += 1;
     }
     // A period repeats at t about as well as at 2t; a higher peak at 2t makes t a half
@@ -743,6 +757,21 @@ mod tests {
             (13 * 16..=15 * 16).contains(&lag16) && contrast > 0,
             "period {lag16}/16 lags, contrast {contrast}"
         );
+    }
+
+    /// ×4.2 diamond seed 6, frame 15 (the rows of a frame mostly one tear, the net in the
+    /// corners, in percent): the threads' two edges peak at lag 14, and the Dice falls slowly
+    /// after it; the window of 18–20 on that slope is no peak, so there is no period (it read
+    /// 19.5 px for 80).
+    #[test]
+    fn a_slope_is_no_peak() {
+        let dice = [
+            83, 67, 51, 36, 22, 11, 7, 8, 10, 15, 21, 26, 32, 34, 33, 31, 26, 22, 17, 15, 14, 13,
+            13, 13, 13, 12, 11, 10, 9, 8, 7, 7, 7, 8, 10, 11, 12, 13, 14, 13,
+        ];
+        let d: Vec<i32> = dice.iter().map(|&v| v * 65536 / 100).collect();
+        assert!(comb(&d, 78).unwrap().0 <= 0);
+        assert_eq!(direction_period(&d, MIN_LAG), (0, 0));
     }
 
     #[test]
