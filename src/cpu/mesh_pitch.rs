@@ -60,7 +60,8 @@
 //!    and must not age the confident frames out of the window); after `stray_frames` held off
 //!    in a row the smoothing starts over from the latest, and sooner, after
 //!    [`CHALLENGER_FRAMES`], when that many strays in a row are each more confident than the
-//!    smoothing and within `max_jump_percent` of the first of them (a *challenger*: the
+//!    smoothing and than [`CHALLENGER_CONFIDENCE`], and within `max_jump_percent` of the
+//!    first of them (a *challenger*: the
 //!    rocking scene, turned on its first frames, locks on 3.5–5 pitches, and the right pitch,
 //!    more confident, was held off for 30 frames).
 //!
@@ -120,6 +121,9 @@ const SQRT2_128: u32 = 181;
 /// the smoothing over (module docs): the smoothing's window, so that a challenger has as
 /// many frames behind it as the pitch it replaces.
 pub const CHALLENGER_FRAMES: u32 = 5;
+/// A challenger's frames need more than this confidence too (permille; module docs): a rope's
+/// twist in view read 13 px for a 77 px net at 68–105 against the net's 40–64, and took over.
+pub const CHALLENGER_CONFIDENCE: u32 = 100;
 
 /// The per-frame-size parameters of the stage (the shader's `Params`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -545,9 +549,9 @@ pub fn smooth(
     } else {
         history.held_off = 0;
     }
-    // The challenger: strays in a row, each more confident than the smoothing now.
+    // The challenger: strays in a row, each confident and more so than the smoothing now.
     let (_, now) = smoothed(&history.frames, p);
-    if hold_off && stray && frame.1 > now {
+    if hold_off && stray && frame.1 > now.max(CHALLENGER_CONFIDENCE) {
         let (first, n) = history.challenger;
         let along = n > 0
             && frame.0.abs_diff(first) as u64 * 100 <= first as u64 * p.max_jump_percent as u64;
@@ -908,6 +912,14 @@ mod tests {
         }
         let m = smooth(&mut h, (330, 150), &long, true);
         assert_eq!((m.pitch16, h.frames.len(), h.challenger), (330, 1, (0, 0)));
+        // Over a weak smoothing a challenger still needs CHALLENGER_CONFIDENCE.
+        let mut h = PitchHistory::default();
+        smooth(&mut h, (1460, 50), &long, true);
+        let weak = CHALLENGER_CONFIDENCE;
+        for _ in 0..CHALLENGER_FRAMES {
+            assert_eq!(smooth(&mut h, (320, weak), &long, true).pitch16, 1460);
+        }
+        assert_eq!(h.challenger, (0, 0));
         // Without the motion nothing is a stray.
         let mut h = PitchHistory::default();
         smooth(&mut h, (320, 200), &p, true);

@@ -26,9 +26,9 @@
 use crate::config::Config;
 use crate::contract::MeshPitch;
 use crate::cpu::mesh_pitch::{
-    PitchParams, CHALLENGER_FRAMES, COARSE_MIN_LAG, COARSE_ROW_STEP, DENSER_LONGER_PERCENT,
-    DIRECTIONS, HARMONICS, LATTICE_EIGHTHS, MAX_LAGS, MAX_WINDOW, MIN_LAG, PARTNER_SHARE, POOL,
-    ROW_STEP, SHORTEST_QUARTERS, SUBPIXEL,
+    PitchParams, CHALLENGER_CONFIDENCE, CHALLENGER_FRAMES, COARSE_MIN_LAG, COARSE_ROW_STEP,
+    DENSER_LONGER_PERCENT, DIRECTIONS, HARMONICS, LATTICE_EIGHTHS, MAX_LAGS, MAX_WINDOW, MIN_LAG,
+    PARTNER_SHARE, POOL, ROW_STEP, SHORTEST_QUARTERS, SUBPIXEL,
 };
 use crate::gpu::counts;
 use crate::gpu::plan::{Builder, FrameCtx, Pass, Step};
@@ -37,7 +37,7 @@ use crate::gpu::shader::{concat_consts, no_constants, uniform, Bind, StageDef, U
 
 /// The constants `shaders/pitch_pick.wgsl` reads, for each stage that includes it (this one
 /// and the net motion, whose `refine_pick` runs the pick).
-pub const PICK_CONSTS: [(&str, u32); 12] = [
+pub const PICK_CONSTS: [(&str, u32); 13] = [
     ("MIN_LAG", MIN_LAG),
     ("COARSE_MIN_LAG", COARSE_MIN_LAG),
     ("POOL", POOL),
@@ -45,6 +45,7 @@ pub const PICK_CONSTS: [(&str, u32); 12] = [
     ("HARMONICS", HARMONICS),
     ("MAX_WINDOW", MAX_WINDOW),
     ("CHALLENGER_FRAMES", CHALLENGER_FRAMES),
+    ("CHALLENGER_CONFIDENCE", CHALLENGER_CONFIDENCE),
     ("SUBPIXEL", SUBPIXEL),
     ("LATTICE_EIGHTHS", LATTICE_EIGHTHS),
     ("SHORTEST_QUARTERS", SHORTEST_QUARTERS),
@@ -52,7 +53,7 @@ pub const PICK_CONSTS: [(&str, u32); 12] = [
     ("PARTNER_SHARE", PARTNER_SHARE as u32),
 ];
 
-const CONSTS: [(&str, u32); 15] = concat_consts(
+const CONSTS: [(&str, u32); 16] = concat_consts(
     [
         ("ROW_STEP", ROW_STEP as u32),
         ("COARSE_ROW_STEP", COARSE_ROW_STEP as u32),

@@ -29,7 +29,7 @@ use crate::gpu::shader::{concat_consts, no_constants, uniform, Bind, StageDef, U
 use crate::gpu::stages::mesh_pitch;
 
 // With the mesh pitch's pick (`refine_pick`), sized as in its own stage.
-const CONSTS: [(&str, u32); 18] = concat_consts(
+const CONSTS: [(&str, u32); 19] = concat_consts(
     [
         ("CELL", CELL as u32),
         ("SIDE_ROWS", SIDE_ROWS as u32),
