@@ -283,11 +283,13 @@ fn pitch_pick() {
     let stray = !weak && last > 0u && jump * 100u > last * pk.max_jump_percent;
     let hold_off = moving && pk.max_jump_percent > 0u && (stray || weak);
     var held_off = select(0u, atomicLoad(&pitch_scores[at + 2u]) + 1u, hold_off);
-    // The challenger: the strays in a row more confident than the smoothing and than
-    // CHALLENGER_CONFIDENCE, within max_jump_percent of the first of them (pitch, how many).
+    // The challenger: the strays in a row shorter than the reference, more confident than
+    // the smoothing and than CHALLENGER_CONFIDENCE, within max_jump_percent of the first of
+    // them (pitch, how many).
     var first = atomicLoad(&pitch_scores[at + 4u]);
     var challengers = atomicLoad(&pitch_scores[at + 5u]);
-    if (hold_off && stray && frame.y > max(smoothed(ring, held).y, CHALLENGER_CONFIDENCE)) {
+    if (hold_off && stray && frame.x < last
+        && frame.y > max(smoothed(ring, held).y, CHALLENGER_CONFIDENCE)) {
         let off = max(frame.x, first) - min(frame.x, first);
         if (challengers > 0u && off * 100u <= first * pk.max_jump_percent) {
             challengers++;

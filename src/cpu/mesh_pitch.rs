@@ -59,7 +59,8 @@
 //!    when it has no confident pitch (a *weak* frame says nothing about a net still in view,
 //!    and must not age the confident frames out of the window); after `stray_frames` held off
 //!    in a row the smoothing starts over from the latest, and sooner, after
-//!    [`CHALLENGER_FRAMES`], when that many strays in a row are each more confident than the
+//!    [`CHALLENGER_FRAMES`], when that many strays in a row are each shorter than the
+//!    smoothed pitch (a longer one may be a multiple of it), more confident than the
 //!    smoothing and than [`CHALLENGER_CONFIDENCE`], and within `max_jump_percent` of the
 //!    first of them (a *challenger*: the
 //!    rocking scene, turned on its first frames, locks on 3.5–5 pitches, and the right pitch,
@@ -549,9 +550,11 @@ pub fn smooth(
     } else {
         history.held_off = 0;
     }
-    // The challenger: strays in a row, each confident and more so than the smoothing now.
+    // The challenger: strays in a row, each shorter than the reference (a longer one may be
+    // a multiple of it, which the comb does not rule out), confident, and more so than the
+    // smoothing now.
     let (_, now) = smoothed(&history.frames, p);
-    if hold_off && stray && frame.1 > now.max(CHALLENGER_CONFIDENCE) {
+    if hold_off && stray && frame.0 < last && frame.1 > now.max(CHALLENGER_CONFIDENCE) {
         let (first, n) = history.challenger;
         let along = n > 0
             && frame.0.abs_diff(first) as u64 * 100 <= first as u64 * p.max_jump_percent as u64;
@@ -888,8 +891,8 @@ mod tests {
         }
         assert_eq!(smooth(&mut h, (320, 10), &p, false).pitch16, 0);
         assert_eq!(h.reference, 0);
-        // Strays more confident than the smoothing and within 25 % of the first of them
-        // start it over after CHALLENGER_FRAMES; a less confident one, or one further off,
+        // Shorter strays more confident than the smoothing and within 25 % of the first of
+        // them start it over after CHALLENGER_FRAMES; a less confident one, or one further off,
         // breaks the run, a weak frame does not.
         let long = PitchParams {
             stray_frames: 30,
@@ -920,6 +923,13 @@ mod tests {
             assert_eq!(smooth(&mut h, (320, weak), &long, true).pitch16, 1460);
         }
         assert_eq!(h.challenger, (0, 0));
+        // A longer run is no challenger, however confident: it may be a multiple.
+        let mut h = PitchHistory::default();
+        smooth(&mut h, (320, 120), &long, true);
+        for _ in 0..CHALLENGER_FRAMES {
+            assert_eq!(smooth(&mut h, (1460, 400), &long, true).pitch16, 320);
+        }
+        assert_eq!((h.challenger, h.held_off), ((0, 0), CHALLENGER_FRAMES));
         // Without the motion nothing is a stray.
         let mut h = PitchHistory::default();
         smooth(&mut h, (320, 200), &p, true);
