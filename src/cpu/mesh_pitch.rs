@@ -24,11 +24,12 @@
 //!    repeats at t about as well as at 2t, so the contrast is lowered by the amount the
 //!    peak at 2t exceeds the one at t. A harmonic's peak must be a local maximum of the
 //!    curve: where little of the view is net the Dice falls slowly from the peak of the
-//!    threads' two edges, and the top of a window on that slope passed for a peak (a 80 px
-//!    diamond seen mostly through one tear read as 16–20 px). The direction's period is the shortest t (in quarter lags) whose contrast is a local
-//!    maximum with at least ¾ of the largest ([`SHORTEST_QUARTERS`]; odd multiples), refined
-//!    to 1/16 lag by a parabola through its second harmonic. A diagonal lag is √2 (181/128) pixels long. The strongest period
-//!    (largest contrast over scales and directions) decides, with its lattice partner: a
+//!    threads' two edges, and the top of a window on that slope passed for a peak (an 80 px
+//!    diamond seen mostly through one tear read as 16–20 px). The direction's period is the
+//!    shortest t (in quarter lags) whose contrast is a local maximum with at least ¾ of the
+//!    largest ([`SHORTEST_QUARTERS`]; odd multiples), refined to 1/16 lag by a parabola
+//!    through its second harmonic. A diagonal lag is √2 (181/128) pixels long. The strongest
+//!    period (largest contrast over scales and directions) decides, with its lattice partner: a
 //!    square mesh repeats along rows and columns every pitch and along the diagonals every √2
 //!    pitches, a diamond mesh the other way round, so when a direction of the other family
 //!    at the same scale has a period √2 times shorter (within [`LATTICE_EIGHTHS`]/8, with at
@@ -62,9 +63,8 @@
 //!    [`CHALLENGER_FRAMES`], when that many strays in a row are each shorter than the
 //!    smoothed pitch (a longer one may be a multiple of it), more confident than the
 //!    smoothing and than [`CHALLENGER_CONFIDENCE`], and within `max_jump_percent` of the
-//!    first of them (a *challenger*: the
-//!    rocking scene, turned on its first frames, locks on 3.5–5 pitches, and the right pitch,
-//!    more confident, was held off for 30 frames).
+//!    first of them (a *challenger*: the rocking scene, turned on its first frames, locks on
+//!    3.5–5 pitches, and the right pitch, more confident, was held off for 30 frames).
 //!
 //! Pitches are in 1/16 px ([`SUBPIXEL`]), 0 = none measured.
 
@@ -118,9 +118,9 @@ const NO_COMB: i32 = -(1 << 30);
 pub const DENSER_LONGER_PERCENT: u32 = 125;
 /// √2 in 1/128: the length of a diagonal lag.
 const SQRT2_128: u32 = 181;
-/// Strays in a row more confident than the smoothing and close to each other that start
-/// the smoothing over (module docs): the smoothing's window, so that a challenger has as
-/// many frames behind it as the pitch it replaces.
+/// Strays in a row, shorter than the smoothed pitch, more confident than the smoothing and
+/// close to each other, that start the smoothing over (module docs): the smoothing's
+/// window, so that a challenger has as many frames behind it as the pitch it replaces.
 pub const CHALLENGER_FRAMES: u32 = 5;
 /// A challenger's frames need more than this confidence too (permille; module docs): a rope's
 /// twist in view read 13 px for a 77 px net at 68–105 against the net's 40–64, and took over.
@@ -155,8 +155,9 @@ pub struct PitchHistory {
     pub frames: Vec<(u32, u32)>,
     pub held_off: u32,
     pub reference: u32,
-    /// The strays in a row more confident than the smoothing, within `max_jump_percent` of
-    /// the first of them: (its pitch, how many).
+    /// The challenger: the strays in a row shorter than the reference and more confident
+    /// than the smoothing and [`CHALLENGER_CONFIDENCE`], within `max_jump_percent` of the
+    /// first of them: (its pitch, how many).
     pub challenger: (u32, u32),
 }
 
