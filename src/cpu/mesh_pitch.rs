@@ -13,7 +13,7 @@
 //!    [`POOL`]×[`POOL`] block), lags 1..=[`PitchParams::coarse_lags`] pooled pixels. A coarse
 //!    mesh's threads are wide and their edges soft, so LSPD marks them only in sparse,
 //!    broken dots that do not line up lag for lag; pooled, the dots of one thread meet.
-//! 2. [`pick`]: per scale and direction the Dice of each lag ([`net_motion::dice`]) and its
+//! 2. [`pick`]: per scale and direction the Dice of each lag ([`dice`]) and its
 //!    [`comb`]: a period t repeats at t and 2t and has valleys half-way, at t/2 and 3t/2, so
 //!    its contrast is the smaller (peak at k·t − valley at (k − ½)·t) of the two
 //!    ([`HARMONICS`]). That rejects the thread's own width (no peak at its double), half
