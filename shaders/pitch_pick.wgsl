@@ -181,10 +181,44 @@ fn lower_median(v: ptr<function, array<u32, MAX_WINDOW>>, n: u32) -> u32 {
     return (*v)[(n - 1u) / 2u];
 }
 
+// The lower median of the first n pitches weighted by their confidences (src/cpu/mesh_pitch.rs
+// `weighted_lower_median`): sorted by pitch, the first whose pairs up to it carry at least
+// half the total confidence. Ties in pitch may sit in either order: the pitch is the same.
+fn weighted_lower_median(
+    v: ptr<function, array<u32, MAX_WINDOW>>,
+    w: ptr<function, array<u32, MAX_WINDOW>>,
+    n: u32,
+) -> u32 {
+    var total = 0u;
+    for (var i = 0u; i < n; i++) {
+        total += (*w)[i];
+        let x = (*v)[i];
+        let y = (*w)[i];
+        var j = i;
+        while (j > 0u && (*v)[j - 1u] > x) {
+            (*v)[j] = (*v)[j - 1u];
+            (*w)[j] = (*w)[j - 1u];
+            j--;
+        }
+        (*v)[j] = x;
+        (*w)[j] = y;
+    }
+    var below = 0u;
+    for (var i = 0u; i < n; i++) {
+        below += (*w)[i];
+        if (2u * below >= total) {
+            return (*v)[i];
+        }
+    }
+    return 0u;
+}
+
 // The smoothed pitch and confidence of the ring's first `held` entries (src/cpu/mesh_pitch.rs
-// `smoothed`): the lower medians of the confident pitches and of all confidences.
+// `smoothed`): the confidence-weighted lower median of the confident pitches, the lower
+// median of all confidences.
 fn smoothed(ring: u32, held: u32) -> vec2<u32> {
     var pitches: array<u32, MAX_WINDOW>;
+    var weights: array<u32, MAX_WINDOW>;
     var confidences: array<u32, MAX_WINDOW>;
     var n = 0u;
     for (var j = 0u; j < held; j++) {
@@ -193,10 +227,11 @@ fn smoothed(ring: u32, held: u32) -> vec2<u32> {
         confidences[j] = conf;
         if (pitch > 0u && conf >= pk.min_confidence) {
             pitches[n] = pitch;
+            weights[n] = conf;
             n++;
         }
     }
-    return vec2<u32>(lower_median(&pitches, n), lower_median(&confidences, held));
+    return vec2<u32>(weighted_lower_median(&pitches, &weights, n), lower_median(&confidences, held));
 }
 
 // This frame's measurement from the fine curves at entry fine0 (fine_n lags each) and the

@@ -1500,6 +1500,24 @@ fn mesh_pitch_challenger_replaces_a_first_lock() {
     assert_eq!(run.last().unwrap().1.held_off, n as u32 + 2);
 }
 
+/// The smoothing weighs each frame's pitch by its confidence (`cpu::mesh_pitch::smooth`):
+/// three noisy frames of a 20 px net alternate with two clean ones of 18 px, every frame
+/// smoothed in (no net motion); the plain lower median of the window would be 20 px, the
+/// weighted one is the clean net's. GPU = CPU every frame.
+#[test]
+fn mesh_pitch_smoothing_weighs_confidence() {
+    let (noisy, clean) = ((20, 12, false), (18, 1, false));
+    let frames = [noisy, clean, noisy, clean, noisy];
+    let Some(run) = pitch_over_frames(&frames, 30) else {
+        return;
+    };
+    let (last, history, _) = run.last().unwrap();
+    let mut pitches: Vec<u32> = history.frames.iter().map(|&(p, _)| p).collect();
+    pitches.sort_unstable();
+    assert!(pitches[2] as f64 / 16.0 > 19.0, "{history:?}");
+    assert!((last.pitch16 as f64 / 16.0 - 18.0).abs() < 1.0, "{run:?}");
+}
+
 /// A mesh pitch case: size, seed, LSPD_k's grid (pitch, thickness, diamond, noise %), the
 /// stage's max_lag and min_confidence, and whether the net motion runs.
 type GridCase = ((usize, usize), u32, u32, u32, bool, u32, u32, u32, bool);

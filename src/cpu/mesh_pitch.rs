@@ -50,21 +50,23 @@
 //!    than [`DENSER_LONGER_PERCENT`] % of the thread mask's, that period is the sign's (the
 //!    sparser side of a fine net can be the water along both edges of each thread, which
 //!    reads a fraction of the pitch).
-//! 3. [`smooth`]: the last `window` frames' measurements; the pitch is the (lower) median of
-//!    those with at least `min_confidence`, the confidence the median over all of them, so a
-//!    single bad frame neither moves nor drops it. While the net motion holds (the same net
-//!    in view, its zoom at most a few % a frame) a frame is *held off*, not smoothed in, when
-//!    its confident pitch is more than `max_jump_percent` off the smoothed one (a *stray*: a
-//!    diamond mesh turned 8–12° off the image axes, a rocking ROV, reads as 3.5–5 pitches in
-//!    the four directions for 10–20 frames at a time, with the confidence of a good frame) or
-//!    when it has no confident pitch (a *weak* frame says nothing about a net still in view,
-//!    and must not age the confident frames out of the window); after `stray_frames` held off
-//!    in a row the smoothing starts over from the latest, and sooner, after
-//!    [`CHALLENGER_FRAMES`], when that many strays in a row are each shorter than the
-//!    smoothed pitch (a longer one may be a multiple of it), more confident than the
-//!    smoothing and than [`CHALLENGER_CONFIDENCE`], and within `max_jump_percent` of the
-//!    first of them (a *challenger*: the rocking scene, turned on its first frames, locks on
-//!    3.5–5 pitches, and the right pitch, more confident, was held off for 30 frames).
+//! 3. [`smooth`]: the last `window` frames' measurements; the pitch is the (lower) median
+//!    of those with at least `min_confidence`, weighted by their confidences (a confident
+//!    reading outweighs weaker ones that alternate with it), the confidence the median over
+//!    all of them, so a single bad frame neither moves nor drops it. While the net motion
+//!    holds (the same net in view, its zoom at most a few % a frame) a frame is *held off*,
+//!    not smoothed in, when its confident pitch is more than `max_jump_percent` off the
+//!    smoothed one (a *stray*: a diamond mesh turned 8–12° off the image axes, a rocking
+//!    ROV, reads as 3.5–5 pitches in the four directions for 10–20 frames at a time, with
+//!    the confidence of a good frame) or when it has no confident pitch (a *weak* frame
+//!    says nothing about a net still in view, and must not age the confident frames out of
+//!    the window); after `stray_frames` held off in a row the smoothing starts over from
+//!    the latest, and sooner, after [`CHALLENGER_FRAMES`], when that many strays in a row
+//!    are each shorter than the smoothed pitch (a longer one may be a multiple of it), more
+//!    confident than the smoothing and than [`CHALLENGER_CONFIDENCE`], and within
+//!    `max_jump_percent` of the first of them (a *challenger*: the rocking scene, turned on
+//!    its first frames, locks on 3.5–5 pitches, and the right pitch, more confident, was
+//!    held off for 30 frames).
 //!
 //! Pitches are in 1/16 px ([`SUBPIXEL`]), 0 = none measured.
 
@@ -516,16 +518,32 @@ fn lower_median(mut v: Vec<u32>) -> u32 {
     v.get(v.len().saturating_sub(1) / 2).copied().unwrap_or(0)
 }
 
-/// The smoothed pitch (lower median of the confident pitches) and confidence (lower median)
-/// of `frames`.
+/// The lower median of `(value, weight)` pairs weighted by their weights: the smallest value
+/// whose pairs up to it (in ascending order) carry at least half the total weight; 0 of
+/// nothing. With equal weights it is [`lower_median`].
+fn weighted_lower_median(mut v: Vec<(u32, u32)>) -> u32 {
+    v.sort_unstable();
+    let total: u64 = v.iter().map(|&(_, w)| w as u64).sum();
+    let mut below = 0u64;
+    for &(value, w) in &v {
+        below += w as u64;
+        if 2 * below >= total {
+            return value;
+        }
+    }
+    0
+}
+
+/// The smoothed pitch (the confident pitches' lower median weighted by their confidences)
+/// and confidence (lower median) of `frames`.
 fn smoothed(frames: &[(u32, u32)], p: &PitchParams) -> (u32, u32) {
     let pitches = frames
         .iter()
         .filter(|&&(pitch, conf)| pitch > 0 && conf >= p.min_confidence)
-        .map(|&(pitch, _)| pitch)
+        .copied()
         .collect();
     (
-        lower_median(pitches),
+        weighted_lower_median(pitches),
         lower_median(frames.iter().map(|&(_, c)| c).collect()),
     )
 }
@@ -817,6 +835,30 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// With equal weights the weighted lower median is the lower median, over every vector
+    /// of up to 6 values from 0..4 (ties included) and several weights; a heavier value wins
+    /// the middle.
+    #[test]
+    fn weighted_lower_median_is_the_lower_median_with_equal_weights() {
+        for n in 0..=6u32 {
+            for code in 0..4u32.pow(n) {
+                let v: Vec<u32> = (0..n).map(|i| code / 4u32.pow(i) % 4).collect();
+                for w in [1, 30, 1000] {
+                    let pairs = v.iter().map(|&x| (x, w)).collect();
+                    assert_eq!(
+                        weighted_lower_median(pairs),
+                        lower_median(v.clone()),
+                        "{v:?} weight {w}"
+                    );
+                }
+            }
+        }
+        // 1280x720 `default@0.5/square` seed 2's last window: three readings of 14.06 px at
+        // confidence ~100 between two of the true 15.8 px at ~270.
+        let window = vec![(225, 100), (253, 270), (225, 98), (253, 268), (225, 101)];
+        assert_eq!(weighted_lower_median(window), 253);
     }
 
     #[test]
