@@ -336,7 +336,9 @@ fn pitch_pick() {
         first = 0u;
         challengers = 0u;
     }
-    let restart = hold_off && (held_off >= pk.stray_frames || challengers >= CHALLENGER_FRAMES);
+    // As many challengers as the ring holds frames of the pitch they replace, at least 2.
+    let challenge = clamp(held, 2u, CHALLENGER_FRAMES);
+    let restart = hold_off && (held_off >= pk.stray_frames || challengers >= challenge);
     if (restart) {
         // The pitch did change, or is gone, or a first lock was wrong: start over.
         head = 0u;

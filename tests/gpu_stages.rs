@@ -1473,23 +1473,30 @@ fn mesh_pitch_strays_over_frames() {
 }
 
 /// A wrong first lock (a noisy 40 px net, less confident) is replaced by the next frames'
-/// clean 18 px net after CHALLENGER_FRAMES strays more confident than it, long before
+/// clean 18 px net after as many strays more confident than it as the window holds frames
+/// of it (2 of a 2-frame lock, more of a longer one, at most CHALLENGER_FRAMES), long before
 /// `stray_frames`; a less confident run of strays is not a challenger.
 #[test]
 fn mesh_pitch_challenger_replaces_a_first_lock() {
     let n = cpu::mesh_pitch::CHALLENGER_FRAMES as usize;
-    let mut frames = vec![(40, 4, false), (40, 4, true)];
-    frames.extend(std::iter::repeat_n((18, 1, true), n + 2));
-    let Some(run) = pitch_over_frames(&frames, 30) else {
-        return;
-    };
-    let restarted: Vec<usize> = (run.iter().enumerate())
-        .filter(|(_, (_, _, r))| *r)
-        .map(|(k, _)| k)
-        .collect();
-    assert_eq!(restarted, [1 + n], "{run:?}");
-    let last = run.last().unwrap().0.pitch16 as f64 / 16.0;
-    assert!((last - 18.0).abs() < 1.0, "{last}");
+    for young in [2, n] {
+        let mut frames = vec![(40, 4, false)];
+        frames.extend(std::iter::repeat_n((40, 4, true), young - 1));
+        frames.extend(std::iter::repeat_n((18, 1, true), n + 2));
+        let Some(run) = pitch_over_frames(&frames, 30) else {
+            return;
+        };
+        let restarted: Vec<usize> = (run.iter().enumerate())
+            .filter(|(_, (_, _, r))| *r)
+            .map(|(k, _)| k)
+            .collect();
+        // The lock's frames in the window (a noisy frame may be held off as a stray).
+        let need = run[young - 1].1.frames.len().clamp(2, n);
+        assert!(young == 2 || need > 2, "{run:?}");
+        assert_eq!(restarted, [young + need - 1], "{young}: {run:?}");
+        let last = run.last().unwrap().0.pitch16 as f64 / 16.0;
+        assert!((last - 18.0).abs() < 1.0, "{young}: {last}");
+    }
     // The other way round the strays are less confident: held off, no restart.
     let mut frames = vec![(18, 1, false), (18, 1, true)];
     frames.extend(std::iter::repeat_n((40, 4, true), n + 2));

@@ -61,9 +61,10 @@
 //!    the confidence of a good frame) or when it has no confident pitch (a *weak* frame
 //!    says nothing about a net still in view, and must not age the confident frames out of
 //!    the window); after `stray_frames` held off in a row the smoothing starts over from
-//!    the latest, and sooner, after [`CHALLENGER_FRAMES`], when that many strays in a row
-//!    are each shorter than the smoothed pitch (a longer one may be a multiple of it), more
-//!    confident than the smoothing and than [`CHALLENGER_CONFIDENCE`], and within
+//!    the latest, and sooner when as many strays in a row as the window holds frames (at
+//!    least 2, at most [`CHALLENGER_FRAMES`]: a first lock of one or two frames goes
+//!    sooner) are each shorter than the smoothed pitch (a longer one may be a multiple of
+//!    it), more confident than the smoothing and than [`CHALLENGER_CONFIDENCE`], and within
 //!    `max_jump_percent` of the first of them (a *challenger*: the rocking scene, turned on
 //!    its first frames, locks on 3.5–5 pitches, and the right pitch, more confident, was
 //!    held off for 30 frames).
@@ -121,8 +122,9 @@ pub const DENSER_LONGER_PERCENT: u32 = 125;
 /// √2 in 1/128: the length of a diagonal lag.
 const SQRT2_128: u32 = 181;
 /// Strays in a row, shorter than the smoothed pitch, more confident than the smoothing and
-/// close to each other, that start the smoothing over (module docs): the smoothing's
-/// window, so that a challenger has as many frames behind it as the pitch it replaces.
+/// close to each other, that start the smoothing over (module docs), at most: the
+/// smoothing's window, so that a challenger has as many frames behind it as the pitch it
+/// replaces (fewer while the window holds fewer, at least 2).
 pub const CHALLENGER_FRAMES: u32 = 5;
 /// A challenger's frames need more than this confidence too (permille; module docs): a rope's
 /// twist in view read 13 px for a 77 px net at 68–105 against the net's 40–64, and took over.
@@ -581,8 +583,11 @@ pub fn smooth(
     } else if !hold_off || stray {
         history.challenger = (0, 0);
     }
-    let restart = hold_off
-        && (history.held_off >= p.stray_frames || history.challenger.1 >= CHALLENGER_FRAMES);
+    // A challenger needs as many frames as the window holds of the pitch it replaces (a
+    // first lock of one or two frames is replaced sooner), at least 2.
+    let challenge = (history.frames.len() as u32).clamp(2, CHALLENGER_FRAMES);
+    let restart =
+        hold_off && (history.held_off >= p.stray_frames || history.challenger.1 >= challenge);
     if restart {
         // The pitch did change (another net, or the first lock was wrong) or is gone (no
         // confident pitch for that long): start over.
@@ -935,14 +940,17 @@ mod tests {
         assert_eq!(smooth(&mut h, (320, 10), &p, false).pitch16, 0);
         assert_eq!(h.reference, 0);
         // Shorter strays more confident than the smoothing and within 25 % of the first of
-        // them start it over after CHALLENGER_FRAMES; a less confident one, or one further off,
-        // breaks the run, a weak frame does not.
+        // them start a full window over after CHALLENGER_FRAMES; a less confident one, or one
+        // further off, breaks the run, a weak frame does not.
         let long = PitchParams {
             stray_frames: 30,
             ..p
         };
+        assert_eq!(long.window, CHALLENGER_FRAMES);
         let mut h = PitchHistory::default();
-        smooth(&mut h, (1460, 100), &long, true);
+        for _ in 0..CHALLENGER_FRAMES {
+            smooth(&mut h, (1460, 100), &long, true);
+        }
         smooth(&mut h, (320, 150), &long, true);
         smooth(&mut h, (320, 90), &long, true);
         assert_eq!(h.challenger, (0, 0));
@@ -958,6 +966,22 @@ mod tests {
         }
         let m = smooth(&mut h, (330, 150), &long, true);
         assert_eq!((m.pitch16, h.frames.len(), h.challenger), (330, 1, (0, 0)));
+        // A younger lock goes sooner: after as many challengers as it has frames, at least 2.
+        for young in 1..CHALLENGER_FRAMES {
+            let mut h = PitchHistory::default();
+            for _ in 0..young {
+                smooth(&mut h, (1460, 100), &long, true);
+            }
+            for k in 1..young.max(2) {
+                assert_eq!(
+                    smooth(&mut h, (320, 150), &long, true).pitch16,
+                    1460,
+                    "{young} {k}"
+                );
+            }
+            let m = smooth(&mut h, (320, 150), &long, true);
+            assert_eq!((m.pitch16, h.frames.len()), (320, 1), "{young}");
+        }
         // Over a weak smoothing a challenger still needs CHALLENGER_CONFIDENCE.
         let mut h = PitchHistory::default();
         smooth(&mut h, (1460, 50), &long, true);
