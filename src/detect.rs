@@ -4,7 +4,7 @@
 //! [`Pipeline`], writes each frame's results in input order ([`OutputDir`]) and reports
 //! progress. It is a pipeline of threads joined by bounded channels, so that decoding,
 //! the engine and writing overlap and memory stays bounded (back-pressure on the reader):
-//! the source is read on a thread of its own ([`read_ahead`], one frame ahead); the calling
+//! the source is read on a thread of its own (`read_ahead`, one frame ahead); the calling
 //! thread keeps up to [`Pipeline::depth`] frames (3) on the engine with
 //! [`Pipeline::submit`] / [`Pipeline::next_result`], so that the upload of the next frame
 //! and the readback of the last overlap the device's work (a result is taken when the engine

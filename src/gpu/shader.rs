@@ -1,6 +1,6 @@
 //! What every stage module shares: a stage's description ([`StageDef`]: its WGSL, includes,
 //! entry points, bindings and uniform types), its compilation ([`Stage`]), and the typed
-//! uniforms ([`uniform!`]) whose layout a CPU-only naga test checks against the shader.
+//! uniforms (`uniform!`) whose layout a CPU-only naga test checks against the shader.
 //!
 //! A stage's source is the generated constants (count slots for all, [`StageDef::consts`]
 //! such as table sizes for each; written once in Rust), its includes from `shaders/`, then its

@@ -1,5 +1,5 @@
 //! Input and output of a run: frame sources ([`input`]), the files a detect run writes
-//! ([`output`]) and the operator overlay image ([`overlay`]). Nothing here knows the method;
+//! ([`output`]) and the operator overlay image ([`overlay`](mod@overlay)). Nothing here knows the method;
 //! it moves frames in and results out.
 
 pub mod input;

@@ -21,7 +21,7 @@
 //!   net ([`crate::coverage`], written at the end), `--save assessable` writes
 //!   `assessable/NNNNNN.png`.
 //! * On request ([`Save`]): `damage/NNNNNN.png`, `fg/NNNNNN.png` (0/255), `overlay/NNNNNN.png`
-//!   ([`super::overlay`]), `stages/NNNNNN_<name>.png`, NNNNNN = input frame index. Skipped
+//!   ([`super::overlay`](mod@super::overlay)), `stages/NNNNNN_<name>.png`, NNNNNN = input frame index. Skipped
 //!   frames have no images: nothing was computed for them.
 //!
 //! Images and the summary are written atomically (a temporary file in the same folder, then a

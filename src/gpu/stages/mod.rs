@@ -1,5 +1,5 @@
-//! One module per shader: each owns its [`StageDef`](super::shader::StageDef) (WGSL, bindings,
-//! uniform types), its typed `Params`, the passes it records and their traffic, as one or more
+//! One module per shader: each owns its [`StageDef`] (WGSL, bindings, uniform types), its
+//! typed `Params`, the passes it records and their traffic, as one or more
 //! [`Step`](super::plan::Step)s that [`Plan::new`](super::plan::Plan::new) lists in order.
 //! Each has the stem of its shader (`shaders/<stage>.wgsl`) and CPU mirror
 //! (`src/cpu/<stage>.rs`).
