@@ -462,7 +462,11 @@ impl SiteTracker {
     }
 
     /// Over the longest span of the window (at least half of it), the centre moved more than
-    /// `release_drift_tenths`/10 px per frame (0: never).
+    /// `release_drift_tenths`/10 px per frame (0: never), between two frames that show about
+    /// as much of the footprint (the smaller at least half the larger): a frame that shows
+    /// only part of it (a tear the thesis sees in part, under flicker or a fish passing over
+    /// it) says where that part is, not that the footprint moved; a fish that swims on shows
+    /// as much of itself in every frame.
     fn drifting(&self, s: &Sums) -> bool {
         let c = &self.config;
         if c.release_drift_tenths == 0 {
@@ -474,6 +478,7 @@ impl SiteTracker {
         let limit = c.release_drift_tenths as i64 * (j1 - j0) as i64 * n_new * n_old;
         2 * (j1 - j0) >= c.window
             && n_new.min(n_old) >= c.min_pixels.max(1) as i64
+            && 2 * n_new.min(n_old) >= n_new.max(n_old)
             && (10 * (sx_new * n_old - sx_old * n_new).abs() > limit
                 || 10 * (sy_new * n_old - sy_old * n_new).abs() > limit)
     }
@@ -760,6 +765,24 @@ mod tests {
         assert_eq!(sites.len(), 1);
         let released = conf.iter().rposition(|m| m.count() > 0).unwrap();
         assert!(released < 20, "still confirmed at frame {released}");
+    }
+
+    #[test]
+    fn a_tear_seen_in_part_for_a_few_frames_stays_confirmed() {
+        // The net pans 2 px a frame; in frames 12–15 the thesis flags only the tear's left
+        // quarter (as under flicker in `flicker` seed 1, or with a fish over the rest): the
+        // centre of its damage jumps 30 px, which must not release it.
+        let (conf, sites) = run(24, (-2, 0), &[], |i| {
+            let x0 = 150 - 2 * i as i32;
+            let w = if (12..16).contains(&i) { 20 } else { 80 };
+            BitMask::from_fn(240, 100, blob(x0, 30, w, 30))
+        });
+        let first = conf.iter().position(|m| m.count() > 0).unwrap();
+        assert!(first < 4, "confirmed at frame {first}");
+        for (i, m) in conf.iter().enumerate().skip(first) {
+            assert!(m.count() >= 20 * 30, "released at frame {i}");
+        }
+        assert_eq!(sites.len(), 1);
     }
 
     #[test]
