@@ -37,7 +37,9 @@
 //!    (damage at least once in the last `window` frames): that is what carries a tear through
 //!    the frames the thesis mask misses it and through a fish passing over it. It is released
 //!    when, over at least half the window, its centre plainly moves across the net (more than
-//!    `release_drift_tenths`/10 px a frame): a slow fish that held still long enough once.
+//!    `release_drift_tenths`/10 px a frame), between two frames that show about as much of
+//!    it: a slow fish that held still long enough once (a frame that shows only part of a
+//!    tear moves its centre without the tear moving).
 //!    Like confirming, releasing is not judged while the footprint touches the assessable
 //!    area's border, where the gate cuts its evidence: a tear growing past the border as
 //!    the camera closes in seems to drift there; nor at the frame's edge when the track was

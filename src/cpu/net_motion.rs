@@ -377,10 +377,10 @@ pub fn refine(
 
 /// Step 3, continued: the net's rotation and scale change from the shifts of the two side
 /// windows ([`side_windows`]). Each window's shift is picked from those within
-/// [`SIDE_RADIUS`] of the central window's `shift` as the coarse pick is (`pick_near`): among the shifts
-/// within `tie_permille` of its best Dice, the one nearest `shift`, then the higher Dice, then
-/// the first in dy-major order (a diamond mesh of pitch p repeats every (p/2, p/2), which
-/// can fall inside the search; the true shift is the nearer). Over the distance s between
+/// [`SIDE_RADIUS`] of the central window's `shift` as the coarse pick is (`pick_near`):
+/// among the shifts within `tie_permille` of its best Dice, the one nearest `shift`, then
+/// the higher Dice, then the first in dy-major order (a diamond mesh of pitch p repeats
+/// every (p/2, p/2), which can fall inside the search; the true shift is the nearer). Over the distance s between
 /// the windows' centres, the left's shift (lx, ly) and the right's (rx, ry) give
 /// scale = (rx − lx)·65536/s and rotation = (ry − ly)·65536/s (truncated), a difference of
 /// at most 1 px counting as 0 (the integer shifts' own jitter: a net that neither rolls nor

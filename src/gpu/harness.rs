@@ -1,6 +1,6 @@
 //! One stage's passes on given inputs, for its parity test against its CPU function: the
-//! test writes the inputs into the frame-sized buffers, runs the passes of one
-//! [`Step`] as direct dispatches, and reads the outputs back. The frame
+//! test writes the inputs into the frame-sized buffers, runs the passes of one [`Step`] as
+//! direct dispatches, and reads the outputs back. The frame
 //! state the engine keeps on the device (`counts::STATE_*`) comes from the test's
 //! [`FrameCtx`], written into the counts before the step runs; [`HarnessFrame::end_frame`]
 //! runs what the engine does at the end of an accepted frame (the next frame's frame_error
